@@ -1,0 +1,165 @@
+"""The registry of reproducible figures/experiments and the runner that saves them.
+
+A figure module (``analysis/figures/figXX.py``) registers itself::
+
+    from spiking_obs.reproduce import Outcome, reproduction
+
+    @reproduction("fig05", "Basis torque fields of the motor primitives", order=5)
+    def run(ctx):                      # ctx: RunContext (seed, quick, rng(...), target)
+        ...
+        return Outcome(figure=fig, metrics={...}, paper={...}, params={...}, arrays={...})
+
+and :func:`run_reproduction` writes ``ID.png``, ``ID.json`` and ``ID.npz`` atomically, with
+provenance. Modules are discovered by importing every module of the ``analysis.figures`` package
+(the engine never imports them by name, so ``spiking_obs`` stays independent of ``analysis``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pkgutil
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ReproductionError
+from .results import provenance, write_figure, write_json, write_npz
+from .runtime import rng_for, seed_everything, set_target
+
+__all__ = ["Outcome", "RunContext", "Reproduction", "reproduction", "registry",
+           "run_reproduction", "FIGURE_PACKAGE"]
+
+FIGURE_PACKAGE = "analysis.figures"
+
+
+@dataclass
+class RunContext:
+    """What a reproduction is run with.
+
+    Attributes
+    ----------
+    seed : int
+        The experiment's one seed (Brian2 is already seeded from it).
+    quick : bool
+        Reduced-size run (CI, smoke tests) instead of the paper's size.
+    target : str
+        Brian2 codegen target in force.
+    """
+
+    seed: int
+    quick: bool
+    target: str
+    seed_sequence: np.random.SeedSequence = field(repr=False, default=None)
+
+    def rng(self, *key: int | str) -> np.random.Generator:
+        """A generator for one component of the experiment, derived from the seed and ``key``."""
+        return rng_for(self.seed_sequence, *key)
+
+
+@dataclass
+class Outcome:
+    """What a reproduction returns: the figure, its metrics, the paper's values and raw arrays."""
+
+    figure: Any
+    metrics: Mapping[str, Any]
+    paper: Mapping[str, Any] = field(default_factory=dict)
+    params: Mapping[str, Any] = field(default_factory=dict)
+    arrays: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Reproduction:
+    """One registry entry."""
+
+    id: str
+    title: str
+    run: Callable[[RunContext], Outcome]
+    order: int = 100
+
+
+_REGISTRY: dict[str, Reproduction] = {}
+
+
+def reproduction(id: str, title: str, order: int = 100):
+    """Decorator registering ``run(ctx) -> Outcome`` under ``id``."""
+
+    def register(fn: Callable[[RunContext], Outcome]):
+        existing = _REGISTRY.get(id)
+        if existing is not None and existing.run.__module__ != fn.__module__:
+            raise ReproductionError(f"reproduction id {id!r} registered twice "
+                                    f"({existing.run.__module__} and {fn.__module__})")
+        _REGISTRY[id] = Reproduction(id=id, title=title, run=fn, order=order)
+        return fn
+
+    return register
+
+
+def registry() -> dict[str, Reproduction]:
+    """All registered reproductions, in paper order (importing the figure modules on first use)."""
+    try:
+        package = importlib.import_module(FIGURE_PACKAGE)
+    except ImportError:  # the engine used on its own, without the analysis package
+        package = None
+    if package is not None:
+        for info in pkgutil.iter_modules(package.__path__):
+            if not info.name.startswith("_"):
+                importlib.import_module(f"{FIGURE_PACKAGE}.{info.name}")
+    return dict(sorted(_REGISTRY.items(), key=lambda kv: (kv[1].order, kv[0])))
+
+
+def _check_out_dir(out_dir: str | os.PathLike) -> Path:
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ReproductionError(f"--out: cannot create directory {str(out)!r}: {exc.strerror}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ReproductionError(f"--out: directory {str(out)!r} is not writable")
+    return out
+
+
+def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: int = 0,
+                     quick: bool = False, target: str | None = None) -> dict[str, Path]:
+    """Run one reproduction and write ``ID.png``, ``ID.json``, ``ID.npz`` into ``out_dir``.
+
+    Returns the paths written. Nothing is written if the run raises.
+    """
+    entries = registry()
+    if id not in entries:
+        raise ReproductionError(f"unknown reproduction {id!r}; known: {', '.join(entries) or 'none'}")
+    out = _check_out_dir(out_dir)
+    import brian2
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    target = set_target(target)
+    brian2.defaultclock.dt = 0.1 * brian2.ms
+    seq = seed_everything(seed)
+    ctx = RunContext(seed=seed, quick=quick, target=target, seed_sequence=seq)
+    entry = entries[id]
+    start = time.perf_counter()
+    outcome = entry.run(ctx)
+    wall = time.perf_counter() - start
+    record = {
+        "id": id,
+        "title": entry.title,
+        "quick": quick,
+        "metrics": dict(outcome.metrics),
+        "paper": dict(outcome.paper),
+        "params": dict(outcome.params),
+        "provenance": provenance(seed=seed, target=target, wall_time_s=wall),
+    }
+    paths = {
+        "png": write_figure(out / f"{id}.png", outcome.figure),
+        "npz": write_npz(out / f"{id}.npz", outcome.arrays),
+        "json": write_json(out / f"{id}.json", record),  # last: its presence means "complete"
+    }
+    plt.close(outcome.figure)
+    return paths
