@@ -40,6 +40,22 @@ def field_name(owner: Any, field: str) -> str:
     return f"{cls.__name__}.{field}"
 
 
+# Names for the dimensions used in our configs, for error messages.
+_KINDS = {"s": "time", "V": "voltage", "A": "current", "Hz": "rate", "1/s": "rate",
+          "s^-1": "rate", "m^2 kg s^-3 A^-2": "resistance", "m": "length", "1": "plain number"}
+
+
+def _unit_name(unit) -> str:
+    return str(unit).replace("1. ", "") if isinstance(unit, Quantity) else str(unit)
+
+
+def _show(value) -> str:
+    """``5. mV`` rather than ``5. * mvolt``; plain repr for everything else."""
+    if isinstance(value, Quantity):
+        return str(value)
+    return repr(value)
+
+
 def _finite(x: Any) -> bool:
     arr = np.asarray(x, dtype=float)
     return bool(np.all(np.isfinite(arr)))
@@ -58,14 +74,15 @@ def check_quantity(owner, field: str, value, unit, *, positive: bool = False,
     expected = get_dimensions(unit)
     got = get_dimensions(value) if isinstance(value, Quantity) else DIMENSIONLESS
     if got != expected:
-        raise ConfigError(f"{name}: expected a quantity in {unit!r} ({expected}), got {value!r}")
+        kind = _KINDS.get(str(expected), "quantity")
+        raise ConfigError(f"{name}: expected a {kind} (in {_unit_name(unit)}), got {_show(value)}")
     if not _finite(value):
-        raise ConfigError(f"{name}: must be finite, got {value!r}")
+        raise ConfigError(f"{name}: must be finite, got {_show(value)}")
     arr = np.asarray(value / unit, dtype=float)
     if positive and np.any(arr <= 0):
-        raise ConfigError(f"{name}: must be > 0, got {value!r}")
+        raise ConfigError(f"{name}: must be > 0, got {_show(value)}")
     if nonnegative and np.any(arr < 0):
-        raise ConfigError(f"{name}: must be >= 0, got {value!r}")
+        raise ConfigError(f"{name}: must be >= 0, got {_show(value)}")
     return value
 
 

@@ -1,0 +1,7 @@
+"""``python -m spiking_obs`` — the same as the ``spiking-obs`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
