@@ -1,0 +1,189 @@
+"""Basis torque fields, the torque->force map and the least-squares primitives (MODEL.md §2)."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from spiking_obs.errors import ConfigError
+from spiking_obs.plant import TwoLinkArm
+from spiking_obs.primitives import (BasisFields, PrimitiveSet, SamplingDomain,
+                                    angular_deviation_deg, fit_primitives, torque_to_force,
+                                    wrap_angle)
+
+
+@pytest.fixture(scope="module")
+def prims():
+    return fit_primitives(rng=np.random.default_rng(0), n_samples=1500, n_test=1500)
+
+
+def _reference_field(q, q0, K, W):
+    """eq 6 written out for one field at one configuration, with the wrap done by atan2."""
+    d = np.array([math.atan2(math.sin(q[i] - q0[i]), math.cos(q[i] - q0[i])) for i in range(2)])
+    return np.asarray(K) @ d * math.exp(-d @ np.asarray(W) @ d)
+
+
+def test_basis_layout_matches_paper():
+    basis = BasisFields()
+    assert basis.n_fields == 18
+    assert basis.kinds.count("discrete") == 9 and basis.kinds.count("rotational") == 9
+    levels = sorted(set(np.round(basis.centres[:, 0], 12)))
+    np.testing.assert_allclose(levels, [-2 * math.pi / 3, 0.0, 2 * math.pi / 3])
+    assert BasisFields(grid=5).n_fields == 50
+
+
+def test_basis_torques_match_written_out_equation():
+    basis = BasisFields()
+    rng = np.random.default_rng(1)
+    q = rng.uniform(-math.pi, math.pi, (30, 2))
+    got = basis.torques(q)
+    for n in range(len(q)):
+        for i, q0 in enumerate(basis.equilibria):
+            K = basis.k_discrete if basis.kinds[i] == "discrete" else basis.k_rotational
+            np.testing.assert_allclose(got[n, i], _reference_field(q[n], q0, K, basis.width),
+                                       atol=1e-12)
+
+
+def test_discrete_fields_converge_and_rotational_fields_circulate():
+    basis = BasisFields()
+    rng = np.random.default_rng(2)
+    q = rng.uniform(-math.pi, math.pi, (500, 2))
+    tau = basis.torques(q)
+    d = wrap_angle(q[:, None, :] - basis.equilibria)
+    radial = np.einsum("nfi,nfi->nf", tau, d)
+    assert np.all(radial[:, :9] < 0)  # pulls towards its equilibrium
+    np.testing.assert_allclose(radial[:, 9:], 0.0, atol=1e-12)  # tangential: a curl
+    # each field vanishes at its own equilibrium
+    np.testing.assert_allclose(basis.torques(basis.centres)[np.arange(9), np.arange(9)], 0.0)
+
+
+def test_torques_vectorised_and_periodic():
+    basis = BasisFields()
+    q = np.random.default_rng(3).uniform(-3, 3, (4, 6, 2))
+    t = basis.torques(q)
+    assert t.shape == (4, 6, 18, 2)
+    np.testing.assert_allclose(basis.torques(q + 2 * math.pi), t, atol=1e-12)
+
+
+def test_torque_to_force_inverts_jacobian_transpose_and_skips_singular():
+    arm = TwoLinkArm()
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-math.pi, math.pi, (200, 2))
+    q[:10, 1] = 0.01  # stretched: near-singular
+    F = rng.normal(size=(200, 2))
+    tau = np.einsum("nji,nj->ni", arm.jacobian(q), F)  # tau = J^T F
+    force, valid = torque_to_force(arm, q, tau, min_abs_sin_q2=0.05)
+    assert not valid[:10].any() and np.isnan(force[:10]).all()
+    ok = np.abs(np.sin(q[:, 1])) >= 0.05
+    np.testing.assert_array_equal(valid, ok)
+    np.testing.assert_allclose(force[ok], F[ok], rtol=1e-9, atol=1e-9)
+
+
+def test_fit_returns_immutable_set_with_names(prims):
+    assert isinstance(prims, PrimitiveSet)
+    assert prims.names == ("up", "down", "left", "right")
+    np.testing.assert_allclose(prims.directions, [[0, 1], [0, -1], [-1, 0], [1, 0]])
+    assert prims.alpha.shape == (4, 18)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        prims.alpha = None
+    with pytest.raises(ValueError):
+        prims.alpha[0, 0] = 1.0
+
+
+def test_fitted_forces_point_the_right_way_on_held_out_points(prims):
+    arm = prims.arm
+    fresh = prims.domain.sample(arm, 800, np.random.default_rng(99))  # neither fit nor test set
+    errors = prims.angular_error_deg(fresh)
+    for name in prims.names:
+        assert errors[name] < 12.0, (name, errors)
+    for name, d in zip(prims.names, prims.directions):
+        assert np.percentile(angular_deviation_deg(prims.force_field(name, fresh), d), 95) < 30
+    # and the magnitudes are about the unit force asked for
+    mags = np.linalg.norm(prims.force_field("up", fresh), axis=-1)
+    assert 0.8 < np.median(mags) < 1.2
+
+
+def test_more_basis_fields_lower_the_error():
+    rng = np.random.default_rng(5)
+    err3 = fit_primitives(rng=rng, n_samples=1000, n_test=1000).angular_error_deg()
+    err5 = fit_primitives(basis=BasisFields(grid=5), rng=rng, n_samples=1000,
+                          n_test=1000).angular_error_deg()
+    for name in err3:
+        assert err5[name] < 0.5 * err3[name]
+
+
+def test_torque_is_weighted_sum_of_fields(prims):
+    rng = np.random.default_rng(6)
+    for q in rng.uniform(-math.pi, math.pi, (20, 2)):
+        a = rng.uniform(0, 2, 4)
+        expected = sum(a[k] * prims.torque_field(n, q) for k, n in enumerate(prims.names))
+        # and, independently, straight from alpha and the basis
+        direct = (a @ prims.alpha) @ prims.basis.torques(q)
+        np.testing.assert_allclose(prims.torque(q, a), expected, atol=1e-12)
+        np.testing.assert_allclose(prims.torque(q, a), direct, atol=1e-12)
+
+
+def test_force_of_torque_field_matches_force_field(prims):
+    q = prims.test_q[:50]
+    f = torque_to_force(prims.arm, q, prims.torque_field("left", q))[0]
+    np.testing.assert_allclose(prims.force_field("left", q), f)
+
+
+def test_arm_moves_in_the_primitive_direction(prims):
+    arm = prims.arm
+    starts = prims.domain.sample(arm, 8, np.random.default_rng(7))
+    for k, d in enumerate(prims.directions):
+        a = np.zeros(4)
+        a[k] = 1.0
+        errs = []
+        for q0 in starts:
+            y = np.r_[q0, 0.0, 0.0]
+            for _ in range(30):
+                y = arm.step(y, prims.torque(y[:2], a))
+            disp = arm.forward_kinematics(y[:2]) - arm.forward_kinematics(q0)
+            assert disp @ d > 0.5 * np.linalg.norm(disp)  # within 60 degrees, every start
+            errs.append(angular_deviation_deg(disp, d))
+        assert np.mean(errs) < 35.0  # the arm's anisotropic mobility bends the path (~20 deg)
+
+
+def test_joint_domain_samples_torus_and_rejects_singular():
+    arm = TwoLinkArm()
+    q = SamplingDomain(kind="joint", min_abs_sin_q2=0.3).sample(arm, 500, np.random.default_rng(8))
+    assert q.shape == (500, 2)
+    assert np.all(np.abs(np.sin(q[:, 1])) >= 0.3)
+    assert q[:, 0].min() < -2.5 and q[:, 0].max() > 2.5
+
+
+def test_workspace_domain_hands_lie_in_workspace():
+    arm = TwoLinkArm()
+    dom = SamplingDomain()
+    q = dom.sample(arm, 500, np.random.default_rng(9))
+    assert dom.workspace.contains(arm.forward_kinematics(q)).all()
+    assert np.all(q[:, 1] <= 0)  # elbow-up branch
+
+
+def test_bad_inputs_raise():
+    with pytest.raises(ConfigError, match="BasisFields.grid"):
+        BasisFields(grid=0)
+    with pytest.raises(ConfigError, match="BasisFields.width"):
+        BasisFields(width=((1.0, 0.0), (0.0, -1.0)))
+    with pytest.raises(ConfigError, match="SamplingDomain.kind"):
+        SamplingDomain(kind="cartesian")
+    with pytest.raises(ConfigError, match="rng"):
+        fit_primitives(rng=0)
+    prims = fit_primitives(rng=np.random.default_rng(0), n_samples=50, n_test=20)
+    with pytest.raises(ConfigError, match="activations"):
+        prims.torque([0.0, 1.0], [1.0, np.nan, 0.0, 0.0])
+    with pytest.raises(ConfigError, match="activations"):
+        prims.torque([0.0, 1.0], [1.0, 0.0])
+    with pytest.raises(ConfigError, match="unknown primitive"):
+        prims.torque_field("forward", [0.0, 1.0])
+    with pytest.raises(ConfigError, match="n_samples"):
+        fit_primitives(rng=np.random.default_rng(0), n_samples=3)
+
+
+def test_fit_is_reproducible_from_the_generator():
+    a = fit_primitives(rng=np.random.default_rng(11), n_samples=300, n_test=100)
+    b = fit_primitives(rng=np.random.default_rng(11), n_samples=300, n_test=100)
+    np.testing.assert_array_equal(a.alpha, b.alpha)
