@@ -35,7 +35,7 @@ code is smooth enough for the feedforward forward model of the state-estimation 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -54,7 +54,21 @@ __all__ = [
     "decode_population",
     "default_tunings",
     "grid_rates",
+    "INPUT_EQUATIONS",
+    "INPUT_THRESHOLD",
+    "PoissonEventConfig",
+    "PopulationCodeConfig",
+    "GridInputConfig",
+    "PoissonEventInput",
+    "PopulationCodeInput",
+    "GridInput",
+    "AnalogInput",
 ]
+
+def _q(value):
+    """A dataclass default for a Brian2 quantity (quantities are unhashable, so not plain defaults)."""
+    return field(default_factory=lambda: value)
+
 
 #: Default selectivity of eq 12, Hz per unit of normalised input (rate is 0 at |I - T| >= 0.5).
 DEFAULT_DEV = 200.0
@@ -237,3 +251,287 @@ def grid_rates(point, shape: tuple[int, int] = (5, 5),
     iy = int(np.clip(np.floor((p[1] - y0) / (y1 - y0) * ny), 0, ny - 1))
     rates[ix * ny + iy] = float(rate_in)
     return rates
+
+
+# --------------------------------------------------------------------------------------------
+# The merged Brian2 input group and handles on its rows
+# --------------------------------------------------------------------------------------------
+
+INPUT_EQUATIONS = """
+rate_base : Hz
+rate_event : Hz
+event_start : second
+event_stop : second
+rate = rate_base + rate_event * int(t >= event_start and t < event_stop) : Hz
+"""
+INPUT_THRESHOLD = "rand() < rate * dt"
+
+
+@dataclass(frozen=True)
+class PoissonEventConfig:
+    """Poisson event sources: ``rate_on`` while their event is on, ``rate_off`` otherwise.
+
+    Attributes
+    ----------
+    rate_on : Quantity (Hz)
+        Rate during an event (100 Hz; MODEL.md: above 80 Hz). Must keep ``rate * dt < 1``.
+    rate_off : Quantity (Hz)
+        Baseline rate (2 Hz).
+    """
+
+    rate_on: object = _q(100 * Hz)
+    rate_off: object = _q(2 * Hz)
+
+    def __post_init__(self):
+        check_quantity(self, "rate_on", self.rate_on, Hz, nonnegative=True)
+        check_quantity(self, "rate_off", self.rate_off, Hz, nonnegative=True)
+
+
+@dataclass(frozen=True)
+class PopulationCodeConfig:
+    """An eq-12 population code input in the network.
+
+    Attributes
+    ----------
+    n_dims : int
+        Number of encoded dimensions (2 for x, y or the two joint angles).
+    n_per_dim : int
+        Neurons per dimension (10).
+    dev : float
+        Selectivity (Hz per unit normalised input), :data:`DEFAULT_DEV`.
+    noise_sd : float
+        Hz; eq 12's s.d. sqrt(2), redrawn at every :meth:`PopulationCodeInput.set_values`.
+        0 gives the mean rates.
+    tunings : tuple of float, optional
+        Preferred values; default evenly spaced over [0, 1].
+    """
+
+    n_dims: int = 2
+    n_per_dim: int = 10
+    dev: float = DEFAULT_DEV
+    noise_sd: float = float(np.sqrt(2.0))
+    tunings: tuple | None = None
+
+    def __post_init__(self):
+        check_int(self, "n_dims", self.n_dims, minimum=1)
+        check_int(self, "n_per_dim", self.n_per_dim, minimum=1)
+        check_number(self, "dev", self.dev, low=0.0, low_open=True)
+        check_number(self, "noise_sd", self.noise_sd, low=0.0)
+        if self.tunings is not None:
+            t = _check_tunings(self.tunings, self.n_per_dim, "PopulationCodeConfig")
+            object.__setattr__(self, "tunings", tuple(float(x) for x in t))
+
+    @property
+    def size(self) -> int:
+        """Number of neurons, ``n_dims * n_per_dim``."""
+        return self.n_dims * self.n_per_dim
+
+
+@dataclass(frozen=True)
+class GridInputConfig:
+    """A 2-D grid of cells tiling a region; the cell holding a point fires at ``rate_in``.
+
+    Attributes
+    ----------
+    shape : (int, int)
+        Cells along x and y (5 × 5).
+    bounds : ((float, float), (float, float))
+        Tiled region ``((xmin, xmax), (ymin, ymax))`` in the point's units (default the arm's
+        workspace, metres: [-2, 2]²).
+    rate_in, rate_out : Quantity (Hz)
+        Occupied cell (100 Hz) and every other cell (2 Hz).
+    """
+
+    shape: tuple = (5, 5)
+    bounds: tuple = ((-2.0, 2.0), (-2.0, 2.0))
+    rate_in: object = _q(100 * Hz)
+    rate_out: object = _q(2 * Hz)
+
+    def __post_init__(self):
+        if len(self.shape) != 2:
+            raise ConfigError(f"GridInputConfig.shape: expected two integers, got {self.shape!r}")
+        check_int(self, "shape[0]", self.shape[0])
+        check_int(self, "shape[1]", self.shape[1])
+        try:
+            (x0, x1), (y0, y1) = self.bounds
+            ok = float(x1) > float(x0) and float(y1) > float(y0)
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ConfigError("GridInputConfig.bounds: expected ((xmin, xmax), (ymin, ymax)) with "
+                              f"min < max, got {self.bounds!r}")
+        check_quantity(self, "rate_in", self.rate_in, Hz, nonnegative=True)
+        check_quantity(self, "rate_out", self.rate_out, Hz, nonnegative=True)
+
+    @property
+    def size(self) -> int:
+        """Number of cells (= neurons)."""
+        return int(self.shape[0]) * int(self.shape[1])
+
+
+class _InputRows:
+    """Rows ``[start, stop)`` of the merged input group."""
+
+    def __init__(self, name: str, group, start: int, stop: int, config, rng):
+        self.name = name
+        self.group = group
+        self.start = start
+        self.stop = stop
+        self.config = config
+        self.rng = rng
+
+    @property
+    def size(self) -> int:
+        """Number of neurons."""
+        return self.stop - self.start
+
+    @property
+    def slice(self) -> slice:
+        """Rows in the merged input group."""
+        return slice(self.start, self.stop)
+
+    @property
+    def indices(self) -> np.ndarray:
+        """Global indices in the merged input group."""
+        return np.arange(self.start, self.stop)
+
+    def _rows(self, which) -> np.ndarray:
+        if which is None:
+            return self.indices
+        w = np.atleast_1d(np.asarray(which, dtype=int))
+        if np.any((w < 0) | (w >= self.size)):
+            raise ConfigError(f"{type(self).__name__}({self.name}).which: indices must lie in "
+                              f"[0, {self.size}), got {w!r}")
+        return self.start + w
+
+    def set_rates(self, rates, which=None) -> None:
+        """Write the baseline rates (Hz floats or a Quantity), all rows or local ``which``."""
+        r = np.asarray(rates / Hz if hasattr(rates, "dim") else rates, dtype=float)
+        if not np.all(np.isfinite(r)) or np.any(r < 0):
+            raise ConfigError(f"{type(self).__name__}({self.name}).rates: must be finite and >= 0")
+        self.group.rate_base_[self._rows(which)] = r
+
+    def rates(self) -> np.ndarray:
+        """Current baseline rates (Hz)."""
+        return np.asarray(self.group.rate_base_[self.start:self.stop])
+
+    def spikes(self, monitor) -> tuple[np.ndarray, object]:
+        """This input's spikes from a ``SpikeMonitor`` on the merged input group: (local i, t)."""
+        gi = np.asarray(monitor.i[:])
+        sel = (gi >= self.start) & (gi < self.stop)
+        return gi[sel] - self.start, monitor.t[sel]
+
+
+class PoissonEventInput(_InputRows):
+    """Poisson event neurons: ``rate_on`` inside their event window, ``rate_off`` outside.
+
+    The window is checked by the group's threshold against the network time ``t`` (absolute, as
+    after ``store()``/``restore()``), so events are scheduled inside one ``run()``.
+    """
+
+    def __init__(self, name, group, start, stop, config: PoissonEventConfig, rng):
+        super().__init__(name, group, start, stop, config, rng)
+        group.rate_base_[start:stop] = float(config.rate_off / Hz)
+        group.rate_event_[start:stop] = float((config.rate_on - config.rate_off) / Hz)
+
+    def set_event(self, start, stop, which=None) -> None:
+        """Open the event window ``[start, stop)`` (absolute network times) for all neurons or
+        the local indices ``which``."""
+        check_quantity(f"PoissonEventInput({self.name})", "start", start, second)
+        check_quantity(f"PoissonEventInput({self.name})", "stop", stop, second)
+        if np.any(np.asarray(stop - start) < 0):
+            raise ConfigError(f"PoissonEventInput({self.name}).stop: must be >= start={start!r}, "
+                              f"got {stop!r}")
+        rows = self._rows(which)
+        self.group.event_start_[rows] = np.asarray(start / second, dtype=float)
+        self.group.event_stop_[rows] = np.asarray(stop / second, dtype=float)
+
+    def clear_events(self) -> None:
+        """Close every event window (baseline only)."""
+        self.group.event_start_[self.start:self.stop] = 0.0
+        self.group.event_stop_[self.start:self.stop] = 0.0
+
+
+class PopulationCodeInput(_InputRows):
+    """Neurons firing at the eq-12 rates of a value that changes during a run.
+
+    Call :meth:`set_values` (e.g. from the arm bridge's network operation every 10 ms); it writes
+    the rates into the group's ``rate_base`` rows ``[start, stop)``. The noise of eq 12 is redrawn
+    at each call from the handle's own generator.
+    """
+
+    def __init__(self, name, group, start, stop, config: PopulationCodeConfig, rng):
+        super().__init__(name, group, start, stop, config, rng)
+        group.rate_base_[start:stop] = 0.0
+
+    def rates_for(self, values) -> np.ndarray:
+        """The rates (Hz) :meth:`set_values` would write, for normalised ``values`` (n_dims,)."""
+        c = self.config
+        v = np.asarray(values, dtype=float).reshape(-1)
+        if v.shape != (c.n_dims,):
+            raise ConfigError(f"PopulationCodeInput({self.name}).values: expected {c.n_dims} "
+                              f"values, got shape {np.shape(values)}")
+        return population_rates(v, c.n_per_dim, c.dev, c.noise_sd,
+                                self.rng if c.noise_sd > 0 else None, c.tunings)
+
+    def set_values(self, values) -> np.ndarray:
+        """Encode normalised ``values`` (shape (n_dims,), each in [0, 1]); returns the rates."""
+        r = self.rates_for(values)
+        self.group.rate_base_[self.start:self.stop] = r
+        return r
+
+    def dim_indices(self, d: int) -> np.ndarray:
+        """Local indices of dimension ``d``'s neurons."""
+        d = check_int(f"PopulationCodeInput({self.name})", "d", d, minimum=0,
+                      maximum=self.config.n_dims - 1)
+        n = self.config.n_per_dim
+        return np.arange(d * n, (d + 1) * n)
+
+
+class GridInput(_InputRows):
+    """A 2-D position grid in the network: :meth:`set_point` raises the rate of one cell."""
+
+    def __init__(self, name, group, start, stop, config: GridInputConfig, rng):
+        super().__init__(name, group, start, stop, config, rng)
+        group.rate_base_[start:stop] = float(config.rate_out / Hz)
+
+    def set_point(self, point) -> np.ndarray:
+        """Raise the cell holding ``point`` (or none for ``None``); returns the rates (Hz)."""
+        c = self.config
+        r = grid_rates(point, c.shape, c.bounds, float(c.rate_in / Hz), float(c.rate_out / Hz))
+        self.group.rate_base_[self.start:self.stop] = r
+        return r
+
+
+class AnalogInput:
+    """An analog value injected as current into some neurons of one liquid.
+
+    Neuron ``k`` of ``targets`` (local indices of the liquid) receives ``gains[k] · value``
+    (amperes) through the neuron variable ``I_ext``. Several analog inputs into one liquid add up.
+    Call :meth:`set_value` at any time during a run (e.g. from a network operation).
+    """
+
+    def __init__(self, name: str, neurons, liquid, targets: np.ndarray, gains: np.ndarray):
+        self.name = name
+        self.neurons = neurons
+        self.liquid = liquid
+        self.targets = np.asarray(targets, dtype=int)
+        self.gains = np.asarray(gains, dtype=float)
+        self.value = 0.0
+        self._siblings: list[AnalogInput] = [self]
+
+    @property
+    def gain_vector(self) -> np.ndarray:
+        """Gain (A per unit value) of every neuron of the liquid, 0 where not targeted."""
+        g = np.zeros(self.liquid.size)
+        g[self.targets] = self.gains
+        return g
+
+    def set_value(self, value: float) -> None:
+        """Set the injected value (a finite float; units are those the gain is given per)."""
+        v = float(value)
+        if not np.isfinite(v):
+            raise ConfigError(f"AnalogInput({self.name}).value: must be finite, got {value!r}")
+        self.value = v
+        total = sum(s.gain_vector * s.value for s in self._siblings)
+        self.neurons.I_ext_[self.liquid.start:self.liquid.stop] = total
