@@ -299,63 +299,100 @@ def plot_block_outputs(sample_times, outputs, target=None, ax=None, time_unit=ms
     return ax
 
 
-def liquid_index_range(substrate, name: str) -> tuple[int, int]:
-    """``(start, stop)`` of the liquid ``name`` inside its merged NeuronGroup.
+def _split_layer(name: str) -> tuple[str, int | None]:
+    """``"col[3]"`` → ``("col", 3)``; any other name → ``(name, None)``."""
+    if name.endswith("]") and "[" in name:
+        base, _, k = name[:-1].rpartition("[")
+        if k.isdigit():
+            return base, int(k)
+    return name, None
 
-    ``substrate`` may be a mapping ``name → range/slice/(start, stop)`` or an object with such a
-    mapping in an attribute ``ranges``/``index_ranges``/``liquids`` or a method
-    ``index_range(name)``.
-    """
-    lookup = None
-    if hasattr(substrate, "index_range") and callable(substrate.index_range):
-        lookup = substrate.index_range(name)
-    else:
-        table = substrate if isinstance(substrate, Mapping) else None
-        for attr in ("ranges", "index_ranges", "liquids"):
-            if table is None and isinstance(getattr(substrate, attr, None), Mapping):
-                table = getattr(substrate, attr)
-        if table is None:
-            raise ConfigError(f"plot_liquid_raster.substrate: cannot find liquid index ranges in "
-                              f"{type(substrate).__name__}")
-        if name not in table:
-            raise ConfigError(f"plot_liquid_raster.name: no liquid {name!r}; known: "
-                              f"{sorted(table)}")
-        lookup = table[name]
-    if isinstance(lookup, slice):
-        return int(lookup.start or 0), int(lookup.stop)
-    if hasattr(lookup, "start") and hasattr(lookup, "stop"):
-        return int(lookup.start), int(lookup.stop)
-    if isinstance(lookup, Sequence) and len(lookup) == 2:
-        return int(lookup[0]), int(lookup[1])
-    raise ConfigError(f"plot_liquid_raster: the range of liquid {name!r} is {lookup!r}, expected "
+
+def _handle(substrate, name: str):
+    """The :class:`spiking_obs.liquid.LiquidHandle` of ``name`` (``"col[k]"``: layer k of a
+    column), or None when ``substrate`` has no ``liquid(name)`` method."""
+    if not callable(getattr(substrate, "liquid", None)):
+        return None
+    base, layer = _split_layer(name)
+    handle = substrate.liquid(base)
+    return handle if layer is None else handle.layer(layer)
+
+
+def _as_range(value, name: str) -> tuple[int, int]:
+    if isinstance(value, slice):
+        return int(value.start or 0), int(value.stop)
+    if hasattr(value, "start") and hasattr(value, "stop"):
+        return int(value.start), int(value.stop)
+    if isinstance(value, Sequence) and len(value) == 2:
+        return int(value[0]), int(value[1])
+    raise ConfigError(f"plot_liquid_raster: the range of liquid {name!r} is {value!r}, expected "
                       "a range, a slice or (start, stop)")
 
 
+def liquid_index_range(substrate, name: str) -> tuple[int, int]:
+    """``(start, stop)`` of the liquid ``name`` inside its merged NeuronGroup.
+
+    ``substrate`` is a :class:`spiking_obs.liquid.Substrate` (``name`` a liquid or column, or
+    ``"column[k]"`` for layer k of a column), or a mapping ``name → range/slice/(start, stop)``.
+
+    Raises
+    ------
+    ConfigError
+        Unknown name, or no index ranges in ``substrate``.
+    """
+    handle = _handle(substrate, name)
+    if handle is not None:
+        return int(handle.start), int(handle.stop)
+    if not isinstance(substrate, Mapping):
+        raise ConfigError(f"plot_liquid_raster.substrate: expected a Substrate or a mapping of "
+                          f"index ranges, got {type(substrate).__name__}")
+    if name not in substrate:
+        raise ConfigError(f"plot_liquid_raster.name: no liquid {name!r}; known: "
+                          f"{sorted(substrate)}")
+    return _as_range(substrate[name], name)
+
+
 def plot_liquid_raster(monitor, substrate, name: str, ax=None, time_unit=ms, **kwds):
-    """Raster of one liquid of a merged NeuronGroup, neurons numbered from 0 within the liquid.
+    """Raster of one liquid (or column layer) of a merged NeuronGroup, neurons numbered from 0.
 
     Parameters
     ----------
     monitor : brian2.SpikeMonitor
-        Records the merged group holding the liquid.
-    substrate
+        Records the merged group (``substrate.spike_monitor()``), or — with a Substrate — the
+        liquid's own subgroup.
+    substrate : spiking_obs.liquid.Substrate or mapping
         Gives the liquid's index range, see :func:`liquid_index_range`.
     name : str
-        The liquid's name; it becomes the title.
+        The liquid's name (``"column[k]"`` for a layer); it becomes the title.
     ax, time_unit, **kwds
         As in :func:`plot_raster`.
 
     Returns
     -------
     matplotlib Axes
+
+    Examples
+    --------
+    ::
+
+        sub = builder.build()
+        spikes = sub.spike_monitor()
+        Network(sub.objects, spikes).run(500 * ms)
+        plot_liquid_raster(spikes, sub, "attractor")
     """
     if not _is_spike_monitor(monitor):
         raise ConfigError(f"plot_liquid_raster.monitor: expected a SpikeMonitor, got {monitor!r}")
-    start, stop = liquid_index_range(substrate, name)
-    idx = np.asarray(monitor.i[:])
-    sel = (idx >= start) & (idx < stop)
-    ax = plot_raster(idx[sel] - start, monitor.t[:][sel], ax=ax, time_unit=time_unit, **kwds)
-    ax.set_ylim(-0.5, stop - start - 0.5)
+    handle = _handle(substrate, name)
+    if handle is not None:
+        idx, times = handle.spikes(monitor)
+        size = int(handle.size)
+    else:
+        start, stop = liquid_index_range(substrate, name)
+        all_idx = np.asarray(monitor.i[:])
+        sel = (all_idx >= start) & (all_idx < stop)
+        idx, times, size = all_idx[sel] - start, monitor.t[:][sel], stop - start
+    ax = plot_raster(idx, times, ax=ax, time_unit=time_unit, **kwds)
+    ax.set_ylim(-0.5, size - 0.5)
     ax.set_ylabel(f"Neuron index in {name}")
     ax.set_title(name)
     return ax

@@ -260,9 +260,11 @@ def liquid_states_from_monitor(monitor, t_stop=None, neurons=None, tau=TAU_STATE
         Records the spikes (its ``i`` and ``t``).
     t_stop : Quantity (time), optional
         End of the sampled window; the monitor's current time (end of the last run) by default.
-    neurons : slice, range, (start, stop) or object with ``start``/``stop``, optional
-        Contiguous index range of one liquid inside the monitored group; indices are re-based so
-        column 0 of the state is neuron ``start``. All neurons of the source by default.
+    neurons : LiquidHandle, slice, range, (start, stop) or object with ``start``/``stop``, optional
+        One liquid: a :class:`spiking_obs.liquid.LiquidHandle` (``substrate["name"]``; its
+        ``spikes(monitor)`` handles monitors on the merged group or on a subgroup), or a contiguous
+        index range in the monitored group's own indices. Column 0 of the state is the range's
+        first neuron. All neurons of the monitored group by default.
     tau, sample_every, t_start
         As in :func:`liquid_states`.
 
@@ -274,14 +276,19 @@ def liquid_states_from_monitor(monitor, t_stop=None, neurons=None, tau=TAU_STATE
     owner = "liquid_states_from_monitor"
     if not (hasattr(monitor, "i") and hasattr(monitor, "t") and hasattr(monitor, "source")):
         raise ConfigError(f"{owner}.monitor: expected a brian2 SpikeMonitor, got {monitor!r}")
-    start, stop = _index_range(neurons, len(monitor.source), owner)
     if t_stop is None:
         t_stop = monitor.clock.t
-    i = np.asarray(monitor.i[:])
-    t = monitor.t[:]
-    sel = (i >= start) & (i < stop)
-    return liquid_states(i[sel] - start, t[sel], stop - start, t_stop, tau=tau,
-                         sample_every=sample_every, t_start=t_start)
+    if callable(getattr(neurons, "spikes", None)) and hasattr(neurons, "size"):
+        # a liquid handle knows where its range sits, whatever group the monitor records
+        i, t = neurons.spikes(monitor)
+        n = int(neurons.size)
+    else:
+        start, stop = _index_range(neurons, len(monitor.source), owner)
+        i = np.asarray(monitor.i[:])
+        t = monitor.t[:]
+        sel = (i >= start) & (i < stop)
+        i, t, n = i[sel] - start, t[sel], stop - start
+    return liquid_states(i, t, n, t_stop, tau=tau, sample_every=sample_every, t_start=t_start)
 
 
 def block_average(values, samples_per_block: int = SAMPLES_PER_BLOCK, axis: int = 0):

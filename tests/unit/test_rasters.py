@@ -3,7 +3,7 @@
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from brian2 import (Hz, NeuronGroup, Network, PoissonGroup, PopulationRateMonitor, SpikeMonitor,
+from brian2 import (Hz, NeuronGroup, nA, Network, PoissonGroup, PopulationRateMonitor, SpikeMonitor,
                     StateMonitor, ms, second)
 
 from analysis.rasters import (liquid_index_range, plot_block_outputs, plot_liquid_raster,
@@ -128,10 +128,34 @@ def test_liquid_raster_selects_one_liquid(recorded):
     assert ax.get_title() == "second" and ax.get_ylim() == (-0.5, 6.5)
     assert liquid_index_range(substrate, "third") == (12, 20)
 
-    class Substrate:
-        def index_range(self, name):
-            return {"a": range(3, 9)}[name]
-
-    assert liquid_index_range(Substrate(), "a") == (3, 9)
     with pytest.raises(ConfigError, match="no liquid"):
         plot_liquid_raster(spikes, substrate, "fourth")
+    with pytest.raises(ConfigError, match="Substrate or a mapping"):
+        liquid_index_range(object(), "first")
+
+
+def test_liquid_raster_from_a_substrate():
+    from spiking_obs.liquid import ColumnConfig, LiquidConfig, SubstrateBuilder
+
+    b = SubstrateBuilder("raster_sub", rng=1)
+    b.add_liquid("liq", LiquidConfig(shape=(2, 2, 3)))
+    b.add_column("col", ColumnConfig(n_layers=3, width=4))
+    sub = b.build()
+    sub.neurons.I_bg = 20 * nA  # drive everything above threshold: every neuron fires
+    spikes = sub.spike_monitor()
+    liq_spikes = sub.spike_monitor("liq_spikes", liquid="liq")
+    Network(sub.objects, spikes, liq_spikes).run(20 * ms, namespace={})
+    ax = plot_liquid_raster(spikes, sub, "col[1]")
+    counts = np.bincount(np.asarray(spikes.i[:]), minlength=len(sub.neurons))
+    lo = sub["col"].start + 4
+    assert len(ax.lines[0].get_xdata()) == counts[lo:lo + 4].sum() > 0
+    assert set(ax.lines[0].get_ydata()) == {0, 1, 2, 3}
+    assert liquid_index_range(sub, "liq") == (sub["liq"].start, sub["liq"].stop)
+    # a monitor on the liquid's own subgroup gives the same raster
+    whole = plot_liquid_raster(spikes, sub, "liq").lines[0]
+    own = plot_liquid_raster(liq_spikes, sub, "liq").lines[0]
+    assert len(own.get_xdata()) > 0
+    np.testing.assert_array_equal(own.get_ydata(), whole.get_ydata())
+    np.testing.assert_allclose(own.get_xdata(), whole.get_xdata())
+    with pytest.raises(ConfigError, match="no liquid"):
+        plot_liquid_raster(spikes, sub, "nothing")
