@@ -65,6 +65,8 @@ __all__ = [
     "torque_to_force",
     "fit_primitives",
     "angular_deviation_deg",
+    "drive_arm",
+    "movement_direction_errors",
 ]
 
 K_DISCRETE = ((-0.672, 0.0), (0.0, -0.908))
@@ -487,3 +489,63 @@ def fit_primitives(arm: TwoLinkArm | None = None, basis: BasisFields | None = No
         arr.setflags(write=False)
     return PrimitiveSet(arm=arm, basis=basis, domain=domain, names=names, directions=dirs,
                         alpha=alpha, test_q=test_q)
+
+
+def drive_arm(prims: PrimitiveSet, y0, activations, *, duration: float = 0.3,
+              dt: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+    """Drive ``prims.arm`` with constant primitive activations (open loop, torque re-evaluated
+    every ``dt`` from the current posture and held over the period).
+
+    Parameters
+    ----------
+    prims : PrimitiveSet
+    y0 : array_like (4,)
+        Initial state ``(q1, q2, q̇1, q̇2)`` (rad, rad/s).
+    activations : array_like (4,)
+        Activation of each primitive, in ``prims.names`` order.
+    duration, dt : float
+        Simulated time and control period (s).
+
+    Returns
+    -------
+    t : ndarray (n + 1,)
+        Times (s), from 0.
+    states : ndarray (n + 1, 4)
+        The arm state at each time.
+    """
+    duration = check_number("drive_arm", "duration", duration, low=0.0, low_open=True)
+    dt = check_number("drive_arm", "dt", dt, low=0.0, low_open=True)
+    n = max(1, int(round(duration / dt)))
+    states = np.empty((n + 1, 4))
+    states[0] = y = np.asarray(y0, dtype=float)
+    for i in range(n):
+        y = prims.arm.step(y, prims.torque(y[:2], activations), dt)
+        states[i + 1] = y
+    return dt * np.arange(n + 1), states
+
+
+def movement_direction_errors(prims: PrimitiveSet, starts, *, activation: float = 1.0,
+                              duration: float = 0.3, dt: float = 0.01) -> dict[str, np.ndarray]:
+    """Angle (deg) between the hand's displacement and each primitive's direction.
+
+    The arm starts at rest at each configuration of ``starts`` (``(n, 2)``, rad) and is driven by
+    one primitive alone at ``activation`` for ``duration`` s. The angle is larger than the force
+    field's own error: the hand accelerates along ``Λ(q)⁻¹ F`` (the arm's mobility, anisotropic),
+    not along ``F``, and joint damping bends it again.
+
+    Returns
+    -------
+    dict name -> ndarray (n,)
+    """
+    starts = np.asarray(starts, dtype=float).reshape(-1, 2)
+    out = {}
+    for k, (name, d) in enumerate(zip(prims.names, prims.directions)):
+        a = np.zeros(len(prims.names))
+        a[k] = activation
+        errs = np.empty(len(starts))
+        for j, q0 in enumerate(starts):
+            _, ys = drive_arm(prims, np.r_[q0, 0.0, 0.0], a, duration=duration, dt=dt)
+            disp = prims.arm.forward_kinematics(ys[-1, :2]) - prims.arm.forward_kinematics(q0)
+            errs[j] = angular_deviation_deg(disp, d)
+        out[name] = errs
+    return out

@@ -9,8 +9,8 @@ import pytest
 from spiking_obs.errors import ConfigError
 from spiking_obs.plant import TwoLinkArm
 from spiking_obs.primitives import (BasisFields, PrimitiveSet, SamplingDomain,
-                                    angular_deviation_deg, fit_primitives, torque_to_force,
-                                    wrap_angle)
+                                    angular_deviation_deg, drive_arm, fit_primitives,
+                                    movement_direction_errors, torque_to_force, wrap_angle)
 
 
 @pytest.fixture(scope="module")
@@ -187,3 +187,19 @@ def test_fit_is_reproducible_from_the_generator():
     a = fit_primitives(rng=np.random.default_rng(11), n_samples=300, n_test=100)
     b = fit_primitives(rng=np.random.default_rng(11), n_samples=300, n_test=100)
     np.testing.assert_array_equal(a.alpha, b.alpha)
+
+
+def test_drive_arm_and_movement_errors_match_a_hand_written_loop(prims):
+    arm = prims.arm
+    q0 = prims.test_q[3]
+    a = np.array([0.0, 0.0, 1.0, 0.0])  # left
+    t, ys = drive_arm(prims, np.r_[q0, 0.0, 0.0], a, duration=0.2)
+    y = np.r_[q0, 0.0, 0.0]
+    for _ in range(20):
+        y = arm.step(y, prims.torque(y[:2], a))
+    assert len(t) == 21 and t[-1] == pytest.approx(0.2)
+    np.testing.assert_allclose(ys[-1], y)
+    disp = arm.forward_kinematics(y[:2]) - arm.forward_kinematics(q0)
+    expected = math.degrees(math.acos(-disp[0] / np.linalg.norm(disp)))
+    got = movement_direction_errors(prims, [q0], duration=0.2)["left"][0]
+    assert got == pytest.approx(expected)
