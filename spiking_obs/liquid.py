@@ -451,7 +451,7 @@ class SubstrateBuilder:
         valid across rebuilds).
     lif : LIFConfig, optional
         The neuron model shared by every liquid and column.
-    rng : numpy.random.Generator or int, optional
+    rng : numpy.random.Generator or int
         Source of all structure (positions' types, connectivity, parameters, initial potentials).
         Same generator state → identical network. An int is a seed (:func:`rng_for`).
     dt : Quantity, optional
@@ -459,15 +459,18 @@ class SubstrateBuilder:
     """
 
     def __init__(self, prefix: str = "substrate", lif: LIFConfig | None = None,
-                 rng: np.random.Generator | int | None = None, dt=None):
+                 rng: np.random.Generator | int | None = None, dt=None):  # rng required
         if not isinstance(prefix, str) or not prefix.isidentifier():
             raise ConfigError(f"SubstrateBuilder.prefix: expected an identifier, got {prefix!r}")
         self.prefix = prefix
         self.lif = lif if lif is not None else LIFConfig()
         if not isinstance(self.lif, LIFConfig):
             raise ConfigError(f"SubstrateBuilder.lif: expected a LIFConfig, got {lif!r}")
-        self.rng = rng_for(rng if rng is not None else 0, "substrate", prefix) \
-            if not isinstance(rng, np.random.Generator) else rng
+        if rng is None:
+            raise ConfigError("SubstrateBuilder.rng: pass a numpy Generator or an integer seed "
+                              "(structure must be reproducible)")
+        # the seed alone fixes the structure (not the prefix): same seed → same network
+        self.rng = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "substrate")
         self.dt = defaultclock.dt if dt is None else dt
         check_quantity(self, "dt", self.dt, second, positive=True)
         self._liquids: dict[str, LiquidConfig | ColumnConfig] = {}
