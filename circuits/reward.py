@@ -1,0 +1,661 @@
+"""Reward-assignment pathway: an LSM actor-critic with dopamine-like critic neurons (MODEL.md §4).
+
+Event inputs (Poisson, ``event_rate`` > 80 Hz while an event is on) drive one liquid column each
+(ten feedforward layers, 5 ms per layer, :mod:`spiking_obs.liquid`). A linear **readout unit** per
+column computes the column's average firing rate (ridge regression on the column's liquid state,
+see :func:`fit_rate_readouts`). The readout units feed linear **critic** neurons ``P1 … Pn``
+and linear **actor** neurons (one per primitive: up, down, left, right) through Brian2
+``Synapses`` whose weights are learned, inside the simulation, once per 100 ms time block by a
+network operation on ``defaultclock`` (a step counter, no second clock).
+
+What is computed (per time block ``t``; see :mod:`spiking_obs.learning`)
+-------------------------------------------------------------------------
+- ``x_t``: block average of the readout units (sampled every 10 ms);
+- critic prediction ``P_t = v^T x_t``: block average of the critic's Brian2 ``drive``, the summed
+  synaptic input ``Σ_i v_i rate_i`` (so it *is* computed by Brian2 from the weights on the
+  synapses);
+- ``δ_t = r_t + γ P_t − P_{t−1}``, the dopamine-like signal (``P_{t−1}`` = 0 at a trial's first
+  block), and eq 10 ``v ← v + η_c δ_t x_{t−1}``;
+- the critic neuron's **output** ``r_t + P_t``: interpretation (Fig 11a). A dopamine-like neuron
+  responds to a primary reward (a fixed unconditioned input of weight 1) and, through its learned
+  synapses, to what predicts it. In the first successful trial its output is the reward at block 4;
+  with training the learned part appears at block 3 (which predicts the reward), then block 2.
+- actors (eq 11 as interpreted in MODEL.md): drive ``u_a = w_a^T x``; at the end of block ``t``
+  each actor is switched on for block ``t + 1`` with probability ``π_a = σ((ū_a − θ) / T)``
+  (exploration), and learns ``w_a ← w_a + η_a δ_{t+1} x_t (A_a − π_a)`` at the end of block
+  ``t + 1``, ``δ`` from critic ``actor_critic``.
+
+Trials are episodes of ``n_blocks`` blocks queued with :meth:`RewardPathway.queue`; many trials run
+back to back in **one** ``run()``; weights persist across trials (no ``restore()``).
+
+Ports (Brian2 objects, fixed names with the builder's ``prefix``, default ``"reward"``)
+-------------------------------------------------------------------------------------
+``substrate.neurons`` (``reward_neurons``)
+    every column neuron (LIF); monitor ``v``, ``trace``; column ``k`` is ``columns[k]`` (a
+    :class:`~spiking_obs.liquid.LiquidHandle`, ``.slice``, ``.layer(l)``).
+``substrate.inputs`` (``reward_inputs``)
+    the Poisson event neurons (``rate_base`` is written by the network operation).
+``readout`` (``reward_readout``)
+    one linear unit per column: ``rate`` (the column-rate estimate, dimensionless, ≈ 1 while the
+    column is driven), ``rate_in`` (summed liquid input), ``rate_bias``.
+``units`` (``reward_units``) with subgroup views ``critic`` (``reward_critic``) and ``actor``
+(``reward_actor``)
+    ``drive`` (summed learned input, every step), ``prediction`` (block average of ``drive``: ``P_t``
+    for critics, ``ū`` for actors), ``delta`` (``δ_t``; for actors the δ that drove their last
+    update), ``reward`` (``r_t``, critics), ``output`` (critics: ``r_t + P_t``; actors: the binary
+    output, 1 while the primitive is active), ``probability`` (actors: ``π``). Block values are
+    written at the end of each block and hold for the next block.
+``weights`` (``reward_weights``)
+    ``Synapses`` readout → units, all-to-all, variable ``w`` (the learned ``v``).
+``operation`` (``reward_learning``)
+    the network operation (on ``defaultclock``).
+
+Examples
+--------
+>>> from brian2 import Network, ms
+>>> from circuits.reward import RewardConfig, TrialConfig, build_reward_pathway
+>>> pathway = build_reward_pathway(RewardConfig(), rng=0)
+>>> net = Network(pathway.objects)
+>>> duration = pathway.queue([TrialConfig().trial()] * 2)
+>>> # net.run(duration); pathway.history["delta"]  -> (2 trials, 6 blocks, 3 critics)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from brian2 import Hz, NeuronGroup, Synapses, defaultclock, ms, nA, network_operation, second
+from brian2 import amp
+
+from spiking_obs.config import check_int, check_number, check_quantity
+from spiking_obs.encoders import PoissonEventConfig
+from spiking_obs.errors import ConfigError
+from spiking_obs.learning import (BlockCounter, TDCritic, actor_eligibility, actor_probabilities,
+                                  actor_update, sample_actions)
+from spiking_obs.liquid import ColumnConfig, Substrate, SubstrateBuilder
+from spiking_obs.readouts import LinearReadout, liquid_states
+from spiking_obs.runtime import rng_for
+
+__all__ = [
+    "PRIMITIVES",
+    "RewardConfig",
+    "TrialConfig",
+    "Trial",
+    "RewardPathway",
+    "declare_reward_pathway",
+    "attach_reward_pathway",
+    "build_reward_pathway",
+    "fit_rate_readouts",
+]
+
+#: The actors' primitives, in actor order.
+PRIMITIVES = ("up", "down", "left", "right")
+
+def _q(value):
+    """A dataclass default for a Brian2 quantity (quantities are unhashable)."""
+    return field(default_factory=lambda: value)
+
+
+_READOUT_EQUATIONS = """
+rate = rate_in + rate_bias : 1
+rate_in : 1
+rate_bias : 1 (constant)
+"""
+
+_UNIT_EQUATIONS = """
+drive : 1
+prediction : 1
+delta : 1
+reward : 1
+output : 1
+probability : 1
+"""
+
+_WEIGHT_MODEL = """
+w : 1
+drive_post = w * rate_pre : 1 (summed)
+"""
+
+_READOUT_SYNAPSE_MODEL = """
+w_ro : 1 (constant)
+rate_in_post = w_ro * trace_pre : 1 (summed)
+"""
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Sizes, rates and learning parameters of the reward pathway.
+
+    Attributes
+    ----------
+    n_events : int
+        Event inputs = liquid columns = readout units (3).
+    n_critics : int
+        Critic neurons P1 … Pn (3, as in the paper's Fig 6).
+    primitives : tuple of str
+        One actor per primitive (up, down, left, right).
+    inputs_per_event : int
+        Poisson neurons per event input (10).
+    event_rate : Quantity (Hz)
+        Rate of an event input while its event is on (100 Hz; the paper: "above 80 Hz").
+    baseline_rate : Quantity (Hz)
+        Rate while off (2 Hz).
+    input_weight : Quantity (current)
+        PSC amplitude input → layer 1 of its column (3 nA; ten inputs at 100 Hz drive layer 1 at
+        ~100 Hz, while the 2 Hz baseline leaves it silent).
+    column : ColumnConfig
+        The liquid column (10 layers × 10 neurons, 5 ms per layer).
+    block_duration : Quantity (time)
+        One learning step (100 ms).
+    sample_interval : Quantity (time)
+        Readout sampling period (10 ms); must divide ``block_duration``.
+    gamma : float
+        Discount γ in [0, 1] (0.9).
+    critic_learning_rate : float
+        η of eq 10, >= 0 (0.06; with features ≈ 1 the prediction at the block before the
+        reward is small after 10 trials, passes half the reward after ~15 and the block before
+        that responds by trial 20–30: the paper's Nt = 10, 20, 30 timescale).
+    actor_learning_rate : float
+        η of eq 11, >= 0 (1.0).
+    actor_threshold : float
+        θ of the actors' firing probability (0.5).
+    actor_temperature : float
+        Exploration temperature T > 0 (0.3).
+    actor_critic : int
+        Index of the critic whose δ trains the actors (0 = P1).
+    """
+
+    n_events: int = 3
+    n_critics: int = 3
+    primitives: tuple = PRIMITIVES
+    inputs_per_event: int = 10
+    event_rate: Any = _q(100 * Hz)
+    baseline_rate: Any = _q(2 * Hz)
+    input_weight: Any = _q(3 * nA)
+    column: ColumnConfig = field(default_factory=ColumnConfig)
+    block_duration: Any = _q(100 * ms)
+    sample_interval: Any = _q(10 * ms)
+    gamma: float = 0.9
+    critic_learning_rate: float = 0.06
+    actor_learning_rate: float = 1.0
+    actor_threshold: float = 0.5
+    actor_temperature: float = 0.3
+    actor_critic: int = 0
+
+    def __post_init__(self):
+        check_int(self, "n_events", self.n_events, minimum=1)
+        check_int(self, "n_critics", self.n_critics, minimum=1)
+        if (not isinstance(self.primitives, tuple) or not self.primitives
+                or not all(isinstance(p, str) and p for p in self.primitives)
+                or len(set(self.primitives)) != len(self.primitives)):
+            raise ConfigError("RewardConfig.primitives: expected a non-empty tuple of distinct "
+                              f"names, got {self.primitives!r}")
+        check_int(self, "inputs_per_event", self.inputs_per_event, minimum=1)
+        check_quantity(self, "event_rate", self.event_rate, Hz, positive=True)
+        check_quantity(self, "baseline_rate", self.baseline_rate, Hz, nonnegative=True)
+        if not self.event_rate > self.baseline_rate:
+            raise ConfigError(f"RewardConfig.event_rate: must exceed baseline_rate="
+                              f"{self.baseline_rate!r}, got {self.event_rate!r}")
+        check_quantity(self, "input_weight", self.input_weight, amp)
+        if not isinstance(self.column, ColumnConfig):
+            raise ConfigError(f"RewardConfig.column: expected a ColumnConfig, got {self.column!r}")
+        check_quantity(self, "block_duration", self.block_duration, second, positive=True)
+        check_quantity(self, "sample_interval", self.sample_interval, second, positive=True)
+        ratio = float(self.block_duration / self.sample_interval)
+        if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+            raise ConfigError(f"RewardConfig.sample_interval: must divide block_duration="
+                              f"{self.block_duration!r}, got {self.sample_interval!r}")
+        check_number(self, "gamma", self.gamma, low=0.0, high=1.0)
+        check_number(self, "critic_learning_rate", self.critic_learning_rate, low=0.0)
+        check_number(self, "actor_learning_rate", self.actor_learning_rate, low=0.0)
+        check_number(self, "actor_threshold", self.actor_threshold)
+        check_number(self, "actor_temperature", self.actor_temperature, low=0.0, low_open=True)
+        check_int(self, "actor_critic", self.actor_critic, minimum=0, maximum=self.n_critics - 1)
+
+    @property
+    def n_actors(self) -> int:
+        """Number of actor neurons (one per primitive)."""
+        return len(self.primitives)
+
+    @property
+    def samples_per_block(self) -> int:
+        """Readout samples per time block."""
+        return int(round(float(self.block_duration / self.sample_interval)))
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """The Fig 11 trial: predicting events at early blocks, a binary reward at ``reward_block``.
+
+    Blocks are numbered from 1, as in the paper.
+
+    Attributes
+    ----------
+    n_blocks : int
+        Blocks per trial (6: three event blocks, the reward block, two quiet blocks).
+    reward_block : int
+        Block of the reward, in [1, n_blocks] (4).
+    event_blocks : tuple of int
+        Block in which event input ``k`` is on, each in [1, n_blocks] ((1, 2, 3): three events
+        predicting the reward at successively shorter delays).
+    event_duration : Quantity (time)
+        How long an event lasts from the start of its block (50 ms: the column has settled
+        before the next block starts, so each block's features are mostly its own event's).
+    reward : float
+        Reward value of a successful trial (1).
+    """
+
+    n_blocks: int = 6
+    reward_block: int = 4
+    event_blocks: tuple = (1, 2, 3)
+    event_duration: Any = _q(50 * ms)
+    reward: float = 1.0
+
+    def __post_init__(self):
+        check_int(self, "n_blocks", self.n_blocks, minimum=1)
+        check_int(self, "reward_block", self.reward_block, minimum=1, maximum=self.n_blocks)
+        if not isinstance(self.event_blocks, tuple):
+            raise ConfigError(f"TrialConfig.event_blocks: expected a tuple of block numbers, got "
+                              f"{self.event_blocks!r}")
+        for k, b in enumerate(self.event_blocks):
+            check_int(self, f"event_blocks[{k}]", b, minimum=1, maximum=self.n_blocks)
+        check_quantity(self, "event_duration", self.event_duration, second, positive=True)
+        check_number(self, "reward", self.reward)
+
+    def trial(self, rewarded: bool = True, learn: bool = True) -> Trial:
+        """The trial as a :class:`Trial` (``rewarded=False``: the reward is omitted)."""
+        events = np.zeros((self.n_blocks, len(self.event_blocks)), dtype=bool)
+        for k, b in enumerate(self.event_blocks):
+            events[b - 1, k] = True
+        rewards = np.zeros(self.n_blocks)
+        if rewarded:
+            rewards[self.reward_block - 1] = self.reward
+        return Trial(events=events, reward=rewards, learn=learn,
+                     event_duration=self.event_duration)
+
+
+@dataclass
+class Trial:
+    """One episode of time blocks.
+
+    Attributes
+    ----------
+    events : bool array, shape (n_blocks, n_events)
+        ``events[b, k]``: event ``k`` is on at the start of block ``b`` (0-based).
+    reward : array, shape (n_blocks,) or (n_blocks, n_critics), or callable
+        Reward per block, or ``reward(block, actions) -> float or (n_critics,)`` called at the end
+        of each block with the actors' binary outputs during that block (closed loop).
+    learn : bool
+        Apply eqs 10–11 (False: probe trial, weights frozen, δ still computed).
+    event_duration : Quantity (time), optional
+        How long an event lasts within its block (default: the whole block).
+    """
+
+    events: np.ndarray
+    reward: Any
+    learn: bool = True
+    event_duration: Any = None
+
+    @property
+    def n_blocks(self) -> int:
+        return int(np.shape(self.events)[0])
+
+
+def declare_reward_pathway(builder: SubstrateBuilder, config: RewardConfig) -> list[str]:
+    """Declare the pathway's event inputs and liquid columns on a (shared) substrate builder.
+
+    Returns the column names (``"col0" …``); the inputs are ``"event0" …``.
+    """
+    names = []
+    event_cfg = PoissonEventConfig(rate_on=config.event_rate, rate_off=config.baseline_rate)
+    for k in range(config.n_events):
+        builder.add_column(f"col{k}", config.column)
+        builder.add_poisson_events(f"event{k}", config.inputs_per_event, event_cfg)
+        builder.connect(f"event{k}", f"col{k}", layer=0, p=1.0, weight=config.input_weight,
+                        delay=defaultclock.dt)
+        names.append(f"col{k}")
+    return names
+
+
+def attach_reward_pathway(substrate: Substrate, config: RewardConfig,
+                          rng: np.random.Generator | int | None = None,
+                          prefix: str = "reward") -> RewardPathway:
+    """Create the readout, critic/actor units, learned synapses and the learning operation on a
+    built substrate that holds the columns/inputs of :func:`declare_reward_pathway`."""
+    return RewardPathway(substrate, config, rng_for(rng if rng is not None else 0, "reward"),
+                         prefix)
+
+
+def build_reward_pathway(config: RewardConfig | None = None,
+                         rng: np.random.Generator | int | None = None,
+                         prefix: str = "reward") -> RewardPathway:
+    """Build the whole pathway (its own substrate); never runs anything.
+
+    Parameters
+    ----------
+    config : RewardConfig, optional
+    rng : numpy.random.Generator or int, optional
+        Source of structure (columns) and of the actors' exploration.
+    prefix : str
+        Prefix of every Brian2 object name.
+
+    Returns
+    -------
+    RewardPathway
+    """
+    config = RewardConfig() if config is None else config
+    if not isinstance(config, RewardConfig):
+        raise ConfigError(f"build_reward_pathway.config: expected a RewardConfig, got {config!r}")
+    builder = SubstrateBuilder(prefix, rng=rng_for(rng if rng is not None else 0, "columns"))
+    declare_reward_pathway(builder, config)
+    return attach_reward_pathway(builder.build(), config, rng, prefix)
+
+
+class RewardPathway:
+    """The built pathway: Brian2 objects, the learning operation, the trial queue and its log.
+
+    Do not construct directly; use :func:`build_reward_pathway`. See the module docstring for the
+    ports. Put :attr:`objects` in a ``Network``, :meth:`queue` trials, ``run`` for the returned
+    duration, read :attr:`history`.
+    """
+
+    def __init__(self, substrate: Substrate, config: RewardConfig, rng: np.random.Generator,
+                 prefix: str):
+        self.config = config
+        self.substrate = substrate
+        self.rng = rng
+        self.columns = [substrate[f"col{k}"] for k in range(config.n_events)]
+        self.event_inputs = [substrate.input(f"event{k}") for k in range(config.n_events)]
+        n_e, n_c, n_a = config.n_events, config.n_critics, config.n_actors
+
+        self.readout = NeuronGroup(n_e, _READOUT_EQUATIONS, name=f"{prefix}_readout",
+                                   namespace={})
+        self.readout_synapses = Synapses(substrate.neurons, self.readout, _READOUT_SYNAPSE_MODEL,
+                                         name=f"{prefix}_readout_synapses", namespace={})
+        pre = np.concatenate([c.indices for c in self.columns])
+        post = np.concatenate([np.full(c.size, k) for k, c in enumerate(self.columns)])
+        self.readout_synapses.connect(i=pre.astype(np.int32), j=post.astype(np.int32))
+        # until fit_rate_readouts: the column's mean trace scaled to ≈ 1 at ~100 Hz
+        # (trace ≈ rate · 30 ms for a steady rate)
+        self.readout_synapses.w_ro = np.concatenate(
+            [np.full(c.size, 1.0 / (c.size * 3.0)) for c in self.columns])
+        self._readout_post = np.asarray(self.readout_synapses.j[:])
+
+        self.units = NeuronGroup(n_c + n_a, _UNIT_EQUATIONS, name=f"{prefix}_units",
+                                 namespace={})
+        self.critic = self.units[:n_c]
+        self.actor = self.units[n_c:]
+        self.weights = Synapses(self.readout, self.units, _WEIGHT_MODEL,
+                                name=f"{prefix}_weights", namespace={})
+        ii, jj = np.meshgrid(np.arange(n_e), np.arange(n_c + n_a), indexing="ij")
+        self.weights.connect(i=ii.ravel().astype(np.int32), j=jj.ravel().astype(np.int32))
+        # synapse k connects (i, j) = (k // n_units, k % n_units): W.ravel() is w
+        self.weights.w = 0.0
+
+        self._counter = BlockCounter(
+            int(round(float(config.sample_interval / defaultclock.dt))), config.samples_per_block)
+        self._td = TDCritic(config.gamma, config.critic_learning_rate)
+        self._queue: list[Trial] = []
+        self._trial: Trial | None = None
+        self._block = 0
+        self._acc_x = np.zeros(n_e)
+        self._acc_u = np.zeros(n_c + n_a)
+        self._n_samples = 0
+        self._actions = np.zeros(n_a)
+        self._eligibility = None
+        self._log: list[dict[str, list]] = []
+        self._rate_var = self.readout.variables["rate_in"]
+        self._bias_var = self.readout.variables["rate_bias"]
+        self._drive_var = self.units.variables["drive"]
+        self._pending_begin = False
+
+        def learning_step():
+            self._tick()
+
+        self.operation = network_operation(learning_step, when="start", name=f"{prefix}_learning")
+        self._set_inputs(None)
+
+    # -- public -------------------------------------------------------------------------------
+    @property
+    def objects(self) -> list:
+        """Every Brian2 object of the pathway (substrate included), for a ``Network``."""
+        return [*self.substrate.objects, self.readout, self.readout_synapses, self.units,
+                self.weights, self.operation]
+
+    @property
+    def critic_weights(self) -> np.ndarray:
+        """Copy of the critic weights ``v``, shape (n_events, n_critics)."""
+        return self._weight_matrix()[:, : self.config.n_critics].copy()
+
+    @property
+    def actor_weights(self) -> np.ndarray:
+        """Copy of the actor weights, shape (n_events, n_actors)."""
+        return self._weight_matrix()[:, self.config.n_critics:].copy()
+
+    def set_weights(self, critic=None, actor=None) -> None:
+        """Overwrite critic (n_events, n_critics) and/or actor (n_events, n_actors) weights."""
+        W = self._weight_matrix()
+        n_c = self.config.n_critics
+        if critic is not None:
+            W[:, :n_c] = np.asarray(critic, dtype=float).reshape(W[:, :n_c].shape)
+        if actor is not None:
+            W[:, n_c:] = np.asarray(actor, dtype=float).reshape(W[:, n_c:].shape)
+        self.weights.w[:] = W.ravel()
+
+    @property
+    def block_duration(self):
+        return self.config.block_duration
+
+    def queue(self, trials: Sequence[Trial]) -> Any:
+        """Append trials to run back to back; returns the simulated time they need.
+
+        The queue is consumed by the learning operation during the next ``run()`` calls. Run for
+        (at least) the returned duration; a partial block at the end of a run carries over.
+        """
+        n_blocks = 0
+        for t in trials:
+            if not isinstance(t, Trial):
+                raise ConfigError(f"RewardPathway.queue: expected Trial objects, got {t!r}")
+            ev = np.asarray(t.events, dtype=bool)
+            if ev.ndim != 2 or ev.shape[1] != self.config.n_events or ev.shape[0] < 1:
+                raise ConfigError(f"Trial.events: expected shape (n_blocks, "
+                                  f"{self.config.n_events}), got {ev.shape}")
+            if not callable(t.reward):
+                r = np.asarray(t.reward, dtype=float)
+                if r.shape not in ((ev.shape[0],), (ev.shape[0], self.config.n_critics)):
+                    raise ConfigError(f"Trial.reward: expected shape ({ev.shape[0]},) or "
+                                      f"({ev.shape[0]}, {self.config.n_critics}), got {r.shape}")
+            n_blocks += ev.shape[0]
+            self._queue.append(t)
+        if self._trial is None:
+            self._start_next_trial()
+        return n_blocks * self.config.block_duration
+
+    @property
+    def history(self) -> dict[str, np.ndarray]:
+        """Per-block records of every completed trial, arrays of shape (n_trials, n_blocks, …).
+
+        Keys: ``features`` (x_t, n_events), ``prediction`` (P_t, n_critics), ``delta`` (δ_t),
+        ``reward`` (r_t, n_critics), ``output`` (r_t + P_t), ``actor_drive`` (ū_t),
+        ``actions`` (binary outputs during the block), ``probability`` (π chosen at the end of
+        the block for the next one), ``learned`` (bool per trial). Trials must share ``n_blocks``.
+        """
+        if not self._log:
+            return {}
+        keys = self._log[0].keys()
+        out = {k: np.array([t[k] for t in self._log]) for k in keys if k != "learned"}
+        out["learned"] = np.array([t["learned"] for t in self._log])
+        return out
+
+    def clear_history(self) -> None:
+        """Forget the records of completed trials (weights untouched)."""
+        self._log = []
+
+    def reset_activity(self, rng=None) -> None:
+        """Reset the columns' membrane potentials, currents and traces by hand (weights kept)."""
+        self.substrate.reset_state(rng_for(rng if rng is not None else self.rng, "reset"))
+
+    # -- the network operation ------------------------------------------------------------------
+    def _weight_matrix(self) -> np.ndarray:
+        n_units = self.config.n_critics + self.config.n_actors
+        return np.asarray(self.weights.w[:], dtype=float).reshape(self.config.n_events, n_units)
+
+    def _set_inputs(self, events_on: np.ndarray | None, t=None, duration=None) -> None:
+        """Open the event windows ``[t, t + duration)`` of the inputs marked in ``events_on``."""
+        for k, handle in enumerate(self.event_inputs):
+            handle.clear_events()
+            if events_on is not None and bool(events_on[k]):
+                handle.set_event(t, t + duration)
+
+    def _start_next_trial(self) -> None:
+        self._trial = self._queue.pop(0) if self._queue else None
+        self._block = 0
+        self._td.begin_episode()
+        self._eligibility = None
+        self._actions = np.zeros(self.config.n_actors)
+        self._write_actor_outputs(self._actions, np.zeros(self.config.n_actors))
+        if self._trial is not None:
+            self._log.append({k: [] for k in ("features", "prediction", "delta", "reward",
+                                              "output", "actor_drive", "actions", "probability")})
+            self._log[-1]["learned"] = bool(self._trial.learn)
+        self._pending_begin = True
+
+    def _begin_block(self, t) -> None:
+        self._acc_x[:] = 0.0
+        self._acc_u[:] = 0.0
+        self._n_samples = 0
+        self._counter.reset()
+        self._pending_begin = False
+        if self._trial is None:
+            self._set_inputs(None)
+            return
+        events = np.asarray(self._trial.events, dtype=bool)[self._block]
+        duration = self._trial.event_duration
+        if duration is None or duration > self.config.block_duration:
+            duration = self.config.block_duration
+        self._set_inputs(events, t, duration)
+
+    def _tick(self) -> None:
+        # runs at the start of every step; a block begins at the first step after the last ended
+        if self._pending_begin:
+            self._begin_block(float(defaultclock.variables["t"].get_value().item()) * second)
+        if self._trial is None:
+            return
+        sample, block_end = self._counter.tick()
+        if sample:
+            self._acc_x += self._rate_var.get_value()[: self.config.n_events] + \
+                self._bias_var.get_value()
+            self._acc_u += self._drive_var.get_value()
+            self._n_samples += 1
+        if block_end:
+            self._end_block()
+
+    def _write_actor_outputs(self, actions, probabilities) -> None:
+        n_c = self.config.n_critics
+        self.units.output[n_c:] = actions
+        self.units.probability[n_c:] = probabilities
+
+    def _end_block(self) -> None:
+        cfg, trial = self.config, self._trial
+        n_c = cfg.n_critics
+        x = self._acc_x / self._n_samples
+        u = self._acc_u / self._n_samples
+        prediction, actor_drive = u[:n_c], u[n_c:]
+        if callable(trial.reward):
+            r = trial.reward(self._block, self._actions.copy())
+        else:
+            r = np.asarray(trial.reward, dtype=float)[self._block]
+        r = np.broadcast_to(np.asarray(r, dtype=float), (n_c,)).copy()
+        if not np.all(np.isfinite(r)):
+            raise ConfigError(f"Trial.reward: block {self._block} gave a non-finite reward {r!r}")
+
+        W = self._weight_matrix()
+        w_critic = W[:, :n_c].copy()
+        delta = self._td.step(w_critic, x, r, prediction=prediction, learn=trial.learn)
+        w_actor = W[:, n_c:].copy()
+        if trial.learn and self._eligibility is not None:
+            actor_update(w_actor, self._eligibility, delta[cfg.actor_critic],
+                         cfg.actor_learning_rate)
+        if trial.learn:
+            self.weights.w[:] = np.concatenate([w_critic, w_actor], axis=1).ravel()
+
+        # the actors' outputs for the next block, and the eligibility they leave
+        probs = actor_probabilities(actor_drive, cfg.actor_threshold, cfg.actor_temperature)
+        next_actions = sample_actions(probs, self.rng)
+        self._eligibility = actor_eligibility(x, next_actions, probs)
+
+        self.units.prediction[:] = u
+        self.units.delta[:n_c] = delta
+        self.units.delta[n_c:] = delta[cfg.actor_critic]
+        self.units.reward[:n_c] = r
+        self.units.output[:n_c] = r + prediction
+        log = self._log[-1]
+        for key, val in (("features", x), ("prediction", prediction), ("delta", delta),
+                         ("reward", r), ("output", r + prediction), ("actor_drive", actor_drive),
+                         ("actions", self._actions.copy()), ("probability", probs)):
+            log[key].append(np.array(val, dtype=float))
+        self._actions = next_actions
+        self._write_actor_outputs(next_actions, probs)
+
+        self._block += 1
+        if self._block >= trial.n_blocks:
+            self._start_next_trial()
+        else:
+            self._pending_begin = True
+
+
+def fit_rate_readouts(pathway: RewardPathway, monitor, t_start, t_stop, alpha: float = 1.0
+                      ) -> dict[str, np.ndarray]:
+    """Fit each column's readout unit to the column's average firing rate; write the weights.
+
+    The target of readout ``k`` at each 10 ms sample is the column's population rate over the
+    preceding sampling interval, divided by its mean over the samples where the column is
+    active (population rate above a quarter of its maximum), so the readout is ≈ 1 while the
+    column is driven and ≈ 0 when silent. The regression (ridge, :class:`LinearReadout`) is on the
+    column's liquid state (exp-filtered spikes, the online ``trace``).
+
+    Parameters
+    ----------
+    pathway : RewardPathway
+    monitor : brian2.SpikeMonitor
+        On ``pathway.substrate.neurons``, recorded over ``[t_start, t_stop)`` (a calibration run
+        in which every event occurred several times).
+    t_start, t_stop : Quantity (time)
+        The window to fit on.
+    alpha : float
+        Ridge penalty.
+
+    Returns
+    -------
+    dict
+        ``r2`` (n_events,) fit quality, ``scale`` (n_events,) the population rate (Hz) mapped to 1.
+    """
+    cfg = pathway.config
+    every = cfg.sample_interval
+    r2, scales, weights, biases = [], [], [], []
+    for k, col in enumerate(pathway.columns):
+        i, t = col.spikes(monitor)
+        times, states = liquid_states(i, t, col.size, t_stop, sample_every=every,
+                                      t_start=t_start)
+        # spikes in (t_j - every, t_j] per sample, as a population rate
+        t_s = np.asarray(t / second)
+        edges = np.concatenate([[float(times[0] / second) - float(every / second)],
+                                np.asarray(times / second)]) + 1e-9
+        counts = np.histogram(t_s, bins=edges)[0]
+        rate = counts / (col.size * float(every / second))
+        if rate.max() <= 0:
+            raise ConfigError(f"fit_rate_readouts: column {k} never fired in the calibration "
+                              "window; check the event inputs")
+        active = rate > 0.25 * rate.max()
+        scale = float(rate[active].mean())
+        ro = LinearReadout(alpha=alpha).fit(states, rate / scale)
+        r2.append(ro.score(states, rate / scale))
+        scales.append(scale)
+        weights.append(ro.weights)
+        biases.append(ro.bias)
+    pathway.readout_synapses.w_ro = np.concatenate(weights)
+    pathway.readout.rate_bias = np.asarray(biases)
+    return {"r2": np.asarray(r2), "scale": np.asarray(scales)}
