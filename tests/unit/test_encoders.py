@@ -77,3 +77,60 @@ def test_grid_rates_raise_the_occupied_cell():
     assert np.all(grid_rates(None) == 2.0)
     with pytest.raises(ConfigError, match="point"):
         grid_rates((np.nan, 0.0))
+
+
+# ---- Brian2 input handles ------------------------------------------------------------------
+
+from brian2 import Hz, Network, ms, second  # noqa: E402
+
+from spiking_obs.encoders import GridInputConfig, PoissonEventConfig, PopulationCodeConfig  # noqa: E402,E501
+from spiking_obs.liquid import LiquidConfig, SubstrateBuilder  # noqa: E402
+
+
+def _inputs_substrate():
+    b = SubstrateBuilder("enc", rng=0)
+    b.add_liquid("liq", LiquidConfig(shape=(2, 2, 2)))
+    b.add_poisson_events("ev", 200, PoissonEventConfig(rate_on=100 * Hz, rate_off=5 * Hz))
+    b.add_population_code("pop", PopulationCodeConfig(n_dims=2, n_per_dim=10, noise_sd=0.0))
+    b.add_grid_input("grid", GridInputConfig(shape=(5, 5), bounds=((0, 1), (0, 1)),
+                                             rate_in=150 * Hz, rate_out=0 * Hz))
+    return b.build()
+
+
+def test_poisson_event_rates_within_statistical_bounds_inside_one_run():
+    sub = _inputs_substrate()
+    ev = sub.input("ev")
+    ev.set_event(200 * ms, 700 * ms)
+    mon = sub.input_spike_monitor()
+    Network(sub.objects, mon).run(1 * second, namespace={})
+    i, t = ev.spikes(mon)
+    t = np.asarray(t / second)
+    on = np.sum((t >= 0.2) & (t < 0.7))
+    off = len(t) - on
+    for count, rate, dur in ((on, 100.0, 0.5), (off, 5.0, 0.5)):
+        expected = 200 * rate * dur
+        assert abs(count - expected) < 4 * np.sqrt(expected), (count, expected)
+    # each neuron is an independent Poisson source: Fano factor of counts during the event ~1
+    counts = np.bincount(i[(t >= 0.2) & (t < 0.7)], minlength=200)
+    assert 0.7 < counts.var() / counts.mean() < 1.3
+
+
+def test_population_and_grid_inputs_fire_at_the_encoded_rates():
+    sub = _inputs_substrate()
+    pop, grid = sub.input("pop"), sub.input("grid")
+    rates = pop.set_values([0.25, 0.8])
+    np.testing.assert_allclose(rates, population_rates([0.25, 0.8]))
+    np.testing.assert_allclose(np.asarray(sub.inputs.rate_base[pop.slice] / Hz), rates)
+    grid.set_point((0.5, 0.1))
+    mon = sub.input_spike_monitor()
+    Network(sub.objects, mon).run(2 * second, namespace={})
+    i, _ = pop.spikes(mon)
+    measured = np.bincount(i, minlength=20) / 2.0
+    # decoding the measured rates gives the values back (rate noise of Poisson counts only)
+    np.testing.assert_allclose(decode_population(measured, 10), [0.25, 0.8], atol=0.03)
+    gi, _ = grid.spikes(mon)
+    assert set(np.unique(gi)) == {2 * 5 + 0}
+    with pytest.raises(ConfigError, match="values"):
+        pop.set_values([0.5])
+    with pytest.raises(ConfigError, match="values"):
+        pop.set_values([0.5, 1.5])
