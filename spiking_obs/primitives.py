@@ -39,6 +39,16 @@ default. The fit minimises force errors with unit target forces (eq 8 literally)
 torque instead (fitting ``τ ≈ Jᵀ P``) changed the errors by < 1° on the workspace. Up/down (and
 left/right) errors are identical: ``α_down = −α_up`` exactly for a linear least-squares fit, so
 the paper's differing up (2°) and down (5°) errors cannot come from eq 8 as written.
+Over 5 seeds (4000 fit / 4000 held-out points) the defaults give up/down 6.3 ± 0.04°,
+left/right 7.1 ± 0.1°; the 5×5 grid 0.18° and 0.25°.
+
+Outside the fitted domain the fields are unconstrained: the "up" torque reaches 12–15 N·m on the
+torus against ≤ 2.1 N·m inside the workspace, so a primitive driven without a target will
+accelerate the arm hard once the hand leaves the workspace. A hand driven by one primitive moves
+~20° off its direction on average (:func:`movement_direction_errors`) although the force is within
+~7°: the hand accelerates along ``Λ(q)⁻¹ F``, the arm's anisotropic mobility, not along ``F``.
+
+``PrimitiveSet.torque`` costs ~25 µs per call (one configuration, four activations).
 """
 
 from __future__ import annotations

@@ -223,8 +223,9 @@ class TwoLinkArm:
 
         Notes
         -----
-        ``solve_ivp`` with RK45 (Dormand–Prince), ``rtol=1e-7``, ``atol=1e-9``: energy drifts by
-        ~1e-8 relative over seconds with zero damping, at ~0.1–0.2 ms per call.
+        ``solve_ivp`` with RK45 (Dormand–Prince), ``rtol=1e-7``, ``atol=1e-9``: with zero torque
+        and damping the kinetic energy drifts by < 1e-9 (relative) over 3 s of 10 ms steps, at
+        ~0.1 ms per call (measured 95–110 µs on the 2-core dev machine).
         """
         y0 = self._check_state(y)
         tau = self._check_torque(tau)
