@@ -270,8 +270,8 @@ class SamplingDomain:
         The annulus sector of hand positions (m); default the task's
         :data:`spiking_obs.trajectories.DEFAULT_WORKSPACE` (0.6 ≤ r ≤ 1.7 m, y ≥ 0.3 m).
     elbow_up : bool
-        Elbow branch for ``"workspace"`` (``True``: ``q2 ≤ 0``, as :meth:`TwoLinkArm.inverse_kinematics`).
-        ``None`` mixes both branches at random.
+        Elbow branch for ``"workspace"`` (``True``: ``q2 ≤ 0``, the default of
+        :meth:`TwoLinkArm.inverse_kinematics`); ``None`` mixes both branches at random.
     min_abs_sin_q2 : float
         Samples with ``|sin q2|`` below this are rejected (near-singular; eq 7 undefined).
     """
@@ -406,7 +406,7 @@ class PrimitiveSet:
         return np.einsum("...fi,f->...i", self.basis.torques(q), self.alpha[self.index(name)])
 
     def force_field(self, name: str, q, *, min_abs_sin_q2: float | None = None) -> np.ndarray:
-        """End-point force (N) of primitive ``name`` at ``q``, shape ``(..., 2)``; NaN where singular."""
+        """End-point force (N) of primitive ``name`` at ``q``, ``(..., 2)``; NaN where singular."""
         m = self.domain.min_abs_sin_q2 if min_abs_sin_q2 is None else min_abs_sin_q2
         return torque_to_force(self.arm, q, self.torque_field(name, q), min_abs_sin_q2=m)[0]
 
@@ -448,7 +448,8 @@ def fit_primitives(arm: TwoLinkArm | None = None, basis: BasisFields | None = No
     n_samples : int
         Configurations in the fit (``Φ`` has ``2·n_samples`` rows).
     n_test : int
-        Held-out configurations, drawn after the fit samples, for :meth:`PrimitiveSet.angular_error_deg`.
+        Held-out configurations, drawn after the fit samples, for
+        :meth:`PrimitiveSet.angular_error_deg`.
     rng : numpy.random.Generator
         The random source (e.g. ``ctx.rng("primitives")``).
     directions : mapping name -> (2,), optional
@@ -480,7 +481,8 @@ def fit_primitives(arm: TwoLinkArm | None = None, basis: BasisFields | None = No
     dirs = np.array([directions[k] for k in names], dtype=float)
     if dirs.ndim != 2 or dirs.shape[1] != 2 or not np.all(np.isfinite(dirs)) \
             or np.any(np.linalg.norm(dirs, axis=1) == 0):
-        raise ConfigError(f"fit_primitives.directions: expected non-zero 2-vectors, got {directions!r}")
+        raise ConfigError(f"fit_primitives.directions: expected non-zero 2-vectors, "
+                          f"got {directions!r}")
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
 
     q = domain.sample(arm, n_samples, rng)

@@ -137,7 +137,8 @@ class TwoLinkArm:
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q) -> np.ndarray:
-        """Inertia matrix ``M(q)`` (kg·m²), shape ``(..., 2, 2)`` for ``q`` of shape ``(..., 2)``."""
+        """Inertia matrix ``M(q)`` (kg·m²), shape ``(..., 2, 2)``, for ``q`` of shape ``(..., 2)``.
+        """
         q = np.asarray(q, dtype=float)
         c2 = np.cos(q[..., 1])
         m11 = self._a + 2.0 * self._c * c2
@@ -237,7 +238,8 @@ class TwoLinkArm:
             raise PlantError(f"TwoLinkArm.step: integration failed ({sol.message}) from state "
                              f"{y0.tolist()} under torque {list(tau)} N·m")
         y1 = sol.y[:, -1]
-        if not np.all(np.isfinite(y1)) or abs(y1[2]) > self.max_speed or abs(y1[3]) > self.max_speed:
+        too_fast = abs(y1[2]) > self.max_speed or abs(y1[3]) > self.max_speed
+        if not np.all(np.isfinite(y1)) or too_fast:
             raise PlantError(f"TwoLinkArm.step: integration diverged: state {y1.tolist()} "
                              f"(joint speed limit {self.max_speed:g} rad/s) from {y0.tolist()} "
                              f"under torque {list(tau)} N·m")
@@ -272,7 +274,7 @@ class TwoLinkArm:
 
     # ------------------------------------------------------------------ kinematics
     def joint_positions(self, q) -> tuple[np.ndarray, np.ndarray]:
-        """Elbow and hand positions (m), each of shape ``(..., 2)``, for ``q`` of shape ``(..., 2)``."""
+        """Elbow and hand positions (m), each ``(..., 2)``, for ``q`` of shape ``(..., 2)``."""
         q = np.asarray(q, dtype=float)
         q1 = q[..., 0]
         q12 = q1 + q[..., 1]
@@ -281,7 +283,7 @@ class TwoLinkArm:
         return elbow, hand
 
     def forward_kinematics(self, q) -> np.ndarray:
-        """Hand (end-point) position ``(x, y)`` (m), shape ``(..., 2)``, for ``q`` of shape ``(..., 2)``."""
+        """Hand (end-point) position ``(x, y)`` (m), shape ``(..., 2)``, for ``q`` ``(..., 2)``."""
         return self.joint_positions(q)[1]
 
     def jacobian(self, q) -> np.ndarray:

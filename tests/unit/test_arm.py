@@ -20,8 +20,8 @@ class LagrangianArm:
     """Dynamics from the kinetic energy of the two centres of mass, by finite differences only.
 
     Nothing here is taken from the closed form in the package: the kinetic energy is built from the
-    CoM positions (differentiated along q̇ by the complex step) and the link spins, and the Euler-Lagrange
-    equations are assembled numerically.
+    CoM positions (differentiated along q̇ by the complex step) and the link spins, and the
+    Euler-Lagrange equations are assembled numerically.
     """
 
     def __init__(self, l1, lc1, lc2, m1, m2, I1, I2, B):
