@@ -3,9 +3,9 @@
 Paper §4.4 and §5.3, MODEL.md §5. Four parts, each usable on its own:
 
 :class:`ProprioceptionCode`
-    The SI population code (eq 12, 10 neurons per joint) as a Brian2 group whose rates follow the
-    arm's joint angles; plug :meth:`ProprioceptionCode.output` into
-    :class:`spiking_obs.coupling.ArmBridge` ``outputs``.
+    The SI population code (eq 12, 10 neurons per joint) as rows of the substrate's merged Poisson
+    input group (:func:`add_proprioception`) whose rates follow the arm's joint angles; plug
+    :meth:`ProprioceptionCode.output` into :class:`spiking_obs.coupling.ArmBridge` ``outputs``.
 :class:`ForwardModel`
     SI → SPL: population-code rates of the joint angles → hand ``(x, y)`` (m), a feed-forward
     network with **two sigmoid (logistic) hidden layers** and a linear output unit per coordinate
@@ -46,6 +46,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spiking_obs.config import check_int, check_number
+from spiking_obs.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
+                                  population_rates)
 from spiking_obs.errors import ConfigError, SpikingObsError
 from spiking_obs.plant import TwoLinkArm
 from spiking_obs.runtime import rng_for
@@ -57,7 +59,7 @@ __all__ = [
     "reach_movements",
     "curved_reach",
     "ObservationFrame",
-    "PopulationCodeConfig",
+    "JointCodeConfig",
     "encode_joint_angles",
     "ForwardModelConfig",
     "ForwardModel",
@@ -67,6 +69,7 @@ __all__ = [
     "SymbolicMap",
     "label_agreement",
     "ProprioceptionCode",
+    "add_proprioception",
     "NotFittedError",
 ]
 
@@ -237,16 +240,16 @@ class ObservationFrame:
 
 # --------------------------------------------------------------------------------- population code
 @dataclass(frozen=True)
-class PopulationCodeConfig:
+class JointCodeConfig:
     """The SI population code of the joint angles (eq 12).
 
     Attributes
     ----------
     n_per_dim : int
         Neurons per joint (paper: 10).
-    dev : float or None
-        Selectivity ``dev`` of eq 12 (Hz per unit of normalised distance); ``None`` uses the
-        encoders' default.
+    dev : float
+        Selectivity ``dev`` of eq 12 (Hz per unit of normalised distance), default the encoders'
+        :data:`~spiking_obs.encoders.DEFAULT_DEV` (200 Hz).
     noise_sd : float
         Standard deviation of the rate noise (Hz); eq 12 gives a variance of 2.
     joint_range : ((float, float), (float, float))
@@ -254,24 +257,29 @@ class PopulationCodeConfig:
     """
 
     n_per_dim: int = 10
-    dev: float | None = None
+    dev: float = DEFAULT_DEV
     noise_sd: float = float(np.sqrt(2.0))
     joint_range: tuple = JOINT_RANGE
 
     def __post_init__(self):
         check_int(self, "n_per_dim", self.n_per_dim, minimum=2)
-        if self.dev is not None:
-            check_number(self, "dev", self.dev, low=0.0, low_open=True)
+        check_number(self, "dev", self.dev, low=0.0, low_open=True)
         check_number(self, "noise_sd", self.noise_sd, low=0.0)
         rng_ = np.asarray(self.joint_range, dtype=float)
         if rng_.shape != (2, 2) or not np.all(np.isfinite(rng_)) or np.any(rng_[:, 1] <= rng_[:, 0]):
-            raise ConfigError(f"PopulationCodeConfig.joint_range: expected ((low1, high1), "
+            raise ConfigError(f"JointCodeConfig.joint_range: expected ((low1, high1), "
                               f"(low2, high2)) rad with low < high, got {self.joint_range!r}")
         object.__setattr__(self, "joint_range", tuple(map(tuple, rng_.tolist())))
 
     @property
     def n_neurons(self) -> int:
+        """Neurons in all (2 joints × n_per_dim)."""
         return 2 * self.n_per_dim
+
+    def encoder_config(self) -> PopulationCodeConfig:
+        """The matching :class:`spiking_obs.encoders.PopulationCodeConfig` (a Brian2 input)."""
+        return PopulationCodeConfig(n_dims=2, n_per_dim=self.n_per_dim, dev=self.dev,
+                                    noise_sd=self.noise_sd)
 
     def normalise(self, q) -> np.ndarray:
         """Joint angles (rad, (..., 2)) → [0, 1]: wrapped (mod 2π), clipped to the range, scaled."""
@@ -291,14 +299,11 @@ class PopulationCodeConfig:
         return lo + np.asarray(u, dtype=float) * (hi - lo)
 
 
-def _encoder_kwargs(config: PopulationCodeConfig) -> dict:
-    kw = {"n_per_dim": config.n_per_dim, "noise_sd": config.noise_sd}
-    if config.dev is not None:
-        kw["dev"] = config.dev
-    return kw
+def _encoder_kwargs(config: JointCodeConfig) -> dict:
+    return {"n_per_dim": config.n_per_dim, "noise_sd": config.noise_sd, "dev": config.dev}
 
 
-def encode_joint_angles(q, config: PopulationCodeConfig = PopulationCodeConfig(), rng=None,
+def encode_joint_angles(q, config: JointCodeConfig = JointCodeConfig(), rng=None,
                         *, noise: bool = True) -> np.ndarray:
     """Population-code rates (Hz) of joint angles, eq 12: shape (..., 2·n_per_dim).
 
@@ -306,14 +311,12 @@ def encode_joint_angles(q, config: PopulationCodeConfig = PopulationCodeConfig()
     ----------
     q : array_like (..., 2)
         Joint angles (rad).
-    config : PopulationCodeConfig
+    config : JointCodeConfig
     rng : int, SeedSequence or Generator
         Source of the rate noise.
     noise : bool
         ``False`` gives the noiseless mean rates.
     """
-    from spiking_obs.encoders import population_rates
-
     q = _check_xy(q, "q", "rad")
     kw = _encoder_kwargs(config)
     if not noise:
@@ -382,7 +385,7 @@ class ForwardModelConfig:
 
     Attributes
     ----------
-    code : PopulationCodeConfig
+    code : JointCodeConfig
         The joint-angle population code the network reads.
     hidden : tuple of int
         Sizes of the sigmoid hidden layers (two: the paper's "two layers of sigmoidal neurons").
@@ -394,15 +397,15 @@ class ForwardModelConfig:
         Adam's initial step size.
     """
 
-    code: PopulationCodeConfig = field(default_factory=PopulationCodeConfig)
+    code: JointCodeConfig = field(default_factory=JointCodeConfig)
     hidden: tuple[int, ...] = (30, 30)
     max_iter: int = 100
     alpha: float = 1e-4
     learning_rate: float = 0.01
 
     def __post_init__(self):
-        if not isinstance(self.code, PopulationCodeConfig):
-            raise ConfigError(f"ForwardModelConfig.code: expected a PopulationCodeConfig, got "
+        if not isinstance(self.code, JointCodeConfig):
+            raise ConfigError(f"ForwardModelConfig.code: expected a JointCodeConfig, got "
                               f"{self.code!r}")
         object.__setattr__(self, "hidden", _check_hidden(self, self.hidden))
         check_int(self, "max_iter", self.max_iter, minimum=1)
@@ -674,8 +677,54 @@ def label_agreement(labels_a, labels_b) -> float:
 
 
 # --------------------------------------------------------------------------------- Brian2 group
-class ProprioceptionCode:
-    """The SI population code as a spiking Brian2 group following the arm's joint angles.
+def add_proprioception(builder, name: str = "proprioception",
+                       config: JointCodeConfig = JointCodeConfig()) -> None:
+    """Declare the SI joint-angle population code (2 × n_per_dim Poisson rows) on a substrate.
 
-    Placeholder until the encoders group is wired (see :meth:`output`).
+    It joins the substrate's one merged input group (:class:`spiking_obs.liquid.SubstrateBuilder`);
+    wrap the built handle with :class:`ProprioceptionCode` to drive it from the arm.
     """
+    if not isinstance(config, JointCodeConfig):
+        raise ConfigError(f"add_proprioception.config: expected a JointCodeConfig, got {config!r}")
+    builder.add_population_code(name, config.encoder_config())
+
+
+class ProprioceptionCode:
+    """The SI population code as spiking Poisson neurons following the arm's joint angles.
+
+    Parameters
+    ----------
+    handle : spiking_obs.encoders.PopulationCodeInput
+        ``substrate.input(name)`` after :func:`add_proprioception`.
+    config : JointCodeConfig
+        The same config that declared it (joint ranges for the normalisation).
+
+    Examples
+    --------
+    Drive it from the arm through the bridge: ``ArmBridge(arm, torque=..., outputs=[code.output])``.
+    Row ``d · n_per_dim + k`` is joint ``d``'s neuron with tuning ``k / (n_per_dim − 1)``.
+    """
+
+    def __init__(self, handle, config: JointCodeConfig = JointCodeConfig()):
+        if not isinstance(config, JointCodeConfig):
+            raise ConfigError(f"ProprioceptionCode.config: expected a JointCodeConfig, got "
+                              f"{config!r}")
+        if getattr(handle, "size", None) != config.n_neurons:
+            raise ConfigError(f"ProprioceptionCode.handle: expected a population-code input of "
+                              f"{config.n_neurons} neurons, got {handle!r}")
+        self.handle = handle
+        self.config = config
+
+    def set_joint_angles(self, q) -> np.ndarray:
+        """Write the rates (Hz, eq 12 with fresh noise) of joint angles ``q`` (rad, (2,))."""
+        q = _check_xy(np.asarray(q, dtype=float).reshape(-1), "ProprioceptionCode: q", "rad")
+        return self.handle.set_values(self.config.normalise(q))
+
+    def output(self, t, y) -> None:
+        """``ArmBridge`` output: encode the state's joint angles ``y[:2]`` (called every 10 ms)."""
+        self.set_joint_angles(np.asarray(y)[:2])
+
+    def decode(self, rates) -> np.ndarray:
+        """Joint angles (rad, (..., 2)) from rates (or spike counts scaled to Hz)."""
+        u = decode_population(rates, self.config.n_per_dim, dev=self.config.dev)
+        return self.config.denormalise(u)

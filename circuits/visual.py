@@ -27,12 +27,18 @@ plus the liquid's own objects (see :mod:`spiking_obs.liquid`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from brian2 import Hz, NetworkOperation, Quantity, amp, defaultclock, ms, nA, second
 from scipy import ndimage, signal
 
-from spiking_obs.config import check_int, check_number
-from spiking_obs.errors import ConfigError
+from spiking_obs.config import check_int, check_number, check_probability, check_quantity
+from spiking_obs.encoders import PoissonEventConfig
+from spiking_obs.errors import ConfigError, SpikingObsError
+from spiking_obs.liquid import LiquidConfig, Substrate, SubstrateBuilder
+from spiking_obs.readouts import ClassifierReadout, liquid_states
+from spiking_obs.runtime import rng_for
 
 __all__ = [
     "ORIENTATIONS",
@@ -44,6 +50,12 @@ __all__ = [
     "gabor_grids",
     "grid_rates",
     "check_images",
+    "VentralNetworkConfig",
+    "VentralStream",
+    "build_ventral_stream",
+    "presentation_states",
+    "VentralClassifier",
+    "confusion_matrix",
 ]
 
 #: Gabor orientations in radians (MODEL.md §6 interpretation of the paper's garbled list).
@@ -251,3 +263,210 @@ def grid_rates(grids: np.ndarray, config: VentralConfig = VentralConfig()) -> np
     peak = flat.max(axis=1, keepdims=True)
     norm = np.divide(flat, peak, out=np.zeros_like(flat), where=peak > 0)
     return config.rate_min + (config.rate_max - config.rate_min) * norm
+
+
+# --------------------------------------------------------------------------------- spiking part
+def _q(value):
+    return field(default_factory=lambda: value)
+
+
+@dataclass(frozen=True)
+class VentralNetworkConfig:
+    """The spiking part of the ventral stream: input grids → liquid, and the presentation schedule.
+
+    Attributes
+    ----------
+    front : VentralConfig
+        Image front end (sharpening, Gabor filters, grids, rates).
+    liquid : LiquidConfig
+        The recurrent liquid (default 5×5×5 = 125 LIF neurons, dynamic synapses, λ = 2).
+    input_p : float
+        Probability that a grid neuron projects to a given liquid neuron (0.1: ~10 inputs each).
+    input_weight : Quantity (current)
+        PSC amplitude of an input synapse onto excitatory neurons (half onto inhibitory ones).
+        3 nA keeps the liquid near 50 Hz under the ~27 Hz mean input; 18 nA (Maass 2002's input
+        weight) with p = 0.2 drives it to ~200 Hz, near saturation.
+    presentation : Quantity (time)
+        How long each image is shown (a multiple of 10 ms, the state sampling period).
+    state_window : Quantity (time)
+        The liquid state of an image is the mean of the 10-ms samples over the last
+        ``state_window`` of its presentation (after the previous image's trace has decayed).
+    readout_alpha : float
+        Ridge penalty of the one-vs-rest linear-regression readout.
+    """
+
+    front: VentralConfig = field(default_factory=VentralConfig)
+    liquid: LiquidConfig = field(default_factory=LiquidConfig)
+    input_p: float = 0.1
+    input_weight: Any = _q(3 * nA)
+    presentation: Any = _q(150 * ms)
+    state_window: Any = _q(100 * ms)
+    readout_alpha: float = 1.0
+
+    def __post_init__(self):
+        if not isinstance(self.front, VentralConfig):
+            raise ConfigError(f"VentralNetworkConfig.front: expected a VentralConfig, got "
+                              f"{self.front!r}")
+        if not isinstance(self.liquid, LiquidConfig):
+            raise ConfigError(f"VentralNetworkConfig.liquid: expected a LiquidConfig, got "
+                              f"{self.liquid!r}")
+        check_probability(self, "input_p", self.input_p)
+        check_quantity(self, "input_weight", self.input_weight, amp)
+        check_quantity(self, "presentation", self.presentation, second, positive=True)
+        check_quantity(self, "state_window", self.state_window, second, positive=True)
+        steps = float(self.presentation / (10 * ms))
+        if abs(steps - round(steps)) > 1e-6:
+            raise ConfigError(f"VentralNetworkConfig.presentation: must be a multiple of 10 ms "
+                              f"(the state sampling period), got {self.presentation!r}")
+        if self.state_window > self.presentation:
+            raise ConfigError(f"VentralNetworkConfig.state_window: must not exceed presentation="
+                              f"{self.presentation!r}, got {self.state_window!r}")
+        check_number(self, "readout_alpha", self.readout_alpha, low=0.0, low_open=True)
+
+
+class VentralStream:
+    """The built ventral stream (see :func:`build_ventral_stream`).
+
+    Attributes
+    ----------
+    substrate : Substrate
+        Liquid ``"liquid"`` (``substrate["liquid"]``) and input ``"gabor"`` (100 Poisson rows).
+    presenter : brian2.NetworkOperation
+        Named ``f"{prefix}_presenter"``; on the default clock, it writes image ``k``'s rates into
+        the input rows at ``t = k · presentation`` (nothing in between but a counter check).
+    objects : list
+        Everything to put in the ``Network``.
+    """
+
+    def __init__(self, config: VentralNetworkConfig, substrate: Substrate, prefix: str):
+        self.config = config
+        self.substrate = substrate
+        self.prefix = prefix
+        self._schedule = np.zeros((0, config.front.n_inputs))
+        self._shown = -1
+        self._step = 0
+        self._steps_per_image = None
+        self.presenter = NetworkOperation(self._tick, dt=None, when="start",
+                                          name=f"{prefix}_presenter")
+
+    @property
+    def objects(self) -> list:
+        return [*self.substrate.objects, self.presenter]
+
+    @property
+    def gabor(self):
+        """The input handle (100 Poisson rows, orientation-major)."""
+        return self.substrate.input("gabor")
+
+    @property
+    def liquid(self):
+        """The liquid's handle (``.group`` to monitor, ``.indices``)."""
+        return self.substrate["liquid"]
+
+    def schedule(self, rates) -> Quantity:
+        """Queue images' input rates (Hz, shape (n_images, n_inputs)) from the next run's start.
+
+        Returns the run duration that shows them all (``n_images · presentation``). The counter
+        restarts, so call it before each ``run()`` that presents a new sequence.
+        """
+        r = np.asarray(rates, dtype=float)
+        n_in = self.config.front.n_inputs
+        if r.ndim != 2 or r.shape[1] != n_in or r.shape[0] == 0:
+            raise ConfigError(f"VentralStream.schedule: rates: expected shape (n_images, {n_in}) "
+                              f"Hz, got {r.shape}")
+        if not np.all(np.isfinite(r)) or np.any(r < 0):
+            raise ConfigError("VentralStream.schedule: rates must be finite and >= 0 Hz")
+        self._schedule = r
+        self._shown = -1
+        self._step = 0
+        return r.shape[0] * self.config.presentation
+
+    def _tick(self):
+        if self._steps_per_image is None:
+            self._steps_per_image = int(round(float(self.config.presentation / defaultclock.dt)))
+        k = self._step // self._steps_per_image
+        self._step += 1
+        if k != self._shown:
+            self._shown = k
+            if k < len(self._schedule):
+                self.gabor.set_rates(self._schedule[k])
+            else:  # past the schedule: back to the baseline
+                self.gabor.set_rates(np.full(self.config.front.n_inputs,
+                                             self.config.front.rate_min))
+
+
+def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), rng=None,
+                         prefix: str = "ventral") -> VentralStream:
+    """Build the ventral stream's Brian2 objects (never runs anything).
+
+    Parameters
+    ----------
+    config : VentralNetworkConfig
+    rng : int, SeedSequence or Generator
+        Structure (liquid connectivity, input projection, parameters).
+    prefix : str
+        Name prefix of every Brian2 object (fixed names keep the compile cache valid).
+
+    Returns
+    -------
+    VentralStream
+    """
+    if not isinstance(config, VentralNetworkConfig):
+        raise ConfigError(f"build_ventral_stream.config: expected a VentralNetworkConfig, got "
+                          f"{config!r}")
+    base = config.front.rate_min * Hz
+    b = SubstrateBuilder(prefix, rng=rng_for(rng, "ventral", prefix))
+    b.add_liquid("liquid", config.liquid)
+    # rate_on = rate_off: the rows are driven only through set_rates (no event windows).
+    b.add_poisson_events("gabor", config.front.n_inputs, PoissonEventConfig(rate_on=base,
+                                                                             rate_off=base))
+    b.connect("gabor", "liquid", p=config.input_p, weight=config.input_weight)
+    return VentralStream(config, b.build(), prefix)
+
+
+def presentation_states(spike_indices, spike_times, n_neurons: int, n_images: int,
+                        config: VentralNetworkConfig = VentralNetworkConfig(),
+                        t_start=0 * ms) -> np.ndarray:
+    """One liquid state per presented image, shape (n_images, n_neurons).
+
+    The mean of the 10-ms liquid-state samples (exp(-t/30 ms)-filtered spikes, see
+    :func:`spiking_obs.readouts.liquid_states`) over the last ``config.state_window`` of each
+    presentation, the images shown back to back from ``t_start``.
+    """
+    n_images = check_int("presentation_states", "n_images", n_images, minimum=1)
+    t_stop = t_start + n_images * config.presentation
+    times, states = liquid_states(spike_indices, spike_times, n_neurons, t_stop, t_start=t_start)
+    per = int(round(float(config.presentation / (10 * ms))))
+    window = int(round(float(config.state_window / (10 * ms))))
+    states = states[: n_images * per].reshape(n_images, per, n_neurons)
+    return states[:, per - window:].mean(axis=1)
+
+
+class VentralClassifier:
+    """The linear-regression readout giving the object's class (one-vs-rest ridge, argmax).
+
+    A thin wrapper of :class:`spiking_obs.readouts.ClassifierReadout` (``kind="ridge"``) on the
+    per-image liquid states of :func:`presentation_states`.
+    """
+
+    def __init__(self, alpha: float = 1.0):
+        self.readout = ClassifierReadout(kind="ridge", alpha=alpha, standardize=True)
+
+    def fit(self, states, labels) -> VentralClassifier:
+        self.readout.fit(states, labels)
+        return self
+
+    def predict(self, states) -> np.ndarray:
+        return self.readout.predict(states)
+
+    def accuracy(self, states, labels) -> float:
+        return float(np.mean(self.predict(states) == np.asarray(labels)))
+
+
+def confusion_matrix(true_labels, predicted, n_classes: int) -> np.ndarray:
+    """Counts ``C[i, j]`` of images of class ``i`` labelled ``j``."""
+    t = np.asarray(true_labels, dtype=int)
+    p = np.asarray(predicted, dtype=int)
+    out = np.zeros((n_classes, n_classes), dtype=int)
+    np.add.at(out, (t, p), 1)
+    return out
