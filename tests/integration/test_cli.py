@@ -51,10 +51,6 @@ def test_out_path_that_is_a_file_is_rejected(tmp_path, capsys):
 
 
 def test_reproduce_writes_all_three_files(tmp_path):
-    from spiking_obs.reproduce import registry
-
-    if "fig05" not in registry():
-        pytest.skip("fig05 not registered")
     out = run_cli("reproduce", "fig05", "--quick", "--target", "numpy", "--seed", "3",
                   "--out", str(tmp_path))
     assert out.returncode == 0, out.stderr
