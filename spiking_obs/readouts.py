@@ -10,15 +10,17 @@ samples: :class:`LinearReadout` (ridge regression), :class:`ClassifierReadout` (
 or ridge classifier) and :class:`NNReadout` (feed-forward MLP). Readout outputs are usually shown
 averaged over 100 ms blocks (:func:`block_average`).
 
-Sampling convention (the one Brian2 uses online)
-------------------------------------------------
-Samples are taken at ``t_start, t_start + sample_every, ...`` strictly before ``t_stop`` — the times
-a ``StateMonitor(..., dt=sample_every)`` records during ``run(t_stop - t_start)``. **A spike at
-exactly a sample time counts, with weight 1**, and spikes before ``t_start`` contribute their decayed
-tail. This equals, to rounding, a per-neuron variable ``dx/dt = -x/tau`` (integrated exactly),
-incremented by 1 in the neuron's reset, recorded by ``StateMonitor(group, "x", dt=sample_every,
-when="end")`` — i.e. after the reset of the same step. Brian2's default ``when="start"`` records
-*before* that step's spikes and the step's decay, and differs by up to 1 per neuron.
+Sampling convention (matches Brian2's online trace)
+--------------------------------------------------
+Samples are taken at ``t_start, t_start + sample_every, ...`` strictly before ``t_stop``: the
+times a ``StateMonitor(..., dt=sample_every)`` records during ``run(t_stop - t_start)``. **A spike
+at exactly a sample time counts, with weight 1**; spikes before ``t_start`` contribute their
+decayed tail. This equals, to rounding, a per-neuron variable ``dx/dt = -x/tau`` (integrated
+exactly), incremented by 1 in the neuron's reset, as recorded by ``StateMonitor(group, "x",
+dt=sample_every, when="end")``, i.e. after the resets of the same time step. (The model's
+``trace`` in :mod:`spiking_obs.models` is such a variable.) Brian2's default ``when="start"``
+records before that step's decay and spikes: its sample at ``t`` equals ours at ``t - dt``
+(pass ``t_start=-dt`` to reproduce it).
 
 Linear readouts expose :attr:`~LinearReadout.weights` and :attr:`~LinearReadout.bias` in the
 *original* (unstandardised) state space, so ``states @ weights + bias`` reproduces
@@ -472,7 +474,7 @@ class _Readout:
 
 
 class _RegressionReadout(_Readout):
-    """Regression readouts: ``predict`` returns the targets' shape; ``score`` (R²) and ``nrmse``."""
+    """Regression readouts: ``predict`` keeps the targets' shape; ``score`` (R²), ``nrmse``."""
 
     def fit(self, states, targets):
         """Fit the readout.
@@ -639,7 +641,8 @@ class ClassifierReadout(_Readout):
     kind : {"logistic", "ridge"}, optional
         scikit-learn ``LogisticRegression`` or ``RidgeClassifier``.
     alpha : float, optional
-        Regularisation strength (> 0): ridge's ``alpha``; logistic ``C = 1 / alpha``. 1.0 by default.
+        Regularisation strength (> 0): ridge's ``alpha``, logistic ``C = 1 / alpha``; 1.0 by
+        default.
     standardize : bool, optional
         Z-score the states first, True by default.
     max_iter : int, optional

@@ -78,13 +78,20 @@ def test_states_equal_a_brian2_online_trace():
     spikes = SpikeMonitor(group, name="trace_probe_spikes")
     online = StateMonitor(group, "x_state", record=True, dt=10 * ms, when="end",
                           name="trace_probe_state")
-    net = Network(group, spikes, online)
+    at_start = StateMonitor(group, "x_state", record=True, dt=10 * ms,
+                            name="trace_probe_state_start")
+    net = Network(group, spikes, online, at_start)
     net.run(500 * ms, namespace={})
     t, states = liquid_states(spikes.i[:], spikes.t[:], len(rates), 500 * ms)
     np.testing.assert_allclose(t / ms, online.t / ms)
     on_grid = np.isclose(np.mod(spikes.t / ms + 1e-6, 10), 1e-6, atol=1e-5)
     assert on_grid.sum() > 0, "the check needs spikes exactly at sample times"
     np.testing.assert_allclose(states, online.x_state.T, rtol=1e-9, atol=1e-9)
+    # the default when="start" recording at t is the state at t - dt
+    _, early = liquid_states(spikes.i[:], spikes.t[:], len(rates), 500 * ms - 0.1 * ms,
+                             t_start=-0.1 * ms)
+    np.testing.assert_allclose(early, at_start.x_state.T, rtol=1e-9, atol=1e-9)
+    assert np.max(np.abs(states - at_start.x_state.T)) > 0.5
     # and the monitor convenience, for one index range
     t2, sub = liquid_states_from_monitor(spikes, neurons=range(2, 5))
     np.testing.assert_allclose(sub, states[:, 2:5])
@@ -260,9 +267,11 @@ def test_nn_readout_learns_a_nonlinear_function_reproducibly():
     x = rng.uniform(-2, 2, (800, 2))
     y = np.sin(2 * x[:, 0]) * x[:, 1]
     lin = LinearReadout().fit(x[:600], y[:600])
-    nn = NNReadout(hidden_layer_sizes=(40,), max_iter=1500).fit(x[:600], y[:600])
+    nn = NNReadout(hidden_layer_sizes=(30,), max_iter=600, learning_rate_init=0.01)
+    nn.fit(x[:600], y[:600])
     assert nn.nrmse(x[600:], y[600:]) < 0.3 < lin.nrmse(x[600:], y[600:])
-    again = NNReadout(hidden_layer_sizes=(40,), max_iter=1500).fit(x[:600], y[:600])
+    again = NNReadout(hidden_layer_sizes=(30,), max_iter=600, learning_rate_init=0.01)
+    again.fit(x[:600], y[:600])
     np.testing.assert_array_equal(nn.predict(x[600:]), again.predict(x[600:]))
     assert nn.predict(x[:3]).shape == (3,)
     assert isinstance(nn.converged, bool)
