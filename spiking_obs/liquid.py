@@ -129,6 +129,9 @@ class LiquidConfig:
 class ColumnConfig:
     """A liquid column: feedforward layers of excitatory neurons joined by static synapses.
 
+    Column neurons start at their resting potential ``R_in · I_bg`` (liquids start uniformly in
+    [13.5, 15] mV, as in Maass 2002), so a column is silent until an input arrives.
+
     Layer ``k`` projects to layer ``k + 1`` with probability ``p_connect`` per pair, weight
     ``weight`` (s.d. ``weight_cv``·weight, gamma) and delay ``layer_delay``, so an event entering
     layer 1 travels up the column, one layer per ``layer_delay`` plus the membrane's latency.
@@ -142,10 +145,12 @@ class ColumnConfig:
     layer_delay : Quantity (time)
         Synaptic delay added by each layer (5 ms).
     p_connect : float
-        Probability of a connection from a neuron to one of the next layer (0.5).
-    weight : Quantity (current)
-        Mean PSC amplitude of a column synapse (10 nA: five coincident inputs bring a resting
-        neuron ~4 mV up, well above the 0.5–1.5 mV it needs to fire).
+        Probability of a connection from a neuron to one of the next layer (1.0: all to all).
+    weight : Quantity (current) or None
+        Mean PSC amplitude of a column synapse. ``None`` (default) gives ``50 nA / width``
+        (5 nA for width 10, 0.39 mV per spike): a full layer volley drives the next layer ~4 mV,
+        well above the 1.5–2 mV it needs, while a stray packet of two or three spikes dies out.
+        The column is then a synfire chain with a threshold, at any width.
     weight_cv : float
         s.d./mean of the weights (0.2).
     i_background : (Quantity, Quantity) or None
@@ -158,8 +163,8 @@ class ColumnConfig:
     n_layers: int = 10
     width: int = 10
     layer_delay: Any = _q(5 * ms)
-    p_connect: float = 0.5
-    weight: Any = _q(10 * nA)
+    p_connect: float = 1.0
+    weight: Any = None
     weight_cv: float = 0.2
     i_background: tuple | None = _q((13.0 * nA, 13.5 * nA))
 
@@ -168,7 +173,8 @@ class ColumnConfig:
         check_int(self, "width", self.width, minimum=1)
         check_quantity(self, "layer_delay", self.layer_delay, second, nonnegative=True)
         check_probability(self, "p_connect", self.p_connect)
-        check_quantity(self, "weight", self.weight, amp)
+        if self.weight is not None:
+            check_quantity(self, "weight", self.weight, amp)
         check_number(self, "weight_cv", self.weight_cv, low=0.0)
         _check_background(self, self.i_background)
 
@@ -176,6 +182,11 @@ class ColumnConfig:
     def size(self) -> int:
         """Number of neurons."""
         return self.n_layers * self.width
+
+    @property
+    def synapse_weight(self):
+        """The mean weight in force (``weight`` or ``50 nA / width``)."""
+        return 50 * nA / self.width if self.weight is None else self.weight
 
 
 def _check_background(owner, value) -> None:
@@ -660,7 +671,13 @@ class SubstrateBuilder:
             i_bg[a:b] = rng.uniform(float(lo / amp), float(hi / amp), size=b - a)
         neurons.I_bg = i_bg * amp
         vlo, vhi = float(cfg.v_init_low / mV), float(cfg.v_init_high / mV)
-        neurons.v = rng.uniform(vlo, vhi, size=n_total) * mV
+        v0 = rng.uniform(vlo, vhi, size=n_total)
+        for name, lc in self._liquids.items():
+            if isinstance(lc, ColumnConfig):
+                # a delay line starts at rest (R_in I_bg): a random start would fire it
+                a, b = ranges[name]
+                v0[a:b] = np.asarray((cfg.v_rest + cfg.r_in * i_bg[a:b] * amp) / mV, dtype=float)
+        neurons.v = v0 * mV
         neurons.is_exc = exc_all.astype(float)
         neurons.x = pos_all[:, 0]
         neurons.y = pos_all[:, 1]
@@ -715,7 +732,7 @@ class SubstrateBuilder:
                 pre, post = np.nonzero(mask)
                 st["i"].append(a + k * w + pre)
                 st["j"].append(a + (k + 1) * w + post)
-                st["w"].append(draw_amplitudes(rng, float(lc.weight / amp), lc.weight_cv,
+                st["w"].append(draw_amplitudes(rng, float(lc.synapse_weight / amp), lc.weight_cv,
                                                len(pre)))
                 st["delay"].append(np.full(len(pre), float(lc.layer_delay / second)))
                 st["exc_syn"].append(np.ones(len(pre)))
