@@ -67,7 +67,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from brian2 import Hz, NeuronGroup, Synapses, defaultclock, ms, nA, network_operation, second
+from brian2 import Hz, NetworkOperation, NeuronGroup, Synapses, defaultclock, ms, nA, second
 from brian2 import amp
 
 from spiking_obs.config import check_int, check_number, check_quantity
@@ -415,7 +415,7 @@ class RewardPathway:
         def learning_step():
             self._tick()
 
-        self.operation = network_operation(learning_step, when="start", name=f"{prefix}_learning")
+        self.operation = NetworkOperation(learning_step, when="start", name=f"{prefix}_learning")
         self._set_inputs(None)
 
     # -- public -------------------------------------------------------------------------------
