@@ -34,18 +34,13 @@ code is smooth enough for the feedforward forward model of the state-estimation 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
-from brian2 import Hz, amp, nA, second
+from brian2 import Hz, second
 
 from .config import check_int, check_number, check_quantity
 from .errors import ConfigError
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .liquid import Substrate
 
 __all__ = [
     "DEFAULT_DEV",

@@ -59,7 +59,7 @@ from .encoders import (AnalogInput, GridInput, GridInputConfig, PoissonEventConf
                        INPUT_EQUATIONS, INPUT_THRESHOLD)
 from .errors import ConfigError
 from .models import (CONNECTION_TYPES, DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE,
-                     INPUT_WEIGHT_EXC, INPUT_WEIGHT_INH, LIF_EQUATIONS, LIF_RESET, LIF_THRESHOLD,
+                     INPUT_WEIGHT_EXC, LIF_EQUATIONS, LIF_RESET, LIF_THRESHOLD,
                      STATIC_SYNAPSE_MODEL, STATIC_SYNAPSE_ON_PRE, DynamicSynapseConfig, LIFConfig,
                      draw_amplitudes, draw_positive)
 from .runtime import rng_for
@@ -310,7 +310,8 @@ class LiquidHandle:
         use ``slice``/``spikes``)."""
         if self.kind != "column":
             raise ConfigError(f"{self.name!r} is a {self.kind}, not a column: it has no layers")
-        k = check_int(f"LiquidHandle({self.name})", "layer", k, minimum=0, maximum=self.n_layers - 1)
+        k = check_int(f"LiquidHandle({self.name})", "layer", k, minimum=0,
+                      maximum=self.n_layers - 1)
         lo = self.start + k * self.width
         sl = slice(k * self.width, (k + 1) * self.width)
         return LiquidHandle(f"{self.name}[{k}]", "layer", lo, lo + self.width,
@@ -413,14 +414,21 @@ class Substrate:
                             **kw)
 
     def reset_state(self, rng: np.random.Generator | int | None = None) -> None:
-        """Redraw membrane potentials (uniform in the LIF config's init range), zero currents,
-        traces and inputs' event windows, and refill synaptic resources — without touching weights.
+        """Start a new trial without rebuilding: redraw liquid membrane potentials (uniform in the
+        LIF config's init range; columns at rest), zero currents, traces and event windows, refill
+        synaptic resources (u = 0, x = 1). Weights and analog input values are untouched (unlike
+        ``Network.restore()``, which also rolls back learned weights).
         """
         rng = rng_for(rng, "reset")
         cfg = self._lif
         n = len(self.neurons)
         lo, hi = float(cfg.v_init_low / mV), float(cfg.v_init_high / mV)
-        self.neurons.v = rng.uniform(lo, hi, size=n) * mV
+        v = rng.uniform(lo, hi, size=n)
+        for h in self.liquids.values():
+            if h.kind == "column":  # delay lines restart at rest, as when built
+                v[h.slice] = np.asarray((cfg.v_rest + cfg.r_in * self.neurons.I_bg[h.slice])
+                                        / mV, dtype=float)
+        self.neurons.v = v * mV
         self.neurons.I_exc = 0 * amp
         self.neurons.I_inh = 0 * amp
         self.neurons.trace = 0
@@ -504,7 +512,8 @@ class SubstrateBuilder:
         """Declare a recurrent liquid (3-D grid, λ-connectivity, dynamic synapses)."""
         config = LiquidConfig() if config is None else config
         if not isinstance(config, LiquidConfig):
-            raise ConfigError(f"add_liquid({name!r}).config: expected a LiquidConfig, got {config!r}")
+            raise ConfigError(f"add_liquid({name!r}).config: expected a LiquidConfig, got "
+                              f"{config!r}")
         config.synapses.check_delays(self.dt)
         self._liquids[self._new_name(name)] = config
         return self
@@ -513,7 +522,8 @@ class SubstrateBuilder:
         """Declare a liquid column (feedforward layers with delays)."""
         config = ColumnConfig() if config is None else config
         if not isinstance(config, ColumnConfig):
-            raise ConfigError(f"add_column({name!r}).config: expected a ColumnConfig, got {config!r}")
+            raise ConfigError(f"add_column({name!r}).config: expected a ColumnConfig, got "
+                              f"{config!r}")
         check_delay("ColumnConfig", "layer_delay", config.layer_delay, self.dt)
         self._liquids[self._new_name(name)] = config
         return self

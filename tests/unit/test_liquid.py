@@ -221,3 +221,31 @@ def test_bad_declarations_raise_config_error():
     sub = b.build()
     with pytest.raises(ConfigError, match="no liquid or column 'x'"):
         sub["x"]
+
+
+def test_subgroup_monitor_and_reset_state():
+    sub = _small("sg", 2)
+    sub.input("drive").set_event(0 * ms, 60 * ms)
+    full = sub.spike_monitor()
+    part = sub.spike_monitor("liq_spikes", liquid="liq")
+    net = Network(sub.objects, full, part)
+    net.run(60 * ms, namespace={})
+    i_full, t_full = sub["liq"].spikes(full)
+    i_part, t_part = sub["liq"].spikes(part)
+    assert len(i_full) > 0
+    np.testing.assert_array_equal(i_full, i_part)
+    np.testing.assert_array_equal(np.asarray(t_full), np.asarray(t_part))
+    assert np.asarray(sub.neurons.trace[:]).max() > 0
+    assert np.asarray(sub.dynamic_synapses.x_res[:]).min() < 1
+    w_before = np.asarray(sub.dynamic_synapses.A[:]).copy()
+    sub.reset_state(np.random.default_rng(0))
+    assert np.all(np.asarray(sub.neurons.trace[:]) == 0)
+    assert np.all(np.asarray(sub.dynamic_synapses.x_res[:]) == 1)
+    assert np.all(np.asarray(sub.inputs.event_stop[:]) == 0)
+    np.testing.assert_array_equal(np.asarray(sub.dynamic_synapses.A[:]), w_before)
+    v = np.asarray(sub.neurons.v[sub["liq"].slice] / mV)
+    assert np.all((v >= 13.5) & (v <= 15.0))
+    # columns go back to rest, R_in I_bg
+    col = sub["col"].slice
+    np.testing.assert_allclose(np.asarray(sub.neurons.v[col] / mV),
+                               np.asarray(sub.neurons.I_bg[col] / nA), rtol=1e-9)

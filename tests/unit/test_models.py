@@ -4,8 +4,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-from brian2 import (Hz, Network, NeuronGroup, SpikeGeneratorGroup, SpikeMonitor, StateMonitor,
-                    Synapses, mV, ms, nA, second, volt)
+from brian2 import (Hz, Network, NeuronGroup, SpikeGeneratorGroup, StateMonitor, Synapses, mV,
+                    ms, nA, second, volt)
 
 from spiking_obs.errors import ConfigError
 from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
