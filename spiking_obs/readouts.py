@@ -528,9 +528,8 @@ class LinearReadout(_RegressionReadout):
         Z-score each state column before fitting (a constant column gets weight 0). The exposed
         weights are converted back to the raw state space either way. False by default: a neuron
         almost silent in the training data has a tiny s.d., so its raw weight becomes large and a
-        few more spikes at test time swamp the output (held-out NRMSE 1.3–4.5 instead of ≈ 0.25,
-        for two of three seeds, on the
-        liquid of ``tests/integration/test_readout_liquid.py``).
+        few more spikes at test time swamp the output (held-out NRMSE 1.3–4.5 instead of ≈ 0.25
+        for two of three seeds of the liquid in ``tests/integration/test_readout_liquid.py``).
     fit_intercept : bool, optional
         Fit a bias, True by default.
     seed : int, optional
