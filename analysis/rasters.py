@@ -109,7 +109,8 @@ def population_rate(spike_times, n_neurons: int, t_stop, bin_width=10 * ms, t_st
     n_neurons : int
         Population size (silent neurons included).
     t_stop, t_start : Quantity (time)
-        Window; bins are ``[t_start + k*bin_width, t_start + (k+1)*bin_width)``.
+        Window; bins are ``[t_start + k*bin_width, t_start + (k+1)*bin_width)``, whole bins
+        only (a trailing partial bin is dropped).
     bin_width : Quantity (time), optional
         10 ms by default.
     smooth_width : Quantity (time), optional
@@ -129,7 +130,11 @@ def population_rate(spike_times, n_neurons: int, t_stop, bin_width=10 * ms, t_st
     if t1 <= t0:
         raise ConfigError(f"{owner}.t_stop: must be > t_start={t_start!r}, got {t_stop!r}")
     t = to_unit(spike_times, second, f"{owner}.spike_times")
-    n_bins = max(int(round((t1 - t0) / width)), 1)
+    # whole bins only (a trailing partial bin is dropped, as in block_average)
+    n_bins = int(np.floor((t1 - t0) / width + 1e-9))
+    if n_bins < 1:
+        raise ConfigError(f"{owner}.bin_width: {bin_width!r} is longer than the window "
+                          f"[{t_start!r}, {t_stop!r})")
     edges = t0 + width * np.arange(n_bins + 1)
     counts, _ = np.histogram(t, bins=edges)
     rate = counts / (n_neurons * width)

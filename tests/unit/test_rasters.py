@@ -62,6 +62,10 @@ def test_population_rate_counts_spikes():
     np.testing.assert_allclose(smooth / Hz, 1000.0)
     with pytest.raises(ConfigError, match="bin_width"):
         population_rate(times, 4, 20 * ms, bin_width=0 * ms)
+    with pytest.raises(ConfigError, match="longer than the window"):
+        population_rate(times, 4, 20 * ms, bin_width=30 * ms)
+    centres, _ = population_rate(times, 4, 25 * ms, bin_width=10 * ms)  # partial bin dropped
+    np.testing.assert_allclose(centres / ms, [5, 15])
 
 
 def test_plot_rates_from_arrays_and_monitors(recorded):
