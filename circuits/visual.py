@@ -17,11 +17,23 @@ Pipeline
 All images are presented in **one** long run: the input rates are a :class:`brian2.TimedArray`
 indexed by presentation slot, so the cost is one ``run()`` for the whole set.
 
-Brian2 objects built by :func:`build_ventral_stream` (every one named):
+Brian2 objects built by :func:`build_ventral_stream` (prefix ``"ventral"`` by default; all named)
+---------------------------------------------------------------------------------------------
+``ventral_neurons``   the liquid (merged LIF group of :mod:`spiking_obs.liquid`); its subgroup
+                      ``ventral_liquid`` is ``stream.liquid.group``. Monitor ``v``, ``trace``,
+                      spikes.
+``ventral_inputs``    the 100 Poisson grid neurons (``stream.gabor``; row = orientation · 25 +
+                      row · 5 + column); ``rate_base`` holds the current image's rates.
+``ventral_dynamic``   the liquid's recurrent dynamic synapses.
+``ventral_input``     grid → liquid synapses.
+``ventral_presenter`` the network operation switching images (default clock, step counter).
 
-``ventral_input``  PoissonGroup, 100 neurons (4 orientations × 25 cells), monitorable: spikes.
-``ventral_input_syn``  Synapses input → liquid excitatory neurons.
-plus the liquid's own objects (see :mod:`spiking_obs.liquid`).
+Examples
+--------
+>>> from brian2 import Network
+>>> stream = build_ventral_stream(VentralNetworkConfig(), rng=0)   # doctest: +SKIP
+>>> duration = stream.schedule(grid_rates(gabor_grids(images)))    # doctest: +SKIP
+>>> Network(stream.objects, monitor).run(duration, namespace={})   # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -35,7 +47,7 @@ from scipy import ndimage, signal
 
 from spiking_obs.config import check_int, check_number, check_probability, check_quantity
 from spiking_obs.encoders import PoissonEventConfig
-from spiking_obs.errors import ConfigError, SpikingObsError
+from spiking_obs.errors import ConfigError
 from spiking_obs.liquid import LiquidConfig, Substrate, SubstrateBuilder
 from spiking_obs.readouts import ClassifierReadout, liquid_states
 from spiking_obs.runtime import rng_for

@@ -10,7 +10,6 @@ make the same movement (observation model at noise σ) give the same label, per 
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
-import numpy as np
 
 from analysis.state_plots import plot_som_labels
 from circuits.state_estimation import (ForwardModel, ObservationModel, ObservationModelConfig,

@@ -3,7 +3,7 @@ models, symbolic map. References are written here independently of the implement
 
 import numpy as np
 import pytest
-from brian2 import Network, ms, second
+from brian2 import Network, second
 
 from circuits.state_estimation import (JointCodeConfig, ForwardModel, ForwardModelConfig,
                                        NotFittedError, ObservationFrame, ObservationModel,
