@@ -148,12 +148,13 @@ CASES = {"one_liquid": build_one_liquid, "agent_merged": build_agent_merged,
          "agent_separate": build_agent_separate}
 
 
-def measure(case: str, target: str, duration, cache_root: Path) -> dict:
+def measure(case: str, target: str, duration, cache_root: Path, wipe: bool = True) -> dict:
     brian2.prefs.reset_to_defaults()
     brian2.prefs.codegen.target = target
     cache = cache_root / case
-    shutil.rmtree(cache, ignore_errors=True)
-    cache.mkdir(parents=True)
+    if wipe:
+        shutil.rmtree(cache, ignore_errors=True)
+    cache.mkdir(parents=True, exist_ok=True)
     brian2.prefs.codegen.runtime.cython.cache_dir = str(cache)
     defaultclock.dt = 0.1 * ms
     brian2.seed(1)
@@ -180,20 +181,27 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="0.5 s simulated per case")
     parser.add_argument("--target", default="cython", choices=["cython", "numpy"])
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
+    parser.add_argument("--cache-dir", default=None,
+                        help="keep the Cython caches here (not wiped): a second call then measures "
+                             "the start with a warm cache instead of the cold compile")
     args = parser.parse_args(argv)
     duration = (0.5 if args.quick else 2.0) * brian2.second
-    root = Path(tempfile.mkdtemp(prefix="bench_liquids_cache_"))
+    keep = args.cache_dir is not None
+    root = Path(args.cache_dir) if keep else Path(tempfile.mkdtemp(prefix="bench_liquids_cache_"))
     rows = []
     try:
         for case in args.cases:
-            r = measure(case, args.target, duration, root)
+            r = measure(case, args.target, duration, root, wipe=False)
             rows.append(r)
             print(f"  done {case}: {r}", file=sys.stderr, flush=True)
     finally:
-        shutil.rmtree(root, ignore_errors=True)
+        if not keep:
+            shutil.rmtree(root, ignore_errors=True)
+    first = "first run() (empty cache dir: cold compile)" if not keep else \
+        f"first run() with cache dir {root} (cold if it was empty)"
     print(f"\ntarget={args.target}, dt=0.1 ms, warm run of {float(duration / brian2.second):g} s "
-          "simulated; cold = first run() into an empty cache dir")
-    print("| case | Brian2 objects | neurons | synapses | cold compile (s) | RTF (sim/wall) |")
+          f"simulated; start = {first}")
+    print("| case | Brian2 objects | neurons | synapses | start (s) | RTF (sim/wall) |")
     print("| --- | --- | --- | --- | --- | --- |")
     for r in rows:
         print(f"| {r['case']} | {r['objects']} | {r['neurons']} | {r['synapses']} | "

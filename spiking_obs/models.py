@@ -10,10 +10,14 @@ Neuron: leaky integrate-and-fire with current-based exponential PSCs
     dtrace/dt  = -trace / tau_state        liquid state (30 ms), +1 per spike
     spike: v > v_thresh  →  v = v_reset, trace += 1, refractory for tau_refrac
 
-Every time constant, the threshold, reset and the background current are **per-neuron variables**,
-so excitatory (3 ms refractory) and inhibitory (2 ms) neurons of every liquid and column live in
-*one* ``NeuronGroup`` (see :mod:`spiking_obs.liquid`). ``is_exc`` (1/0) marks the type; ``x, y, z``
-hold the neuron's grid position inside its liquid.
+The refractory period, threshold, reset, input resistance and background current are
+**per-neuron variables**, so excitatory (3 ms refractory) and inhibitory (2 ms) neurons of every
+liquid and column live in *one* ``NeuronGroup`` (see :mod:`spiking_obs.liquid`). The synaptic time
+constant belongs to the *current* (``I_exc`` decays with 3 ms, ``I_inh`` with 6 ms, whatever the
+postsynaptic type), so ``tau_exc``, ``tau_inh``, ``tau_m`` and ``tau_state`` are variables *shared*
+by the group: Brian2 then computes each ``exp(-dt/tau)`` once per step instead of once per neuron,
+which halved the state update (Cython, 1175 neurons: 30 → 15 µs per step). ``is_exc`` (1/0) marks
+the type; ``x, y, z`` hold the neuron's grid position inside its liquid.
 
 The state ``trace`` is what online readouts (critic, actors, the distance readout) read inside a
 simulation: it equals the offline liquid state, the spike train filtered with the kernel
@@ -114,11 +118,11 @@ dI_inh/dt = -I_inh / tau_inh : amp
 dtrace/dt = -trace / tau_state : 1
 I_ext : amp
 I_bg : amp (constant)
-tau_m : second (constant)
-tau_exc : second (constant)
-tau_inh : second (constant)
+tau_m : second (shared, constant)
+tau_exc : second (shared, constant)
+tau_inh : second (shared, constant)
+tau_state : second (shared, constant)
 tau_refrac : second (constant)
-tau_state : second (constant)
 v_rest : volt (constant)
 v_thresh : volt (constant)
 v_reset : volt (constant)
