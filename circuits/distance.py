@@ -1,0 +1,367 @@
+"""Hand/object distance component: an LSM whose linear readout subtracts two positions (MODEL.md §7).
+
+The hand position (the arm's true end point; the forward model is another pathway's work) and the
+target position enter one recurrent liquid as **analog currents**, one coordinate per input. Each
+coordinate is normalised to [0, 1] over :attr:`DistanceConfig.bounds` and injected twice, as ``u``
+and as ``1 - u`` into two random sets of neurons (a push-pull code: interpretation, so that both
+ends of the range drive some neurons above threshold and a linear readout of the rectifying liquid
+stays linear over the range). A ridge readout trained on the liquid state (spikes filtered by
+exp(-t/30 ms), sampled every 10 ms) learns the difference ``target - hand`` per axis (m).
+
+The trained readout runs **inside** the network: its weights are copied into a ``Synapses`` object
+from the liquid to a small group of linear readout units that read the neurons' online ``trace``.
+The units are rectified pairs, so downstream circuits (the reaching actors) see non-negative
+features:
+
+====  ==========  =============================================
+unit  name        ``out`` (m)
+====  ==========  =============================================
+0     ``+dx``     ``x_target - x_hand``
+1     ``-dx``     ``x_hand - x_target``
+2     ``+dy``     ``y_target - y_hand``
+3     ``-dy``     ``y_hand - y_target``
+4     ``bias``    ``feature_scale`` (a constant unit, ``feature`` = 1)
+====  ==========  =============================================
+
+and ``feature = clip(out / feature_scale, 0, 1)``.
+
+Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"distance"``)
+-----------------------------------------------------------------------------------
+``substrate.neurons`` (``distance_neurons``)
+    the liquid (LIF, :mod:`spiking_obs.models`): monitor ``v``, ``trace``, ``I_ext``.
+``substrate.dynamic_synapses`` (``distance_dynamic``)
+    recurrent Tsodyks–Markram synapses.
+``readout`` (``distance_readout``)
+    five linear units (table above): ``out`` (m), ``feature`` (dimensionless), ``out_in``,
+    ``out_bias``.
+``readout_synapses`` (``distance_readout_weights``)
+    liquid → readout units, all-to-all, weight ``w_ro`` (m per unit of trace).
+
+Examples
+--------
+>>> from brian2 import Network, ms
+>>> circuit = build_distance_circuit(DistanceConfig(), rng=0)
+>>> circuit.set_positions(hand=(0.0, 1.0), target=(0.2, 1.1))
+>>> net = Network(circuit.objects)
+>>> # net.run(100 * ms); circuit.output()  -> (dx, dy) once the readout is fitted
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from brian2 import NeuronGroup, Synapses, ms, nA, second
+
+from spiking_obs.config import check_number, check_probability, check_quantity
+from spiking_obs.errors import ConfigError
+from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.models import DynamicSynapseConfig
+from spiking_obs.readouts import LinearReadout
+from spiking_obs.runtime import rng_for
+
+__all__ = [
+    "READOUT_UNITS",
+    "INPUT_NAMES",
+    "DistanceConfig",
+    "DistanceCircuit",
+    "build_distance_circuit",
+    "distance_training_signals",
+    "fit_distance_readout",
+]
+
+#: Names of the readout units, in index order.
+READOUT_UNITS = ("+dx", "-dx", "+dy", "-dy", "bias")
+#: The four analog coordinates, in the order of :meth:`DistanceCircuit.set_positions`.
+INPUT_NAMES = ("hand_x", "hand_y", "target_x", "target_y")
+
+_READOUT_EQUATIONS = """
+dout/dt = (out_in + out_bias - out) / tau_readout : 1
+feature = clip(out / feature_scale, 0, 1) : 1
+out_in : 1
+out_bias : 1
+feature_scale : 1 (constant)
+tau_readout : second (constant)
+"""
+
+_READOUT_SYNAPSES = """
+w_ro : 1
+out_in_post = w_ro * trace_pre : 1 (summed)
+"""
+
+
+def _q(value):
+    return field(default_factory=lambda: value)
+
+
+@dataclass(frozen=True)
+class DistanceConfig:
+    """The distance LSM: liquid, analog input code and readout.
+
+    Attributes
+    ----------
+    liquid : LiquidConfig
+        The recurrent liquid: default 5 × 5 × 8 = 200 LIF neurons, Maass 2002 dynamic synapses
+        with their amplitudes scaled by 0.25 (``weight_scale``). Measured (numpy, 25 s of
+        training signals, 5.5 s held out): full-strength recurrence drives the liquid to
+        50–80 Hz and the readout's NRMSE to 0.44–0.70 at 10 ms; scaled by 0.25 (30 Hz) it is
+        0.49–0.52, by 0 (no recurrence) 0.51–0.54: the subtraction is limited by spike noise,
+        not by the recurrence.
+    input_gain : Quantity (current)
+        Mean current per unit of normalised input (4 nA; with the [13.5, 14.5] nA background a
+        neuron crosses threshold for inputs above ~0.1–1 of the range).
+    gain_spread : float
+        Each neuron's gain is drawn uniformly from ``input_gain · [1 - s, 1 + s]`` (0.75).
+    input_fraction : float
+        Fraction of the liquid's neurons each of the eight analog inputs (four coordinates, each
+        as ``u`` and ``1 - u``) reaches (0.125: most neurons see one coordinate, which keeps
+        their tuning monotonic in it; 0.25 measured no better).
+    bounds : ((float, float), (float, float))
+        ``((x_min, x_max), (y_min, y_max))`` in metres mapped onto [0, 1]: the region positions
+        are expected in (default ``((-1.2, 1.2), (0.3, 1.8))``, which holds every trajectory of
+        :mod:`spiking_obs.trajectories`). Positions outside are clipped.
+    feature_scale : float
+        Distance (m) at which a rectified readout feature saturates at 1 (0.5 m).
+    ridge_alpha : float
+        L2 penalty of the ridge readout (1.0).
+    tau_readout : Quantity (time)
+        Membrane time constant of the linear readout units (20 ms): they low-pass the summed
+        liquid input. Measured: it cuts the readout's RMSE near the target (distances < 10 cm)
+        from 7 cm to 3.6 cm (x) and 4.3 to 2.1 cm (y) for a lag of 20 ms.
+    """
+
+    liquid: LiquidConfig = field(default_factory=lambda: LiquidConfig(
+        shape=(5, 5, 8), synapses=DynamicSynapseConfig(weight_scale=0.25)))
+    input_gain: Any = _q(4 * nA)
+    gain_spread: float = 0.75
+    input_fraction: float = 0.125
+    bounds: tuple = ((-1.2, 1.2), (0.3, 1.8))
+    feature_scale: float = 0.5
+    ridge_alpha: float = 1.0
+    tau_readout: Any = _q(20 * ms)
+
+    def __post_init__(self):
+        if not isinstance(self.liquid, LiquidConfig):
+            raise ConfigError(f"DistanceConfig.liquid: expected a LiquidConfig, got {self.liquid!r}")
+        from brian2 import amp
+
+        check_quantity(self, "input_gain", self.input_gain, amp, positive=True)
+        check_number(self, "gain_spread", self.gain_spread, low=0.0, high=1.0)
+        check_probability(self, "input_fraction", self.input_fraction)
+        if self.input_fraction == 0:
+            raise ConfigError("DistanceConfig.input_fraction: must be > 0, got 0")
+        try:
+            (x0, x1), (y0, y1) = self.bounds
+            ok = all(np.isfinite([x0, x1, y0, y1])) and x1 > x0 and y1 > y0
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise ConfigError("DistanceConfig.bounds: expected ((x_min, x_max), (y_min, y_max)) "
+                              f"in metres with min < max, got {self.bounds!r}")
+        check_number(self, "feature_scale", self.feature_scale, low=0.0, low_open=True)
+        check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
+        check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
+
+    def normalise(self, xy) -> np.ndarray:
+        """Map positions ``(..., 2)`` (m) onto [0, 1]² over :attr:`bounds` (clipped)."""
+        (x0, x1), (y0, y1) = self.bounds
+        p = np.asarray(xy, dtype=float)
+        lo = np.array([x0, y0])
+        span = np.array([x1 - x0, y1 - y0])
+        return np.clip((p - lo) / span, 0.0, 1.0)
+
+
+class DistanceCircuit:
+    """The built distance LSM (see the module docstring for its ports).
+
+    Attributes
+    ----------
+    config : DistanceConfig
+    substrate : spiking_obs.liquid.Substrate
+    readout : brian2.NeuronGroup
+        The five readout units.
+    readout_synapses : brian2.Synapses
+        Liquid → readout weights (``w_ro``).
+    liquid : spiking_obs.liquid.LiquidHandle
+        The liquid's index range in ``substrate.neurons``.
+    fitted : bool
+        Whether readout weights have been set.
+    """
+
+    def __init__(self, config: DistanceConfig, substrate, readout, readout_synapses,
+                 inputs: dict):
+        self.config = config
+        self.substrate = substrate
+        self.readout = readout
+        self.readout_synapses = readout_synapses
+        self.liquid = substrate["liquid"]
+        self._inputs = inputs
+        self.fitted = False
+
+    @property
+    def objects(self) -> list:
+        """Every Brian2 object of the circuit, for a ``Network``."""
+        return [*self.substrate.objects, self.readout, self.readout_synapses]
+
+    @property
+    def n_neurons(self) -> int:
+        return self.liquid.size
+
+    def set_positions(self, hand, target) -> None:
+        """Write the hand and target positions (m) into the analog inputs (any time in a run)."""
+        u = self.config.normalise(np.r_[np.asarray(hand, float).reshape(2),
+                                        np.asarray(target, float).reshape(2)].reshape(2, 2))
+        for name, value in zip(INPUT_NAMES, u.reshape(-1)):
+            self._inputs[name].set_value(float(value))
+            self._inputs[name + "_inv"].set_value(1.0 - float(value))
+
+    def states_now(self) -> np.ndarray:
+        """The liquid state (each neuron's ``trace``) now, shape ``(n_neurons,)``."""
+        return np.array(self.substrate.neurons.trace_[self.liquid.slice])
+
+    def set_weights(self, weights, bias) -> None:
+        """Install a fitted readout: ``weights (n_neurons, 2)`` onto (dx, dy) and ``bias (2,)``.
+
+        The rectified pairs get ``±weights``; the bias unit is set to the constant feature 1.
+        """
+        w = np.asarray(weights, dtype=float)
+        b = np.asarray(bias, dtype=float).reshape(-1)
+        n = self.n_neurons
+        if w.shape != (n, 2) or b.shape != (2,) or not (np.isfinite(w).all() and
+                                                        np.isfinite(b).all()):
+            raise ConfigError(f"DistanceCircuit.set_weights: expected finite weights ({n}, 2) and "
+                              f"bias (2,), got {w.shape} and {b.shape}")
+        full = np.column_stack([w[:, 0], -w[:, 0], w[:, 1], -w[:, 1], np.zeros(n)])
+        self.readout_synapses.w_ro = full.ravel()  # all-to-all, source-major
+        self.readout.out_bias = [b[0], -b[0], b[1], -b[1], self.config.feature_scale]
+        self.fitted = True
+
+    def weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """The installed readout ``(weights (n_neurons, 2), bias (2,))`` onto (dx, dy)."""
+        w = np.asarray(self.readout_synapses.w_ro[:]).reshape(self.n_neurons, len(READOUT_UNITS))
+        b = np.asarray(self.readout.out_bias[:])
+        return w[:, [0, 2]].copy(), b[[0, 2]].copy()
+
+    def output(self) -> np.ndarray:
+        """The readout's current estimate ``(dx, dy) = target - hand`` (m)."""
+        out = self.readout.out_[:]
+        return np.array([out[0], out[2]])
+
+    def features(self) -> np.ndarray:
+        """The five rectified features now (``+dx, -dx, +dy, -dy, bias``), each in [0, 1]."""
+        return np.array(self.readout.feature_[:])
+
+
+def build_distance_circuit(config: DistanceConfig | None = None, *, rng, prefix: str = "distance"
+                           ) -> DistanceCircuit:
+    """Build the distance LSM (never runs anything).
+
+    Parameters
+    ----------
+    config : DistanceConfig, optional
+    rng : numpy.random.Generator or int
+        Structure source: the same seed gives the same liquid (so fitted weights transfer).
+    prefix : str
+        Prefix of every Brian2 object name.
+
+    Returns
+    -------
+    DistanceCircuit
+    """
+    config = DistanceConfig() if config is None else config
+    rng = rng_for(rng, "distance") if not isinstance(rng, np.random.Generator) else rng
+    builder = SubstrateBuilder(prefix, rng=rng)
+    builder.add_liquid("liquid", config.liquid)
+    for name in INPUT_NAMES:
+        for suffix in ("", "_inv"):
+            builder.add_analog_input(name + suffix, "liquid", gain=config.input_gain,
+                                     fraction=config.input_fraction,
+                                     gain_spread=config.gain_spread)
+    substrate = builder.build()
+    inputs = {name + s: substrate.input(name + s) for name in INPUT_NAMES for s in ("", "_inv")}
+    readout = NeuronGroup(len(READOUT_UNITS), _READOUT_EQUATIONS, method="exact",
+                          name=f"{prefix}_readout", namespace={})
+    readout.feature_scale = config.feature_scale
+    readout.tau_readout = config.tau_readout
+    readout.out_bias = [0, 0, 0, 0, config.feature_scale]
+    readout.out = [0, 0, 0, 0, config.feature_scale]
+    syn = Synapses(substrate["liquid"].group, readout, model=_READOUT_SYNAPSES,
+                   name=f"{prefix}_readout_weights", namespace={})
+    syn.connect()
+    syn.w_ro = 0
+    return DistanceCircuit(config, substrate, readout, syn, inputs)
+
+
+def distance_training_signals(duration: float, rng: np.random.Generator, *,
+                              bounds=((-1.0, 1.0), (0.5, 1.6)), dwell=(0.3, 1.0),
+                              settle=(0.15, 0.6), period: float = 0.01
+                              ) -> tuple[np.ndarray, np.ndarray]:
+    """Hand and target signals (m), sampled every ``period`` s, like those of closed-loop reaching.
+
+    The target jumps to a uniformly random point of ``bounds`` every ``dwell`` s (uniform range);
+    the hand follows it like a damped reach (a critically damped second-order lag whose settling
+    time is drawn from ``settle``), with a small smooth wander. So small and large distances,
+    steps and smooth approach all occur, as they do when the arm follows a trajectory.
+
+    Returns
+    -------
+    hand, target : ndarray, each (n, 2)
+        ``n = round(duration / period)`` samples.
+    """
+    n = int(round(check_number("distance_training_signals", "duration", duration, low=0.0,
+                               low_open=True) / period))
+    (x0, x1), (y0, y1) = bounds
+    lo, hi = np.array([x0, y0]), np.array([x1, y1])
+    target = np.empty((n, 2))
+    hand = np.empty((n, 2))
+    tgt = rng.uniform(lo, hi)
+    pos = rng.uniform(lo, hi)
+    vel = np.zeros(2)
+    next_jump = 0
+    omega = 8.0
+    wander = np.zeros(2)
+    for k in range(n):
+        if k >= next_jump:
+            tgt = rng.uniform(lo, hi)
+            next_jump = k + int(rng.uniform(*dwell) / period)
+            omega = 4.7 / rng.uniform(*settle)  # critically damped: ~settles in 4.7/ω
+        wander += period * (-wander / 0.3) + 0.03 * np.sqrt(2 * period / 0.3) * rng.normal(size=2)
+        acc = omega**2 * (tgt + wander - pos) - 2 * omega * vel
+        vel = vel + period * acc
+        pos = np.clip(pos + period * vel, lo - 0.1, hi + 0.1)
+        target[k] = tgt
+        hand[k] = pos
+    return hand, target
+
+
+def fit_distance_readout(states, hand, target, alpha: float = 1.0, skip: int = 10
+                         ) -> LinearReadout:
+    """Fit the ridge readout ``states -> target - hand`` (m, per axis).
+
+    Parameters
+    ----------
+    states : ndarray (n, n_neurons)
+        Liquid states sampled every 10 ms; sample ``k`` must have seen the positions of sample
+        ``k - 1`` for a full 10 ms (the inputs are written at the start of each period), so the
+        targets are shifted by one sample.
+    hand, target : ndarray (n, 2)
+        The positions written at each sample (m).
+    alpha : float
+        Ridge penalty.
+    skip : int
+        Leading samples left out (onset transient).
+
+    Returns
+    -------
+    LinearReadout
+        Two outputs, ``(dx, dy)``; ``.weights`` ``(n_neurons, 2)``, ``.bias`` ``(2,)``.
+    """
+    x = np.asarray(states, dtype=float)
+    diff = np.asarray(target, float) - np.asarray(hand, float)
+    if x.shape[0] != diff.shape[0]:
+        raise ConfigError(f"fit_distance_readout: {x.shape[0]} state samples for "
+                          f"{diff.shape[0]} position samples")
+    y = diff[:-1]
+    x = x[1:]
+    return LinearReadout(alpha=alpha).fit(x[skip:], y[skip:])

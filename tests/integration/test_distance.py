@@ -1,0 +1,90 @@
+"""The hand/object distance LSM learns subtraction (MODEL.md §7, paper §5.4).
+
+A 100-neuron liquid receives hand and target positions as analog currents; its ridge readout,
+trained on 8 s of reach-like signals, must give ``target - hand`` on 4 s it has not seen with an
+NRMSE bound, beat a readout trained on time-shuffled targets, and match, in the network, what the
+fitted weights give offline.
+"""
+
+import numpy as np
+import pytest
+from brian2 import Network, NetworkOperation, StateMonitor, ms, second
+
+from circuits.distance import (DistanceConfig, build_distance_circuit, distance_training_signals,
+                               fit_distance_readout)
+from spiking_obs.errors import ConfigError
+from spiking_obs.liquid import LiquidConfig
+from spiking_obs.models import DynamicSynapseConfig
+from spiking_obs.readouts import LinearReadout, block_average, nrmse
+
+SMALL = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
+                                           synapses=DynamicSynapseConfig(weight_scale=0.25)))
+TRAIN_S, TEST_S = 8.0, 4.0
+
+
+def _drive(circuit, hand, target):
+    """Run the circuit on the signals; return the states sampled at each 10 ms write."""
+    states = np.zeros((len(hand), circuit.n_neurons))
+    step = [0]
+
+    def tick(t):
+        k, r = divmod(step[0], 100)
+        step[0] += 1
+        if r == 0 and k < len(hand):
+            states[k] = circuit.states_now()
+            circuit.set_positions(hand[k], target[k])
+
+    op = NetworkOperation(tick, dt=None, when="start", name="test_distance_drive")
+    mon = StateMonitor(circuit.readout, "out", record=[0, 2], dt=10 * ms, name="test_distance_out")
+    net = Network(*circuit.objects, op, mon)
+    return net, mon, states
+
+
+def test_readout_learns_subtraction_on_held_out_signals():
+    circuit = build_distance_circuit(SMALL, rng=2)
+    hand, target = distance_training_signals(TRAIN_S + TEST_S, np.random.default_rng(4))
+    net, mon, states = _drive(circuit, hand, target)
+    net.run(TRAIN_S * second, namespace={})
+    n = int(TRAIN_S / 0.01)
+    ro = fit_distance_readout(states[:n], hand[:n], target[:n], alpha=1.0)
+    circuit.set_weights(ro.weights, ro.bias)
+    net.run(TEST_S * second, namespace={})
+
+    truth = (target - hand)[n:-1]
+    pred = ro.predict(states[n + 1:])
+    err10 = nrmse(truth, pred)
+    err100 = nrmse(block_average(truth), block_average(pred))
+    print("NRMSE 10 ms", err10, "100 ms", err100)
+    assert np.all(err10 < 0.8)
+    assert np.all(err100 < 0.6)
+    assert np.all(err100 < err10)
+    # chance level: the same liquid cannot learn targets shuffled in time
+    shuffled = np.random.default_rng(0).permutation((target - hand)[:n - 1])
+    control = LinearReadout(alpha=1.0).fit(states[1:n], shuffled)
+    assert np.all(nrmse(truth, control.predict(states[n + 1:])) > 0.9)
+    # the in-network readout units (20 ms membrane) follow the offline prediction
+    online = np.asarray(mon.out[:, n + 1:]).T        # (samples, [dx, dy])
+    a = np.exp(-10 / 20)
+    ref = np.empty_like(pred)
+    ref[0] = online[0]
+    for k in range(1, len(pred)):
+        ref[k] = a * ref[k - 1] + (1 - a) * pred[k]
+    assert np.corrcoef(online[20:, 0], ref[20:, 0])[0, 1] > 0.9
+    assert np.corrcoef(online[20:, 1], ref[20:, 1])[0, 1] > 0.9
+    np.testing.assert_allclose(circuit.weights()[0], ro.weights)
+
+
+def test_rectified_units_and_bad_inputs():
+    circuit = build_distance_circuit(SMALL, rng=2)
+    w = np.zeros((circuit.n_neurons, 2))
+    circuit.set_weights(w, [0.2, -0.7])
+    Network(*circuit.objects).run(200 * ms, namespace={})
+    # the units relax to ±bias through their 20 ms membrane; features are rectified, clipped
+    np.testing.assert_allclose(circuit.output(), [0.2, -0.7], atol=1e-3)
+    np.testing.assert_allclose(circuit.features(), [0.4, 0.0, 0.0, 1.0, 1.0], atol=2e-3)
+    with pytest.raises(ConfigError, match="set_weights"):
+        circuit.set_weights(np.zeros((3, 2)), [0, 0])
+    with pytest.raises(ConfigError, match="bounds"):
+        DistanceConfig(bounds=((1.0, -1.0), (0.0, 1.0)))
+    with pytest.raises(ConfigError, match="input_gain"):
+        DistanceConfig(input_gain=4.0)

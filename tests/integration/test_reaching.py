@@ -1,0 +1,87 @@
+"""The closed reaching loop: inputs, liquid, readouts, actors and the arm in one Brian2 network.
+
+Short runs on the numpy target with a small (100-neuron) distance liquid. The learned policy is
+exercised in ``tests/long/test_reaching_long.py``; here the loop's mechanics are checked with the
+learning rule running for a few trials, and the motor path (readout scaling × gating ×
+primitives) with actor weights set by the test.
+"""
+
+import numpy as np
+import pytest
+from brian2 import NeuronGroup, Synapses, defaultclock, ms, prefs
+
+from circuits.distance import DistanceConfig
+from circuits.reaching import ReachingConfig, ReachingSession
+from spiking_obs.errors import ConfigError, UnreachableTargetError
+from spiking_obs.liquid import LiquidConfig
+from spiking_obs.models import DynamicSynapseConfig
+from spiking_obs.trajectories import TrainingBlock
+
+SMALL = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
+                                           synapses=DynamicSynapseConfig(weight_scale=0.25)))
+
+
+@pytest.fixture(scope="module")
+def session():
+    prefs.codegen.target = "numpy"      # module fixtures run before conftest's per-test reset
+    defaultclock.dt = 0.1 * ms
+    s = ReachingSession(ReachingConfig(distance=SMALL, distance_training=6.0), seed=1)
+    s.train_distance()
+    return s
+
+
+def test_everything_is_one_network(session):
+    names = {o.name for o in session.network.objects}
+    assert {"distance_neurons", "distance_dynamic", "distance_readout",
+            "distance_readout_weights", "reaching_units", "reaching_weights",
+            "reaching_arm"} <= names
+    groups = [o.name for o in session.network.objects if isinstance(o, (NeuronGroup, Synapses))]
+    assert len(groups) <= 6, groups              # merged: few objects (PERFORMANCE.md)
+    assert session.distance.fitted
+
+
+def test_unreachable_target_is_rejected(session):
+    with pytest.raises(UnreachableTargetError, match="outside the reachable annulus"):
+        session.follow([(0.0, 1.2), (2.5, 0.3)])
+    with pytest.raises(UnreachableTargetError, match="workspace"):
+        session.follow([(0.0, 1.2), (0.0, 0.1)])       # reachable, but where no primitive fits
+    with pytest.raises(ConfigError, match="gain"):
+        ReachingConfig(gain=-1.0)
+
+
+def test_learning_runs_inside_the_loop(session):
+    before = session.W.copy()
+    block = TrainingBlock(index=1, start=np.array([0.0, 1.3]), targets=np.array([[0.0, 1.1]]))
+    sim0 = session.simulated_s
+    for _ in range(2):
+        session.run_trial(block)
+    assert session.simulated_s - sim0 > 0.2
+    assert not np.allclose(session.W, before)        # TD updates happened during the runs
+    path = np.array(session._path)
+    assert len(path) > 10 and np.ptp(path, axis=0).max() > 1e-3   # the arm moved
+    # the bridge drove the arm: its history holds the torques it applied
+    hist = session.bridge.history()
+    assert np.abs(hist["tau"]).max() > 0
+
+
+def test_motor_path_reaches_a_fixed_target_from_several_starts(session):
+    """With the gating an actor should learn (each actor on for its own direction), the readout's
+    scaling and the primitives bring the hand to the target from four sides."""
+    saved = session.W.copy()
+    ideal = np.zeros((4, 4))
+    for feature, actor in ((0, 3), (1, 2), (2, 0), (3, 1)):   # +dx→right, -dx→left, +dy→up, -dy→down
+        ideal[feature, actor] = 2.0
+        ideal[feature ^ 1, actor] = -2.0
+    session.W[:4, :4] = ideal
+    session._write_weights()
+    target = np.array([0.1, 1.15])
+    try:
+        for start in [(-0.25, 1.15), (0.4, 1.2), (0.1, 1.45), (0.05, 0.9)]:
+            run = session.follow([target], start=start)
+            final = np.hypot(*(run["hand"][-1] - target))
+            closest = np.hypot(*(run["hand"] - target).T).min()
+            print(start, "final", final, "closest", closest)
+            assert closest < 0.12            # a 100-neuron readout trained 6 s: its bias
+    finally:
+        session.W[:] = saved
+        session._write_weights()
