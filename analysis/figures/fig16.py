@@ -23,7 +23,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from analysis.reaching_plots import plot_error_histogram, plot_trajectory, plot_training_curve
+from circuits.distance import DistanceConfig
 from circuits.reaching import ReachingConfig, ReachingSession
+from spiking_obs.liquid import LiquidConfig
+from spiking_obs.models import DynamicSynapseConfig
 from spiking_obs.reproduce import Outcome, reproduction
 from spiking_obs.trajectories import (Workspace, circular_trajectory, line_template,
                                       random_points_trajectory, random_test_trajectories,
@@ -34,8 +37,11 @@ COMPLEX_WORKSPACE = Workspace(r_min=0.7, r_max=1.6, y_min=0.6)
 
 
 def quick_config() -> ReachingConfig:
-    """Reduced sizes for ``--quick``: a shorter distance training, fewer training trials."""
-    return ReachingConfig(distance_training=10.0, max_trials=60)
+    """Reduced sizes for ``--quick``: a 100-neuron liquid, 6 s of distance training, at most
+    8 training trials (not enough to converge: the quick run checks the pipeline, not the number)."""
+    distance = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
+                                                  synapses=DynamicSynapseConfig(weight_scale=0.25)))
+    return ReachingConfig(distance=distance, distance_training=6.0, max_trials=8)
 
 
 @reproduction("fig16", "Online reaching: complex trajectories and 100 random test trajectories",
@@ -48,14 +54,16 @@ def run(ctx):
     report = session.train_policy()
 
     rng = ctx.rng("fig16", "trajectories")
-    n_test = 3 if ctx.quick else 100
+    n_test = 2 if ctx.quick else 100
     tests = random_test_trajectories(n_test, rng)
-    n_random = 5 if ctx.quick else 10
+    if ctx.quick:  # shorter trajectories: the first four points of the template's eight
+        tests = [t[:4] for t in tests]
+    n_random = 4 if ctx.quick else 10
     while True:  # random points, kept where the readout was trained (|x| <= 1 m)
         pts = random_points_trajectory(n_random, rng, workspace=COMPLEX_WORKSPACE)
         if np.all(np.abs(pts[:, 0]) <= 1.0):
             break
-    circle = circular_trajectory((0.0, 1.15), 0.35, 9 if ctx.quick else 17, turns=1.0,
+    circle = circular_trajectory((0.0, 1.15), 0.35, 5 if ctx.quick else 17, turns=1.0,
                                  end_radius=0.15)
     follow_start = session.simulated_s, session.wall_s
     complex_runs = [session.follow(pts), session.follow(circle)]
