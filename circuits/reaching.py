@@ -21,7 +21,8 @@ Learning (once per 100 ms time block, inside the simulation; :mod:`spiking_obs.l
 ------------------------------------------------------------------------------------------
 At the end of each block the actors' drives ``u = Wᵀ f`` set their firing probabilities
 ``π = σ(u / T)`` (exploration temperature ``T``; threshold 0); a binary action is drawn and held for
-the next block. The critic's prediction ``P = vᵀ f`` gives the TD error
+the next block. The critic's prediction ``P = v_bias + v_near (1 - Σ_j f_j)`` (a constant and the
+target proximity, realised as synapse weights on the same features) gives the TD error
 ``δ = r + γ P_t − P_{t−1}`` (``P_t = 0`` at the end of a trial), which trains the critic (eq 10)
 and the actors (eq 11 as interpreted: ``W += η_a δ e`` with the eligibility ``e`` the λ-decaying
 sum of ``f (A − π)``). A block also ends early when a target is reached, so the state it is judged
@@ -39,6 +40,10 @@ measured with the trajectory error, not with the tolerance.
 Online reaching (paper §5.5): :meth:`ReachingSession.follow` presents a trajectory's points one by
 one (the next when the hand has stayed within ``follow_tolerance`` for ``follow_hold`` or after
 ``follow_timeout``) with exploration and learning off, and returns the hand's path.
+
+Known limit (measured, seed 0): block 1 (two downward moves) is learned in ~15 trials, but the
+exploring agent then stalls in block 2: the x-drift of block 1 credited "down" and "−right" to the
+±dx features, and with few successes the critic's δ is too small to unlearn them within 60+ trials.
 
 Trials are single ``run()`` calls that the controller ends with ``Network.stop()`` when the trial is
 decided; the arm is put at the trial's start between runs (``ArmBridge.reset``).
