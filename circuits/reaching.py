@@ -41,9 +41,10 @@ Online reaching (paper §5.5): :meth:`ReachingSession.follow` presents a traject
 one (the next when the hand has stayed within ``follow_tolerance`` for ``follow_hold`` or after
 ``follow_timeout``) with exploration and learning off, and returns the hand's path.
 
-Known limit (measured, seed 0): block 1 (two downward moves) is learned in ~15 trials, but the
-exploring agent then stalls in block 2: the x-drift of block 1 credited "down" and "−right" to the
-±dx features, and with few successes the critic's δ is too small to unlearn them within 60+ trials.
+Known limit (measured, seed 0): block 1 (two downward moves) is learned in 15–50 trials, but block 2
+is slow (100–130 trials): the x-drift of block 1 credits "down" and other actors to the ±dx
+features, and while every trial fails the critic's prediction falls to ~0, so δ ≈ 0 at failures
+and only chance successes teach.
 
 Trials are single ``run()`` calls that the controller ends with ``Network.stop()`` when the trial is
 decided; the arm is put at the trial's start between runs (``ArmBridge.reset``).
@@ -142,10 +143,10 @@ class ReachingConfig:
     trace_decay : float
         λ of the actors' eligibility per block (0.7).
     actor_learning_rate, critic_learning_rate : float
-        η_a (1.0) and η_c (0.05; 0.3 measured: the critic unlearns its prior while an untrained
-        agent mostly fails, δ → 0 and the actors stop learning in block 2).
+        η_a (1.0) and η_c (0.3).
     temperature : float
-        Exploration temperature ``T`` of the actors (0.3, in units of the drive).
+        Exploration temperature ``T`` of the actors (0.5, in units of the drive; 0.3 measured:
+        block 2 not passed within 150 trials).
     critic_prior : float
         Initial weight ``v_near`` of the critic's proximity feature (0.5). Interpretation: the
         critic starts out predicting some reward near a target. Measured (seed 0): from 0 the
@@ -154,14 +155,16 @@ class ReachingConfig:
         kept "down" on for leftward moves); from 0.5 the failures are worse than predicted and
         the wrong actions are unlearned. It is learned by TD like every other weight.
     train_tolerance : float
-        Distance (m) at which a training movement counts as done (0.08).
+        Distance (m) at which a training movement counts as done (0.12; 0.08 measured: block 2
+        not passed within 126 trials, 0.12 passed it after 131).
     movement_timeout : float
         Seconds a training movement may take (2.0).
     runaway : float
         A training trial fails at once when the hand gets this much (m) farther from the target
         than it started (1.0 m; 0.3 m measured: trials end before a chance success).
     pass_streak : int
-        Consecutive successes that pass a training block (2).
+        Consecutive successes that pass a training block (3; 2 let block 1 pass with a weak
+        "down" policy).
     max_trials : int
         Give up training after this many trials in all (400).
     follow_tolerance : float
@@ -183,13 +186,13 @@ class ReachingConfig:
     gamma: float = 0.9
     trace_decay: float = 0.7
     actor_learning_rate: float = 1.0
-    critic_learning_rate: float = 0.05
-    temperature: float = 0.3
+    critic_learning_rate: float = 0.3
+    temperature: float = 0.5
     critic_prior: float = 0.5
-    train_tolerance: float = 0.08
+    train_tolerance: float = 0.12
     movement_timeout: float = 2.0
     runaway: float = 1.0
-    pass_streak: int = 2
+    pass_streak: int = 3
     max_trials: int = 400
     follow_tolerance: float = 0.03
     follow_hold: float = 0.05
