@@ -41,10 +41,12 @@ Online reaching (paper §5.5): :meth:`ReachingSession.follow` presents a traject
 one (the next when the hand has stayed within ``follow_tolerance`` for ``follow_hold`` or after
 ``follow_timeout``) with exploration and learning off, and returns the hand's path.
 
-Known limit (measured, seed 0): block 1 (two downward moves) is learned in 15–50 trials, but block 2
-is slow (100–130 trials): the x-drift of block 1 credits "down" and other actors to the ±dx
-features, and while every trial fails the critic's prediction falls to ~0, so δ ≈ 0 at failures
-and only chance successes teach.
+Measured (seed 0, defaults, Cython): training converges in 324 trials (20, 163, 109, 32 per
+block; 566 s simulated); every actor ends driven by its own direction's feature and suppressed by
+the opposite one. Weak points: block 2 is slow (while every trial fails the critic's prediction
+falls to ~0, so δ ≈ 0 at failures and only chance successes teach), and the actors keep
+cross-axis weights learned from the arm's drift (e.g. "down" on the -dx feature), so the online
+paths loop widely around the points.
 
 Trials are single ``run()`` calls that the controller ends with ``Network.stop()`` when the trial is
 decided; the arm is put at the trial's start between runs (``ArmBridge.reset``).

@@ -13,6 +13,13 @@ b. the template (a straight line of eight points), one random trajectory made fr
 
 Error of a trajectory: mean distance from each of its points to the hand's path, divided by the
 2 m reach, in % (:func:`spiking_obs.trajectories.trajectory_error`); the paper reports 2 %.
+Because a hand that wanders widely passes near many points, two stricter numbers are reported
+too: the fraction of points reached (within ``follow_tolerance`` before ``follow_timeout``) and
+the median ratio of the hand's path length to the trajectory's.
+
+Measured (seed 0, Cython, full size): 324 training trials (20, 163, 109, 32 per block), mean error
+1.27 % (median 0.77 %, 95th percentile 4.65 %, worst 14.3 %); but only 47 % of the points were
+reached within 3 cm in 1.5 s and the paths loop widely: the metric flatters the movement.
 """
 
 from __future__ import annotations
@@ -42,6 +49,11 @@ def quick_config() -> ReachingConfig:
     distance = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
                                                   synapses=DynamicSynapseConfig(weight_scale=0.25)))
     return ReachingConfig(distance=distance, distance_training=6.0, max_trials=8)
+
+
+def _length(path) -> float:
+    """Length (m) of a polyline."""
+    return float(np.hypot(*np.diff(np.asarray(path, dtype=float), axis=0).T).sum())
 
 
 @reproduction("fig16", "Online reaching: complex trajectories and 100 random test trajectories",
@@ -103,6 +115,11 @@ def run(ctx):
         "training_converged": report.converged,
         "training_simulated_s": report.simulated_s,
         "points_timed_out": int(sum(r["timeouts"] for r in runs)),
+        # stricter views than the paper's metric, which a wandering hand can satisfy:
+        "points_reached_fraction": 1.0 - sum(r["timeouts"] for r in runs)
+        / sum(len(r["points"]) - 1 for r in runs),
+        "path_length_ratio_median": float(np.median([_length(r["hand"]) / _length(r["points"])
+                                                     for r in runs])),
         "policy_sign_agreement": session.policy_agreement(),
         "follow_simulated_s": sim,
         "follow_wall_s": wall,
