@@ -11,6 +11,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from .plots import get_axes
+
 __all__ = [
     "BLOCK_LABEL",
     "plot_block_response",
@@ -22,14 +24,6 @@ __all__ = [
 ]
 
 BLOCK_LABEL = "time block (100 ms)"
-
-
-def _axes(ax):
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots()
-    return ax
 
 
 def _blocks(n):
@@ -56,7 +50,7 @@ def plot_block_response(values, ax=None, reward_block: int | None = None,
     -------
     matplotlib Axes
     """
-    ax = _axes(ax)
+    ax = get_axes(ax)
     v = np.asarray(values, dtype=float).ravel()
     kwds.setdefault("color", "0.3")
     ax.bar(_blocks(len(v)), v, width=0.7, **kwds)
@@ -161,7 +155,7 @@ def plot_delta_map(deltas, ax=None, colorbar: bool = True, **kwds):
     -------
     matplotlib Axes
     """
-    ax = _axes(ax)
+    ax = get_axes(ax)
     d = np.atleast_2d(np.asarray(deltas, dtype=float))
     vmax = float(np.max(np.abs(d))) or 1.0
     kwds.setdefault("cmap", "RdBu_r")
@@ -195,7 +189,7 @@ def plot_delta_by_block(deltas, trials: Sequence[int], ax=None, **kwds):
     -------
     matplotlib Axes
     """
-    ax = _axes(ax)
+    ax = get_axes(ax)
     d = np.atleast_2d(np.asarray(deltas, dtype=float))
     kwds.setdefault("marker", "o")
     for trial in trials:
@@ -224,7 +218,7 @@ def plot_delta_at_reward(delta_at_reward, ax=None, spread=None, **kwds):
     -------
     matplotlib Axes
     """
-    ax = _axes(ax)
+    ax = get_axes(ax)
     d = np.asarray(delta_at_reward, dtype=float).ravel()
     trials = np.arange(1, len(d) + 1)
     line, = ax.plot(trials, d, **kwds)
