@@ -1,0 +1,51 @@
+"""The learning figures at their quick size, as CI runs them: fig11 (critic), fig15 (distance).
+
+The paper-size runs are in tests/long/. Here the reduced runs must still show the effect each
+figure is about, not just write files.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from spiking_obs.reproduce import run_reproduction
+
+
+def _run(id, tmp_path):
+    paths = run_reproduction(id, tmp_path, seed=0, quick=True, target="numpy")
+    assert {p.name for p in paths.values()} == {f"{id}.png", f"{id}.json", f"{id}.npz"}
+    record = json.loads(paths["json"].read_text())
+    assert record["quick"] is True and record["provenance"]["codegen_target"] == "numpy"
+    return record, np.load(paths["npz"])
+
+
+@pytest.mark.timeout(300)
+def test_fig11_quick_shows_transfer_and_omission_dip(tmp_path):
+    record, arrays = _run("fig11", tmp_path)
+    m = record["metrics"]
+    first = m["critic_output_per_block"]["1"]["mean"]
+    last_key = str(max(int(k) for k in m["critic_output_per_block"]))
+    last = m["critic_output_per_block"][last_key]["mean"]
+    reward_block = record["params"]["reward_block"]
+    # first successful trial: the critic responds at the reward block only
+    assert first[reward_block - 1] == pytest.approx(1.0, abs=0.05)
+    assert max(abs(v) for v in first[: reward_block - 1]) < 1e-6
+    # after training it responds one block earlier, above half the reward
+    assert last[reward_block - 2] > 0.5
+    assert m["trial_block3_exceeds_half_reward"]["n_reached"] >= 1
+    # the burst at the reward shrinks; omitting the reward gives a dip
+    d = m["delta_at_reward_per_trial"]["mean"]
+    assert d[0] > 0.9 and d[-1] < 0.6 * d[0]
+    assert m["omission_delta_at_reward"]["mean"] < -0.2
+    assert len(arrays.files) > 0
+
+
+@pytest.mark.timeout(300)
+def test_fig15_quick_readout_tracks_the_difference(tmp_path):
+    record, _ = _run("fig15", tmp_path)
+    m = record["metrics"]
+    for axis in ("dx", "dy"):
+        # 100 ms block averages track the true difference much better than chance (NRMSE 1)
+        assert m[f"nrmse_100ms_{axis}"] < 0.5
+        assert m[f"nrmse_100ms_{axis}"] <= m[f"nrmse_10ms_{axis}"] + 1e-9
