@@ -20,12 +20,16 @@ coupled to the arm through :class:`spiking_obs.coupling.ArmBridge` every 10 ms:
 Learning (once per 100 ms time block, inside the simulation; :mod:`spiking_obs.learning`)
 ------------------------------------------------------------------------------------------
 At the end of each block the actors' drives ``u = Wᵀ f`` set their firing probabilities
-``π = σ(u / T)`` (exploration temperature ``T``; threshold 0); a binary action is drawn and held for
-the next block. The critic's prediction ``P = v_bias + v_near (1 - Σ_j f_j)`` (a constant and the
+``π = σ(u / T)`` (exploration temperature ``T``; threshold 0) and each actor draws one uniform
+``ξ`` for the next block; within the block its binary output follows the current readout every
+10 ms control period, ``A = [ξ < σ(Wᵀ f / T)]`` (online, exploration off: ``A = [Wᵀ f > 0]``), so a
+wrong sign is corrected within 10 ms instead of being held for 100 ms. The critic's prediction
+``P = v_bias + v_near (1 - Σ_j f_j)`` (a constant and the
 target proximity, realised as synapse weights on the same features) gives the TD error
 ``δ = r + γ P_t − P_{t−1}`` (``P_t = 0`` at the end of a trial), which trains the critic (eq 10)
 and the actors (eq 11 as interpreted: ``W += η_a δ e`` with the eligibility ``e`` the λ-decaying
-sum of ``f (A − π)``). A block also ends early when a target is reached, so the state it is judged
+sum over blocks of the block's mean ``f (A − π)`` over its control periods). Learning happens
+once per block only. A block also ends early when a target is reached, so the state it is judged
 by is the one the actions produced.
 
 Training (paper §4.5): the eight-point square of :func:`spiking_obs.trajectories.square_trajectory`,
@@ -33,7 +37,7 @@ trained backwards from the final point in four nested blocks
 (:func:`~spiking_obs.trajectories.training_blocks`); the **binary reward** arrives only when every
 movement of a block succeeded (the hand came within ``train_tolerance`` of each target before
 ``movement_timeout``). A block is passed after ``pass_streak`` successes in a row. Interpretation:
-the reward judges a generous tolerance (8 cm) so that an untrained, exploring agent succeeds by
+the reward judges a generous tolerance (12 cm) so that an untrained, exploring agent succeeds by
 chance now and then; the accuracy of the learned policy comes from the distance scaling, and is
 measured with the trajectory error, not with the tolerance.
 
@@ -41,12 +45,28 @@ Online reaching (paper §5.5): :meth:`ReachingSession.follow` presents a traject
 one (the next when the hand has stayed within ``follow_tolerance`` for ``follow_hold`` or after
 ``follow_timeout``) with exploration and learning off, and returns the hand's path.
 
-Measured (seed 0, defaults, Cython): training converges in 324 trials (20, 163, 109, 32 per
-block; 566 s simulated); every actor ends driven by its own direction's feature and suppressed by
-the opposite one. Weak points: block 2 is slow (while every trial fails the critic's prediction
-falls to ~0, so δ ≈ 0 at failures and only chance successes teach), and the actors keep
-cross-axis weights learned from the arm's drift (e.g. "down" on the -dx feature), so the online
-paths loop widely around the points.
+Measured (seed 0, Cython, full size; 12 random test trajectories of fig16, 84 points; the
+"reached" fraction counts points reached within 3 cm in 1.5 s, the path ratio is the median of the
+hand's path length over the trajectory's):
+
+=======================================  ========  =======  =======  ==========
+variant                                  trials    error    reached  path ratio
+=======================================  ========  =======  =======  ==========
+decide once per block, gain 60 (before)  324       1.75 %   0.45     7.3
++ re-evaluate online only                324       0.67 %   0.73     4.0
++ online, follow at gain 35              324       0.73 %   0.79     2.0
+re-evaluate in training too, gain 60     158       0.56 %   0.83     3.4
+  … followed at gain 35                  158       0.58 %   0.92     2.0
+re-evaluate always, gain 35 (default)    195       0.59 %   0.90     1.97
+=======================================  ========  =======  =======  ==========
+
+(blocks 6, 23, 22, 144 trials for the default). Re-evaluating in training also halves the
+cross-axis weights the arm's drift used to teach (e.g. "down" on the -dx feature 1.67 → 0.13 at
+gain 60), because an action is credited with the states it was on in. A per-block weight decay
+of 0.5 % was tried and rejected: every actor weight decayed to ~0 and block 2 was not passed in
+390 trials. What remains: the hand still overshoots after target jumps (the readout lags the
+jump by ~50–100 ms) and some cross-axis weights survive (e.g. "left" on -dy), so paths are about
+twice the trajectory's length.
 
 Trials are single ``run()`` calls that the controller ends with ``Network.stop()`` when the trial is
 decided; the arm is put at the trial's start between runs (``ArmBridge.reset``).
@@ -75,7 +95,7 @@ from typing import Any
 import numpy as np
 from brian2 import Network, NeuronGroup, Synapses, defaultclock, ms, second
 
-from spiking_obs.config import check_int, check_number, check_quantity
+from spiking_obs.config import check_choice, check_int, check_number, check_quantity
 from spiking_obs.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.learning import actor_eligibility, actor_probabilities
@@ -136,8 +156,9 @@ class ReachingConfig:
     distance_training : float
         Seconds of training signals for the distance readout (30 s).
     gain : float
-        End-point force per metre of distance of each active primitive (N/m): 60 N/m. With the
-        plant's default damping (4 N·m·s/rad) a 0.25–0.9 m reach settles in about 1 s.
+        End-point force per metre of distance of each active primitive (N/m): 35 N/m. Measured
+        (seed 0): at 60 N/m the hand overshoots while the readout lags, median path 3.4× the
+        trajectory's and 83 % of the points reached; at 35 N/m 1.97× and 90 %.
     block : Quantity (time)
         Learning step / actor decision period (100 ms).
     gamma : float
@@ -177,13 +198,21 @@ class ReachingConfig:
         Seconds after which the next point is shown anyway (1.5).
     settle : Quantity (time)
         Actors off at the start of a run so the distance readout catches up (100 ms).
+    reevaluate : {"block", "online", "always"}
+        When the actors' binary outputs follow the current readout. ``"block"``: an output is
+        decided at the end of a block and held for the next (100 ms). ``"online"`` (default):
+        so in training, but while following trajectories the actors re-evaluate
+        ``A = [Wᵀ f > 0]`` every 10 ms control period. ``"always"``: in training too, each actor
+        draws one uniform ``ξ`` per block and outputs ``A = [ξ < σ(Wᵀ f / T)]`` every 10 ms; its
+        eligibility gathers ``f (A − π) / n`` over the block's ``n`` periods. Learning (eq 10/11)
+        stays once per block in every mode.
     square_center, square_side : (float, float), float
         The training square (m).
     """
 
     distance: DistanceConfig = field(default_factory=DistanceConfig)
     distance_training: float = 30.0
-    gain: float = 60.0
+    gain: float = 35.0
     block: Any = _q(100 * ms)
     gamma: float = 0.9
     trace_decay: float = 0.7
@@ -200,6 +229,7 @@ class ReachingConfig:
     follow_hold: float = 0.05
     follow_timeout: float = 1.5
     settle: Any = _q(100 * ms)
+    reevaluate: str = "always"
     square_center: tuple = (0.0, 1.2)
     square_side: float = 0.5
 
@@ -221,6 +251,7 @@ class ReachingConfig:
                      "follow_timeout", "square_side"):
             check_number(self, name, getattr(self, name), low=0.0, low_open=True)
         check_number(self, "follow_hold", self.follow_hold, low=0.0)
+        check_choice(self, "reevaluate", self.reevaluate, ("block", "online", "always"))
         check_int(self, "pass_streak", self.pass_streak, minimum=1)
         check_int(self, "max_trials", self.max_trials, minimum=1)
 
@@ -397,6 +428,22 @@ class ReachingSession:
         block_end = (self._calls - self._settle_calls) % self._calls_per_block == 0
         if reached or failed or block_end or self._first_decision:
             self._end_block(reached=reached, failed=failed)
+        elif self.config.reevaluate == "always" or (not train
+                                                     and self.config.reevaluate == "online"):
+            self._reevaluate(train)
+
+    def _reevaluate(self, train: bool) -> None:
+        """Within a block: the actors' outputs follow the current readout (a wrong sign is
+        corrected within one 10 ms period instead of being held for the block)."""
+        x = self.distance.features()
+        u = self.W[:, :4].T @ x
+        if train:
+            p = actor_probabilities(u, 0.0, self.config.temperature)
+            a = (self._xi < p).astype(float)
+            self._elig += actor_eligibility(x, a, p)[:4, :] / self._calls_per_block
+        else:
+            a = (u > 0).astype(float)
+        self.units.output_[:4] = a
 
     def _end_block(self, reached: bool, failed: bool) -> None:
         cfg = self.config
@@ -432,8 +479,12 @@ class ReachingSession:
             self._d0 = float(np.hypot(*(self._targets[self._k] - self._path[-1])))
         p = actor_probabilities(u, 0.0, cfg.temperature)
         if learn:
-            a = (self._explore_rng.random(4) < p).astype(float)
-            self._elig = cfg.trace_decay * self._elig + actor_eligibility(x, a, p)[:4, :]
+            self._xi = self._explore_rng.random(4)
+            a = (self._xi < p).astype(float)
+            e = actor_eligibility(x, a, p)[:4, :]
+            if cfg.reevaluate == "always":
+                e = e / self._calls_per_block  # the rest of the block adds its own periods
+            self._elig = cfg.trace_decay * self._elig + e
         else:
             a = (u > 0).astype(float)
         self.units.output_[:4] = a
@@ -453,6 +504,7 @@ class ReachingSession:
         self._prev_x = None
         self._prev_value = 0.0
         self._elig = np.zeros((4, 4))
+        self._xi = np.ones(4)
         self._path = []
         self._times = []
         self._deltas = []

@@ -35,7 +35,7 @@ from circuits.reaching import ReachingConfig, ReachingSession
 from spiking_obs.liquid import LiquidConfig
 from spiking_obs.models import DynamicSynapseConfig
 from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.trajectories import (Workspace, circular_trajectory, line_template,
+from spiking_obs.trajectories import (TrainingBlock, Workspace, circular_trajectory, line_template,
                                       random_points_trajectory, random_test_trajectories,
                                       trajectory_error)
 
@@ -45,10 +45,24 @@ COMPLEX_WORKSPACE = Workspace(r_min=0.7, r_max=1.6, y_min=0.6)
 
 def quick_config() -> ReachingConfig:
     """Reduced sizes for ``--quick``: a 100-neuron liquid, 6 s of distance training, at most
-    8 training trials (not enough to converge: the quick run checks the pipeline, not the number)."""
+    150 training trials of the reduced task :func:`quick_blocks`."""
     distance = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
                                                   synapses=DynamicSynapseConfig(weight_scale=0.25)))
-    return ReachingConfig(distance=distance, distance_training=6.0, max_trials=8)
+    return ReachingConfig(distance=distance, distance_training=6.0, max_trials=150)
+
+
+#: ``--quick`` trains single movements to one target from its four sides, each side twice (so the
+#: later blocks must not undo the earlier ones), instead of the eight-point square.
+QUICK_TARGET = (0.1, 1.15)
+QUICK_STARTS = ((-0.25, 1.15), (0.4, 1.2), (0.1, 1.45), (0.05, 0.9))
+
+
+def quick_blocks() -> list[TrainingBlock]:
+    """The reduced training task of ``--quick`` (eight one-movement blocks)."""
+    target = np.array([QUICK_TARGET], dtype=float)
+    blocks = [TrainingBlock(index=i + 1, start=np.array(s, dtype=float), targets=target)
+              for i, s in enumerate(QUICK_STARTS)]
+    return blocks + blocks
 
 
 def _length(path) -> float:
@@ -63,13 +77,11 @@ def run(ctx):
     config = quick_config() if ctx.quick else ReachingConfig()
     session = ReachingSession(config, seed=ctx.seed)
     distance = session.train_distance()
-    report = session.train_policy()
+    report = session.train_policy(quick_blocks() if ctx.quick else None)
 
     rng = ctx.rng("fig16", "trajectories")
-    n_test = 2 if ctx.quick else 100
+    n_test = 4 if ctx.quick else 100
     tests = random_test_trajectories(n_test, rng)
-    if ctx.quick:  # shorter trajectories: the first four points of the template's eight
-        tests = [t[:4] for t in tests]
     n_random = 4 if ctx.quick else 10
     while True:  # random points, kept where the readout was trained (|x| <= 1 m)
         pts = random_points_trajectory(n_random, rng, workspace=COMPLEX_WORKSPACE)

@@ -1,9 +1,9 @@
 """The closed reaching loop: inputs, liquid, readouts, actors and the arm in one Brian2 network.
 
-Short runs on the numpy target with a small (100-neuron) distance liquid. The learned policy is
-exercised in ``tests/long/test_reaching_long.py``; here the loop's mechanics are checked with the
-learning rule running for a few trials, and the motor path (readout scaling × gating ×
-primitives) with actor weights set by the test.
+Short runs with a small (100-neuron) distance liquid. The mechanics (one network, validation, TD
+learning inside the runs, the motor path with actor weights set by the test) on the numpy target;
+a policy *learned* here from the binary reward (a reduced task: one target, four starts) on the
+Cython target. The paper-size task is exercised in ``tests/long/test_reaching_long.py``.
 """
 
 import numpy as np
@@ -64,8 +64,9 @@ def test_learning_runs_inside_the_loop(session):
     assert np.abs(hist["tau"]).max() > 0
 
 
-def test_motor_path_reaches_a_fixed_target_from_several_starts(session):
-    """With the gating an actor should learn (each actor on for its own direction), the readout's
+def test_mechanics_hand_set_gating_reaches_a_fixed_target(session):
+    """Mechanics only (the weights are set by the test, not learned): with the gating an actor
+    should learn (each actor on for its own direction), the readout's
     scaling and the primitives bring the hand to the target from four sides."""
     saved = session.W.copy()
     ideal = np.zeros((4, 4))
@@ -85,3 +86,31 @@ def test_motor_path_reaches_a_fixed_target_from_several_starts(session):
     finally:
         session.W[:] = saved
         session._write_weights()
+
+
+STARTS = [(-0.25, 1.15), (0.4, 1.2), (0.1, 1.45), (0.05, 0.9)]
+TARGET = np.array([0.1, 1.15])
+
+
+@pytest.mark.cython
+def test_learned_policy_reaches_a_fixed_target_from_several_starts():
+    """A policy learned in the test from the binary block reward (nothing sets the gating) brings
+    the hand to a fixed target from four sides, and stays there."""
+    session = ReachingSession(ReachingConfig(distance=SMALL, distance_training=6.0,
+                                             max_trials=120), seed=1)
+    session.train_distance()
+    blocks = [TrainingBlock(index=i + 1, start=np.array(start), targets=TARGET[None, :])
+              for i, start in enumerate(STARTS)]
+    report = session.train_policy(blocks + blocks)   # each side twice: later blocks must not
+    print("trials", report.trials, report.trials_per_block)   # undo what earlier ones taught
+    assert report.converged
+    assert session.policy_agreement() >= 0.75
+    closest = []
+    for start in STARTS:
+        run = session.follow([TARGET], start=start)
+        dist = np.hypot(*(run["hand"] - TARGET).T)
+        print(start, "closest", dist.min(), "final", dist[-1])
+        assert dist.min() < 0.1                  # from 0.25-0.4 m away (a 100-neuron readout)
+        assert dist[-1] < dist.min() + 0.03      # it stays there instead of looping away
+        closest.append(dist.min())
+    assert np.median(closest) < 0.05
