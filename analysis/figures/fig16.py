@@ -9,7 +9,12 @@ binary block reward. The trained agent then follows, with exploration and learni
 a. two complex trajectories: random points across the workspace, and a circular motion on a cone
    (a circle whose radius shrinks as it turns); target points red and numbered, the hand blue;
 b. the template (a straight line of eight points), one random trajectory made from it (2, 3 or 4
-   points displaced), and the error over the random test set (100 trajectories; ``--quick``: 3).
+   points displaced), and the error over the random test set (100 trajectories; ``--quick``: 4).
+
+``--quick`` uses a 100-neuron liquid and trains a reduced task to convergence (:func:`quick_blocks`:
+one target reached from its four sides, each side twice) instead of the square; measured (seed 0)
+59 trials, 4 random trajectories at 0.52 % error, 96 % of the points reached, median path ratio
+2.05; 71 s on Cython (the CLI's default target), 220 s on ``--target numpy`` (same numbers).
 
 Error of a trajectory: mean distance from each of its points to the hand's path, divided by the
 2 m reach, in % (:func:`spiking_obs.trajectories.trajectory_error`); the paper reports 2 %.
