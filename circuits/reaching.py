@@ -58,15 +58,21 @@ decide once per block, gain 60 (before)  324       1.75 %   0.45     7.3
 re-evaluate in training too, gain 60     158       0.56 %   0.83     3.4
   … followed at gain 35                  158       0.58 %   0.92     2.0
 re-evaluate always, gain 35 (default)    195       0.59 %   0.90     1.97
+  … followed at gain 25                  195       0.70 %   0.93     1.55
+  … followed at gain 45                  195       0.55 %   0.88     2.50
 =======================================  ========  =======  =======  ==========
 
-(blocks 6, 23, 22, 144 trials for the default). Re-evaluating in training also halves the
+(blocks 6, 23, 22, 144 trials for the default). On fig16's full test set (100 trajectories, 700
+points): mean error 0.60 % (was 1.27 %), 89 % of the points reached (was 47 %), median path ratio
+2.08. Re-evaluating in training also shrinks the
 cross-axis weights the arm's drift used to teach (e.g. "down" on the -dx feature 1.67 → 0.13 at
 gain 60), because an action is credited with the states it was on in. A per-block weight decay
 of 0.5 % was tried and rejected: every actor weight decayed to ~0 and block 2 was not passed in
 390 trials. What remains: the hand still overshoots after target jumps (the readout lags the
-jump by ~50–100 ms) and some cross-axis weights survive (e.g. "left" on -dy), so paths are about
-twice the trajectory's length.
+jump; not quantified here) and some cross-axis weights survive (e.g. "left" on -dy), so paths are
+about twice the trajectory's length and far jumps still loop. The reduced task of fig16 --quick
+(100-neuron liquid, one target from four sides, each twice) converges in 59, 42, 72 and 45 trials
+(seeds 0–3); with seeds 1–3 the hand then comes within 4 cm of the target from every side.
 
 Trials are single ``run()`` calls that the controller ends with ``Network.stop()`` when the trial is
 decided; the arm is put at the trial's start between runs (``ArmBridge.reset``).

@@ -22,9 +22,12 @@ Because a hand that wanders widely passes near many points, two stricter numbers
 too: the fraction of points reached (within ``follow_tolerance`` before ``follow_timeout``) and
 the median ratio of the hand's path length to the trajectory's.
 
-Measured (seed 0, Cython, full size): 324 training trials (20, 163, 109, 32 per block), mean error
-1.27 % (median 0.77 %, 95th percentile 4.65 %, worst 14.3 %); but only 47 % of the points were
-reached within 3 cm in 1.5 s and the paths loop widely: the metric flatters the movement.
+Measured (seed 0, Cython, full size, 751 s): 195 training trials (6, 23, 22, 144 per block), mean
+error 0.60 % (median 0.60 %, 95th percentile 0.81 %, worst 0.89 %), 89 % of the 700 points reached
+within 3 cm in 1.5 s (78 timed out), median path ratio 2.08; the random-points trajectory still
+loops (the hand dips to y = 0.35 m between far points). Before the actors re-evaluated every
+10 ms (held for a 100 ms block, gain 60 N/m): 324 trials, 1.27 %, only 47 % reached (371 timed
+out), paths looping widely.
 """
 
 from __future__ import annotations
