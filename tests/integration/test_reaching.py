@@ -47,6 +47,8 @@ def test_unreachable_target_is_rejected(session):
         session.follow([(0.0, 1.2), (0.0, 0.1)])       # reachable, but where no primitive fits
     with pytest.raises(ConfigError, match="gain"):
         ReachingConfig(gain=-1.0)
+    with pytest.raises(ConfigError, match="reevaluate"):
+        ReachingConfig(reevaluate="sometimes")
 
 
 def test_learning_runs_inside_the_loop(session):
