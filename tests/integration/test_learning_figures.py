@@ -49,3 +49,19 @@ def test_fig15_quick_readout_tracks_the_difference(tmp_path):
         # 100 ms block averages track the true difference much better than chance (NRMSE 1)
         assert m[f"nrmse_100ms_{axis}"] < 0.5
         assert m[f"nrmse_100ms_{axis}"] <= m[f"nrmse_10ms_{axis}"] + 1e-9
+
+
+@pytest.mark.cython
+@pytest.mark.timeout(600)
+def test_fig16_quick_trained_arm_follows_trajectories(tmp_path):
+    """fig16 --quick trains the reduced task to convergence and follows random trajectories
+    (Cython: ~70 s warm; numpy takes ~220 s)."""
+    paths = run_reproduction("fig16", tmp_path, seed=0, quick=True, target="cython")
+    m = json.loads(paths["json"].read_text())["metrics"]
+    assert m["training_converged"] is True
+    assert m["policy_sign_agreement"] >= 0.75
+    # the paper's error metric, and the two numbers that keep it honest
+    assert m["error_mean_pct"] < 2.0
+    assert m["points_reached_fraction"] > 0.6
+    assert m["path_length_ratio_median"] < 4.0
+    assert m["real_time_factor"] > 0
