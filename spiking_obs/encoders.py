@@ -41,6 +41,7 @@ from brian2 import Hz, second
 
 from .config import check_int, check_number, check_quantity
 from .errors import ConfigError
+from .ranges import IndexRange
 
 __all__ = [
     "DEFAULT_DEV",
@@ -364,7 +365,7 @@ class GridInputConfig:
         return int(self.shape[0]) * int(self.shape[1])
 
 
-class _InputRows:
+class _InputRows(IndexRange):
     """Rows ``[start, stop)`` of the merged input group."""
 
     def __init__(self, name: str, group, start: int, stop: int, config, rng):
@@ -374,21 +375,6 @@ class _InputRows:
         self.stop = stop
         self.config = config
         self.rng = rng
-
-    @property
-    def size(self) -> int:
-        """Number of neurons."""
-        return self.stop - self.start
-
-    @property
-    def slice(self) -> slice:
-        """Rows in the merged input group."""
-        return slice(self.start, self.stop)
-
-    @property
-    def indices(self) -> np.ndarray:
-        """Global indices in the merged input group."""
-        return np.arange(self.start, self.stop)
 
     def _rows(self, which) -> np.ndarray:
         if which is None:

@@ -58,6 +58,7 @@ from .encoders import (AnalogInput, GridInput, GridInputConfig, PoissonEventConf
                        PoissonEventInput, PopulationCodeConfig, PopulationCodeInput,
                        INPUT_EQUATIONS, INPUT_THRESHOLD)
 from .errors import ConfigError
+from .ranges import IndexRange
 from .models import (CONNECTION_TYPES, DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE,
                      INPUT_WEIGHT_EXC, LIF_EQUATIONS, LIF_RESET, LIF_THRESHOLD,
                      STATIC_SYNAPSE_MODEL, STATIC_SYNAPSE_ON_PRE, DynamicSynapseConfig, LIFConfig,
@@ -260,7 +261,7 @@ def draw_dynamic_synapses(pre_exc: np.ndarray, type_index: np.ndarray,
 # --------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class LiquidHandle:
+class LiquidHandle(IndexRange):
     """One named liquid, column or column layer inside the merged neuron group.
 
     Attributes
@@ -289,21 +290,6 @@ class LiquidHandle:
     group: Any = field(default=None, repr=False)
     n_layers: int = 0
     width: int = 0
-
-    @property
-    def size(self) -> int:
-        """Number of neurons."""
-        return self.stop - self.start
-
-    @property
-    def slice(self) -> slice:
-        """``slice(start, stop)`` into the merged group."""
-        return slice(self.start, self.stop)
-
-    @property
-    def indices(self) -> np.ndarray:
-        """Global indices into the merged group."""
-        return np.arange(self.start, self.stop)
 
     def layer(self, k: int) -> LiquidHandle:
         """Layer ``k`` (0-based) of a column, as its own handle (its ``group`` is ``None``:
