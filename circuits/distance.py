@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 from brian2 import NeuronGroup, Synapses, ms, nA, second
 
-from spiking_obs.config import check_number, check_probability, check_quantity
+from spiking_obs.config import check_number, check_probability, check_quantity, quantity_field
 from spiking_obs.errors import ConfigError
 from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
 from spiking_obs.models import DynamicSynapseConfig
@@ -90,9 +90,6 @@ w_ro : 1
 out_in_post = w_ro * trace_pre : 1 (summed)
 """
 
-
-def _q(value):
-    return field(default_factory=lambda: value)
 
 
 @dataclass(frozen=True)
@@ -133,13 +130,13 @@ class DistanceConfig:
 
     liquid: LiquidConfig = field(default_factory=lambda: LiquidConfig(
         shape=(5, 5, 8), synapses=DynamicSynapseConfig(weight_scale=0.25)))
-    input_gain: Any = _q(4 * nA)
+    input_gain: Any = quantity_field(4 * nA)
     gain_spread: float = 0.75
     input_fraction: float = 0.125
     bounds: tuple = ((-1.2, 1.2), (0.3, 1.8))
     feature_scale: float = 0.5
     ridge_alpha: float = 1.0
-    tau_readout: Any = _q(20 * ms)
+    tau_readout: Any = quantity_field(20 * ms)
 
     def __post_init__(self):
         if not isinstance(self.liquid, LiquidConfig):

@@ -101,7 +101,7 @@ from typing import Any
 import numpy as np
 from brian2 import Network, NeuronGroup, Synapses, defaultclock, ms, second
 
-from spiking_obs.config import check_choice, check_int, check_number, check_quantity
+from spiking_obs.config import check_choice, check_int, check_number, check_quantity, quantity_field
 from spiking_obs.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.learning import actor_eligibility, actor_probabilities
@@ -134,9 +134,6 @@ w : 1
 drive_post = w * feature_pre : 1 (summed)
 """
 
-
-def _q(value):
-    return field(default_factory=lambda: value)
 
 
 def _critic_features(x) -> np.ndarray:
@@ -219,7 +216,7 @@ class ReachingConfig:
     distance: DistanceConfig = field(default_factory=DistanceConfig)
     distance_training: float = 30.0
     gain: float = 35.0
-    block: Any = _q(100 * ms)
+    block: Any = quantity_field(100 * ms)
     gamma: float = 0.9
     trace_decay: float = 0.7
     actor_learning_rate: float = 1.0
@@ -234,7 +231,7 @@ class ReachingConfig:
     follow_tolerance: float = 0.03
     follow_hold: float = 0.05
     follow_timeout: float = 1.5
-    settle: Any = _q(100 * ms)
+    settle: Any = quantity_field(100 * ms)
     reevaluate: str = "always"
     square_center: tuple = (0.0, 1.2)
     square_side: float = 0.5

@@ -70,7 +70,7 @@ import numpy as np
 from brian2 import Hz, NetworkOperation, NeuronGroup, Synapses, defaultclock, ms, nA, second
 from brian2 import amp
 
-from spiking_obs.config import check_int, check_number, check_quantity
+from spiking_obs.config import check_int, check_number, check_quantity, quantity_field
 from spiking_obs.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.learning import (BlockCounter, TDCritic, actor_eligibility, actor_probabilities,
@@ -93,10 +93,6 @@ __all__ = [
 
 #: The actors' primitives, in actor order.
 PRIMITIVES = ("up", "down", "left", "right")
-
-def _q(value):
-    """A dataclass default for a Brian2 quantity (quantities are unhashable)."""
-    return field(default_factory=lambda: value)
 
 
 _READOUT_EQUATIONS = """
@@ -172,12 +168,12 @@ class RewardConfig:
     n_critics: int = 3
     primitives: tuple = PRIMITIVES
     inputs_per_event: int = 10
-    event_rate: Any = _q(100 * Hz)
-    baseline_rate: Any = _q(2 * Hz)
-    input_weight: Any = _q(3 * nA)
+    event_rate: Any = quantity_field(100 * Hz)
+    baseline_rate: Any = quantity_field(2 * Hz)
+    input_weight: Any = quantity_field(3 * nA)
     column: ColumnConfig = field(default_factory=ColumnConfig)
-    block_duration: Any = _q(100 * ms)
-    sample_interval: Any = _q(10 * ms)
+    block_duration: Any = quantity_field(100 * ms)
+    sample_interval: Any = quantity_field(10 * ms)
     gamma: float = 0.9
     critic_learning_rate: float = 0.06
     actor_learning_rate: float = 1.0
@@ -251,7 +247,7 @@ class TrialConfig:
     n_blocks: int = 6
     reward_block: int = 4
     event_blocks: tuple = (1, 2, 3)
-    event_duration: Any = _q(50 * ms)
+    event_duration: Any = quantity_field(50 * ms)
     reward: float = 1.0
 
     def __post_init__(self):

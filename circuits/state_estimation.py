@@ -48,8 +48,9 @@ import numpy as np
 from spiking_obs.config import check_int, check_number
 from spiking_obs.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
                                   population_rates)
-from spiking_obs.errors import ConfigError, SpikingObsError
+from spiking_obs.errors import ConfigError
 from spiking_obs.plant import TwoLinkArm
+from spiking_obs.readouts import NotFittedError  # one 'not fitted' error for every model
 from spiking_obs.runtime import rng_for
 from spiking_obs.trajectories import DEFAULT_WORKSPACE, Workspace
 
@@ -78,10 +79,6 @@ __all__ = [
 #: default workspace, which needs shoulder −0.8…2.4 rad and elbow 1.1…2.8 rad). The full
 #: ``[-π, π]`` range halves the code's resolution (forward-model RMSE 0.03 → 0.04 m).
 JOINT_RANGE = ((-np.pi / 2, np.pi), (0.0, np.pi))
-
-
-class NotFittedError(SpikingObsError, RuntimeError):
-    """A model was asked to predict before :meth:`fit` was called."""
 
 
 # --------------------------------------------------------------------------------- movements

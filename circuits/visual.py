@@ -45,7 +45,8 @@ import numpy as np
 from brian2 import Hz, NetworkOperation, Quantity, amp, defaultclock, ms, nA, second
 from scipy import ndimage, signal
 
-from spiking_obs.config import check_int, check_number, check_probability, check_quantity
+from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
+                                quantity_field)
 from spiking_obs.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.liquid import LiquidConfig, Substrate, SubstrateBuilder
@@ -278,9 +279,6 @@ def grid_rates(grids: np.ndarray, config: VentralConfig = VentralConfig()) -> np
 
 
 # --------------------------------------------------------------------------------- spiking part
-def _q(value):
-    return field(default_factory=lambda: value)
-
 
 @dataclass(frozen=True)
 class VentralNetworkConfig:
@@ -310,9 +308,9 @@ class VentralNetworkConfig:
     front: VentralConfig = field(default_factory=VentralConfig)
     liquid: LiquidConfig = field(default_factory=LiquidConfig)
     input_p: float = 0.1
-    input_weight: Any = _q(3 * nA)
-    presentation: Any = _q(150 * ms)
-    state_window: Any = _q(100 * ms)
+    input_weight: Any = quantity_field(3 * nA)
+    presentation: Any = quantity_field(150 * ms)
+    state_window: Any = quantity_field(100 * ms)
     readout_alpha: float = 1.0
 
     def __post_init__(self):

@@ -27,9 +27,19 @@ __all__ = [
     "check_delay",
     "config_from_dict",
     "field_name",
+    "quantity_field",
 ]
 
 T = TypeVar("T")
+
+
+def quantity_field(value):
+    """A dataclass field defaulting to ``value``, a Brian2 quantity.
+
+    Quantities are numpy arrays underneath (mutable, unhashable), so dataclasses refuse them as
+    plain defaults; a default factory returning the same value is the usual way round.
+    """
+    return dataclasses.field(default_factory=lambda: value)
 
 
 def field_name(owner: Any, field: str) -> str:

@@ -34,12 +34,12 @@ code is smooth enough for the feedforward forward model of the state-estimation 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from brian2 import Hz, second
 
-from .config import check_int, check_number, check_quantity
+from .config import check_int, check_number, check_quantity, quantity_field
 from .errors import ConfigError
 from .ranges import IndexRange
 
@@ -60,10 +60,6 @@ __all__ = [
     "GridInput",
     "AnalogInput",
 ]
-
-def _q(value):
-    """A dataclass default for a Brian2 quantity (quantities are unhashable, so not plain defaults)."""
-    return field(default_factory=lambda: value)
 
 
 #: Default selectivity of eq 12, Hz per unit of normalised input (rate is 0 at |I - T| >= 0.5).
@@ -275,8 +271,8 @@ class PoissonEventConfig:
         Baseline rate (2 Hz).
     """
 
-    rate_on: object = _q(100 * Hz)
-    rate_off: object = _q(2 * Hz)
+    rate_on: object = quantity_field(100 * Hz)
+    rate_off: object = quantity_field(2 * Hz)
 
     def __post_init__(self):
         check_quantity(self, "rate_on", self.rate_on, Hz, nonnegative=True)
@@ -340,8 +336,8 @@ class GridInputConfig:
 
     shape: tuple = (5, 5)
     bounds: tuple = ((-2.0, 2.0), (-2.0, 2.0))
-    rate_in: object = _q(100 * Hz)
-    rate_out: object = _q(2 * Hz)
+    rate_in: object = quantity_field(100 * Hz)
+    rate_out: object = quantity_field(2 * Hz)
 
     def __post_init__(self):
         if len(self.shape) != 2:

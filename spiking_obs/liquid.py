@@ -53,7 +53,8 @@ from brian2 import (NeuronGroup, Quantity, SpikeMonitor, StateMonitor, Synapses,
                     mV, ms, nA, second)
 from brian2.groups.subgroup import Subgroup
 
-from .config import check_delay, check_int, check_number, check_probability, check_quantity
+from .config import (check_delay, check_int, check_number, check_probability, check_quantity,
+                     quantity_field)
 from .encoders import (AnalogInput, GridInput, GridInputConfig, PoissonEventConfig,
                        PoissonEventInput, PopulationCodeConfig, PopulationCodeInput,
                        INPUT_EQUATIONS, INPUT_THRESHOLD)
@@ -76,10 +77,6 @@ __all__ = [
     "draw_dynamic_synapses",
 ]
 
-
-def _q(value):
-    """A dataclass default for a Brian2 quantity (quantities are unhashable, so not plain defaults)."""
-    return field(default_factory=lambda: value)
 
 
 # --------------------------------------------------------------------------------------------
@@ -163,11 +160,11 @@ class ColumnConfig:
 
     n_layers: int = 10
     width: int = 10
-    layer_delay: Any = _q(5 * ms)
+    layer_delay: Any = quantity_field(5 * ms)
     p_connect: float = 1.0
     weight: Any = None
     weight_cv: float = 0.2
-    i_background: tuple | None = _q((13.0 * nA, 13.5 * nA))
+    i_background: tuple | None = quantity_field((13.0 * nA, 13.5 * nA))
 
     def __post_init__(self):
         check_int(self, "n_layers", self.n_layers, minimum=1)

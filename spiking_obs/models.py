@@ -76,7 +76,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from brian2 import Hz, Mohm, amp, mV, ms, nA, ohm, second, volt
 
-from .config import check_delay, check_number, check_probability, check_quantity
+from .config import check_delay, check_number, check_probability, check_quantity, quantity_field
 from .errors import ConfigError
 
 __all__ = [
@@ -98,10 +98,6 @@ __all__ = [
     "draw_positive",
     "draw_amplitudes",
 ]
-
-def _q(value):
-    """A dataclass default for a Brian2 quantity (quantities are unhashable, so not plain defaults)."""
-    return field(default_factory=lambda: value)
 
 
 #: Maass 2002 static input synapse onto an excitatory / inhibitory neuron.
@@ -188,20 +184,20 @@ class LIFConfig:
         Time constant of the liquid-state ``trace``, 30 ms.
     """
 
-    tau_m: object = _q(30 * ms)
-    v_rest: object = _q(0 * mV)
-    v_thresh: object = _q(15 * mV)
-    v_reset: object = _q(13.5 * mV)
-    v_init_low: object = _q(13.5 * mV)
-    v_init_high: object = _q(15 * mV)
-    refractory_exc: object = _q(3 * ms)
-    refractory_inh: object = _q(2 * ms)
-    r_in: object = _q(1 * Mohm)
-    i_background_low: object = _q(13.5 * nA)
-    i_background_high: object = _q(14.5 * nA)
-    tau_exc: object = _q(3 * ms)
-    tau_inh: object = _q(6 * ms)
-    tau_state: object = _q(30 * ms)
+    tau_m: object = quantity_field(30 * ms)
+    v_rest: object = quantity_field(0 * mV)
+    v_thresh: object = quantity_field(15 * mV)
+    v_reset: object = quantity_field(13.5 * mV)
+    v_init_low: object = quantity_field(13.5 * mV)
+    v_init_high: object = quantity_field(15 * mV)
+    refractory_exc: object = quantity_field(3 * ms)
+    refractory_inh: object = quantity_field(2 * ms)
+    r_in: object = quantity_field(1 * Mohm)
+    i_background_low: object = quantity_field(13.5 * nA)
+    i_background_high: object = quantity_field(14.5 * nA)
+    tau_exc: object = quantity_field(3 * ms)
+    tau_inh: object = quantity_field(6 * ms)
+    tau_state: object = quantity_field(30 * ms)
 
     def __post_init__(self):
         for f in ("tau_m", "tau_exc", "tau_inh", "tau_state"):

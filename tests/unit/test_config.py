@@ -6,7 +6,7 @@ import pytest
 from brian2 import Hz, mV, ms, nA, second
 
 from spiking_obs.config import (check_choice, check_delay, check_int, check_number, check_probability,
-                                check_quantity, config_from_dict)
+                                check_quantity, config_from_dict, quantity_field)
 from spiking_obs.errors import ConfigError, SpikingObsError
 
 
@@ -85,3 +85,17 @@ def test_config_from_dict_nested_and_unknown_keys():
         config_from_dict(Outer, {"c": 1})
     with pytest.raises(ConfigError, match=r"Inner: unknown key\(s\) \['z'\]"):
         config_from_dict(Outer, {"inner": {"z": 1}})
+
+
+@dataclasses.dataclass(frozen=True)
+class WithQuantity:
+    tau: object = quantity_field(30 * ms)
+
+
+def test_quantity_field_gives_each_instance_the_default():
+    assert WithQuantity().tau == 30 * ms
+    assert WithQuantity(tau=5 * ms).tau == 5 * ms
+    with pytest.raises(ValueError, match="mutable default"):
+        @dataclasses.dataclass(frozen=True)
+        class Plain:  # what quantity_field exists to avoid
+            tau: object = 30 * ms
