@@ -48,6 +48,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -208,17 +209,20 @@ class DistanceCircuit:
 
     def set_positions(self, hand, target) -> None:
         """Write the hand and target positions (m) into the analog inputs (any time in a run)."""
-        u = self.config.normalise(np.r_[np.asarray(hand, float).reshape(2),
-                                        np.asarray(target, float).reshape(2)].reshape(2, 2))
-        u = u.reshape(-1)
-        if not np.all(np.isfinite(u)):
+        # DistanceConfig.normalise in float math (called every control period)
+        (x0, x1), (y0, y1) = self.config.bounds
+        hx, hy = np.asarray(hand, float).reshape(2).tolist()
+        tx, ty = np.asarray(target, float).reshape(2).tolist()
+        u = [min(max((p - lo) / (hi - lo), 0.0), 1.0)
+             for p, lo, hi in ((hx, x0, x1), (hy, y0, y1), (tx, x0, x1), (ty, y0, y1))]
+        if not all(map(math.isfinite, u)):
             raise ConfigError(f"DistanceCircuit.set_positions: positions must be finite, got "
                               f"hand={hand!r}, target={target!r}")
-        values = np.column_stack([u, 1.0 - u]).reshape(-1)    # in the order of self._names
+        values = [v for uk in u for v in (uk, 1.0 - uk)]    # in the order of self._names
         for name, v in zip(self._names, values):
-            self._inputs[name].value = float(v)
+            self._inputs[name].value = v
         # one write of the summed currents (what AnalogInput.set_value does input by input)
-        self._i_ext.get_value()[self.liquid.slice] = self._gains @ values
+        self._i_ext.get_value()[self.liquid.slice] = self._gains @ np.array(values)
 
     def states_now(self) -> np.ndarray:
         """The liquid state (each neuron's ``trace``) now, shape ``(n_neurons,)``."""

@@ -48,6 +48,7 @@ Brian2 objects (fixed names)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -74,7 +75,7 @@ CONTROL_PERIOD = 10 * ms
 DISTANCE_FEATURES = slice(0, 4)
 BIAS_FEATURE = 4
 #: Each primitive's axis in the distance readout (0 = x, 1 = y), in actor order.
-_AXIS = np.array([1, 1, 0, 0])
+_AXIS = (1, 1, 0, 0)
 #: Which rectified feature an ideal actor would follow (used only to *measure* the learned policy).
 OWN_FEATURE = {"up": 2, "down": 3, "left": 1, "right": 0}
 OPPOSITE_FEATURE = {"up": 3, "down": 2, "left": 0, "right": 1}
@@ -236,18 +237,20 @@ class ReachingConfig:
                          low_open=True)
         check_int(self, "max_trials", self.max_trials, minimum=1)
 
-    @property
+    # cached: the controller reads them every control period (a Quantity division costs µs)
+    @cached_property
     def periods_per_block(self) -> int:
         """Control periods in a full block."""
         return _periods("ReachingConfig", "block", self.block, self.control_period)
 
-    @property
+    @cached_property
     def settle_periods(self) -> int:
         """Control periods the actors stay off at the start of a trial."""
         return _periods("ReachingConfig", "settle", self.settle, self.control_period)
 
-    @property
+    @cached_property
     def control_period_s(self) -> float:
+        """The control period in seconds (float)."""
         return float(self.control_period / second)
 
     def actor_critic_config(self) -> ActorCriticConfig:
@@ -511,9 +514,11 @@ class ReachingController:
         cfg = self.config
         # the readout and the actors' outputs as Brian2 computed them in the period being applied
         out = self._out.get_value()
-        distance_now = np.array([out[0], out[2]])
-        scale = np.minimum(np.abs(distance_now)[_AXIS], cfg.distance.feature_scale)
-        activations = cfg.gain * self._outputs.get_value() * scale
+        cap = cfg.distance.feature_scale
+        scale = (min(abs(float(out[0])), cap), min(abs(float(out[2])), cap))   # |dx|, |dy|
+        gain = cfg.gain
+        activations = np.array([gain * a * scale[axis] for a, axis in
+                                zip(self._outputs.get_value().tolist(), _AXIS)])
         tau = self.circuit.primitives.torque(y[:2], activations)
         if cfg.endpoint_damping:
             jac = self.circuit.arm.jacobian(y[:2])
@@ -542,7 +547,7 @@ class ReachingController:
             return
         first = m.periods == cfg.settle_periods + 1
         m.block_periods += 1
-        dist = float(np.hypot(*(target - hand)))
+        dist = float(np.hypot(target[0] - hand[0], target[1] - hand[1]))
         train = m.mode == "train"
         tol = cfg.train_tolerance if train else cfg.follow_tolerance
         m.hold = m.hold + 1 if dist < tol else 0

@@ -26,6 +26,7 @@ observation phase of the model requires that the arm stays still.
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -110,6 +111,7 @@ class ArmBridge:
                 raise ConfigError(f"ArmBridge.outputs[{i}]: expected a callable fn(t, y), got {fn!r}")
         self.period = check_quantity("ArmBridge", "period",
                                      period if clock is None else clock.dt, second, positive=True)
+        self._period_s = float(self.period / second)
         self.deferred = bool(deferred)
         self._pending: tuple | None = None
         self.frozen = bool(frozen)
@@ -120,6 +122,7 @@ class ArmBridge:
         self._t: list[float] = []
         self._y: list[np.ndarray] = []
         self._tau: list[np.ndarray] = []
+        self._clock_t = None           # the clock's time array (s), bound at the first call
         if clock is None:
             self.operation = NetworkOperation(self._tick, dt=None, when="start", name=name)
         else:
@@ -147,7 +150,7 @@ class ArmBridge:
                 raise ConfigError(f"ArmBridge.torque: group {getattr(group, 'name', group)!r} has no "
                                   f"variable(s) {missing}")
             v1, v2 = (group.variables[n] for n in names)
-            return lambda t, y: np.array([float(v1.get_value()[0]), float(v2.get_value()[0])])
+            return lambda t, y: np.array([v1.get_value()[0], v2.get_value()[0]], dtype=float)
         if callable(torque):
             if not _accepts_two_args(torque):
                 raise ConfigError("ArmBridge.torque: the callable must accept (t, y) — time in "
@@ -156,17 +159,22 @@ class ArmBridge:
         raise ConfigError(f"ArmBridge.torque: expected a callable torque(t, y) or "
                           f"(group, (name1, name2)), got {torque!r}")
 
-    def _tick(self, t):
-        if self._steps_per_period is None:
-            n = float(self.period / self.operation.clock.dt)
-            if abs(n - round(n)) > 1e-6 or round(n) < 1:
-                raise ConfigError(f"ArmBridge.period: must be a positive multiple of dt="
-                                  f"{self.operation.clock.dt!r}, got {self.period!r}")
-            self._steps_per_period = int(round(n))
+    def _tick(self):
+        if self._clock_t is None:
+            clock = self.operation.clock
+            # the time as a float (s) straight from the clock's array: ``clock.t`` would build a
+            # Quantity on every call
+            self._clock_t = clock.variables["t"].get_value()
+            if self._steps_per_period is None:
+                n = float(self.period / clock.dt)
+                if abs(n - round(n)) > 1e-6 or round(n) < 1:
+                    raise ConfigError(f"ArmBridge.period: must be a positive multiple of dt="
+                                      f"{clock.dt!r}, got {self.period!r}")
+                self._steps_per_period = int(round(n))
         step, self._step = self._step, self._step + 1
         if step % self._steps_per_period:
             return
-        t_s = float(t / second)
+        t_s = float(self._clock_t[0])
         if self.deferred:
             if self._pending is not None:
                 self._advance(*self._pending)
@@ -182,14 +190,14 @@ class ArmBridge:
     def _advance(self, t_s: float, y: np.ndarray) -> None:
         """Read the torque for the period that began at ``t_s`` in state ``y``; step the arm."""
         tau = np.asarray(self._read_torque(t_s, y), dtype=float).reshape(-1)
-        if tau.shape != (2,) or not np.all(np.isfinite(tau)):
+        if tau.shape != (2,) or not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
             raise PlantError(f"ArmBridge.torque: expected 2 finite joint torques (N·m) at "
                              f"t={t_s:.4f} s, got {tau.tolist()}")
         self._t.append(t_s)
         self._y.append(y.copy())
         self._tau.append(tau)
         if not self.frozen:
-            self.state = np.asarray(self.arm.step(y, tau, float(self.period / second)), dtype=float)
+            self.state = np.asarray(self.arm.step(y, tau, self._period_s), dtype=float)
 
     def reset(self, y0=None) -> None:
         """Put the arm back at ``y0`` (default: the initial state), restart the step counter and

@@ -394,8 +394,7 @@ class PrimitiveSet:
         w = self.basis._w
         object.__setattr__(self, "_lin", lin)
         object.__setattr__(self, "_nfeat", 2 * nc)
-        object.__setattr__(self, "_c1", c[:, 0].copy())
-        object.__setattr__(self, "_c2", c[:, 1].copy())
+        object.__setattr__(self, "_centres_by_joint", np.ascontiguousarray(c.T))  # (2, nc)
         object.__setattr__(self, "_w", (float(w[0, 0]), float(w[0, 1] + w[1, 0]), float(w[1, 1])))
 
     def index(self, name: str) -> int:
@@ -423,14 +422,16 @@ class PrimitiveSet:
             Activations not four finite numbers.
         """
         a = np.asarray(activations, dtype=float)
-        if a.shape != (len(self.names),) or not np.isfinite(a).all():
+        if a.shape != (len(self.names),) or not all(map(math.isfinite, a.tolist())):
             raise ConfigError(f"PrimitiveSet.torque: activations must be {len(self.names)} finite "
                               f"numbers ({', '.join(self.names)}), got {activations!r}")
-        d1 = (q[0] - self._c1 + math.pi) % (2.0 * math.pi) - math.pi
-        d2 = (q[1] - self._c2 + math.pi) % (2.0 * math.pi) - math.pi
+        # both joints' offsets from every centre at once, rows (Δ1, Δ2): (2, n_centres)
+        d = (np.asarray(q, dtype=float).reshape(2, 1) - self._centres_by_joint + math.pi) \
+            % (2.0 * math.pi) - math.pi
+        d1, d2 = d
         w11, w12, w22 = self._w
         g = np.exp(-(w11 * d1 * d1 + w12 * d1 * d2 + w22 * d2 * d2))
-        feat = np.concatenate((g * d1, g * d2))
+        feat = (g * d).reshape(-1)   # (g·Δ1 of every centre, then g·Δ2)
         return (a @ self._lin).reshape(2, self._nfeat) @ feat
 
     def torque_field(self, name: str, q) -> np.ndarray:

@@ -31,6 +31,11 @@ from ..errors import ConfigError, PlantError, UnreachableTargetError
 
 __all__ = ["TwoLinkArm", "DEFAULT_DAMPING"]
 
+
+def _all_finite(values) -> bool:
+    """Whether every float of the list ``values`` is finite (cheaper than NumPy for a few)."""
+    return all(map(math.isfinite, values))
+
 #: Default joint viscous damping (N·m·s/rad), see :class:`TwoLinkArm`.
 DEFAULT_DAMPING = 4.0
 
@@ -189,6 +194,8 @@ class TwoLinkArm:
         list of 4 floats
             ``(q̇1, q̇2, q̈1, q̈2)`` in rad/s and rad/s².
         """
+        if isinstance(y, np.ndarray):
+            y = y.tolist()   # Python floats: the same IEEE arithmetic, without NumPy scalars
         q2, d1, d2 = y[1], y[2], y[3]
         c2 = math.cos(q2)
         s2 = math.sin(q2)
@@ -267,9 +274,9 @@ class TwoLinkArm:
             raise PlantError(f"TwoLinkArm.step: integration failed ({sol.message}) from state "
                              f"{y0.tolist()} under torque {list(tau)} N·m")
         y1 = sol.y[:, -1]
-        too_fast = abs(y1[2]) > self.max_speed or abs(y1[3]) > self.max_speed
-        if not np.all(np.isfinite(y1)) or too_fast:
-            raise PlantError(f"TwoLinkArm.step: integration diverged: state {y1.tolist()} "
+        _, _, s1, s2 = values = y1.tolist()
+        if not (_all_finite(values) and abs(s1) <= self.max_speed and abs(s2) <= self.max_speed):
+            raise PlantError(f"TwoLinkArm.step: integration diverged: state {values} "
                              f"(joint speed limit {self.max_speed:g} rad/s) from {y0.tolist()} "
                              f"under torque {list(tau)} N·m")
         return y1
@@ -284,27 +291,33 @@ class TwoLinkArm:
         if y0.shape != (4,):
             raise PlantError(f"TwoLinkArm: state must be 4 numbers (q1, q2, dq1, dq2), "
                              f"got shape {np.shape(y)}")
-        if not np.all(np.isfinite(y0)):
+        if not _all_finite(y0.tolist()):
             raise PlantError(f"TwoLinkArm: non-finite state {y0.tolist()}")
         return y0
 
     @staticmethod
     def _check_torque(tau) -> tuple[float, float]:
         try:
-            t = np.asarray(tau, dtype=float).reshape(-1)
+            t = np.asarray(tau, dtype=float).reshape(-1).tolist()
         except (TypeError, ValueError):
             raise PlantError(f"TwoLinkArm: torque must be 2 numbers (N·m), got {tau!r}") from None
-        if t.shape != (2,):
+        if len(t) != 2:
             raise PlantError(f"TwoLinkArm: torque must be 2 numbers (N·m), got shape "
                              f"{np.shape(tau)}")
-        if not (math.isfinite(t[0]) and math.isfinite(t[1])):
-            raise PlantError(f"TwoLinkArm: non-finite torque {t.tolist()} N·m")
-        return float(t[0]), float(t[1])
+        if not _all_finite(t):
+            raise PlantError(f"TwoLinkArm: non-finite torque {t} N·m")
+        return t[0], t[1]
 
     # ------------------------------------------------------------------ kinematics
     def joint_positions(self, q) -> tuple[np.ndarray, np.ndarray]:
         """Elbow and hand positions (m), each ``(..., 2)``, for ``q`` of shape ``(..., 2)``."""
         q = np.asarray(q, dtype=float)
+        if q.shape == (2,):   # one configuration (every control period): plain float math
+            q1, q2 = q.tolist()
+            q12 = q1 + q2
+            ex, ey = self.l1 * math.cos(q1), self.l1 * math.sin(q1)
+            return (np.array([ex, ey]),
+                    np.array([ex + self.l2 * math.cos(q12), ey + self.l2 * math.sin(q12)]))
         q1 = q[..., 0]
         q12 = q1 + q[..., 1]
         elbow = np.stack([self.l1 * np.cos(q1), self.l1 * np.sin(q1)], -1)
@@ -318,6 +331,12 @@ class TwoLinkArm:
     def jacobian(self, q) -> np.ndarray:
         """Hand Jacobian ``∂(x, y)/∂q`` (m/rad), shape ``(..., 2, 2)``."""
         q = np.asarray(q, dtype=float)
+        if q.shape == (2,):   # one configuration: plain float math
+            q1, q2 = q.tolist()
+            s12, c12 = math.sin(q1 + q2), math.cos(q1 + q2)
+            j12, j22 = -self.l2 * s12, self.l2 * c12
+            return np.array([[-self.l1 * math.sin(q1) - self.l2 * s12, j12],
+                             [self.l1 * math.cos(q1) + self.l2 * c12, j22]])
         q1 = q[..., 0]
         q12 = q1 + q[..., 1]
         s1, c1 = np.sin(q1), np.cos(q1)
