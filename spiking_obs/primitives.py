@@ -394,7 +394,8 @@ class PrimitiveSet:
         w = self.basis._w
         object.__setattr__(self, "_lin", lin)
         object.__setattr__(self, "_nfeat", 2 * nc)
-        object.__setattr__(self, "_centres_by_joint", np.ascontiguousarray(c.T))  # (2, nc)
+        object.__setattr__(self, "_c1", tuple(c[:, 0].tolist()))
+        object.__setattr__(self, "_c2", tuple(c[:, 1].tolist()))
         object.__setattr__(self, "_w", (float(w[0, 0]), float(w[0, 1] + w[1, 0]), float(w[1, 1])))
 
     def index(self, name: str) -> int:
@@ -425,13 +426,15 @@ class PrimitiveSet:
         if a.shape != (len(self.names),) or not all(map(math.isfinite, a.tolist())):
             raise ConfigError(f"PrimitiveSet.torque: activations must be {len(self.names)} finite "
                               f"numbers ({', '.join(self.names)}), got {activations!r}")
-        # both joints' offsets from every centre at once, rows (Δ1, Δ2): (2, n_centres)
-        d = (np.asarray(q, dtype=float).reshape(2, 1) - self._centres_by_joint + math.pi) \
-            % (2.0 * math.pi) - math.pi
-        d1, d2 = d
+        # one configuration: the offsets in float math (the same IEEE operations as NumPy's
+        # elementwise ones), the Gaussians and the sums in NumPy
+        q1, q2 = np.asarray(q, dtype=float).reshape(2).tolist()
+        pi, two_pi = math.pi, 2.0 * math.pi
+        d1 = [(q1 - c + pi) % two_pi - pi for c in self._c1]
+        d2 = [(q2 - c + pi) % two_pi - pi for c in self._c2]
         w11, w12, w22 = self._w
-        g = np.exp(-(w11 * d1 * d1 + w12 * d1 * d2 + w22 * d2 * d2))
-        feat = (g * d).reshape(-1)   # (g·Δ1 of every centre, then g·Δ2)
+        g = np.exp([-(w11 * x * x + w12 * x * y + w22 * y * y) for x, y in zip(d1, d2)]).tolist()
+        feat = np.array([gk * x for gk, x in zip(g, d1)] + [gk * y for gk, y in zip(g, d2)])
         return (a @ self._lin).reshape(2, self._nfeat) @ feat
 
     def torque_field(self, name: str, q) -> np.ndarray:
