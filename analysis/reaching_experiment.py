@@ -19,7 +19,7 @@ from circuits.distance import distance_training_signals, fit_distance_readout
 from circuits.reaching import (ReachingCircuit, ReachingConfig, ReachingController, TrainingReport,
                                build_reaching_circuit)
 from spiking_obs.errors import ConfigError
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.trajectories import TrainingBlock, square_trajectory, training_blocks
 
 __all__ = ["ReachingExperiment", "HELD_OUT_S"]
@@ -75,7 +75,8 @@ class ReachingExperiment:
     def _run(self, duration_s: float, profile: bool = False) -> None:
         start = time.perf_counter()
         t0 = float(self.network.t / second)
-        self.network.run(duration_s * second, namespace={}, profile=profile)
+        with frozen_gc():
+            self.network.run(duration_s * second, namespace={}, profile=profile)
         self.controller.finish()
         self.simulated_s += float(self.network.t / second) - t0
         self.wall_s += time.perf_counter() - start

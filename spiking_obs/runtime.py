@@ -8,15 +8,18 @@ network is the same on every target. Random *spike trains* still differ between 
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import os
+from contextlib import contextmanager
 
 import brian2
 import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["TARGETS", "default_target", "set_target", "current_target", "seed_everything", "rng_for"]
+__all__ = ["TARGETS", "default_target", "set_target", "current_target", "seed_everything", "rng_for",
+           "frozen_gc"]
 
 TARGETS = ("cython", "numpy")
 _ENV = "SPIKING_OBS_TARGET"
@@ -47,6 +50,27 @@ def set_target(target: str | None = None) -> str:
 def current_target() -> str:
     """The Brian2 codegen target in force now."""
     return str(brian2.prefs.codegen.target)
+
+
+@contextmanager
+def frozen_gc():
+    """Leave the Python objects that exist now out of the cyclic garbage collector in the block.
+
+    ``brian2.Network.run`` begins with a full ``gc.collect()``, which walks every tracked Python
+    object of the process (a built network with its SymPy and code-generation caches holds a few
+    hundred thousand): a fixed cost of every ``run()`` that is large next to a short trial
+    (docs/performance.md §4). Wrap ``run()`` in this context so that the collection only sees the
+    objects created since; results do not change. Nothing is done if the caller has frozen the
+    collector already (``gc.freeze``), and the objects are handed back to it on exit.
+    """
+    if gc.get_freeze_count():
+        yield
+        return
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def seed_everything(seed: int) -> np.random.SeedSequence:
