@@ -10,7 +10,7 @@ import pytest
 
 from spiking_obs import progress as progress_mod
 from spiking_obs.errors import ConfigError
-from spiking_obs.runtime import rng_for, seed_everything
+from spiking_obs.runtime import frozen_gc, rng_for, seed_everything
 from spiking_obs.progress import progress
 
 
@@ -100,3 +100,37 @@ def test_rng_for_refuses_odd_key_parts_and_passes_generators_through():
         rng_for(0, object())
     gen = np.random.default_rng(0)
     assert rng_for(gen, "anything") is gen
+
+
+def test_frozen_gc_leaves_older_objects_alone_and_restores_the_collector():
+    import gc
+    import weakref
+
+    class Node:
+        pass
+
+    def garbage_cycle():
+        a, b = Node(), Node()
+        a.other, b.other = b, a
+        return weakref.ref(a)
+
+    enabled = gc.isenabled()
+    gc.disable()            # no automatic collection between the steps below
+    try:
+        old = garbage_cycle()
+        with frozen_gc():
+            assert gc.get_freeze_count() > 0
+            new = garbage_cycle()
+            gc.collect()
+            assert old() is not None and new() is None   # only the block's own garbage
+        assert gc.get_freeze_count() == 0
+        gc.collect()
+        assert old() is None
+        gc.freeze()         # a caller that froze the collector itself keeps it frozen
+        with frozen_gc():
+            pass
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()
+        if enabled:
+            gc.enable()
