@@ -7,10 +7,11 @@ simulated seconds per wall second (RTF), with the arm stepped by ``solve_ivp`` e
     PYTHONPATH=. .venv/bin/python benchmarks/bench_closed_loop.py [--target cython|numpy]
         [--trajectories N] [--compare-bridge] [--floor]
 
-Prints the RTF beside the targets (RTF >= 5, the bridge <= 15 % of the profile), the load
-average (the machine may be shared: compare runs by ratio, on the same machine state), and
-Brian2's ``profiling_summary`` of the last trajectory as µs per 0.1 ms step per object, with the
-part of the wall time that no object accounts for (Brian2's scheduling loop and ``run()``'s setup).
+Prints the RTF (timed without profiling) beside the targets (RTF >= 5, the bridge <= 15 % of the
+profile), the load average (the machine may be shared: compare runs by ratio, on the same machine
+state), and Brian2's ``profiling_summary`` of the last trajectory followed once more with
+profiling on, as µs per 0.1 ms step per object, with the part of the wall time that no object
+accounts for (Brian2's scheduling loop, the profiler's timer calls and ``run()``'s setup).
 ``--compare-bridge`` also times the arm bridge alone on the distance liquid in its two forms: a
 network operation called every 0.1 ms step that acts every 100th (``defaultclock`` and a step
 counter), against one on a 10 ms clock of its own. ``--floor`` times the distance liquid alone
@@ -112,7 +113,7 @@ def print_profile(network, simulated_s: float, wall_s: float, show: int = 12) ->
     for name, t in info[:show]:
         print(f"  {name:56s} {t:6.2f} s {100 * t / total:6.2f} % {1e6 * t / steps:6.2f} us/step")
     rest = wall_s - total
-    print(f"  {'(not in the profile: scheduling loop, run() setup)':56s} {rest:6.2f} s "
+    print(f"  {'(not in the profile: loop, timer calls, run() setup)':56s} {rest:6.2f} s "
           f"{'':8s} {1e6 * rest / steps:6.2f} us/step")
     return 100 * sum(t for name, t in info if name == "reaching_arm") / total
 
@@ -148,14 +149,15 @@ def main(argv=None) -> None:
     trajs = random_test_trajectories(args.trajectories, np.random.default_rng(args.seed))
     load = os.getloadavg()[0]
     sim0, wall0, cpu0 = session.simulated_s, session.wall_s, time.process_time()
-    for k, tr in enumerate(trajs):
-        last = k == len(trajs) - 1
-        if last:
-            sim_last, wall_last = session.simulated_s, session.wall_s
-        session.follow(tr, profile=last)
+    for tr in trajs:
+        session.follow(tr)
     sim = session.simulated_s - sim0
     wall = session.wall_s - wall0
     cpu = time.process_time() - cpu0
+    # the profile: the last trajectory once more, not timed above (profiling adds two timer calls
+    # per object and step)
+    sim_last, wall_last = session.simulated_s, session.wall_s
+    session.follow(trajs[-1], profile=True)
     share = print_profile(session.network, session.simulated_s - sim_last,
                           session.wall_s - wall_last)
     n_obj = len(session.network.objects)
