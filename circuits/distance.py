@@ -56,7 +56,7 @@ from brian2 import NeuronGroup, Synapses, ms, nA, second
 
 from spiking_obs.config import check_number, check_probability, check_quantity, quantity_field
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
 from spiking_obs.models import DynamicSynapseConfig
 from spiking_obs.readouts import LinearReadout
 from spiking_obs.runtime import rng_for
@@ -67,6 +67,7 @@ __all__ = [
     "DistanceConfig",
     "DistanceCircuit",
     "build_distance_circuit",
+    "declare_distance_circuit",
     "distance_training_signals",
     "fit_distance_readout",
 ]
@@ -263,8 +264,36 @@ class DistanceCircuit:
         return np.clip(out / self.config.feature_scale, 0.0, 1.0)
 
 
-def build_distance_circuit(config: DistanceConfig | None = None, *, rng, prefix: str = "distance",
-                           clock=None) -> DistanceCircuit:
+def _declare(builder: SubstrateBuilder, config: DistanceConfig) -> SubstrateBuilder:
+    """The liquid and its eight analog inputs, declared into ``builder``."""
+    builder.add_liquid("liquid", config.liquid)
+    for name in INPUT_NAMES:
+        for suffix in ("", "_inv"):
+            builder.add_analog_input(name + suffix, "liquid", gain=config.input_gain,
+                                     fraction=config.input_fraction,
+                                     gain_spread=config.gain_spread)
+    return builder
+
+
+def _rng(rng) -> np.random.Generator:
+    return rng_for(rng, "distance") if not isinstance(rng, np.random.Generator) else rng
+
+
+def declare_distance_circuit(merged: MergedSubstrateBuilder, config: DistanceConfig | None = None,
+                             *, rng, prefix: str = "distance") -> SubstrateBuilder:
+    """Declare the distance liquid and its inputs as part ``prefix`` of a merged substrate.
+
+    Then ``build_distance_circuit(config, prefix=prefix, substrate=merged.build())`` binds the
+    readout to it: the liquid is the one :func:`build_distance_circuit` draws alone from the same
+    ``rng``, only sharing one ``NeuronGroup`` with the other parts. Returns the part.
+    """
+    config = DistanceConfig() if config is None else config
+    return _declare(merged.part(prefix, _rng(rng)), config)
+
+
+def build_distance_circuit(config: DistanceConfig | None = None, *, rng=None,
+                           prefix: str = "distance", clock=None,
+                           substrate=None) -> DistanceCircuit:
     """Build the distance LSM (never runs anything).
 
     Parameters
@@ -272,6 +301,7 @@ def build_distance_circuit(config: DistanceConfig | None = None, *, rng, prefix:
     config : DistanceConfig, optional
     rng : numpy.random.Generator or int
         Structure source: the same seed gives the same liquid (so fitted weights transfer).
+        Required unless ``substrate`` is given.
     prefix : str
         Prefix of every Brian2 object name.
     clock : brian2.Clock, optional
@@ -280,21 +310,19 @@ def build_distance_circuit(config: DistanceConfig | None = None, *, rng, prefix:
         each period, ``out_k = a out_{k−1} + (1 − a)(W · trace_k + b)`` with
         ``a = exp(−period / tau_readout)``, and costs nothing between samples. Default: every
         simulation step.
+    substrate : spiking_obs.liquid.Substrate, optional
+        A merged substrate holding the part ``prefix`` that :func:`declare_distance_circuit`
+        declared: the readout binds to it instead of a substrate of its own.
 
     Returns
     -------
     DistanceCircuit
     """
     config = DistanceConfig() if config is None else config
-    rng = rng_for(rng, "distance") if not isinstance(rng, np.random.Generator) else rng
-    builder = SubstrateBuilder(prefix, rng=rng)
-    builder.add_liquid("liquid", config.liquid)
-    for name in INPUT_NAMES:
-        for suffix in ("", "_inv"):
-            builder.add_analog_input(name + suffix, "liquid", gain=config.input_gain,
-                                     fraction=config.input_fraction,
-                                     gain_spread=config.gain_spread)
-    substrate = builder.build()
+    if substrate is None:
+        substrate = _declare(SubstrateBuilder(prefix, rng=_rng(rng)), config).build()
+    else:
+        substrate = substrate.part(prefix)
     inputs = {name + s: substrate.input(name + s) for name in INPUT_NAMES for s in ("", "_inv")}
     readout = NeuronGroup(len(READOUT_UNITS), _READOUT_EQUATIONS, method="exact",
                           name=f"{prefix}_readout", namespace={}, clock=clock)

@@ -33,12 +33,13 @@ from brian2 import nA
 from spiking_obs.config import check_number, check_probability, check_quantity, quantity_field
 from spiking_obs.encoders import GridInputConfig, grid_rates
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
 from spiking_obs.models import DynamicSynapseConfig
 from spiking_obs.readouts import NNReadout
 from spiking_obs.runtime import rng_for
 
-__all__ = ["DorsalConfig", "DorsalStream", "build_dorsal_stream", "fit_dorsal_readout",
+__all__ = ["DorsalConfig", "DorsalStream", "build_dorsal_stream", "declare_dorsal_stream",
+           "fit_dorsal_readout",
            "raw_grid_features"]
 
 
@@ -115,15 +116,48 @@ class DorsalStream:
         self.set_hand(arm.forward_kinematics(np.asarray(y)[:2]))
 
 
-def build_dorsal_stream(config: DorsalConfig | None = None, *, rng, prefix: str = "dorsal",
-                        declare=None) -> DorsalStream:
+def _check_config(config, who: str) -> DorsalConfig:
+    config = DorsalConfig() if config is None else config
+    if not isinstance(config, DorsalConfig):
+        raise ConfigError(f"{who}.config: expected a DorsalConfig, got {config!r}")
+    return config
+
+
+def _rng(rng, who: str) -> np.random.Generator:
+    return rng if isinstance(rng, np.random.Generator) else rng_for(rng, "dorsal", name=who)
+
+
+def _declare(b: SubstrateBuilder, config: DorsalConfig, declare) -> SubstrateBuilder:
+    """The grid, the liquid and their connection (then ``declare(b)``), into ``b``."""
+    b.add_liquid("liquid", config.liquid)
+    b.add_grid_input("grid", config.grid)
+    b.connect("grid", "liquid", p=config.p_input, weight=config.input_weight)
+    if declare is not None:
+        declare(b)
+    return b
+
+
+def declare_dorsal_stream(merged: MergedSubstrateBuilder, config: DorsalConfig | None = None, *,
+                          rng, prefix: str = "dorsal", declare=None) -> SubstrateBuilder:
+    """Declare the stream's grid and liquid as part ``prefix`` of a merged substrate.
+
+    Then ``build_dorsal_stream(config, prefix=prefix, substrate=merged.build())`` binds the
+    stream to it: its structure is the one :func:`build_dorsal_stream` draws alone from the same
+    ``rng`` (and ``declare``). Returns the part (further inputs may join it, after the stream's).
+    """
+    config = _check_config(config, "declare_dorsal_stream")
+    return _declare(merged.part(prefix, _rng(rng, "declare_dorsal_stream.rng")), config, declare)
+
+
+def build_dorsal_stream(config: DorsalConfig | None = None, *, rng=None, prefix: str = "dorsal",
+                        declare=None, substrate=None) -> DorsalStream:
     """Build the dorsal stream (never runs anything).
 
     Parameters
     ----------
     config : DorsalConfig, optional
     rng : numpy.random.Generator or int
-        Structure source (same seed → same liquid).
+        Structure source (same seed → same liquid). Required unless ``substrate`` is given.
     prefix : str
         Prefix of every Brian2 object name.
     declare : callable, optional
@@ -131,18 +165,15 @@ def build_dorsal_stream(config: DorsalConfig | None = None, *, rng, prefix: str 
         :class:`~spiking_obs.liquid.SubstrateBuilder` before it is built (after the stream's own
         declarations, so the stream's structure does not depend on it): another pathway's
         objects then merge into the stream's Brian2 groups (default: nothing).
+    substrate : spiking_obs.liquid.Substrate, optional
+        A merged substrate holding the part ``prefix`` that :func:`declare_dorsal_stream`
+        declared: the stream binds to it instead of building its own substrate.
     """
-    config = DorsalConfig() if config is None else config
-    if not isinstance(config, DorsalConfig):
-        raise ConfigError(f"build_dorsal_stream.config: expected a DorsalConfig, got {config!r}")
-    rng = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "dorsal")
-    b = SubstrateBuilder(prefix, rng=rng)
-    b.add_liquid("liquid", config.liquid)
-    b.add_grid_input("grid", config.grid)
-    b.connect("grid", "liquid", p=config.p_input, weight=config.input_weight)
-    if declare is not None:
-        declare(b)
-    return DorsalStream(config, b.build())
+    config = _check_config(config, "build_dorsal_stream")
+    if substrate is not None:
+        return DorsalStream(config, substrate.part(prefix))
+    b = SubstrateBuilder(prefix, rng=_rng(rng, "build_dorsal_stream.rng"))
+    return DorsalStream(config, _declare(b, config, declare).build())
 
 
 def raw_grid_features(hand, config: DorsalConfig | None = None) -> np.ndarray:

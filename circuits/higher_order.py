@@ -75,7 +75,7 @@ from spiking_obs.config import (check_int, check_number, check_probability, chec
 from spiking_obs.encoders import PoissonEventConfig, PopulationCodeConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import DIRECTIONS, HigherOrderForce, check_rate_range
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
 from spiking_obs.readouts import LinearReadout, NNReadout, block_average
 from spiking_obs.runtime import rng_for
 
@@ -83,6 +83,7 @@ __all__ = [
     "HigherOrderConfig",
     "HigherOrderCircuit",
     "build_higher_order_circuit",
+    "declare_higher_order_circuit",
     "fit_attractor_readout",
     "planner_features",
     "fit_planner_readout",
@@ -342,30 +343,16 @@ def _analog_targets(rng, size: int, fraction: float) -> tuple[np.ndarray, np.nda
     return np.sort(perm[:n]), np.sort(perm[n:2 * n])
 
 
-def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng,
-                               prefix: str = "higher_order") -> HigherOrderCircuit:
-    """Build the two-liquid higher-order control circuit (never runs anything).
-
-    Parameters
-    ----------
-    config : HigherOrderConfig, optional
-    rng : numpy.random.Generator or int
-        Structure source: the same seed gives the same circuit (so fitted weights transfer).
-    prefix : str
-        Prefix of every Brian2 object name (fixed: rebuilding does not recompile).
-
-    Returns
-    -------
-    HigherOrderCircuit
-    """
+def _check_config(config, who: str) -> HigherOrderConfig:
     config = HigherOrderConfig() if config is None else config
     if not isinstance(config, HigherOrderConfig):
-        raise ConfigError(f"build_higher_order_circuit.config: expected a HigherOrderConfig, "
-                          f"got {config!r}")
-    rng = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "higher_order")
-    c = config
+        raise ConfigError(f"{who}.config: expected a HigherOrderConfig, got {config!r}")
+    return config
+
+
+def _declare(b: SubstrateBuilder, c: HigherOrderConfig) -> SubstrateBuilder:
+    """The circuit's liquids, inputs and input connections, declared into ``b``."""
     rest = PoissonEventConfig(rate_on=c.base_rate, rate_off=c.base_rate)
-    b = SubstrateBuilder(prefix, rng=rng)
     b.add_liquid("attractor", c.attractor)
     b.add_liquid("planner", c.planner)
     b.add_poisson_events("start", c.n_start, rest)
@@ -377,36 +364,89 @@ def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng,
                             ("object", ("attractor", "planner")), ("som", ("planner",))):
         for target in targets:
             b.connect(source, target, **kw)
-    substrate = b.build()
+    return b
+
+
+def declare_higher_order_circuit(merged: MergedSubstrateBuilder,
+                                 config: HigherOrderConfig | None = None, *, rng,
+                                 prefix: str = "higher_order") -> SubstrateBuilder:
+    """Declare the circuit's liquids and inputs as part ``prefix`` of a merged substrate.
+
+    Then ``build_higher_order_circuit(config, prefix=prefix, substrate=merged.build())`` binds
+    the readout unit and its synapses to the part: the circuit's structure is the one
+    :func:`build_higher_order_circuit` draws alone from the same ``rng`` (the part keeps the
+    generator), only its liquids share one ``NeuronGroup`` with the other parts.
+
+    Returns
+    -------
+    spiking_obs.liquid.SubstrateBuilder
+        The part (declare nothing more into it: the circuit's analog synapses own its ``I_ext``).
+    """
+    config = _check_config(config, "declare_higher_order_circuit")
+    rng = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "higher_order")
+    return _declare(merged.part(prefix, rng), config)
+
+
+def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng=None,
+                               prefix: str = "higher_order",
+                               substrate: Substrate | None = None) -> HigherOrderCircuit:
+    """Build the two-liquid higher-order control circuit (never runs anything).
+
+    Parameters
+    ----------
+    config : HigherOrderConfig, optional
+    rng : numpy.random.Generator or int
+        Structure source: the same seed gives the same circuit (so fitted weights transfer).
+        Required unless ``substrate`` is given.
+    prefix : str
+        Prefix of every Brian2 object name (fixed: rebuilding does not recompile).
+    substrate : spiking_obs.liquid.Substrate, optional
+        A merged substrate holding the part ``prefix`` that
+        :func:`declare_higher_order_circuit` declared: the circuit binds to it (its structure
+        was drawn there, from that call's ``rng``) instead of building its own substrate.
+
+    Returns
+    -------
+    HigherOrderCircuit
+    """
+    c = _check_config(config, "build_higher_order_circuit")
+    if substrate is None:
+        rng = rng if isinstance(rng, np.random.Generator) else rng_for(
+            rng, "higher_order", name="build_higher_order_circuit.rng")
+        part = _declare(SubstrateBuilder(prefix, rng=rng), c).build()
+    else:
+        part = substrate.part(prefix)
+    rng = part.rng   # the generator after the substrate's draws (as the part's own build)
 
     unit = NeuronGroup(1, _UNIT_EQUATIONS, method="exact", name=f"{prefix}_unit", namespace={})
     unit.tau_readout = c.tau_readout
     unit.force_scale = c.force_scale
     unit.drive_clip = DRIVE_CLIP
-    readout = Synapses(substrate["attractor"].group, unit, model=_READOUT_SYNAPSES,
+    readout = Synapses(part["attractor"].group, unit, model=_READOUT_SYNAPSES,
                        name=f"{prefix}_readout_weights", namespace={})
     readout.connect()
     readout.w_ro = 0
 
-    # analog synapses: unit -> push/pull halves of each liquid
+    # analog synapses: unit -> push/pull halves of each liquid (onto this part's rows only:
+    # the summed variable owns their I_ext, and only theirs)
+    own = part.own_neurons
     j, g, inv, from_out = [], [], [], []
     for name, use_out in (("attractor", 0.0), ("planner", 1.0)):
-        h = substrate[name]
+        h = part[name]
         for half, targets in enumerate(_analog_targets(rng, h.size, c.input_fraction)):
             gains = float(c.input_gain / amp) * rng.uniform(1 - c.gain_spread, 1 + c.gain_spread,
                                                             size=len(targets))
-            j.append(h.start + targets)
+            j.append(h.start - part.span[0] + targets)
             g.append(gains)
             inv.append(np.full(len(targets), float(half)))
             from_out.append(np.full(len(targets), use_out))
-    analog = Synapses(unit, substrate.neurons, model=_ANALOG_SYNAPSES,
-                      name=f"{prefix}_analog", namespace={})
+    analog = Synapses(unit, own, model=_ANALOG_SYNAPSES, name=f"{prefix}_analog", namespace={})
     jj = np.concatenate(j).astype(np.int32)
     analog.connect(i=np.zeros_like(jj), j=jj)
     analog.g_an = np.concatenate(g) * amp
     analog.inv = np.concatenate(inv)
     analog.from_out = np.concatenate(from_out)
-    return HigherOrderCircuit(config, substrate, unit, readout, analog)
+    return HigherOrderCircuit(c, part, unit, readout, analog)
 
 
 def fit_attractor_readout(states, targets, alpha: float = 1.0, skip: int = 3) -> LinearReadout:

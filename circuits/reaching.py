@@ -63,10 +63,12 @@ from spiking_obs.primitives import PRIMITIVES, PrimitiveSet, fit_primitives
 from spiking_obs.runtime import rng_for
 from spiking_obs.trajectories import DEFAULT_WORKSPACE, check_reachable
 
-from .distance import READOUT_UNITS, DistanceCircuit, DistanceConfig, build_distance_circuit
+from .distance import (READOUT_UNITS, DistanceCircuit, DistanceConfig, build_distance_circuit,
+                       declare_distance_circuit)
 
 __all__ = ["PRIMITIVES", "CONTROL_PERIOD", "DISTANCE_FEATURES", "BIAS_FEATURE", "ReachingConfig",
-           "ReachingCircuit", "ReachingController", "TrainingReport", "build_reaching_circuit"]
+           "ReachingCircuit", "ReachingController", "TrainingReport", "build_reaching_circuit",
+           "declare_reaching_circuit"]
 
 #: The default period at which the network and the arm exchange state and the actors re-evaluate.
 CONTROL_PERIOD = 10 * ms
@@ -345,9 +347,27 @@ class ReachingCircuit:
         return good / (2 * len(PRIMITIVES))
 
 
+def _check_config(config, who: str) -> ReachingConfig:
+    config = ReachingConfig() if config is None else config
+    if not isinstance(config, ReachingConfig):
+        raise ConfigError(f"{who}.config: expected a ReachingConfig, got {config!r}")
+    return config
+
+
+def declare_reaching_circuit(merged, config: ReachingConfig | None = None, *, seed: int = 0):
+    """Declare the circuit's distance liquid as part ``"distance"`` of a merged substrate
+    (:class:`~spiking_obs.liquid.MergedSubstrateBuilder`), drawn from the generator
+    :func:`build_reaching_circuit` gives it for ``seed``; then
+    ``build_reaching_circuit(config, seed=seed, substrate=merged.build())``. Returns the part."""
+    config = _check_config(config, "declare_reaching_circuit")
+    return declare_distance_circuit(merged, config.distance,
+                                    rng=rng_for(seed, "reaching", "distance"))
+
+
 def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 0,
                            arm: TwoLinkArm | None = None,
-                           primitives: PrimitiveSet | None = None) -> ReachingCircuit:
+                           primitives: PrimitiveSet | None = None,
+                           substrate=None) -> ReachingCircuit:
     """Build the reaching circuit (never builds a Network, never runs).
 
     Parameters
@@ -359,11 +379,11 @@ def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 
         Default ``TwoLinkArm(damping=config.joint_damping)``.
     primitives : PrimitiveSet, optional
         Default :func:`~spiking_obs.primitives.fit_primitives` on ``arm``.
+    substrate : spiking_obs.liquid.Substrate, optional
+        A merged substrate holding the distance liquid :func:`declare_reaching_circuit` declared
+        (same ``seed``): the distance readout binds to it. Default: a substrate of its own.
     """
-    config = ReachingConfig() if config is None else config
-    if not isinstance(config, ReachingConfig):
-        raise ConfigError(f"build_reaching_circuit.config: expected a ReachingConfig, got "
-                          f"{config!r}")
+    config = _check_config(config, "build_reaching_circuit")
     arm = TwoLinkArm(damping=config.joint_damping) if arm is None else arm
     primitives = (fit_primitives(arm, rng=rng_for(seed, "reaching", "primitives"))
                   if primitives is None else primitives)
@@ -374,7 +394,7 @@ def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 
              of="the simulation step defaultclock.dt")
     clock = Clock(dt=config.control_period, name="reaching_control_clock")
     distance = build_distance_circuit(config.distance, rng=rng_for(seed, "reaching", "distance"),
-                                      clock=clock)
+                                      clock=clock, substrate=substrate)
     ac = build_actor_critic(distance.readout, "feature", config.actor_critic_config(),
                             clock=clock, prefix="reaching", absorbing=True)
     critic = np.zeros((len(READOUT_UNITS), 1))

@@ -49,7 +49,7 @@ from spiking_obs.config import (check_int, check_number, check_probability, chec
                                 check_sequence, quantity_field)
 from spiking_obs.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, Substrate, SubstrateBuilder
+from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
 from spiking_obs.readouts import ClassifierReadout, liquid_states
 from spiking_obs.runtime import rng_for
 
@@ -66,6 +66,7 @@ __all__ = [
     "VentralNetworkConfig",
     "VentralStream",
     "build_ventral_stream",
+    "declare_ventral_stream",
     "presentation_states",
     "VentralClassifier",
     "confusion_matrix",
@@ -424,34 +425,64 @@ class VentralStream:
                                              self.config.front.rate_min))
 
 
-def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), *, rng,
-                         prefix: str = "ventral") -> VentralStream:
+def _declare(b: SubstrateBuilder, config: VentralNetworkConfig) -> SubstrateBuilder:
+    """The liquid, the Gabor input rows and their connection, into ``b``."""
+    base = config.front.rate_min * Hz
+    b.add_liquid("liquid", config.liquid)
+    # rate_on = rate_off: the rows are driven only through set_rates (no event windows).
+    b.add_poisson_events("gabor", config.front.n_inputs, PoissonEventConfig(rate_on=base,
+                                                                             rate_off=base))
+    b.connect("gabor", "liquid", p=config.input_p, weight=config.input_weight)
+    return b
+
+
+def _check_config(config, who: str) -> VentralNetworkConfig:
+    if not isinstance(config, VentralNetworkConfig):
+        raise ConfigError(f"{who}.config: expected a VentralNetworkConfig, got {config!r}")
+    return config
+
+
+def declare_ventral_stream(merged: MergedSubstrateBuilder,
+                           config: VentralNetworkConfig = VentralNetworkConfig(), *, rng,
+                           prefix: str = "ventral") -> SubstrateBuilder:
+    """Declare the stream's inputs and liquid as part ``prefix`` of a merged substrate.
+
+    Then ``build_ventral_stream(config, prefix=prefix, substrate=merged.build())`` binds the
+    stream to it: its structure is the one :func:`build_ventral_stream` draws alone from the
+    same ``rng`` and ``prefix``. Returns the part.
+    """
+    _check_config(config, "declare_ventral_stream")
+    gen = rng_for(rng, "ventral", prefix, name="declare_ventral_stream.rng")
+    return _declare(merged.part(prefix, gen), config)
+
+
+def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), *, rng=None,
+                         prefix: str = "ventral", substrate: Substrate | None = None
+                         ) -> VentralStream:
     """Build the ventral stream's Brian2 objects (never runs anything).
 
     Parameters
     ----------
     config : VentralNetworkConfig
     rng : int, SeedSequence or Generator
-        Structure (liquid connectivity, input projection, parameters); required.
+        Structure (liquid connectivity, input projection, parameters); required unless
+        ``substrate`` is given.
     prefix : str
         Name prefix of every Brian2 object (fixed names keep the compile cache valid).
+    substrate : spiking_obs.liquid.Substrate, optional
+        A merged substrate holding the part ``prefix`` that :func:`declare_ventral_stream`
+        declared: the stream binds to it instead of building its own substrate.
 
     Returns
     -------
     VentralStream
     """
-    if not isinstance(config, VentralNetworkConfig):
-        raise ConfigError(f"build_ventral_stream.config: expected a VentralNetworkConfig, got "
-                          f"{config!r}")
-    base = config.front.rate_min * Hz
+    _check_config(config, "build_ventral_stream")
+    if substrate is not None:
+        return VentralStream(config, substrate.part(prefix), prefix)
     gen = rng_for(rng, "ventral", prefix, name="build_ventral_stream.rng")  # None: refused
-    b = SubstrateBuilder(prefix, rng=gen)
-    b.add_liquid("liquid", config.liquid)
-    # rate_on = rate_off: the rows are driven only through set_rates (no event windows).
-    b.add_poisson_events("gabor", config.front.n_inputs, PoissonEventConfig(rate_on=base,
-                                                                             rate_off=base))
-    b.connect("gabor", "liquid", p=config.input_p, weight=config.input_weight)
-    return VentralStream(config, b.build(), prefix)
+    return VentralStream(config, _declare(SubstrateBuilder(prefix, rng=gen), config).build(),
+                         prefix)
 
 
 def presentation_states(spike_indices, spike_times, n_neurons: int, n_images: int,

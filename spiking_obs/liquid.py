@@ -45,7 +45,7 @@ Ports (Brian2 objects of a :class:`Substrate`; every name is ``f"{prefix}_<part>
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -72,6 +72,7 @@ __all__ = [
     "LiquidHandle",
     "Substrate",
     "SubstrateBuilder",
+    "MergedSubstrateBuilder",
     "grid_positions",
     "lambda_connectivity",
     "draw_dynamic_synapses",
@@ -352,6 +353,35 @@ class Substrate:
         return [o for o in (self.neurons, self.inputs, self.dynamic_synapses,
                             self.static_synapses, self.input_synapses) if o is not None]
 
+    @property
+    def own_neurons(self):
+        """This substrate's neurons: :attr:`neurons` itself, or for a :meth:`part` of a merged
+        substrate the ``Subgroup`` of its rows (named ``f"{part}_neurons"``)."""
+        return self.neurons if self._own is None else self._own
+
+    @property
+    def rng(self) -> np.random.Generator | None:
+        """The generator that drew this substrate (its builder's, as the build left it): a
+        pathway that draws more structure after its substrate continues from it, so its draws
+        are the same whether the substrate was built alone or as a part of a merged one."""
+        return self._rng
+
+    @property
+    def span(self) -> tuple[int, int]:
+        """``(start, stop)`` of :attr:`own_neurons` in :attr:`neurons`."""
+        own = self.own_neurons
+        return (own.start, own.stop) if isinstance(own, Subgroup) else (0, len(self.neurons))
+
+    def part(self, prefix: str) -> Substrate:
+        """The view of part ``prefix`` of a merged substrate (:class:`MergedSubstrateBuilder`):
+        the same Brian2 objects, that part's handles (global indices). A substrate built by
+        one :class:`SubstrateBuilder` is its own only part."""
+        try:
+            return self._parts[prefix]
+        except KeyError:
+            raise ConfigError(f"Substrate({self.prefix}).part: no part {prefix!r}; known: "
+                              f"{sorted(self._parts)}") from None
+
     def __getitem__(self, name: str) -> LiquidHandle:
         return self.liquid(name)
 
@@ -375,7 +405,7 @@ class Substrate:
     def spike_monitor(self, name: str = "spikes", liquid: str | None = None) -> SpikeMonitor:
         """A ``SpikeMonitor`` named ``f"{prefix}_{name}"`` on every substrate neuron (or on one
         liquid's subgroup). Split it per liquid with :meth:`LiquidHandle.spikes`."""
-        source = self.neurons if liquid is None else self.liquid(liquid).group
+        source = self.own_neurons if liquid is None else self.liquid(liquid).group
         return SpikeMonitor(source, name=f"{self.prefix}_{name}")
 
     def input_spike_monitor(self, name: str = "input_spikes") -> SpikeMonitor:
@@ -391,7 +421,10 @@ class Substrate:
 
         A ``dt`` other than the default clock's adds a second clock (+3–5 µs per step).
         """
-        record = True if liquid is None else self.liquid(liquid).indices
+        if liquid is not None:
+            record = self.liquid(liquid).indices
+        else:
+            record = True if self._own is None else np.arange(*self.span)
         kw = {} if dt is None else {"dt": dt}
         return StateMonitor(self.neurons, variables, record=record, name=f"{self.prefix}_{name}",
                             **kw)
@@ -407,25 +440,44 @@ class Substrate:
         """
         rng = rng_for(rng, "reset", name="Substrate.reset_state.rng")
         cfg = self._lif
-        n = len(self.neurons)
+        a, b = self.span
+        own = slice(a, b)
         lo, hi = float(cfg.v_init_low / mV), float(cfg.v_init_high / mV)
-        v = rng.uniform(lo, hi, size=n)
+        v = rng.uniform(lo, hi, size=b - a)
         for h in self.liquids.values():
             if h.kind == "column":  # delay lines restart at rest, as when built
-                v[h.slice] = np.asarray((cfg.v_rest + cfg.r_in * self.neurons.I_bg[h.slice])
-                                        / mV, dtype=float)
-        self.neurons.v = v * mV
-        self.neurons.I_exc = 0 * amp
-        self.neurons.I_inh = 0 * amp
-        self.neurons.trace = 0
+                rows = slice(h.start - a, h.stop - a)
+                v[rows] = np.asarray((cfg.v_rest + cfg.r_in * self.neurons.I_bg[h.slice])
+                                     / mV, dtype=float)
+        if self._own is None:
+            self.neurons.v = v * mV
+            self.neurons.I_exc = 0 * amp
+            self.neurons.I_inh = 0 * amp
+            self.neurons.trace = 0
+        else:
+            self.neurons.v[own] = v * mV
+            self.neurons.I_exc[own] = 0 * amp
+            self.neurons.I_inh[own] = 0 * amp
+            self.neurons.trace[own] = 0
         if self.dynamic_synapses is not None:
-            self.dynamic_synapses.u = 0
-            self.dynamic_synapses.x_res = 1
+            if self._own is None:
+                self.dynamic_synapses.u = 0
+                self.dynamic_synapses.x_res = 1
+            else:
+                pre = np.asarray(self.dynamic_synapses.i[:])
+                mine = np.flatnonzero((pre >= a) & (pre < b))
+                self.dynamic_synapses.u[mine] = 0
+                self.dynamic_synapses.x_res[mine] = 1
         if self.inputs is not None:
-            self.inputs.event_start = 0 * second
-            self.inputs.event_stop = 0 * second
+            rows = slice(*self._input_rows) if self._own is not None else slice(None)
+            self.inputs.event_start[rows] = 0 * second
+            self.inputs.event_stop[rows] = 0 * second
 
     _lif: LIFConfig = field(default_factory=LIFConfig, repr=False)
+    _own: Any = field(default=None, repr=False)
+    _rng: Any = field(default=None, repr=False)
+    _parts: dict = field(default_factory=dict, repr=False)
+    _input_rows: tuple = field(default=(0, 0), repr=False)
 
 
 # --------------------------------------------------------------------------------------------
@@ -481,6 +533,7 @@ class SubstrateBuilder:
         self._analog: dict[str, dict] = {}
         self._connections: list[_Connection] = []
         self._built = False
+        self._merged_into: str | None = None
 
     # -- declarations -------------------------------------------------------------------------
     def _new_name(self, name: str) -> str:
@@ -613,14 +666,26 @@ class SubstrateBuilder:
     # -- build ----------------------------------------------------------------------------------
     def build(self) -> Substrate:
         """Draw every structure and create the merged Brian2 objects (never runs anything)."""
+        if self._merged_into is not None:
+            raise ConfigError(f"SubstrateBuilder({self.prefix}).build: a part of the merged "
+                              f"builder {self._merged_into!r}: build that one")
+        return _assemble(self.prefix, self.lif, [self._draw()])
+
+    def _draw(self) -> _Plan:
+        """Draw the structure (NumPy only; local indices), in one fixed order of draws: so a
+        part of a :class:`MergedSubstrateBuilder` is drawn exactly as its own build would."""
         if self._built:
             raise ConfigError("SubstrateBuilder.build: already built")
         if not self._liquids:
             raise ConfigError("SubstrateBuilder.build: no liquid or column declared")
+        for name, spec in self._analog.items():
+            if spec["target"] not in self._liquids:
+                raise ConfigError(f"add_analog_input({name!r}).target: unknown liquid/column "
+                                  f"{spec['target']!r}; declared {sorted(self._liquids)}")
         self._built = True
-        rng, cfg, pfx = self.rng, self.lif, self.prefix
+        rng, cfg = self.rng, self.lif
 
-        # 1. layout of the merged neuron group
+        # 1. layout of the neurons
         ranges, pos_all, exc_all = {}, [], []
         start = 0
         for name, lc in self._liquids.items():
@@ -643,27 +708,14 @@ class SubstrateBuilder:
         n_total = start
         pos_all = np.concatenate(pos_all)
         exc_all = np.concatenate(exc_all)
-
-        neurons = NeuronGroup(n_total, LIF_EQUATIONS, threshold=LIF_THRESHOLD, reset=LIF_RESET,
-                              refractory="tau_refrac", method="exponential_euler",
-                              name=f"{pfx}_neurons", namespace={})
-        neurons.tau_m = cfg.tau_m
-        neurons.tau_exc = cfg.tau_exc
-        neurons.tau_inh = cfg.tau_inh
-        neurons.tau_state = cfg.tau_state
-        neurons.v_rest = cfg.v_rest
-        neurons.v_thresh = cfg.v_thresh
-        neurons.v_reset = cfg.v_reset
-        neurons.R_in = cfg.r_in
-        neurons.tau_refrac = np.where(exc_all, float(cfg.refractory_exc / second),
-                                      float(cfg.refractory_inh / second)) * second
+        tau_refrac = np.where(exc_all, float(cfg.refractory_exc / second),
+                              float(cfg.refractory_inh / second))
         i_bg = np.empty(n_total)
         for name, lc in self._liquids.items():
             a, b = ranges[name]
             lo, hi = ((cfg.i_background_low, cfg.i_background_high) if lc.i_background is None
                       else lc.i_background)
             i_bg[a:b] = rng.uniform(float(lo / amp), float(hi / amp), size=b - a)
-        neurons.I_bg = i_bg * amp
         vlo, vhi = float(cfg.v_init_low / mV), float(cfg.v_init_high / mV)
         v0 = rng.uniform(vlo, vhi, size=n_total)
         for name, lc in self._liquids.items():
@@ -671,23 +723,17 @@ class SubstrateBuilder:
                 # a delay line starts at rest (R_in I_bg): a random start would fire it
                 a, b = ranges[name]
                 v0[a:b] = np.asarray((cfg.v_rest + cfg.r_in * i_bg[a:b] * amp) / mV, dtype=float)
-        neurons.v = v0 * mV
-        neurons.is_exc = exc_all.astype(float)
-        neurons.x = pos_all[:, 0]
-        neurons.y = pos_all[:, 1]
-        neurons.z = pos_all[:, 2]
 
         handles = {}
         for name, lc in self._liquids.items():
             a, b = ranges[name]
             is_col = isinstance(lc, ColumnConfig)
             handles[name] = LiquidHandle(
-                name, "column" if is_col else "liquid", a, b, pos_all[a:b], exc_all[a:b],
-                Subgroup(neurons, a, b, name=f"{pfx}_{name}"),
+                name, "column" if is_col else "liquid", a, b, pos_all[a:b], exc_all[a:b], None,
                 lc.n_layers if is_col else 0, lc.width if is_col else 0)
 
-        # 2. dynamic recurrent synapses of every liquid: one object
-        dyn = {k: [] for k in ("i", "j", "A", "U", "D", "F", "delay", "exc_syn")}
+        # 2. dynamic recurrent synapses of every liquid
+        dyn = {k: [] for k in _DYNAMIC_KEYS}
         for name, lc in self._liquids.items():
             if not isinstance(lc, LiquidConfig):
                 continue
@@ -699,23 +745,9 @@ class SubstrateBuilder:
             dyn["j"].append(post + a)
             for k, v in params.items():
                 dyn[k].append(v)
-        dynamic = None
-        if dyn["i"] and sum(len(x) for x in dyn["i"]):
-            arr = {k: np.concatenate(v) for k, v in dyn.items()}
-            dynamic = Synapses(neurons, neurons, DYNAMIC_SYNAPSE_MODEL,
-                               on_pre=DYNAMIC_SYNAPSE_ON_PRE, name=f"{pfx}_dynamic", namespace={})
-            _connect_arrays(dynamic, arr["i"], arr["j"])
-            dynamic.A = arr["A"] * amp
-            dynamic.U = arr["U"]
-            dynamic.D = arr["D"] * second
-            dynamic.F = arr["F"] * second
-            dynamic.exc_syn = arr["exc_syn"]
-            dynamic.delay = arr["delay"] * second
-            dynamic.u = 0
-            dynamic.x_res = 1
 
         # 3. static synapses between substrate neurons: column layers and liquid → liquid
-        st = {k: [] for k in ("i", "j", "w", "delay", "exc_syn")}
+        st = {k: [] for k in _STATIC_KEYS}
         for name, lc in self._liquids.items():
             if not isinstance(lc, ColumnConfig) or lc.n_layers < 2:
                 continue
@@ -731,85 +763,257 @@ class SubstrateBuilder:
                 st["delay"].append(np.full(len(pre), float(lc.layer_delay / second)))
                 st["exc_syn"].append(np.ones(len(pre)))
 
-        # 4. inputs: one Poisson group, handles on its rows
-        in_ranges, in_handles, istart = {}, {}, 0
+        # 4. inputs: rows of the one input group, each with its own generator's seed
+        in_ranges, inputs, istart = {}, {}, 0
         for name, (_kind, _c, n) in self._inputs.items():
             in_ranges[name] = (istart, istart + n)
             istart += n
-        inputs = None
-        if istart:
-            inputs = NeuronGroup(istart, INPUT_EQUATIONS, threshold=INPUT_THRESHOLD,
-                                 name=f"{pfx}_inputs", namespace={})
-            for name, (kind, icfg, n) in self._inputs.items():
-                a, b = in_ranges[name]
-                cls = {"events": PoissonEventInput, "population": PopulationCodeInput,
-                       "grid": GridInput}[kind]
-                in_handles[name] = cls(name, inputs, a, b, icfg,
-                                       rng_for(int(rng.integers(2**63)), "input", name))
+        for name, (kind, icfg, _n) in self._inputs.items():
+            inputs[name] = (kind, icfg, *in_ranges[name], int(rng.integers(2**63)))
 
         # 5. connections (inputs → input synapses, liquids → static synapses)
-        ins = {k: [] for k in ("i", "j", "w", "delay", "exc_syn")}
+        ins = {k: [] for k in _STATIC_KEYS}
         for c in self._connections:
-            if c.source in self._inputs:
-                a, b = in_ranges[c.source]
-                bucket = ins
-                src = np.arange(a, b)
-                src_exc = np.ones(b - a, dtype=bool)
-            else:
-                h = handles[c.source]
-                bucket = st
-                src = h.indices
-                src_exc = h.is_excitatory
-            if c.source_index is not None:
-                if np.any(c.source_index >= len(src)):
-                    raise ConfigError(f"connect({c.source!r}).source_index: out of range "
-                                      f"[0, {len(src)})")
-                src, src_exc = src[c.source_index], src_exc[c.source_index]
-            if c.source not in self._inputs:
-                src = src[src_exc]  # only a liquid's excitatory neurons project out
-            th = handles[c.target] if c.layer is None else handles[c.target].layer(c.layer)
-            tgt = th.indices
-            tgt_exc = th.is_excitatory
-            if c.target_index is not None:
-                if np.any(c.target_index >= len(tgt)):
-                    raise ConfigError(f"connect(→ {c.target!r}).target_index: out of range "
-                                      f"[0, {len(tgt)})")
-                tgt, tgt_exc = tgt[c.target_index], tgt_exc[c.target_index]
-            mask = rng.random((len(src), len(tgt))) < c.p
-            pi, pj = np.nonzero(mask)
-            w_exc = float(c.weight / amp)
-            w_inh = float(c.weight_inh / amp)
-            wmean = np.where(tgt_exc[pj], w_exc, w_inh)
-            mag = draw_amplitudes(rng, 1.0, c.weight_cv, len(pi)) if c.weight_cv else 1.0
-            w = wmean * mag
-            bucket["i"].append(src[pi])
-            bucket["j"].append(tgt[pj])
-            bucket["w"].append(w)
-            bucket["delay"].append(np.full(len(pi), float(c.delay / second)))
-            bucket["exc_syn"].append((w >= 0).astype(float))
-
-        static = _static_synapses(neurons, neurons, st, f"{pfx}_static")
-        input_syn = _static_synapses(inputs, neurons, ins, f"{pfx}_input") if inputs else None
+            self._draw_connection(c, rng, in_ranges, handles, ins, st)
 
         # 6. analog inputs (write I_ext)
         analog = {}
         for name, spec in self._analog.items():
-            if spec["target"] not in handles:
-                raise ConfigError(f"add_analog_input({name!r}).target: unknown liquid/column "
-                                  f"{spec['target']!r}; declared {sorted(handles)}")
             h = handles[spec["target"]]
             n_sel = int(round(spec["fraction"] * h.size))
             sel = np.sort(rng.choice(h.size, size=n_sel, replace=False))
             s = spec["gain_spread"]
             gains = float(spec["gain"] / amp) * rng.uniform(1 - s, 1 + s, size=n_sel)
-            analog[name] = AnalogInput(name, neurons, h, sel, gains)
-        for a_in in analog.values():
-            a_in._siblings = [o for o in analog.values() if o.liquid.name == a_in.liquid.name]
+            analog[name] = (spec["target"], sel, gains)
 
-        sub = Substrate(pfx, neurons, inputs, dynamic, static, input_syn, handles, in_handles,
-                        analog)
+        return _Plan(self.prefix, n_total, istart, dict(
+            tau_refrac=tau_refrac, I_bg=i_bg, v=v0, is_exc=exc_all.astype(float),
+            x=pos_all[:, 0], y=pos_all[:, 1], z=pos_all[:, 2]), handles, dyn, st, inputs, ins,
+            analog, rng)
+
+    def _draw_connection(self, c: _Connection, rng, in_ranges, handles, ins, st) -> None:
+        if c.source in self._inputs:
+            a, b = in_ranges[c.source]
+            bucket = ins
+            src = np.arange(a, b)
+            src_exc = np.ones(b - a, dtype=bool)
+        else:
+            h = handles[c.source]
+            bucket = st
+            src = h.indices
+            src_exc = h.is_excitatory
+        if c.source_index is not None:
+            if np.any(c.source_index >= len(src)):
+                raise ConfigError(f"connect({c.source!r}).source_index: out of range "
+                                  f"[0, {len(src)})")
+            src, src_exc = src[c.source_index], src_exc[c.source_index]
+        if c.source not in self._inputs:
+            src = src[src_exc]  # only a liquid's excitatory neurons project out
+        th = handles[c.target] if c.layer is None else handles[c.target].layer(c.layer)
+        tgt = th.indices
+        tgt_exc = th.is_excitatory
+        if c.target_index is not None:
+            if np.any(c.target_index >= len(tgt)):
+                raise ConfigError(f"connect(→ {c.target!r}).target_index: out of range "
+                                  f"[0, {len(tgt)})")
+            tgt, tgt_exc = tgt[c.target_index], tgt_exc[c.target_index]
+        mask = rng.random((len(src), len(tgt))) < c.p
+        pi, pj = np.nonzero(mask)
+        w_exc = float(c.weight / amp)
+        w_inh = float(c.weight_inh / amp)
+        wmean = np.where(tgt_exc[pj], w_exc, w_inh)
+        mag = draw_amplitudes(rng, 1.0, c.weight_cv, len(pi)) if c.weight_cv else 1.0
+        w = wmean * mag
+        bucket["i"].append(src[pi])
+        bucket["j"].append(tgt[pj])
+        bucket["w"].append(w)
+        bucket["delay"].append(np.full(len(pi), float(c.delay / second)))
+        bucket["exc_syn"].append((w >= 0).astype(float))
+
+
+class MergedSubstrateBuilder:
+    """Several pathways' substrates declared apart, built as **one** set of Brian2 objects.
+
+    Each pathway declares into its own :meth:`part` (a :class:`SubstrateBuilder` with the
+    pathway's prefix and generator); :meth:`build` draws every part exactly as the part's own
+    ``build()`` would (same generator, same order of draws: a pathway's connectivity and
+    parameters do not depend on what else is merged), lays the parts out one after another and
+    creates one neuron group, one input group and one ``Synapses`` object per kind for all of
+    them. :meth:`Substrate.part` then gives each pathway its view (its handles, global indices).
+
+    Parameters
+    ----------
+    prefix : str
+        The merged objects are named ``f"{prefix}_neurons"``, ``_inputs``, ``_dynamic``,
+        ``_static``, ``_input``; each part's subgroups keep their own ``f"{part}_<name>"``.
+    lif : LIFConfig, optional
+        The neuron model of every part.
+    dt : Quantity, optional
+        As :class:`SubstrateBuilder`.
+    """
+
+    def __init__(self, prefix: str = "substrate", lif: LIFConfig | None = None, dt=None):
+        if not isinstance(prefix, str) or not prefix.isidentifier():
+            raise ConfigError(f"MergedSubstrateBuilder.prefix: expected an identifier, got "
+                              f"{prefix!r}")
+        self.prefix = prefix
+        self.lif = lif if lif is not None else LIFConfig()
+        if not isinstance(self.lif, LIFConfig):
+            raise ConfigError(f"MergedSubstrateBuilder.lif: expected a LIFConfig, got {lif!r}")
+        self.dt = dt
+        self._parts: dict[str, SubstrateBuilder] = {}
+        self._built = False
+
+    def part(self, prefix: str, rng) -> SubstrateBuilder:
+        """A new part named ``prefix`` drawing its structure from ``rng`` (a Generator or a seed,
+        as :class:`SubstrateBuilder`)."""
+        if self._built:
+            raise ConfigError("MergedSubstrateBuilder.part: already built")
+        if not isinstance(prefix, str) or prefix in self._parts:
+            raise ConfigError(f"MergedSubstrateBuilder.part: prefix {prefix!r} is already a part "
+                              f"(or not a string); parts {sorted(self._parts)}")
+        part = SubstrateBuilder(prefix, lif=self.lif, rng=rng, dt=self.dt)
+        part._merged_into = self.prefix
+        self._parts[prefix] = part
+        return part
+
+    def build(self) -> Substrate:
+        """Draw every part and create the merged objects; :meth:`Substrate.part` per pathway."""
+        if self._built:
+            raise ConfigError("MergedSubstrateBuilder.build: already built")
+        if not self._parts:
+            raise ConfigError("MergedSubstrateBuilder.build: no part declared")
+        self._built = True
+        return _assemble(self.prefix, self.lif, [p._draw() for p in self._parts.values()])
+
+
+_DYNAMIC_KEYS = ("i", "j", "A", "U", "D", "F", "delay", "exc_syn")
+_STATIC_KEYS = ("i", "j", "w", "delay", "exc_syn")
+
+
+@dataclass
+class _Plan:
+    """One builder's drawn structure, local indices (neurons from 0, input rows from 0)."""
+
+    prefix: str
+    n: int
+    n_inputs: int
+    neuron_values: dict
+    handles: dict
+    dynamic: dict
+    static: dict
+    inputs: dict
+    input_synapses: dict
+    analog: dict
+    rng: Any = None
+
+
+def _shifted(spec: Mapping[str, list], di: int, dj: int) -> dict:
+    out = {k: list(v) for k, v in spec.items()}
+    out["i"] = [x + di for x in spec["i"]]
+    out["j"] = [x + dj for x in spec["j"]]
+    return out
+
+
+def _merge_specs(specs: Sequence[Mapping[str, list]], keys) -> dict:
+    return {k: [x for s in specs for x in s[k]] for k in keys}
+
+
+def _assemble(prefix: str, cfg: LIFConfig, plans: Sequence[_Plan]) -> Substrate:
+    """Create the merged Brian2 objects of the drawn ``plans``, laid out in order."""
+    n_off = np.cumsum([0] + [p.n for p in plans])
+    in_off = np.cumsum([0] + [p.n_inputs for p in plans])
+    n_total, in_total = int(n_off[-1]), int(in_off[-1])
+    neurons = NeuronGroup(n_total, LIF_EQUATIONS, threshold=LIF_THRESHOLD, reset=LIF_RESET,
+                          refractory="tau_refrac", method="exponential_euler",
+                          name=f"{prefix}_neurons", namespace={})
+    neurons.tau_m = cfg.tau_m
+    neurons.tau_exc = cfg.tau_exc
+    neurons.tau_inh = cfg.tau_inh
+    neurons.tau_state = cfg.tau_state
+    neurons.v_rest = cfg.v_rest
+    neurons.v_thresh = cfg.v_thresh
+    neurons.v_reset = cfg.v_reset
+    neurons.R_in = cfg.r_in
+    values = {k: np.concatenate([p.neuron_values[k] for p in plans])
+              for k in plans[0].neuron_values}
+    neurons.tau_refrac = values["tau_refrac"] * second
+    neurons.I_bg = values["I_bg"] * amp
+    neurons.v = values["v"] * mV
+    for k in ("is_exc", "x", "y", "z"):
+        setattr(neurons, k, values[k])
+
+    handles = []
+    for p, off in zip(plans, n_off):
+        pfx = p.prefix
+        handles.append({name: replace(h, start=h.start + int(off), stop=h.stop + int(off),
+                                      group=Subgroup(neurons, h.start + int(off),
+                                                     h.stop + int(off), name=f"{pfx}_{name}"))
+                        for name, h in p.handles.items()})
+
+    dyn = _merge_specs([_shifted(p.dynamic, o, o) for p, o in zip(plans, n_off)], _DYNAMIC_KEYS)
+    dynamic = None
+    if dyn["i"] and sum(len(x) for x in dyn["i"]):
+        arr = {k: np.concatenate(v) for k, v in dyn.items()}
+        dynamic = Synapses(neurons, neurons, DYNAMIC_SYNAPSE_MODEL,
+                           on_pre=DYNAMIC_SYNAPSE_ON_PRE, name=f"{prefix}_dynamic", namespace={})
+        _connect_arrays(dynamic, arr["i"], arr["j"])
+        dynamic.A = arr["A"] * amp
+        dynamic.U = arr["U"]
+        dynamic.D = arr["D"] * second
+        dynamic.F = arr["F"] * second
+        dynamic.exc_syn = arr["exc_syn"]
+        dynamic.delay = arr["delay"] * second
+        dynamic.u = 0
+        dynamic.x_res = 1
+    st = _merge_specs([_shifted(p.static, o, o) for p, o in zip(plans, n_off)], _STATIC_KEYS)
+    static = _static_synapses(neurons, neurons, st, f"{prefix}_static")
+
+    inputs = None
+    in_handles: list[dict] = [{} for _ in plans]
+    if in_total:
+        inputs = NeuronGroup(in_total, INPUT_EQUATIONS, threshold=INPUT_THRESHOLD,
+                             name=f"{prefix}_inputs", namespace={})
+        for p, off, own in zip(plans, in_off, in_handles):
+            for name, (kind, icfg, a, b, seed) in p.inputs.items():
+                cls = {"events": PoissonEventInput, "population": PopulationCodeInput,
+                       "grid": GridInput}[kind]
+                own[name] = cls(name, inputs, a + int(off), b + int(off), icfg,
+                                rng_for(seed, "input", name))
+    ins = _merge_specs([_shifted(p.input_synapses, io, o)
+                        for p, o, io in zip(plans, n_off, in_off)], _STATIC_KEYS)
+    input_syn = _static_synapses(inputs, neurons, ins, f"{prefix}_input") if inputs else None
+
+    analog = []
+    for p, own in zip(plans, handles):
+        mine = {name: AnalogInput(name, neurons, own[target], sel, gains)
+                for name, (target, sel, gains) in p.analog.items()}
+        for a_in in mine.values():
+            a_in._siblings = [o for o in mine.values() if o.liquid.name == a_in.liquid.name]
+        analog.append(mine)
+
+    def substrate(k: int, pfx: str, own: Any) -> Substrate:
+        sub = Substrate(pfx, neurons, inputs, dynamic, static, input_syn,
+                        handles[k] if k >= 0 else {}, in_handles[k] if k >= 0 else {},
+                        analog[k] if k >= 0 else {})
         sub._lif = cfg
+        sub._own = own
+        sub._rng = plans[k].rng if k >= 0 else None
         return sub
+
+    if len(plans) == 1:
+        only = substrate(0, prefix, None)
+        only._parts = {prefix: only}
+        return only
+    whole = substrate(-1, prefix, None)
+    whole._parts = {p.prefix: substrate(k, p.prefix, Subgroup(
+                        neurons, int(n_off[k]), int(n_off[k + 1]), name=f"{p.prefix}_neurons"))
+                    for k, p in enumerate(plans)}
+    for k, p in enumerate(plans):
+        whole._parts[p.prefix]._input_rows = (int(in_off[k]), int(in_off[k + 1]))
+    whole.liquids = {f"{p.prefix}/{n}": h for p, own in zip(plans, handles)
+                     for n, h in own.items()}
+    return whole
 
 
 def _connect_arrays(syn: Synapses, i: np.ndarray, j: np.ndarray) -> None:
