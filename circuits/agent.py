@@ -49,23 +49,27 @@ actor-critic's, on the distance features, so the event columns are not built her
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
-from brian2 import SpikeMonitor, StateMonitor, Subgroup
+from brian2 import SpikeMonitor, StateMonitor, Subgroup, prefs
 
 from spiking_obs.errors import ConfigError, PlantError
 from spiking_obs.higher_order import DIRECTIONS
-from spiking_obs.liquid import LiquidConfig
+from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder
+from spiking_obs.plant import TwoLinkArm
 from spiking_obs.runtime import rng_for
 
 from .distance import DistanceConfig
-from .dorsal import DorsalConfig, build_dorsal_stream
-from .higher_order import DRIVE_CLIP, HigherOrderConfig, build_higher_order_circuit
+from .dorsal import DorsalConfig, build_dorsal_stream, declare_dorsal_stream
+from .higher_order import (DRIVE_CLIP, HigherOrderConfig, build_higher_order_circuit,
+                           declare_higher_order_circuit)
 from .observation import StateEstimation, train_state_estimation
-from .reaching import ReachingConfig, ReachingController, build_reaching_circuit
+from .reaching import (ReachingConfig, ReachingController, build_reaching_circuit,
+                       declare_reaching_circuit)
 from .state_estimation import JointCodeConfig, ProprioceptionCode, add_proprioception
-from .visual import VentralNetworkConfig, build_ventral_stream
+from .visual import VentralNetworkConfig, build_ventral_stream, declare_ventral_stream
 
 __all__ = ["AgentConfig", "Agent", "AgentController", "InternalArm", "build_agent"]
 
@@ -265,9 +269,11 @@ class Agent:
 
     @property
     def objects(self) -> list:
-        """Every Brian2 object of the agent (and the monitors made by its helpers)."""
-        return [*self.reaching.objects, self.bridge.operation, *self.higher_order.objects,
+        """Every Brian2 object of the agent (and the monitors made by its helpers), each once
+        (the pathways share the merged substrate's objects)."""
+        objs = [*self.reaching.objects, self.bridge.operation, *self.higher_order.objects,
                 *self.dorsal.objects, *self.ventral.objects, *self._extra]
+        return list({id(o): o for o in objs}.values())
 
     def _groups(self) -> dict:
         subs = {"distance_liquid": self.reaching.distance.liquid,
@@ -327,6 +333,20 @@ class Agent:
         self.dorsal.set_hand(xy)
 
 
+@contextmanager
+def _numpy_build_code():
+    """Build-time code (``Synapses.connect``) through Brian2's numpy target, then the target
+    back: those code objects run once, at build, so compiling them with Cython costs the cold
+    start ~5 s each and saves nothing; the objects' run-time code still uses the target in
+    force at ``run()``."""
+    target = prefs.codegen.target
+    prefs.codegen.target = "numpy"
+    try:
+        yield
+    finally:
+        prefs.codegen.target = target
+
+
 def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent") -> Agent:
     """Build the agent's Brian2 objects (never builds a Network, never runs).
 
@@ -345,20 +365,39 @@ def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent"
         raise ConfigError(f"build_agent.config: expected an AgentConfig, got {config!r}")
     if not isinstance(rng, (int, np.integer)):
         raise ConfigError(f"build_agent.rng: expected an int seed, got {rng!r}")
-    seed = int(rng)
-    reaching = build_reaching_circuit(config.reaching, seed=seed)
-    higher = build_higher_order_circuit(config.higher_order,
-                                        rng=rng_for(seed, prefix, "higher_order"),
-                                        prefix=f"{prefix}_higher_order")
+    with _numpy_build_code():
+        return _build(config, int(rng), prefix)
+
+
+def _build(config: AgentConfig, seed: int, prefix: str) -> Agent:
+    arm = TwoLinkArm(damping=config.reaching.joint_damping)   # build_reaching_circuit's default
     models = train_state_estimation(rng_for(seed, prefix, "state_estimation"),
-                                    n_reaches=config.n_reaches, n_labels=config.n_labels,
-                                    arm=reaching.arm)
+                                    n_reaches=config.n_reaches, n_labels=config.n_labels, arm=arm)
     code_cfg: JointCodeConfig = models.forward.config.code
-    dorsal = build_dorsal_stream(config.dorsal, rng=rng_for(seed, prefix, "dorsal"),
-                                 prefix=f"{prefix}_dorsal",
-                                 declare=lambda b: add_proprioception(b, "proprioception",
-                                                                      code_cfg))
-    proprioception = ProprioceptionCode(dorsal.substrate.input("proprioception"), code_cfg)
-    ventral = build_ventral_stream(config.ventral, rng=rng_for(seed, prefix, "ventral"),
-                                   prefix=f"{prefix}_ventral")
-    return Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix)
+    # every pathway's liquids and inputs: parts of one substrate, each drawn from its own
+    # generator exactly as its builder alone would draw it
+    merged = MergedSubstrateBuilder(prefix)
+    names = {"higher_order": f"{prefix}_higher_order", "dorsal": f"{prefix}_dorsal",
+             "ventral": f"{prefix}_ventral"}
+    declare_reaching_circuit(merged, config.reaching, seed=seed)
+    declare_higher_order_circuit(merged, config.higher_order,
+                                 rng=rng_for(seed, prefix, "higher_order"),
+                                 prefix=names["higher_order"])
+    declare_dorsal_stream(merged, config.dorsal, rng=rng_for(seed, prefix, "dorsal"),
+                          prefix=names["dorsal"])
+    add_proprioception(merged.part(f"{prefix}_proprioception",
+                                   rng_for(seed, prefix, "proprioception")),
+                       "proprioception", code_cfg)
+    declare_ventral_stream(merged, config.ventral, rng=rng_for(seed, prefix, "ventral"),
+                           prefix=names["ventral"])
+    substrate = merged.build()
+    reaching = build_reaching_circuit(config.reaching, seed=seed, arm=arm, substrate=substrate)
+    higher = build_higher_order_circuit(config.higher_order, prefix=names["higher_order"],
+                                        substrate=substrate)
+    dorsal = build_dorsal_stream(config.dorsal, prefix=names["dorsal"], substrate=substrate)
+    proprioception = ProprioceptionCode(
+        substrate.part(f"{prefix}_proprioception").input("proprioception"), code_cfg)
+    ventral = build_ventral_stream(config.ventral, prefix=names["ventral"], substrate=substrate)
+    agent = Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix)
+    agent.substrate = substrate
+    return agent

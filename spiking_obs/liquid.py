@@ -356,8 +356,9 @@ class Substrate:
     @property
     def own_neurons(self):
         """This substrate's neurons: :attr:`neurons` itself, or for a :meth:`part` of a merged
-        substrate the ``Subgroup`` of its rows (named ``f"{part}_neurons"``)."""
-        return self.neurons if self._own is None else self._own
+        substrate the ``Subgroup`` of its rows (named ``f"{part}_neurons"``; ``None`` for a part
+        of inputs only)."""
+        return self.neurons if self._span is None else self._own
 
     @property
     def rng(self) -> np.random.Generator | None:
@@ -369,8 +370,7 @@ class Substrate:
     @property
     def span(self) -> tuple[int, int]:
         """``(start, stop)`` of :attr:`own_neurons` in :attr:`neurons`."""
-        own = self.own_neurons
-        return (own.start, own.stop) if isinstance(own, Subgroup) else (0, len(self.neurons))
+        return (0, len(self.neurons)) if self._span is None else self._span
 
     def part(self, prefix: str) -> Substrate:
         """The view of part ``prefix`` of a merged substrate (:class:`MergedSubstrateBuilder`):
@@ -424,7 +424,7 @@ class Substrate:
         if liquid is not None:
             record = self.liquid(liquid).indices
         else:
-            record = True if self._own is None else np.arange(*self.span)
+            record = True if self._span is None else np.arange(*self.span)
         kw = {} if dt is None else {"dt": dt}
         return StateMonitor(self.neurons, variables, record=record, name=f"{self.prefix}_{name}",
                             **kw)
@@ -449,7 +449,7 @@ class Substrate:
                 rows = slice(h.start - a, h.stop - a)
                 v[rows] = np.asarray((cfg.v_rest + cfg.r_in * self.neurons.I_bg[h.slice])
                                      / mV, dtype=float)
-        if self._own is None:
+        if self._span is None:
             self.neurons.v = v * mV
             self.neurons.I_exc = 0 * amp
             self.neurons.I_inh = 0 * amp
@@ -460,7 +460,7 @@ class Substrate:
             self.neurons.I_inh[own] = 0 * amp
             self.neurons.trace[own] = 0
         if self.dynamic_synapses is not None:
-            if self._own is None:
+            if self._span is None:
                 self.dynamic_synapses.u = 0
                 self.dynamic_synapses.x_res = 1
             else:
@@ -469,12 +469,13 @@ class Substrate:
                 self.dynamic_synapses.u[mine] = 0
                 self.dynamic_synapses.x_res[mine] = 1
         if self.inputs is not None:
-            rows = slice(*self._input_rows) if self._own is not None else slice(None)
+            rows = slice(None) if self._span is None else slice(*self._input_rows)
             self.inputs.event_start[rows] = 0 * second
             self.inputs.event_stop[rows] = 0 * second
 
     _lif: LIFConfig = field(default_factory=LIFConfig, repr=False)
     _own: Any = field(default=None, repr=False)
+    _span: tuple | None = field(default=None, repr=False)
     _rng: Any = field(default=None, repr=False)
     _parts: dict = field(default_factory=dict, repr=False)
     _input_rows: tuple = field(default=(0, 0), repr=False)
@@ -676,7 +677,7 @@ class SubstrateBuilder:
         part of a :class:`MergedSubstrateBuilder` is drawn exactly as its own build would."""
         if self._built:
             raise ConfigError("SubstrateBuilder.build: already built")
-        if not self._liquids:
+        if not self._liquids and not (self._merged_into is not None and self._inputs):
             raise ConfigError("SubstrateBuilder.build: no liquid or column declared")
         for name, spec in self._analog.items():
             if spec["target"] not in self._liquids:
@@ -706,8 +707,8 @@ class SubstrateBuilder:
             exc_all.append(exc)
             start += n
         n_total = start
-        pos_all = np.concatenate(pos_all)
-        exc_all = np.concatenate(exc_all)
+        pos_all = np.concatenate(pos_all) if pos_all else np.zeros((0, 3))
+        exc_all = np.concatenate(exc_all) if exc_all else np.zeros(0, dtype=bool)
         tau_refrac = np.where(exc_all, float(cfg.refractory_exc / second),
                               float(cfg.refractory_inh / second))
         i_bg = np.empty(n_total)
@@ -1006,11 +1007,13 @@ def _assemble(prefix: str, cfg: LIFConfig, plans: Sequence[_Plan]) -> Substrate:
         only._parts = {prefix: only}
         return only
     whole = substrate(-1, prefix, None)
-    whole._parts = {p.prefix: substrate(k, p.prefix, Subgroup(
-                        neurons, int(n_off[k]), int(n_off[k + 1]), name=f"{p.prefix}_neurons"))
-                    for k, p in enumerate(plans)}
+    whole._parts = {}
     for k, p in enumerate(plans):
-        whole._parts[p.prefix]._input_rows = (int(in_off[k]), int(in_off[k + 1]))
+        a, b = int(n_off[k]), int(n_off[k + 1])
+        own = Subgroup(neurons, a, b, name=f"{p.prefix}_neurons") if b > a else None
+        view = whole._parts[p.prefix] = substrate(k, p.prefix, own)
+        view._span = (a, b)
+        view._input_rows = (int(in_off[k]), int(in_off[k + 1]))
     whole.liquids = {f"{p.prefix}/{n}": h for p, own in zip(plans, handles)
                      for n, h in own.items()}
     return whole

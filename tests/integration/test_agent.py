@@ -6,7 +6,11 @@ from brian2 import Network, ms
 from brian2.codegen.runtime.cython_rt import extension_manager
 
 from circuits.agent import AgentConfig, build_agent
+from circuits.dorsal import build_dorsal_stream
+from circuits.higher_order import build_higher_order_circuit
 from circuits.reaching import BIAS_FEATURE, PRIMITIVES, ReachingController, build_reaching_circuit
+from circuits.visual import build_ventral_stream
+from spiking_obs.runtime import rng_for
 from spiking_obs.errors import PlantError
 
 QUICK = AgentConfig.quick()
@@ -41,6 +45,57 @@ def test_agent_builds_and_runs_200_ms_with_every_pathway_active():
         assert mon.num_spikes > 0, name
     assert critic.value.shape[1] == 20                    # the control clock: one per 10 ms
     assert len(agent.bridge.history()["t"]) >= 19
+
+
+def _part_structure(substrate, part):
+    """A part's neuron values and the synapses onto it, in the part's own indices."""
+    a, b = part.span
+    out = {v: getattr(substrate.neurons, v + "_")[a:b].copy() for v in ("v", "I_bg", "is_exc")}
+    for key, syn in (("dynamic", substrate.dynamic_synapses), ("input", substrate.input_synapses)):
+        if syn is None or (key == "input" and not part.input_handles):
+            continue
+        j = np.asarray(syn.j[:])
+        sel = (j >= a) & (j < b)
+        pre = np.asarray(syn.i[:])[sel]
+        # input rows in the order of the part's inputs (its own rows, from 0)
+        if key == "input":
+            rows = np.concatenate([np.arange(h.start, h.stop)
+                                   for h in part.input_handles.values()])
+            pre = np.searchsorted(rows, pre)
+        else:
+            pre = pre - a
+        w = syn.A_[:] if key == "dynamic" else syn.w_[:]
+        out[key] = (pre, j[sel] - a, np.asarray(w)[sel])
+    return out
+
+
+def test_each_pathway_in_the_merged_substrate_is_its_builder_alone():
+    """The agent merges its pathways' liquids into one substrate; each pathway keeps the
+    structure its builder draws alone from the same generator (independently built here)."""
+    agent = build_agent(QUICK, rng=0)
+    alone = {
+        "agent_higher_order": build_higher_order_circuit(
+            QUICK.higher_order, rng=rng_for(0, "agent", "higher_order"),
+            prefix="agent_higher_order"),
+        "agent_dorsal": build_dorsal_stream(QUICK.dorsal, rng=rng_for(0, "agent", "dorsal"),
+                                            prefix="agent_dorsal"),
+        "agent_ventral": build_ventral_stream(QUICK.ventral, rng=rng_for(0, "agent", "ventral"),
+                                              prefix="agent_ventral"),
+        "distance": build_reaching_circuit(QUICK.reaching, seed=0).distance,
+    }
+    for prefix, circuit in alone.items():
+        mine = _part_structure(agent.substrate, agent.substrate.part(prefix))
+        ref = _part_structure(circuit.substrate, circuit.substrate)
+        for key, want in ref.items():
+            got = mine[key]
+            for g, w in (zip(got, want) if isinstance(want, tuple) else [(got, want)]):
+                np.testing.assert_array_equal(g, w, err_msg=f"{prefix} {key}")
+    ho, ref = agent.higher_order, alone["agent_higher_order"]
+    a = ho.substrate.span[0]
+    np.testing.assert_array_equal(np.asarray(ho.analog_synapses.j[:]),
+                                  np.asarray(ref.analog_synapses.j[:]))
+    np.testing.assert_array_equal(ho.analog_synapses.g_an_[:], ref.analog_synapses.g_an_[:])
+    assert ho.analog_synapses.target.start == a     # onto its own rows only
 
 
 def test_second_build_has_the_same_object_names():

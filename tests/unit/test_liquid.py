@@ -6,7 +6,8 @@ from brian2 import Hz, Network, mV, ms, nA, second
 
 from spiking_obs.encoders import PoissonEventConfig, PopulationCodeConfig
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import (ColumnConfig, LiquidConfig, SubstrateBuilder, grid_positions,
+from spiking_obs.liquid import (ColumnConfig, LiquidConfig, MergedSubstrateBuilder,
+                                SubstrateBuilder, grid_positions,
                                 lambda_connectivity)
 from spiking_obs.models import DynamicSynapseConfig
 
@@ -249,3 +250,62 @@ def test_subgroup_monitor_and_reset_state():
     col = sub["col"].slice
     np.testing.assert_allclose(np.asarray(sub.neurons.v[col] / mV),
                                np.asarray(sub.neurons.I_bg[col] / nA), rtol=1e-9)
+
+
+def _pathway(b, k):
+    b.add_liquid("liquid", LiquidConfig(shape=(3, 3, 3 + k)))
+    b.add_poisson_events("events", 4 + k)
+    b.connect("events", "liquid", p=0.5)
+    b.add_analog_input("drive", "liquid", gain=2 * nA, fraction=0.5)
+    return b
+
+
+def _rows(syn, pre_lo, pre_hi, post_lo):
+    """(i - pre_lo, j - post_lo, w or A) of the synapses whose source is in [pre_lo, pre_hi)."""
+    i, j = np.asarray(syn.i[:]), np.asarray(syn.j[:])
+    sel = (i >= pre_lo) & (i < pre_hi)
+    w = syn.A_[:] if "A" in syn.variables else syn.w_[:]
+    return i[sel] - pre_lo, j[sel] - post_lo, np.asarray(w)[sel]
+
+
+def test_merged_parts_are_drawn_as_their_own_builds():
+    """Each part of a merged substrate has the connectivity, parameters and inputs that the same
+    declarations in a builder of its own draw from the same seed (a reference built apart)."""
+    merged = MergedSubstrateBuilder("both")
+    for k in range(2):
+        _pathway(merged.part(f"p{k}", np.random.default_rng(10 + k)), k)
+    whole = merged.build()
+    assert [o.name for o in whole.objects] == ["both_neurons", "both_inputs", "both_dynamic",
+                                               "both_input"]
+    for k in range(2):
+        alone = _pathway(SubstrateBuilder(f"p{k}", rng=np.random.default_rng(10 + k)), k).build()
+        part = whole.part(f"p{k}")
+        a, b = part.span
+        assert part["liquid"].group.name == f"p{k}_liquid" and part.own_neurons.name == f"p{k}_neurons"
+        for var in ("v", "I_bg", "tau_refrac", "is_exc", "x", "z"):
+            np.testing.assert_array_equal(getattr(whole.neurons, var + "_")[a:b],
+                                          getattr(alone.neurons, var + "_")[:])
+        for got, want in zip(_rows(whole.dynamic_synapses, a, b, a),
+                             _rows(alone.dynamic_synapses, 0, len(alone.neurons), 0)):
+            np.testing.assert_array_equal(got, want)
+        r0 = part.input("events").start
+        for got, want in zip(_rows(whole.input_synapses, r0, r0 + 4 + k, a),
+                             _rows(alone.input_synapses, 0, 4 + k, 0)):
+            np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(part.input("drive").gain_vector,
+                                      alone.input("drive").gain_vector)
+        assert part.rng.random() == alone.rng.random()   # both generators left in one state
+
+
+def test_merged_builder_refuses_misuse():
+    merged = MergedSubstrateBuilder("m")
+    part = _pathway(merged.part("p", 0), 0)
+    with pytest.raises(ConfigError, match="part of the merged builder"):
+        part.build()
+    with pytest.raises(ConfigError, match="already a part"):
+        merged.part("p", 1)
+    sub = merged.build()
+    with pytest.raises(ConfigError, match="no part 'q'"):
+        sub.part("q")
+    with pytest.raises(ConfigError, match="already built"):
+        merged.build()
