@@ -353,6 +353,24 @@ def _make_mlp(config, seed: int):
                         batch_size=200, random_state=seed)
 
 
+def _mlp_predict(mlp, x: np.ndarray) -> np.ndarray:
+    """``mlp.predict(x)`` for a fitted logistic/identity ``MLPRegressor``, by the same operations
+    on its ``coefs_`` and ``intercepts_`` but without its input validation, which costs ~1 ms a
+    call (the agent labels its posture every 10 ms)."""
+    if mlp.activation != "logistic" or mlp.out_activation_ != "identity":
+        return mlp.predict(x)
+    from scipy.special import expit
+
+    a = np.asarray(x, dtype=float)
+    last = len(mlp.coefs_) - 1
+    for k, (w, b) in enumerate(zip(mlp.coefs_, mlp.intercepts_)):
+        a = a @ w
+        a += b
+        if k != last:
+            expit(a, out=a)
+    return a[:, 0] if a.shape[1] == 1 else a
+
+
 def _fit_quietly(mlp, x, y, desc: str):
     """Train for exactly ``max_iter`` epochs of Adam, one ``partial_fit`` per epoch (progress bar).
 
@@ -472,7 +490,7 @@ class ForwardModel:
             raise ConfigError(f"ForwardModel.predict_rates: expected finite rates of shape "
                               f"(..., {n}) Hz, got shape {rates.shape}")
         flat = rates.reshape(-1, n)
-        out = self._y_scale.inverse(self._mlp.predict(self._x_scale(flat)).reshape(-1, 2))
+        out = self._y_scale.inverse(_mlp_predict(self._mlp, self._x_scale(flat)).reshape(-1, 2))
         return out.reshape(rates.shape[:-1] + (2,))
 
     def predict(self, q, *, noise: bool = True) -> np.ndarray:

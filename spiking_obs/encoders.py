@@ -383,6 +383,12 @@ class _InputRows(IndexRange):
         self.config = config
         self.rng = rng
 
+    def _write_rates(self, rates, rows=None) -> None:
+        """Write ``rate_base`` (Hz) of ``rows`` (default: all of this input's) into the group's
+        own array: a ``VariableView`` write costs ~0.2 ms, this one a few µs (the bridge writes
+        every control period)."""
+        self.group.variables["rate_base"].get_value()[self.slice if rows is None else rows] = rates
+
     def _rows(self, which) -> np.ndarray:
         if which is None:
             return self.indices
@@ -397,7 +403,7 @@ class _InputRows(IndexRange):
         r = np.asarray(rates / Hz if hasattr(rates, "dim") else rates, dtype=float)
         if not np.all(np.isfinite(r)) or np.any(r < 0):
             raise ConfigError(f"{type(self).__name__}({self.name}).rates: must be finite and >= 0")
-        self.group.rate_base_[self._rows(which)] = r
+        self._write_rates(r, self._rows(which))
 
     def rates(self) -> np.ndarray:
         """Current baseline rates (Hz)."""
@@ -465,7 +471,7 @@ class PopulationCodeInput(_InputRows):
     def set_values(self, values) -> np.ndarray:
         """Encode normalised ``values`` (shape (n_dims,), each in [0, 1]); returns the rates."""
         r = self.rates_for(values)
-        self.group.rate_base_[self.start:self.stop] = r
+        self._write_rates(r)
         return r
 
     def dim_indices(self, d: int) -> np.ndarray:
@@ -487,7 +493,7 @@ class GridInput(_InputRows):
         """Raise the cell holding ``point`` (or none for ``None``); returns the rates (Hz)."""
         c = self.config
         r = grid_rates(point, c.shape, c.bounds, float(c.rate_in / Hz), float(c.rate_out / Hz))
-        self.group.rate_base_[self.start:self.stop] = r
+        self._write_rates(r)
         return r
 
 
