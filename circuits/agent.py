@@ -397,7 +397,8 @@ def _build(config: AgentConfig, seed: int, prefix: str) -> Agent:
     dorsal = build_dorsal_stream(config.dorsal, prefix=names["dorsal"], substrate=substrate)
     proprioception = ProprioceptionCode(
         substrate.part(f"{prefix}_proprioception").input("proprioception"), code_cfg)
-    ventral = build_ventral_stream(config.ventral, prefix=names["ventral"], substrate=substrate)
+    ventral = build_ventral_stream(config.ventral, prefix=names["ventral"], substrate=substrate,
+                                   clock=reaching.clock)
     agent = Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix)
     agent.substrate = substrate
     return agent

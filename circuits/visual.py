@@ -42,7 +42,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from brian2 import Hz, NetworkOperation, Quantity, amp, defaultclock, ms, nA, second
+from brian2 import Clock, Hz, NetworkOperation, Quantity, amp, ms, nA, second
 from scipy import ndimage, signal
 
 from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
@@ -357,22 +357,27 @@ class VentralStream:
     substrate : Substrate
         Liquid ``"liquid"`` (``substrate["liquid"]``) and input ``"gabor"`` (100 Poisson rows).
     presenter : brian2.NetworkOperation
-        Named ``f"{prefix}_presenter"``; on the default clock, it writes image ``k``'s rates into
-        the input rows at ``t = k · period`` and the baseline at ``k · period + presentation``
-        when there is a gap (nothing in between but a counter check).
+        Named ``f"{prefix}_presenter"``; on a 10 ms clock (``presentation`` and ``gap`` are
+        multiples of 10 ms, so it ticks at every change; runs start on 10 ms boundaries), it
+        writes image ``k``'s rates into the input rows at ``t = k · period`` and the baseline at
+        ``k · period + presentation`` when there is a gap (nothing in between but a counter
+        check). Every simulation step would cost ~2 µs a step for nothing.
     objects : list
         Everything to put in the ``Network``.
     """
 
-    def __init__(self, config: VentralNetworkConfig, substrate: Substrate, prefix: str):
+    def __init__(self, config: VentralNetworkConfig, substrate: Substrate, prefix: str,
+                 clock=None):
         self.config = config
         self.substrate = substrate
         self.prefix = prefix
         self._schedule = np.zeros((0, config.front.n_inputs))
         self._shown = -1
         self._step = 0
-        self._steps = None   # (per presentation, per period), from defaultclock.dt at the first tick
-        self.presenter = NetworkOperation(self._tick, dt=None, when="start",
+        self._steps = None   # (per presentation, per period), from the clock at the first tick
+        clock = Clock(dt=SAMPLE_PERIOD, name=f"{prefix}_presenter_clock") if clock is None \
+            else clock
+        self.presenter = NetworkOperation(self._tick, clock=clock, when="start",
                                           name=f"{prefix}_presenter")
 
     @property
@@ -409,7 +414,7 @@ class VentralStream:
 
     def _tick(self):
         if self._steps is None:
-            self._steps = tuple(int(round(float(d / defaultclock.dt)))
+            self._steps = tuple(int(round(float(d / self.presenter.clock.dt)))
                                 for d in (self.config.presentation, self.config.period))
         on, period = self._steps
         k, phase = divmod(self._step, period)
@@ -457,8 +462,8 @@ def declare_ventral_stream(merged: MergedSubstrateBuilder,
 
 
 def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), *, rng=None,
-                         prefix: str = "ventral", substrate: Substrate | None = None
-                         ) -> VentralStream:
+                         prefix: str = "ventral", substrate: Substrate | None = None,
+                         clock=None) -> VentralStream:
     """Build the ventral stream's Brian2 objects (never runs anything).
 
     Parameters
@@ -472,17 +477,23 @@ def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), 
     substrate : spiking_obs.liquid.Substrate, optional
         A merged substrate holding the part ``prefix`` that :func:`declare_ventral_stream`
         declared: the stream binds to it instead of building its own substrate.
+    clock : brian2.Clock, optional
+        The presenter's clock, of 10 ms (e.g. a control clock the network already has);
+        default a clock of its own, ``f"{prefix}_presenter_clock"``.
 
     Returns
     -------
     VentralStream
     """
     _check_config(config, "build_ventral_stream")
+    if clock is not None and abs(float(clock.dt / SAMPLE_PERIOD) - 1.0) > 1e-9:
+        raise ConfigError(f"build_ventral_stream.clock: expected a clock of dt = 10 ms, got "
+                          f"dt = {clock.dt!r}")
     if substrate is not None:
-        return VentralStream(config, substrate.part(prefix), prefix)
+        return VentralStream(config, substrate.part(prefix), prefix, clock)
     gen = rng_for(rng, "ventral", prefix, name="build_ventral_stream.rng")  # None: refused
     return VentralStream(config, _declare(SubstrateBuilder(prefix, rng=gen), config).build(),
-                         prefix)
+                         prefix, clock)
 
 
 def presentation_states(spike_indices, spike_times, n_neurons: int, n_images: int,
