@@ -470,6 +470,9 @@ class ReachingController:
         self.circuit = circuit
         self.config = circuit.config
         self.on_done = on_done
+        # the config is frozen: its derived period counts once, not every control period
+        self._settle_periods = self.config.settle_periods
+        self._periods_per_block = self.config.periods_per_block
         self.movement = Movement()
         self.signal = None              # (hand, target) training signals of the distance mode
         self.states: list = []          # liquid states sampled in the distance mode
@@ -558,9 +561,9 @@ class ReachingController:
         distance.set_positions(hand, target)
         m.periods += 1
         m.move_periods += 1
-        if m.periods <= cfg.settle_periods:
+        if m.periods <= self._settle_periods:
             return
-        first = m.periods == cfg.settle_periods + 1
+        first = m.periods == self._settle_periods + 1
         m.block_periods += 1
         dist = float(np.hypot(*(target - hand)))
         train = m.mode == "train"
@@ -577,7 +580,7 @@ class ReachingController:
         if not train and not reached and elapsed >= timeout:
             reached = True  # online reaching: show the next point anyway
             m.timeouts += 1
-        if first or reached or failed or m.block_periods >= cfg.periods_per_block:
+        if first or reached or failed or m.block_periods >= self._periods_per_block:
             self._end_block(reached, failed, first)
 
     def _end_block(self, reached: bool, failed: bool, first: bool) -> None:
