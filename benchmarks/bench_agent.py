@@ -3,22 +3,42 @@
 Builds :func:`circuits.agent.build_agent` at the paper's sizes (or ``--quick``), gives it a fixed
 readout and policy that move the arm (the benchmark measures cost, not skill), and times
 
-* the **cold compile**: the first ``run()`` with an empty private Cython cache (``--cold``;
-  otherwise the shared cache, and the number is the warm start-up);
-* the **RTF** of ``--seconds`` of closed-loop execution once everything is compiled
-  (simulated seconds per wall second), and prints Brian2's profile's top entries.
+* the **cold compile**: the build and first ``run()`` with an empty private Cython cache
+  (``--cold``; otherwise the shared cache, and the number is the warm start-up);
+* the **RTF** of ``--seconds`` of closed-loop execution (the arm moves) and of covert observation
+  (the arm frozen, the internal copy moves) once everything is compiled (simulated seconds per
+  wall second), each with Brian2's profile's top entries and the machine's load average.
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_agent.py [--target cython|numpy] [--cold]
-        [--seconds S] [--quick]
+        [--seconds S] [--quick] [--modes execute observe] [--top N]
+
+Run it against another checkout with ``PYTHONPATH=<checkout>`` (it uses only ``build_agent``,
+``execute``, ``observe`` and ``finish``), back to back on the same machine, and compare ratios:
+on a shared machine the load moves every absolute number.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 
 import numpy as np
+
+
+def _load() -> str:
+    return " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def _size(agent) -> tuple[int, int, int]:
+    """(Brian2 objects, neurons in NeuronGroups, synapses)."""
+    from brian2 import NeuronGroup, Synapses
+
+    objs = agent.objects
+    neurons = sum(len(o) for o in objs if isinstance(o, NeuronGroup))
+    synapses = sum(len(o) for o in objs if isinstance(o, Synapses))
+    return len(objs), neurons, synapses
 
 
 def main(argv=None) -> None:
@@ -28,6 +48,8 @@ def main(argv=None) -> None:
     parser.add_argument("--cold", action="store_true",
                         help="compile into an empty private cache (times the cold compile)")
     parser.add_argument("--quick", action="store_true", help="the test suite's small sizes")
+    parser.add_argument("--modes", nargs="+", default=["execute", "observe"],
+                        choices=("execute", "observe"))
     parser.add_argument("--top", type=int, default=12)
     args = parser.parse_args(argv)
 
@@ -40,6 +62,7 @@ def main(argv=None) -> None:
     if args.cold:
         prefs.codegen.runtime.cython.cache_dir = tempfile.mkdtemp(prefix="bench_agent_cython_")
     config = AgentConfig.quick() if args.quick else AgentConfig()
+    print(f"load average at start: {_load()}")
     t0 = time.perf_counter()
     agent = build_agent(config, rng=0)
     build_s = time.perf_counter() - t0
@@ -58,20 +81,21 @@ def main(argv=None) -> None:
     net.run(20 * ms, namespace={})
     first_s = time.perf_counter() - t0
     agent.finish()
-
-    agent.execute((0.0, 1.1), [(0.3, 1.2)])
-    t0 = time.perf_counter()
-    net.run(args.seconds * second, namespace={}, profile=True)
-    wall = time.perf_counter() - t0
-    agent.finish()
-    neurons = sum(len(o) for o in agent.objects if o.__class__.__name__ == "NeuronGroup")
-    print(f"target {args.target}, {'quick' if args.quick else 'paper'} sizes, "
-          f"{len(agent.objects)} Brian2 objects, {neurons} neurons in NeuronGroups")
+    n_obj, n_neurons, n_syn = _size(agent)
+    print(f"target {args.target}, {'quick' if args.quick else 'paper'} sizes, {n_obj} Brian2 "
+          f"objects, {n_neurons} neurons in NeuronGroups, {n_syn} synapses")
     print(f"build {build_s:.1f} s + first run (20 ms) {first_s:.1f} s = "
           f"{build_s + first_s:.1f} s{' (cold compile: both compile)' if args.cold else ''}")
-    print(f"closed loop: {args.seconds:.1f} s simulated in {wall:.1f} s wall: "
-          f"RTF {args.seconds / wall:.2f}")
-    print(profiling_summary(net, show=args.top))
+    for mode in args.modes:
+        getattr(agent, mode)((0.0, 1.1), [(0.3, 1.2)])
+        load = _load()
+        t0 = time.perf_counter()
+        net.run(args.seconds * second, namespace={}, profile=True)
+        wall = time.perf_counter() - t0
+        agent.finish()
+        print(f"{mode}: {args.seconds:.1f} s simulated in {wall:.1f} s wall: "
+              f"RTF {args.seconds / wall:.2f} (load average {load} -> {_load()})")
+        print(profiling_summary(net, show=args.top))
 
 
 if __name__ == "__main__":

@@ -27,15 +27,21 @@ its posture into the covert labels (:meth:`Agent.covert_labels`).
 
 Ports (Brian2 objects; fixed names, so a second build compiles nothing new)
 ---------------------------------------------------------------------------
-``reaching_*``
+``{prefix}_neurons``, ``{prefix}_inputs``, ``{prefix}_dynamic``, ``{prefix}_input``
+    the one merged substrate (:class:`~spiking_obs.liquid.MergedSubstrateBuilder`, in
+    :attr:`Agent.substrate`): every pathway's liquid neurons in one ``NeuronGroup``, every Poisson
+    row (the pathways' inputs and the proprioceptive code) in one input group, all dynamic and
+    all input synapses in one ``Synapses`` each. Each pathway's liquids and inputs are drawn as
+    its builder alone draws them (same generator); its part is
+    ``agent.substrate.part(name)`` (``"distance"``, ``f"{prefix}_higher_order"``,
+    ``f"{prefix}_dorsal"``, ``f"{prefix}_ventral"``, ``f"{prefix}_proprioception"``).
+``reaching_*``, ``distance_readout*``
     the reaching circuit's (:mod:`circuits.reaching`; its names are fixed there, not prefixed).
 ``{prefix}_higher_order_*``
-    the higher-order circuit's (``_neurons``, ``_inputs``, ``_unit``, ...).
-``{prefix}_dorsal_*``
-    the dorsal stream's liquid and inputs; its input group also holds the proprioceptive code
-    (merged: one ``PoissonGroup`` for both).
-``{prefix}_ventral_*``
-    the ventral stream's (``_neurons``, ``_inputs``, ``_presenter``, ...).
+    the higher-order circuit's readout unit and synapses (``_unit``, ``_readout_weights``,
+    ``_analog``).
+``{prefix}_ventral_presenter``
+    the ventral stream's image presenter (on the control clock).
 
 :meth:`Agent.group` finds any of them by name (the groups' and the pathways' sub-liquids:
 ``"distance_liquid"``, ``"attractor"``, ``"planner"``, ``"dorsal"``, ``"ventral"``,
@@ -248,12 +254,15 @@ class Agent:
     bridge : spiking_obs.coupling.ArmBridge
         The one bridge (``reaching_arm``).
     internal : InternalArm
+    substrate : spiking_obs.liquid.Substrate
+        The merged substrate of every pathway's liquids and inputs (``.part(name)`` per pathway).
     """
 
     def __init__(self, config, reaching, higher_order, dorsal, ventral, state_estimation,
-                 proprioception, prefix: str):
+                 proprioception, prefix: str, substrate=None):
         self.config = config
         self.prefix = prefix
+        self.substrate = substrate
         self.reaching, self.higher_order = reaching, higher_order
         self.dorsal, self.ventral = dorsal, ventral
         self.state_estimation = state_estimation
@@ -399,6 +408,5 @@ def _build(config: AgentConfig, seed: int, prefix: str) -> Agent:
         substrate.part(f"{prefix}_proprioception").input("proprioception"), code_cfg)
     ventral = build_ventral_stream(config.ventral, prefix=names["ventral"], substrate=substrate,
                                    clock=reaching.clock)
-    agent = Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix)
-    agent.substrate = substrate
-    return agent
+    return Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix,
+                 substrate)

@@ -162,9 +162,12 @@ def build_dorsal_stream(config: DorsalConfig | None = None, *, rng=None, prefix:
         Prefix of every Brian2 object name.
     declare : callable, optional
         ``declare(builder)`` adds further inputs or liquids to the same
-        :class:`~spiking_obs.liquid.SubstrateBuilder` before it is built (after the stream's own
-        declarations, so the stream's structure does not depend on it): another pathway's
-        objects then merge into the stream's Brian2 groups (default: nothing).
+        :class:`~spiking_obs.liquid.SubstrateBuilder` before it is built, after the stream's own
+        declarations: another pathway's objects then merge into the stream's Brian2 groups
+        (default: nothing). The liquid does not depend on it; the grid's input synapses do (each
+        input draws its generator's seed before the connections are drawn). A
+        :class:`~spiking_obs.liquid.MergedSubstrateBuilder` part of its own keeps the stream
+        exactly as built alone.
     substrate : spiking_obs.liquid.Substrate, optional
         A merged substrate holding the part ``prefix`` that :func:`declare_dorsal_stream`
         declared: the stream binds to it instead of building its own substrate.

@@ -58,8 +58,10 @@ Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"higher_or
     unit → both liquids, ``I_ext_post = g_an (inv + (1 − 2 inv) s) (summed)`` with ``s`` the
     drive (attractor) or ``clip(out, 0, 1.5)`` (planner).
 
-The analog synapses own ``I_ext`` of the whole substrate (a summed variable sets it every step),
-so do not add :class:`~spiking_obs.encoders.AnalogInput` s to this substrate.
+The analog synapses own ``I_ext`` of the circuit's substrate (a summed variable sets it every
+step), so do not add :class:`~spiking_obs.encoders.AnalogInput` s to it. As a part of a merged
+substrate (:func:`declare_higher_order_circuit`) they own only its part's rows: other parts'
+analog inputs are untouched.
 """
 
 from __future__ import annotations

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from brian2 import Network, ms
+from brian2.codegen.codeobject import CodeObject
 from brian2.codegen.runtime.cython_rt import extension_manager
 
 from circuits.agent import AgentConfig, build_agent
@@ -106,7 +107,50 @@ def test_second_build_has_the_same_object_names():
     assert all(n.startswith(("agent_", "reaching_", "distance_")) for n in names_a)
 
 
-@pytest.mark.long  # a cold Cython cache (CI's) compiles the whole agent first: minutes
+def test_second_build_generates_the_same_code(monkeypatch):
+    """The reduced check of the long test below, on the numpy target: a second build and run
+    generate exactly the code of the first (Cython's cache is keyed on the code, so it would
+    compile nothing)."""
+    made = []
+    init = CodeObject.__init__
+
+    def record(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        made.append(str(self.code))
+
+    monkeypatch.setattr(CodeObject, "__init__", record)
+
+    def run_once():
+        agent = build_agent(QUICK, rng=0)
+        net = Network(agent.objects)
+        agent.execute(START, [TARGET])
+        net.run(1 * ms, namespace={})
+        agent.finish()
+        codes = sorted(made)
+        made.clear()
+        return codes
+
+    first = run_once()
+    assert len(first) > 10
+    assert run_once() == first
+
+
+def test_the_build_compiles_nothing_under_cython(monkeypatch):
+    """Build-time code (``connect``) goes through the numpy target even when Cython is the
+    target; only the run compiles, and the target is back to Cython after the build."""
+    from brian2 import prefs
+
+    kinds = []
+    init = CodeObject.__init__
+    monkeypatch.setattr(CodeObject, "__init__", lambda self, *a, **k: (
+        init(self, *a, **k), kinds.append(type(self).__name__)))
+    prefs.codegen.target = "cython"
+    build_agent(QUICK, rng=0)
+    assert kinds and set(kinds) == {"NumpyCodeObject"}
+    assert prefs.codegen.target == "cython"
+
+
+@pytest.mark.long  # a cold Cython cache (CI's) compiles the whole agent first: ~2 min
 @pytest.mark.cython
 def test_second_build_compiles_nothing_new(monkeypatch):
     """Brian2 cythonizes a code object only when its module is not in the cache: count the
