@@ -107,6 +107,14 @@ def test_second_build_has_the_same_object_names():
     assert all(n.startswith(("agent_", "reaching_", "distance_")) for n in names_a)
 
 
+def _build_and_run(duration) -> None:
+    agent = build_agent(QUICK, rng=0)
+    net = Network(agent.objects)
+    agent.execute(START, [TARGET])
+    net.run(duration, namespace={})
+    agent.finish()
+
+
 def test_second_build_generates_the_same_code(monkeypatch):
     """The reduced check of the long test below, on the numpy target: a second build and run
     generate exactly the code of the first (Cython's cache is keyed on the code, so it would
@@ -121,11 +129,7 @@ def test_second_build_generates_the_same_code(monkeypatch):
     monkeypatch.setattr(CodeObject, "__init__", record)
 
     def run_once():
-        agent = build_agent(QUICK, rng=0)
-        net = Network(agent.objects)
-        agent.execute(START, [TARGET])
-        net.run(1 * ms, namespace={})
-        agent.finish()
+        _build_and_run(1 * ms)
         codes = sorted(made)
         made.clear()
         return codes
@@ -156,19 +160,12 @@ def test_second_build_compiles_nothing_new(monkeypatch):
     """Brian2 cythonizes a code object only when its module is not in the cache: count the
     calls during a second build and run (the cache is shared, so its file count is not a
     reliable measure while others compile)."""
-    def run_once():
-        agent = build_agent(QUICK, rng=0)
-        net = Network(agent.objects)
-        agent.execute(START, [TARGET])
-        net.run(20 * ms, namespace={})
-        agent.finish()
-
-    run_once()
+    _build_and_run(20 * ms)
     calls = []
     cythonize = extension_manager.Cython_Build.cythonize
     monkeypatch.setattr(extension_manager.Cython_Build, "cythonize",
                         lambda *a, **k: calls.append(a) or cythonize(*a, **k))
-    run_once()
+    _build_and_run(20 * ms)
     assert calls == []
 
 
