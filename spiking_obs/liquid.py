@@ -29,6 +29,14 @@ Declare, then build::
     sub["attractor"].group          # Subgroup view (monitor it, read .trace)
     sub["col_stim"].layer(3).slice  # indices of layer 4 in sub.neurons
 
+Several pathways, each drawn as its own builder would draw it, in the same five objects::
+
+    m = MergedSubstrateBuilder("agent")
+    declare_pathway_a(m.part("a", rng_for(seed, "a")))      # add_liquid, connect, ... as above
+    declare_pathway_b(m.part("b", rng_for(seed, "b")))
+    sub = m.build()
+    sub.part("a")["liquid"].group                               # Subgroup "a_liquid"
+
 Ports (Brian2 objects of a :class:`Substrate`; every name is ``f"{prefix}_<part>"``)
 -----------------------------------------------------------------------------------
 ``neurons`` (``_neurons``)
@@ -840,7 +848,10 @@ class MergedSubstrateBuilder:
     ``build()`` would (same generator, same order of draws: a pathway's connectivity and
     parameters do not depend on what else is merged), lays the parts out one after another and
     creates one neuron group, one input group and one ``Synapses`` object per kind for all of
-    them. :meth:`Substrate.part` then gives each pathway its view (its handles, global indices).
+    them. :meth:`Substrate.part` then gives each pathway its view (its handles, global indices,
+    its rows as ``own_neurons``, its generator as ``rng``); the merged substrate's own
+    ``liquids`` are keyed ``"<part>/<name>"``. A part may hold inputs only (rows of the input
+    group, no neurons).
 
     Parameters
     ----------
