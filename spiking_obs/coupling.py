@@ -166,8 +166,7 @@ class ArmBridge:
         step, self._step = self._step, self._step + 1
         if step % self._steps_per_period:
             return
-        # the clock's value itself: ``t / second`` on the VariableView costs ~60 µs a call
-        t_s = float(t.variable.get_value()[0]) if hasattr(t, "variable") else float(t / second)
+        t_s = float(t / second)
         if self.deferred:
             if self._pending is not None:
                 self._advance(*self._pending)
