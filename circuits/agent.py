@@ -27,15 +27,21 @@ its posture into the covert labels (:meth:`Agent.covert_labels`).
 
 Ports (Brian2 objects; fixed names, so a second build compiles nothing new)
 ---------------------------------------------------------------------------
-``reaching_*``
+``{prefix}_neurons``, ``{prefix}_inputs``, ``{prefix}_dynamic``, ``{prefix}_input``
+    the one merged substrate (:class:`~spiking_obs.liquid.MergedSubstrateBuilder`, in
+    :attr:`Agent.substrate`): every pathway's liquid neurons in one ``NeuronGroup``, every Poisson
+    row (the pathways' inputs and the proprioceptive code) in one input group, all dynamic and
+    all input synapses in one ``Synapses`` each. Each pathway's liquids and inputs are drawn as
+    its builder alone draws them (same generator); its part is
+    ``agent.substrate.part(name)`` (``"distance"``, ``f"{prefix}_higher_order"``,
+    ``f"{prefix}_dorsal"``, ``f"{prefix}_ventral"``, ``f"{prefix}_proprioception"``).
+``reaching_*``, ``distance_readout*``
     the reaching circuit's (:mod:`circuits.reaching`; its names are fixed there, not prefixed).
 ``{prefix}_higher_order_*``
-    the higher-order circuit's (``_neurons``, ``_inputs``, ``_unit``, ...).
-``{prefix}_dorsal_*``
-    the dorsal stream's liquid and inputs; its input group also holds the proprioceptive code
-    (merged: one ``PoissonGroup`` for both).
-``{prefix}_ventral_*``
-    the ventral stream's (``_neurons``, ``_inputs``, ``_presenter``, ...).
+    the higher-order circuit's readout unit and synapses (``_unit``, ``_readout_weights``,
+    ``_analog``).
+``{prefix}_ventral_presenter``
+    the ventral stream's image presenter (on the control clock).
 
 :meth:`Agent.group` finds any of them by name (the groups' and the pathways' sub-liquids:
 ``"distance_liquid"``, ``"attractor"``, ``"planner"``, ``"dorsal"``, ``"ventral"``,
@@ -49,23 +55,27 @@ actor-critic's, on the distance features, so the event columns are not built her
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
-from brian2 import SpikeMonitor, StateMonitor, Subgroup
+from brian2 import SpikeMonitor, StateMonitor, Subgroup, prefs
 
 from spiking_obs.errors import ConfigError, PlantError
 from spiking_obs.higher_order import DIRECTIONS
-from spiking_obs.liquid import LiquidConfig
+from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder
+from spiking_obs.plant import TwoLinkArm
 from spiking_obs.runtime import rng_for
 
 from .distance import DistanceConfig
-from .dorsal import DorsalConfig, build_dorsal_stream
-from .higher_order import DRIVE_CLIP, HigherOrderConfig, build_higher_order_circuit
+from .dorsal import DorsalConfig, build_dorsal_stream, declare_dorsal_stream
+from .higher_order import (DRIVE_CLIP, HigherOrderConfig, build_higher_order_circuit,
+                           declare_higher_order_circuit)
 from .observation import StateEstimation, train_state_estimation
-from .reaching import ReachingConfig, ReachingController, build_reaching_circuit
+from .reaching import (ReachingConfig, ReachingController, build_reaching_circuit,
+                       declare_reaching_circuit)
 from .state_estimation import JointCodeConfig, ProprioceptionCode, add_proprioception
-from .visual import VentralNetworkConfig, build_ventral_stream
+from .visual import VentralNetworkConfig, build_ventral_stream, declare_ventral_stream
 
 __all__ = ["AgentConfig", "Agent", "AgentController", "InternalArm", "build_agent"]
 
@@ -244,12 +254,15 @@ class Agent:
     bridge : spiking_obs.coupling.ArmBridge
         The one bridge (``reaching_arm``).
     internal : InternalArm
+    substrate : spiking_obs.liquid.Substrate
+        The merged substrate of every pathway's liquids and inputs (``.part(name)`` per pathway).
     """
 
     def __init__(self, config, reaching, higher_order, dorsal, ventral, state_estimation,
-                 proprioception, prefix: str):
+                 proprioception, prefix: str, substrate=None):
         self.config = config
         self.prefix = prefix
+        self.substrate = substrate
         self.reaching, self.higher_order = reaching, higher_order
         self.dorsal, self.ventral = dorsal, ventral
         self.state_estimation = state_estimation
@@ -265,9 +278,11 @@ class Agent:
 
     @property
     def objects(self) -> list:
-        """Every Brian2 object of the agent (and the monitors made by its helpers)."""
-        return [*self.reaching.objects, self.bridge.operation, *self.higher_order.objects,
+        """Every Brian2 object of the agent (and the monitors made by its helpers), each once
+        (the pathways share the merged substrate's objects)."""
+        objs = [*self.reaching.objects, self.bridge.operation, *self.higher_order.objects,
                 *self.dorsal.objects, *self.ventral.objects, *self._extra]
+        return list({id(o): o for o in objs}.values())
 
     def _groups(self) -> dict:
         subs = {"distance_liquid": self.reaching.distance.liquid,
@@ -327,6 +342,20 @@ class Agent:
         self.dorsal.set_hand(xy)
 
 
+@contextmanager
+def _numpy_build_code():
+    """Build-time code (``Synapses.connect``) through Brian2's numpy target, then the target
+    back: those code objects run once, at build, so compiling them with Cython costs the cold
+    start ~5 s each and saves nothing; the objects' run-time code still uses the target in
+    force at ``run()``."""
+    target = prefs.codegen.target
+    prefs.codegen.target = "numpy"
+    try:
+        yield
+    finally:
+        prefs.codegen.target = target
+
+
 def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent") -> Agent:
     """Build the agent's Brian2 objects (never builds a Network, never runs).
 
@@ -345,20 +374,39 @@ def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent"
         raise ConfigError(f"build_agent.config: expected an AgentConfig, got {config!r}")
     if not isinstance(rng, (int, np.integer)):
         raise ConfigError(f"build_agent.rng: expected an int seed, got {rng!r}")
-    seed = int(rng)
-    reaching = build_reaching_circuit(config.reaching, seed=seed)
-    higher = build_higher_order_circuit(config.higher_order,
-                                        rng=rng_for(seed, prefix, "higher_order"),
-                                        prefix=f"{prefix}_higher_order")
+    with _numpy_build_code():
+        return _build(config, int(rng), prefix)
+
+
+def _build(config: AgentConfig, seed: int, prefix: str) -> Agent:
+    arm = TwoLinkArm(damping=config.reaching.joint_damping)   # build_reaching_circuit's default
     models = train_state_estimation(rng_for(seed, prefix, "state_estimation"),
-                                    n_reaches=config.n_reaches, n_labels=config.n_labels,
-                                    arm=reaching.arm)
+                                    n_reaches=config.n_reaches, n_labels=config.n_labels, arm=arm)
     code_cfg: JointCodeConfig = models.forward.config.code
-    dorsal = build_dorsal_stream(config.dorsal, rng=rng_for(seed, prefix, "dorsal"),
-                                 prefix=f"{prefix}_dorsal",
-                                 declare=lambda b: add_proprioception(b, "proprioception",
-                                                                      code_cfg))
-    proprioception = ProprioceptionCode(dorsal.substrate.input("proprioception"), code_cfg)
-    ventral = build_ventral_stream(config.ventral, rng=rng_for(seed, prefix, "ventral"),
-                                   prefix=f"{prefix}_ventral")
-    return Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix)
+    # every pathway's liquids and inputs: parts of one substrate, each drawn from its own
+    # generator exactly as its builder alone would draw it
+    merged = MergedSubstrateBuilder(prefix)
+    names = {"higher_order": f"{prefix}_higher_order", "dorsal": f"{prefix}_dorsal",
+             "ventral": f"{prefix}_ventral"}
+    declare_reaching_circuit(merged, config.reaching, seed=seed)
+    declare_higher_order_circuit(merged, config.higher_order,
+                                 rng=rng_for(seed, prefix, "higher_order"),
+                                 prefix=names["higher_order"])
+    declare_dorsal_stream(merged, config.dorsal, rng=rng_for(seed, prefix, "dorsal"),
+                          prefix=names["dorsal"])
+    add_proprioception(merged.part(f"{prefix}_proprioception",
+                                   rng_for(seed, prefix, "proprioception")),
+                       "proprioception", code_cfg)
+    declare_ventral_stream(merged, config.ventral, rng=rng_for(seed, prefix, "ventral"),
+                           prefix=names["ventral"])
+    substrate = merged.build()
+    reaching = build_reaching_circuit(config.reaching, seed=seed, arm=arm, substrate=substrate)
+    higher = build_higher_order_circuit(config.higher_order, prefix=names["higher_order"],
+                                        substrate=substrate)
+    dorsal = build_dorsal_stream(config.dorsal, prefix=names["dorsal"], substrate=substrate)
+    proprioception = ProprioceptionCode(
+        substrate.part(f"{prefix}_proprioception").input("proprioception"), code_cfg)
+    ventral = build_ventral_stream(config.ventral, prefix=names["ventral"], substrate=substrate,
+                                   clock=reaching.clock)
+    return Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix,
+                 substrate)
