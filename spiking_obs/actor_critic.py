@@ -182,6 +182,14 @@ decisions += decided_post
 """
 
 
+def _actor_indices(value, n_actors: int) -> bool:
+    """Whether ``value`` is a tuple or list of ``n_actors`` integers in ``[-1, n_actors)``."""
+    if not isinstance(value, (tuple, list)) or len(value) != n_actors:
+        return False
+    return all(isinstance(o, (int, np.integer)) and not isinstance(o, bool)
+               and -1 <= o < n_actors for o in value)
+
+
 @dataclass(frozen=True)
 class ActorCriticConfig:
     """Sizes and learning parameters of an actor-critic.
@@ -238,9 +246,7 @@ class ActorCriticConfig:
         check_number(self, "trace_decay", self.trace_decay, low=0.0, high=1.0)
         check_int(self, "actor_critic", self.actor_critic, minimum=0, maximum=self.n_critics - 1)
         check_number(self, "inhibition", self.inhibition, low=0.0)
-        if self.opponents is not None and (
-                len(self.opponents) != self.n_actors
-                or any(int(o) != o or not -1 <= o < self.n_actors for o in self.opponents)):
+        if self.opponents is not None and not _actor_indices(self.opponents, self.n_actors):
             raise ConfigError(f"ActorCriticConfig.opponents: expected {self.n_actors} actor "
                               f"indices in [-1, {self.n_actors - 1}], got {self.opponents!r}")
 
