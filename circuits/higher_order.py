@@ -102,9 +102,10 @@ f0_teach : 1
 decay_teach : Hz
 onset : second
 closed : 1
+loop_gain : 1 (constant)
 teacher = f0_teach * exp(-decay_teach * (t - onset)) * int(t >= onset) : 1
 fed_back = clip(out, 0, drive_clip) : 1
-drive = (1 - closed) * teacher + closed * fed_back : 1
+drive = (1 - closed) * teacher + closed * loop_gain * fed_back : 1
 force = force_scale * clip(out, 0, drive_clip) : 1
 drive_clip : 1 (constant)
 """
@@ -170,6 +171,12 @@ class HigherOrderConfig:
         smooths the spike noise that the feedback would otherwise recirculate.
     ridge_alpha : float
         L2 penalty of the attractor readout (1.0).
+    loop_gain : float
+        Gain of the fed-back readout in the free-running loop, in (0, 1] (0.85): the drive is
+        ``loop_gain · clip(out, 0, 1.5)``. Teacher forcing fits a readout that reproduces its
+        analog input, so the loop's gain is close to 1 and its fitting error decides whether it
+        descends, stalls or runs away to the clip; a gain below 1 makes the loop contract, so
+        the readout descends to zero whatever the small error (docs/higher_order.md §3).
     """
 
     direction: str = "left"
@@ -192,6 +199,7 @@ class HigherOrderConfig:
     input_weight: Any = quantity_field(18 * nA)
     tau_readout: Any = quantity_field(20 * ms)
     ridge_alpha: float = 1.0
+    loop_gain: float = 0.85
 
     def __post_init__(self):
         if self.direction not in DIRECTIONS:
@@ -217,6 +225,7 @@ class HigherOrderConfig:
         check_quantity(self, "input_weight", self.input_weight, amp)
         check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
         check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
+        check_number(self, "loop_gain", self.loop_gain, low=0.0, high=1.0, low_open=True)
 
     def normalise_f0(self, f0: float) -> float:
         """Start force (N) as a fraction of :attr:`force_scale`, checked to lie in [0, 1]."""
@@ -261,6 +270,7 @@ class HigherOrderCircuit:
         self.object_input = substrate.input("object")
         self.som_input = substrate.input("som")
         self.fitted = False
+        unit.loop_gain = config.loop_gain
 
     @property
     def objects(self) -> list:

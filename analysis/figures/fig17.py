@@ -182,18 +182,23 @@ class Rig:
         return t0, states, traces
 
 
-def train_attractor(rig: Rig, f0s, decays) -> None:
-    """Teacher-forced trials on the grid ``f0s × decays`` (random object labels); fit the ridge
-    readout and install it in Brian2."""
+def train_attractor(rig: Rig, f0s, decays, labels=None) -> None:
+    """Teacher-forced trials on the grid ``f0s × decays``, each under every object label of
+    ``labels`` (default every class); fit the ridge readout and install it in Brian2.
+
+    The object label is a nuisance input to the attractor: a label never seen in training
+    shifts the readout, and the free-running loop then runs away to the clip.
+    """
     c = rig.config
-    rng = rng_for(rig.seed, "fig17", "objects")
+    labels = range(c.n_classes) if labels is None else labels
     x, y = [], []
     for f0 in f0s:
         for k in decays:
-            _, st, tr = rig.run_trial(HigherOrderForce(f0, k, c.direction), closed=False,
-                                      object_label=int(rng.integers(c.n_classes)))
-            x.append(st["attractor"])
-            y.append(tr["teacher"])
+            for label in labels:
+                _, st, tr = rig.run_trial(HigherOrderForce(f0, k, c.direction), closed=False,
+                                          object_label=int(label))
+                x.append(st["attractor"])
+                y.append(tr["teacher"])
     rig.circuit.set_weights(fit_attractor_readout(x, y, alpha=c.ridge_alpha))
 
 
