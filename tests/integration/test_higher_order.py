@@ -32,25 +32,27 @@ def attractor_rig():
     brian2.prefs.codegen.target = "numpy"
     brian2.defaultclock.dt = 0.1 * brian2.ms
     rig = Rig(seed=1, trial_s=0.6, dorsal_config=False)
-    train_attractor(rig, f0s=(6.0, 12.0, 18.0), decays=(3.0, 6.0))
+    # the probe's object label only (fig17 trains under every label: 4x the trials)
+    train_attractor(rig, f0s=(6.0, 12.0, 18.0), decays=(3.0, 6.0), labels=(0,))
     return rig
 
 
 def test_attractor_descends_to_zero_free_running(attractor_rig):
-    """Bounds from seeds 1-4 of this set-up (0.6 s trials; six runs): first block 0.36-0.57,
-    last/first 0.14-0.75 (the loop gain, hence the speed of the descent, varies with the
-    liquid), largest rise of the 3-block mean 0.024, teacher-forced r 0.67-0.98."""
+    """Bounds from seeds 0-4 of this set-up (0.6 s trials, loop gain 0.85): first block
+    0.44-0.52, last/first 0.004-0.29, largest rise of the 3-block mean -0.014 (it never rose),
+    teacher-forced r 0.86-0.98; desired last/first 0.11."""
     res = probe_attractor(attractor_rig, [(14.0, 4.5)])
     free, desired = res["free"][0], res["desired"][0]
-    # the loop runs on its own readout: the analog input *is* the (clipped) readout
-    assert res["free_drive"][0][0] > 0.4
+    # the loop runs on its own readout: the analog input *is* the fed-back readout
+    gain = attractor_rig.config.loop_gain
+    assert res["free_drive"][0][0] == pytest.approx(gain * 14.0 / 20.0, rel=0.05)
     # it descends from the start force towards zero, as the desired force does, never rising
-    assert free[0] > 0.3
-    assert free[-1] < 0.85 * free[0]
-    assert free[3:].mean() < free[:3].mean()
-    assert np.all(np.diff(np.convolve(free, np.ones(3) / 3, "valid")) < 0.04)
+    assert free[0] > 0.35
+    assert free[-1] < 0.45 * free[0]
+    assert free[3:].mean() < 0.6 * free[:3].mean()
+    assert np.all(np.diff(np.convolve(free, np.ones(3) / 3, "valid")) < 0.02)
     # the teacher-forced readout follows the desired force
-    assert np.corrcoef(res["forced"][0], desired)[0, 1] > 0.6
+    assert np.corrcoef(res["forced"][0], desired)[0, 1] > 0.75
 
 
 def test_online_readout_is_the_fitted_ridge(attractor_rig):
