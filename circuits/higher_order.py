@@ -25,11 +25,12 @@ Its ridge readout (:class:`spiking_obs.readouts.LinearReadout` on the 30 ms-filt
 and the drive is computed **in Brian2** by that unit::
 
     teacher = f0_teach · exp(−decay_teach (t − onset)) · [t ≥ onset]
-    drive   = (1 − closed) · teacher + closed · clip(out, 0, 1.5)
+    drive   = (1 − closed) · teacher + closed · loop_gain · clip(out, 0, 1.5)
 
 During training ``closed = 0`` (the analog input is the expected decaying force, teacher forcing);
-after training ``closed = 1``: the readout is fed back as the analog input through the analog
-``Synapses`` (a summed variable onto ``I_ext``), no Python copy. The readout then descends to
+after training ``closed = 1``: the readout, scaled by :attr:`HigherOrderConfig.loop_gain` (< 1, so
+that the loop contracts), is fed back as the analog input through the analog ``Synapses`` (a
+summed variable onto ``I_ext``), no Python copy. The readout then descends to
 zero on its own (Fig 17). Its output, ``force = force_scale · max(out, 0)`` (N), modulates the
 primitive the circuit belongs to (:attr:`HigherOrderConfig.direction`).
 
@@ -51,7 +52,8 @@ Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"higher_or
     (:meth:`set_start`, :meth:`set_object`, :meth:`set_som_label`).
 ``unit`` (``_unit``)
     the attractor's readout unit: ``out`` (normalised force), ``force`` (N), ``drive``,
-    ``teacher``; parameters ``closed``, ``f0_teach``, ``decay_teach`` (Hz), ``onset``.
+    ``teacher``; parameters ``closed``, ``f0_teach``, ``decay_teach`` (Hz), ``onset``,
+    ``loop_gain``.
 ``readout_synapses`` (``_readout_weights``)
     attractor liquid → unit, ``w_ro`` (per unit of trace).
 ``analog_synapses`` (``_analog``)

@@ -48,6 +48,8 @@ def test_bad_force_parameters(kwargs, field):
     (dict(input_fraction=0.7), "input_fraction"),
     (dict(start_rate=5 * ms), "start_rate"),
     (dict(n_start=0), "n_start"),
+    (dict(loop_gain=0.0), "loop_gain"),
+    (dict(loop_gain=1.2), "loop_gain"),
 ])
 def test_bad_circuit_config(kwargs, match):
     with pytest.raises(ConfigError, match=f"HigherOrderConfig.{match}"):
