@@ -392,7 +392,7 @@ def plot_fig17(result: dict, metrics: dict, straight=None):
     top = fig.add_subplot(grid[0, 0])
     drive = result["free_drive"][0]
     top.plot(np.arange(len(drive)) / 10 + 0.05, drive, color="k", lw=1)
-    top.set_ylabel("analog input (fed-back readout)")
+    top.set_ylabel("analog input (loop gain × readout)")
     top.set_xlabel("time (100 ms blocks)")
     top.set_title(f"(a) input to the attractor, F0 = {result['test_forces'][0, 0]:g} N, "
                   f"k = {result['test_forces'][0, 1]:g} /s", fontsize="small")
@@ -450,6 +450,7 @@ def run(ctx) -> Outcome:
     fig = plot_fig17(result, metrics, straight=list(straight.values()))
     params = {"seed": int(ctx.seed), **{k: v for k, v in sizes.items()},
               "direction": config.direction, "force_scale_N": config.force_scale,
+              "loop_gain": config.loop_gain,
               "decay_range_per_s": list(config.decay_range), "som_labels": config.som_side ** 2,
               "liquid_neurons": config.attractor.size}
     arrays = {k: v for k, v in result.items() if isinstance(v, np.ndarray)}
