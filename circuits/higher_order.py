@@ -25,11 +25,12 @@ Its ridge readout (:class:`spiking_obs.readouts.LinearReadout` on the 30 ms-filt
 and the drive is computed **in Brian2** by that unit::
 
     teacher = f0_teach · exp(−decay_teach (t − onset)) · [t ≥ onset]
-    drive   = (1 − closed) · teacher + closed · clip(out, 0, 1.5)
+    drive   = (1 − closed) · teacher + closed · loop_gain · clip(out, 0, 1.5)
 
 During training ``closed = 0`` (the analog input is the expected decaying force, teacher forcing);
-after training ``closed = 1``: the readout is fed back as the analog input through the analog
-``Synapses`` (a summed variable onto ``I_ext``), no Python copy. The readout then descends to
+after training ``closed = 1``: the readout, scaled by :attr:`HigherOrderConfig.loop_gain` (< 1, so
+that the loop contracts), is fed back as the analog input through the analog ``Synapses`` (a
+summed variable onto ``I_ext``), no Python copy. The readout then descends to
 zero on its own (Fig 17). Its output, ``force = force_scale · max(out, 0)`` (N), modulates the
 primitive the circuit belongs to (:attr:`HigherOrderConfig.direction`).
 
@@ -51,7 +52,8 @@ Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"higher_or
     (:meth:`set_start`, :meth:`set_object`, :meth:`set_som_label`).
 ``unit`` (``_unit``)
     the attractor's readout unit: ``out`` (normalised force), ``force`` (N), ``drive``,
-    ``teacher``; parameters ``closed``, ``f0_teach``, ``decay_teach`` (Hz), ``onset``.
+    ``teacher``; parameters ``closed``, ``f0_teach``, ``decay_teach`` (Hz), ``onset``,
+    ``loop_gain``.
 ``readout_synapses`` (``_readout_weights``)
     attractor liquid → unit, ``w_ro`` (per unit of trace).
 ``analog_synapses`` (``_analog``)
@@ -105,9 +107,10 @@ f0_teach : 1
 decay_teach : Hz
 onset : second
 closed : 1
+loop_gain : 1 (constant)
 teacher = f0_teach * exp(-decay_teach * (t - onset)) * int(t >= onset) : 1
 fed_back = clip(out, 0, drive_clip) : 1
-drive = (1 - closed) * teacher + closed * fed_back : 1
+drive = (1 - closed) * teacher + closed * loop_gain * fed_back : 1
 force = force_scale * clip(out, 0, drive_clip) : 1
 drive_clip : 1 (constant)
 """
@@ -173,6 +176,12 @@ class HigherOrderConfig:
         smooths the spike noise that the feedback would otherwise recirculate.
     ridge_alpha : float
         L2 penalty of the attractor readout (1.0).
+    loop_gain : float
+        Gain of the fed-back readout in the free-running loop, in (0, 1] (0.85): the drive is
+        ``loop_gain · clip(out, 0, 1.5)``. Teacher forcing fits a readout that reproduces its
+        analog input, so the loop's gain is close to 1 and its fitting error decides whether it
+        descends, stalls or runs away to the clip; a gain below 1 makes the loop contract, so
+        the readout descends to zero whatever the small error (docs/higher_order.md §3).
     """
 
     direction: str = "left"
@@ -195,6 +204,7 @@ class HigherOrderConfig:
     input_weight: Any = quantity_field(18 * nA)
     tau_readout: Any = quantity_field(20 * ms)
     ridge_alpha: float = 1.0
+    loop_gain: float = 0.85
 
     def __post_init__(self):
         if self.direction not in DIRECTIONS:
@@ -220,6 +230,7 @@ class HigherOrderConfig:
         check_quantity(self, "input_weight", self.input_weight, amp)
         check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
         check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
+        check_number(self, "loop_gain", self.loop_gain, low=0.0, high=1.0, low_open=True)
 
     def normalise_f0(self, f0: float) -> float:
         """Start force (N) as a fraction of :attr:`force_scale`, checked to lie in [0, 1]."""
@@ -264,6 +275,7 @@ class HigherOrderCircuit:
         self.object_input = substrate.input("object")
         self.som_input = substrate.input("som")
         self.fitted = False
+        unit.loop_gain = config.loop_gain
 
     @property
     def objects(self) -> list:

@@ -182,18 +182,23 @@ class Rig:
         return t0, states, traces
 
 
-def train_attractor(rig: Rig, f0s, decays) -> None:
-    """Teacher-forced trials on the grid ``f0s × decays`` (random object labels); fit the ridge
-    readout and install it in Brian2."""
+def train_attractor(rig: Rig, f0s, decays, labels=None) -> None:
+    """Teacher-forced trials on the grid ``f0s × decays``, each under every object label of
+    ``labels`` (default every class); fit the ridge readout and install it in Brian2.
+
+    The object label is a nuisance input to the attractor: a label never seen in training
+    shifts the readout, and the free-running loop then runs away to the clip.
+    """
     c = rig.config
-    rng = rng_for(rig.seed, "fig17", "objects")
+    labels = range(c.n_classes) if labels is None else labels
     x, y = [], []
     for f0 in f0s:
         for k in decays:
-            _, st, tr = rig.run_trial(HigherOrderForce(f0, k, c.direction), closed=False,
-                                      object_label=int(rng.integers(c.n_classes)))
-            x.append(st["attractor"])
-            y.append(tr["teacher"])
+            for label in labels:
+                _, st, tr = rig.run_trial(HigherOrderForce(f0, k, c.direction), closed=False,
+                                          object_label=int(label))
+                x.append(st["attractor"])
+                y.append(tr["teacher"])
     rig.circuit.set_weights(fit_attractor_readout(x, y, alpha=c.ridge_alpha))
 
 
@@ -387,7 +392,7 @@ def plot_fig17(result: dict, metrics: dict, straight=None):
     top = fig.add_subplot(grid[0, 0])
     drive = result["free_drive"][0]
     top.plot(np.arange(len(drive)) / 10 + 0.05, drive, color="k", lw=1)
-    top.set_ylabel("analog input (fed-back readout)")
+    top.set_ylabel("analog input (loop gain × readout)")
     top.set_xlabel("time (100 ms blocks)")
     top.set_title(f"(a) input to the attractor, F0 = {result['test_forces'][0, 0]:g} N, "
                   f"k = {result['test_forces'][0, 1]:g} /s", fontsize="small")
@@ -445,6 +450,7 @@ def run(ctx) -> Outcome:
     fig = plot_fig17(result, metrics, straight=list(straight.values()))
     params = {"seed": int(ctx.seed), **{k: v for k, v in sizes.items()},
               "direction": config.direction, "force_scale_N": config.force_scale,
+              "loop_gain": config.loop_gain,
               "decay_range_per_s": list(config.decay_range), "som_labels": config.som_side ** 2,
               "liquid_neurons": config.attractor.size}
     arrays = {k: v for k, v in result.items() if isinstance(v, np.ndarray)}
