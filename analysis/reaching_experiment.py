@@ -104,7 +104,8 @@ class ReachingExperiment:
         states[:len(ctl.states)] = np.array(ctl.states)
         n_train = int(round(duration / self.config.control_period_s))
         ro = fit_distance_readout(states[:n_train], hand[:n_train], target[:n_train],
-                                  alpha=self.config.distance.ridge_alpha)
+                                  alpha=self.config.distance.ridge_alpha,
+                                  near_weight=self.config.distance.near_weight)
         self.distance.set_weights(ro.weights, ro.bias)
         pred = np.full((len(hand), 2), np.nan)
         pred[1:] = ro.predict(states[1:])

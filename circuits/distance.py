@@ -123,6 +123,13 @@ class DistanceConfig:
         Membrane time constant of the linear readout units (20 ms): they low-pass the summed
         liquid input, which halves the readout's error near the target for a lag of 20 ms
         (docs/reaching.md).
+    near_weight : float or None
+        Distance ``d0`` (m) of the ridge fit's sample weights ``1 / (|target − hand| + d0)``
+        (0.05 m). Interpretation: the force law scales each primitive by the readout, so the
+        hand stops where the readout reads 0; a readout fitted with equal weights reads a few cm
+        off there at some workspace positions, and weighting the near samples moves that zero
+        onto the target at the cost of a larger error far from it, where only the sign and the
+        saturated size matter (docs/reaching.md). None: equal weights.
     """
 
     liquid: LiquidConfig = field(default_factory=lambda: LiquidConfig(
@@ -134,6 +141,7 @@ class DistanceConfig:
     feature_scale: float = 0.5
     ridge_alpha: float = 1.0
     tau_readout: Any = quantity_field(20 * ms)
+    near_weight: float | None = 0.05
 
     def __post_init__(self):
         if not isinstance(self.liquid, LiquidConfig):
@@ -156,6 +164,8 @@ class DistanceConfig:
         check_number(self, "feature_scale", self.feature_scale, low=0.0, low_open=True)
         check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
         check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
+        if self.near_weight is not None:
+            check_number(self, "near_weight", self.near_weight, low=0.0, low_open=True)
 
     def normalise(self, xy) -> np.ndarray:
         """Map positions ``(..., 2)`` (m) onto [0, 1]² over :attr:`bounds` (clipped)."""
@@ -351,8 +361,8 @@ def distance_training_signals(duration: float, rng: np.random.Generator, *,
     return hand, target
 
 
-def fit_distance_readout(states, hand, target, alpha: float = 1.0, skip: int = 10
-                         ) -> LinearReadout:
+def fit_distance_readout(states, hand, target, alpha: float = 1.0, skip: int = 10,
+                         near_weight: float | None = None) -> LinearReadout:
     """Fit the ridge readout ``states -> target - hand`` (m, per axis).
 
     Parameters
@@ -367,6 +377,10 @@ def fit_distance_readout(states, hand, target, alpha: float = 1.0, skip: int = 1
         Ridge penalty.
     skip : int
         Leading samples left out (onset transient).
+    near_weight : float or None
+        If given (m), each sample is weighted ``1 / (|target − hand| + near_weight)`` in the
+        ridge loss, so the fit trades accuracy far from the target for accuracy near it
+        (:attr:`DistanceConfig.near_weight`); None: every sample weighs the same.
 
     Returns
     -------
@@ -378,6 +392,11 @@ def fit_distance_readout(states, hand, target, alpha: float = 1.0, skip: int = 1
     if x.shape[0] != diff.shape[0]:
         raise ConfigError(f"fit_distance_readout: {x.shape[0]} state samples for "
                           f"{diff.shape[0]} position samples")
-    y = diff[:-1]
-    x = x[1:]
-    return LinearReadout(alpha=alpha).fit(x[skip:], y[skip:])
+    y = diff[:-1][skip:]
+    x = x[1:][skip:]
+    weight = None
+    if near_weight is not None:
+        check_number("fit_distance_readout", "near_weight", near_weight, low=0.0, low_open=True)
+        weight = 1.0 / (np.hypot(y[:, 0], y[:, 1]) + near_weight)
+        weight /= weight.mean()
+    return LinearReadout(alpha=alpha).fit(x, y, sample_weight=weight)

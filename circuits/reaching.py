@@ -103,15 +103,21 @@ class ReachingConfig:
     distance_training : float
         Seconds of training signals for the distance readout (30 s).
     gain : float
-        End-point force per metre of distance of each active primitive (N/m): 60 N/m. With the
-        end-point damper the hand's speed near a target is about ``gain · d / D``, so a higher
-        gain reaches points before the follow timeout; without it a high gain overshoots while
-        the readout lags (docs/reaching.md).
+        End-point force per metre of distance of each active primitive (N/m): 150 N/m. With the
+        end-point damper the hand approaches a target like ``ḋ ≈ −(gain / D) d``; ``gain / D``
+        (10 /s) sets the speed, so ``gain`` moves with ``endpoint_damping``; without the damper
+        a high gain overshoots while the readout lags (docs/reaching.md).
     endpoint_damping : float
-        Hand-space viscosity ``D`` (N·s/m) of the force law, the torque ``−Jᵀ D J q̇`` (6.0).
+        Hand-space viscosity ``D`` (N·s/m) of the force law, the torque ``−Jᵀ D J q̇`` (15.0).
         Interpretation: the task-space spring of the gated primitives is under-damped by the arm's
         joint damping alone and the distance readout lags the hand by tens of ms, which turns the
         overshoot into loops; a damper at the hand lets the hand move along the applied force.
+        Its size: the arm's own resistance at the hand is anisotropic (hand mass 0.2–1.7 kg,
+        joint damping 1.3–12 N·s/m at the hand over the workspace), which bends a path towards
+        the light direction; an isotropic ``D`` well above it straightens the paths (6 → 15 cut
+        the mean deviation from the polyline by ~0.3 cm, docs/reaching.md). Held over each
+        control period, the damper must stay below ``m_min / period`` ≈ 21 N·s/m (the lightest
+        hand mass over 10 ms), beyond which it over-corrects the velocity every period.
     joint_damping : float
         Joint viscosity ``B`` (N·m·s/rad) of the arm the circuit builds when none is given (4.0,
         the plant's default).
@@ -178,8 +184,8 @@ class ReachingConfig:
 
     distance: DistanceConfig = field(default_factory=DistanceConfig)
     distance_training: float = 30.0
-    gain: float = 60.0
-    endpoint_damping: float = 6.0
+    gain: float = 150.0
+    endpoint_damping: float = 15.0
     joint_damping: float = 4.0
     block: Any = quantity_field(100 * ms)
     control_period: Any = quantity_field(CONTROL_PERIOD)

@@ -476,7 +476,7 @@ class _Readout:
 class _RegressionReadout(_Readout):
     """Regression readouts: ``predict`` keeps the targets' shape; ``score`` (R²), ``nrmse``."""
 
-    def fit(self, states, targets):
+    def fit(self, states, targets, sample_weight=None):
         """Fit the readout.
 
         Parameters
@@ -485,6 +485,9 @@ class _RegressionReadout(_Readout):
             Liquid states (e.g. from :func:`liquid_states`), finite.
         targets : array_like, shape (n_samples,) or (n_samples, n_outputs)
             Desired outputs at the same sample times, finite.
+        sample_weight : array_like, shape (n_samples,), optional
+            Non-negative weight of each sample in the loss (default: all 1). Readouts whose
+            model takes no weights reject it.
 
         Returns
         -------
@@ -493,7 +496,14 @@ class _RegressionReadout(_Readout):
         x = self._check_states(states, "fit")
         y = self._check_targets(targets, x.shape[0])
         self._target_ndim = y.ndim
-        self._model = self._fit_model(self._scale_fit(x), y)
+        if sample_weight is None:
+            self._model = self._fit_model(self._scale_fit(x), y)
+            return self
+        w = np.asarray(sample_weight, dtype=float)
+        if w.shape != (x.shape[0],) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+            raise ReadoutError(f"{type(self).__name__}.fit: sample_weight must be {x.shape[0]} "
+                               f"finite non-negative values, not all 0, got shape {w.shape}")
+        self._model = self._fit_model(self._scale_fit(x), y, sample_weight=w)
         return self
 
     def predict(self, states) -> np.ndarray:
@@ -559,9 +569,9 @@ class LinearReadout(_RegressionReadout):
         self.fit_intercept = bool(fit_intercept)
         self.seed = check_int(self, "seed", seed, minimum=0)
 
-    def _fit_model(self, x, y):
+    def _fit_model(self, x, y, sample_weight=None):
         return Ridge(alpha=self.alpha, fit_intercept=self.fit_intercept,
-                     random_state=self.seed).fit(x, y)
+                     random_state=self.seed).fit(x, y, sample_weight=sample_weight)
 
     @property
     def weights(self) -> np.ndarray:
@@ -624,7 +634,10 @@ class NNReadout(_RegressionReadout):
         self.seed = check_int(self, "seed", seed, minimum=0)
         self.converged: bool | None = None
 
-    def _fit_model(self, x, y):
+    def _fit_model(self, x, y, sample_weight=None):
+        if sample_weight is not None:
+            raise ReadoutError("NNReadout.fit: sample_weight is not supported (the MLP has no "
+                               "per-sample weights); fit without it")
         model = MLPRegressor(hidden_layer_sizes=self.hidden_layer_sizes,
                              activation=self.activation, alpha=self.alpha,
                              max_iter=self.max_iter, learning_rate_init=self.learning_rate_init,

@@ -75,6 +75,22 @@ def test_readout_learns_subtraction_on_held_out_signals():
     assert np.corrcoef(online[20:, 0], ref[20:, 0])[0, 1] > 0.9
     assert np.corrcoef(online[20:, 1], ref[20:, 1])[0, 1] > 0.9
     np.testing.assert_allclose(circuit.weights()[0], ro.weights)
+    # weighting the samples near the target (near_weight) trades error far from it for error
+    # near it, where the hand stops (held out, |target - hand| < 5 cm against > 20 cm)
+    near = fit_distance_readout(states[:n], hand[:n], target[:n], alpha=1.0, near_weight=0.05)
+    close, far = np.hypot(*truth.T) < 0.05, np.hypot(*truth.T) > 0.2
+    err_plain, err_near = pred - truth, near.predict(states[n + 1:]) - truth
+    print("near-target RMSE plain / weighted", rmse_of(err_plain[close]), rmse_of(err_near[close]),
+          "far", rmse_of(err_plain[far]), rmse_of(err_near[far]))
+    assert rmse_of(err_near[close]) < 0.9 * rmse_of(err_plain[close])
+    assert rmse_of(err_near[far]) > rmse_of(err_plain[far])
+    with pytest.raises(ConfigError, match="near_weight"):
+        fit_distance_readout(states[:n], hand[:n], target[:n], near_weight=0.0)
+
+
+def rmse_of(err) -> float:
+    """Root mean square length of error vectors (m)."""
+    return float(np.sqrt((np.asarray(err) ** 2).sum(axis=1).mean()))
 
 
 def test_rectified_units_and_bad_inputs():
@@ -91,6 +107,8 @@ def test_rectified_units_and_bad_inputs():
         DistanceConfig(bounds=((1.0, -1.0), (0.0, 1.0)))
     with pytest.raises(ConfigError, match="input_gain"):
         DistanceConfig(input_gain=4.0)
+    with pytest.raises(ConfigError, match="near_weight"):
+        DistanceConfig(near_weight=-0.05)
 
 
 def test_readout_on_a_control_clock_is_the_exact_low_pass_of_the_sampled_state():

@@ -202,6 +202,23 @@ def test_ridge_penalty_shrinks_weights():
     assert np.linalg.norm(large.weights) < 0.5 * np.linalg.norm(small.weights)
 
 
+def test_ridge_sample_weights_equal_repeated_samples():
+    """Integer sample weights give the fit of the data with each sample repeated that often."""
+    x, y, _, _ = synthetic(noise=0.3)
+    counts = np.random.default_rng(5).integers(0, 4, len(x))
+    weighted = LinearReadout(alpha=0.7).fit(x, y, sample_weight=counts)
+    repeated = LinearReadout(alpha=0.7).fit(np.repeat(x, counts, axis=0), np.repeat(y, counts))
+    np.testing.assert_allclose(weighted.weights, repeated.weights, rtol=1e-8, atol=1e-10)
+    assert weighted.bias == pytest.approx(repeated.bias, abs=1e-10)
+    plain = LinearReadout(alpha=0.7).fit(x, y)
+    assert not np.allclose(plain.weights, weighted.weights, atol=1e-3)
+    for bad in (counts[:-1], -counts, np.zeros(len(x)), np.where(counts > 2, np.nan, counts)):
+        with pytest.raises(ReadoutError, match="sample_weight"):
+            LinearReadout().fit(x, y, sample_weight=bad)
+    with pytest.raises(ReadoutError, match="sample_weight"):
+        NNReadout(max_iter=5).fit(x, y, sample_weight=counts)
+
+
 def test_readout_bad_input():
     x, y, _, _ = synthetic()
     ro = LinearReadout()
