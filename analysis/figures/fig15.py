@@ -23,6 +23,7 @@ import numpy as np
 from brian2 import ms
 
 from analysis.reaching_experiment import HELD_OUT_S, ReachingExperiment
+from circuits.distance import DistanceConfig
 from circuits.reaching import ReachingConfig
 from spiking_obs.readouts import block_average, nrmse
 from spiking_obs.reproduce import Outcome, reproduction
@@ -33,7 +34,10 @@ from spiking_obs.reproduce import Outcome, reproduction
               headline=("nrmse_10ms_dx", "nrmse_10ms_dy", "nrmse_100ms_dx", "nrmse_100ms_dy"))
 def run(ctx):
     train_s = 8.0 if ctx.quick else 40.0
-    session = ReachingExperiment(ReachingConfig(distance_training=train_s), seed=ctx.seed)
+    # the equal-weight fit (the LSM's subtraction as the paper measures it); the reaching
+    # circuit weights the near-target samples instead (DistanceConfig.near_weight)
+    config = ReachingConfig(distance=DistanceConfig(near_weight=None), distance_training=train_s)
+    session = ReachingExperiment(config, seed=ctx.seed)
     data = session.train_distance()
     n = data["n_train"]
     hand, target = data["hand"][n:], data["target"][n:]

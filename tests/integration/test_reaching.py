@@ -19,7 +19,8 @@ from spiking_obs.models import DynamicSynapseConfig
 from spiking_obs.trajectories import TrainingBlock
 
 SMALL = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
-                                           synapses=DynamicSynapseConfig(weight_scale=0.25)))
+                                           synapses=DynamicSynapseConfig(weight_scale=0.25)),
+                       near_weight=None)     # 6 s of training: too few samples to weight
 
 
 @pytest.fixture(scope="module")
