@@ -246,6 +246,5 @@ def run(ctx) -> Outcome:
                 "follow_tolerance_m": config.follow_tolerance,
                 "follow_timeout_s": config.follow_timeout,
                 "distance_training_s": config.distance_training,
-                "distance_near_weight_m": config.distance.near_weight,
                 "liquid_shape": list(config.distance.liquid.shape), "target": ctx.target},
         arrays=arrays)
