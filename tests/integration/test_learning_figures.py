@@ -58,13 +58,13 @@ def test_fig16_quick_trained_arm_follows_trajectories(tmp_path):
     assert m["training_converged"] is True
     assert m["policy_sign_agreement"] >= 0.75
     # the paper's error metric (start point left out), and the numbers that keep it honest;
-    # measured at this seed (gain 60, D 6): 1.36 %, 57 % reached, path ratio 1.30, 2.7 cm; seeds
-    # 1 and 2: 0.83 / 0.69 %, 86 / 100 %, 1.22 / 1.21, 2.4 / 2.5 cm (the 100-neuron readout's
-    # bias near a target decides what is reached)
-    assert m["error_mean_pct"] < 1.6
-    assert m["points_reached_fraction"] > 0.45
+    # measured at this seed (gain 150, D 15, equal-weight readout): 0.73 %, 86 % reached (24 of
+    # 28), path ratio 1.29, 2.3 cm; seeds 1-3: 0.60-1.08 %, 71-100 %, 1.21-1.52, 2.1-3.5 cm
+    # (seed 4 learned a 7-of-8 policy and misses most points; docs/reaching.md)
+    assert m["error_mean_pct"] < 1.2
+    assert m["points_reached_fraction"] > 0.7
     assert m["path_length_ratio_median"] < 1.5
-    assert m["polyline_deviation_cm_mean"] < 3.2
+    assert m["polyline_deviation_cm_mean"] < 3.0
     # every test trajectory's points and hand path are stored, so the metrics can be recomputed
     from analysis.figures.fig16 import trajectory_metrics
 
