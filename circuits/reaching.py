@@ -114,10 +114,10 @@ class ReachingConfig:
         overshoot into loops; a damper at the hand lets the hand move along the applied force.
         Its size: the arm's own resistance at the hand is anisotropic (hand mass 0.2–1.7 kg,
         joint damping 1.3–12 N·s/m at the hand over the workspace), which bends a path towards
-        the light direction; an isotropic ``D`` well above it straightens the paths (6 → 15 cut
-        the mean deviation from the polyline by ~0.3 cm, docs/reaching.md). Held over each
-        control period, the damper must stay below ``m_min / period`` ≈ 21 N·s/m (the lightest
-        hand mass over 10 ms), beyond which it over-corrects the velocity every period.
+        the light direction; an isotropic ``D`` well above it straightens the paths
+        (docs/reaching.md). Held over each control period, the damper must stay below
+        ``m_min / period`` ≈ 19 N·s/m (the lightest hand mass, 0.19 kg, over 10 ms), beyond
+        which it over-corrects the velocity every period.
     joint_damping : float
         Joint viscosity ``B`` (N·m·s/rad) of the arm the circuit builds when none is given (4.0,
         the plant's default).

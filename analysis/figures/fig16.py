@@ -59,8 +59,8 @@ def quick_config() -> ReachingConfig:
     """Reduced sizes for ``--quick``: a 100-neuron liquid, 6 s of distance training, at most
     150 training trials of the reduced task :func:`quick_blocks`; a point counts as reached
     within 3 cm (the small readout's bias near a target is 2–4 cm). The readout is fitted with
-    equal sample weights (``near_weight=None``): 600 samples are too few for the near-target
-    weighting, which then leaves the hand 4–6 cm short of most points (docs/reaching.md)."""
+    equal sample weights (``near_weight=None``): with 600 samples the near-target weighting
+    leaves the hand short of most points (docs/reaching.md)."""
     distance = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
                                                   synapses=DynamicSynapseConfig(weight_scale=0.25)),
                               near_weight=None)
