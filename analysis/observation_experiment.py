@@ -29,7 +29,9 @@ from brian2 import Network, second
 from analysis.observation_metrics import (executed_deviation_cm, label_agreement,
                                           max_displacement_m, perceived_deviation_cm,
                                           sse_per_trial, trials_to_converge)
-from circuits.observation import (HigherOrderLearner, ObservationConfig, build_observation_pathway,
+from circuits.higher_order import HigherOrderConfig, build_planner_bank
+from circuits.observation import (PERCEIVED, CovertPlanner, HigherOrderLearner, ObservationConfig,
+                                  PlannerLearner, build_observation_pathway,
                                   train_state_estimation)
 from spiking_obs.config import check_int
 from spiking_obs.errors import ConfigError
@@ -99,6 +101,8 @@ class ObservationResult:
     demonstrated_force: HigherOrderForce
     learned_force: HigherOrderForce
     object_label: int
+    rehearsal_arm_hand: np.ndarray | None = None   # (n, 2) m real arm over every covert run
+    n_rehearsals: int = 0             # the planner's training rehearsals
 
 
 class ObservationExperiment:
@@ -130,12 +134,126 @@ class ObservationExperiment:
                                                      n_labels),
                                              noise_sd=noise_sd, n_labels=n_labels,
                                              n_reaches=n_reaches, forward=forward,
-                                             arm=self.prims.arm)
+                                             arm=self.prims.arm,
+                                             map_rng=rng_for(self.seed, "observation", "map",
+                                                             n_labels))
+        self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config)
         self.pathway = build_observation_pathway(self.prims, self.models, self.config)
-        self.network = Network(self.pathway.objects, name="observation_network")
+        objects = list(self.pathway.objects)
+        self.planner = None
+        if self.config.learner == "planner":
+            side = self.models.side
+            bank = build_planner_bank(
+                HigherOrderConfig(force_scale=self.config.planner_f0_range[1], som_side=side),
+                self.config.planner_copies, rng=rng_for(self.seed, "observation", "planner"),
+                prefix="observation_planner")
+            self.planner = CovertPlanner(bank, self.pathway.internal, self.config,
+                                         "observation_planner_feed", self.pathway.clock)
+            objects += [*bank.objects, self.planner.operation]
+            self._planner_active(False)
+        self.network = Network(objects, name="observation_network")
 
     def _trial(self) -> None:
         self.network.run(self.config.trial_duration * second, namespace={})
+
+    def _planner_active(self, on: bool) -> None:
+        self.planner.bank.active = on
+        self.planner.operation.active = on
+
+    def _covert_trial(self, start_state, target, forces, sources=None, context=None,
+                      perceived=None, object_label=None, key=()):
+        """One covert trial of the internal model rehearsing ``forces``; with ``sources``, the
+        planning liquid's copies read their labels during the first ``planner_window``
+        (``context``: per copy the ``(F0, decay)`` its start-force and attractor inputs carry).
+        Returns the covert labels, hands and the copies' features (or ``None``)."""
+        c = self.config
+        self.pathway.internal.start(start_state, target, forces)
+        t = c.trial_duration * second
+        if sources is not None:
+            bank = self.planner.bank
+            bank.start_trial(context[0], context[1], object_label, self.network.t,
+                             rng_for(self.seed, "planner-trial", *key))
+            self.planner.start(sources, perceived)
+            self._planner_active(True)
+            self.network.run(c.planner_window * second, namespace={})
+            self._planner_active(False)
+            t = (c.trial_duration - c.planner_window) * second
+        if t > 0 * second:
+            self.network.run(t, namespace={})
+        internal = self.pathway.internal
+        feats = self.planner.features() if sources is not None else None
+        return internal.labels(), internal.hands(), feats
+
+    def _rehearse(self, learner, start, target, n_rehearsals, perceived, object_label, key):
+        """The agent's own training rehearsals along the learner's direction (``planner_copies``
+        per run); fits the planner's readout. Returns ``(readout, n_rehearsals)``."""
+        m = self.config.planner_copies
+        gen = rng_for(self.seed, "rehearsals", repr(key))
+        feats, used = [], []
+        for run in range(int(np.ceil(n_rehearsals / m))):
+            forces = learner.rehearsal_forces(m, gen)
+            guess = learner.rehearsal_forces(m, gen)
+            _, _, f = self._covert_trial(start, target, forces, np.arange(m),
+                                         ([g.f0 for g in guess], [g.decay for g in guess]),
+                                         perceived, object_label, (repr(key), run))
+            feats.append(f)
+            used += forces
+        learner.fit(np.concatenate(feats), used, seed=self.seed)
+        return learner.readout, len(used)
+
+    def observe_planner(self, demo, n_trials: int, n_rehearsals: int) -> dict:
+        """The observation phase with the planning liquid (``learner="planner"``; protocol in
+        docs/observation.md): trial 1 finds the direction from probes; ``n_rehearsals`` covert
+        rehearsals of random parameters along it train the planner's readout; then
+        ``n_trials − 1`` trials rehearse the current parameters and move them by the difference
+        of the readouts of the perceived and the covert labels."""
+        c = self.config
+        T, m = c.n_steps, c.planner_copies
+        shown = demo.hand[:T]
+        perceived, perceived_labels = self.models.perceive(shown, c.smoothing)
+        learner = PlannerLearner(c, self.models.side)
+        rec = {k: [] for k in ("covert_labels", "covert_hand", "sse", "params")}
+        start, target = demo.states[0], demo.target
+        self.pathway.observe(start, start, target, learner.candidates(), None)
+        tag = f"{demo.force.direction}:{demo.force.f0:.9g}:{demo.force.decay:.9g}"
+
+        def record(labels, hands, sse, f):
+            rec["sse"].append(sse)
+            rec["covert_labels"].append(labels[0])
+            rec["covert_hand"].append(hands[0])
+            rec["params"].append((f.f0, f.decay))
+
+        forces = learner.candidates()
+        labels, hands, _ = self._covert_trial(start, target, forces)
+        record(labels, hands, learner.update(labels, perceived_labels), forces[0])
+        n_obs = T
+        key = self._readout_key + (tuple(np.round(start, 9)), tuple(np.round(target, 9)),
+                                   learner.direction, int(n_rehearsals), demo.object_label)
+        if key not in _READOUT_CACHE:
+            _READOUT_CACHE[key] = self._rehearse(learner, start, target, n_rehearsals,
+                                                 perceived_labels, demo.object_label, key)
+        learner.readout, n_used = _READOUT_CACHE[key]
+        rehearsal_rows = len(self.pathway.bridge.history()["hand"]) - n_obs
+        half = np.arange(m) % 2 == 0
+        sources = np.where(half, PERCEIVED, 0)
+        for trial in range(1, n_trials):
+            f = learner.force()
+            labels, hands, feat = self._covert_trial(
+                start, target, [f], sources, (f.f0, f.decay), perceived_labels,
+                demo.object_label, (tag, "o", trial))
+            sse = learner.update_from_planner(labels, perceived_labels,
+                                              learner.estimate(feat[half]),
+                                              learner.estimate(feat[~half]))
+            record(labels, hands, sse, f)
+        history = self.pathway.bridge.history()
+        keep = np.r_[0:n_obs, n_obs + rehearsal_rows:len(history["hand"])]
+        out = {k: np.asarray(v) for k, v in rec.items()}
+        out.update(arm_states=history["y"][keep].reshape(n_trials, T, 4),
+                   arm_hand=history["hand"][keep].reshape(n_trials, T, 2),
+                   rehearsal_arm_hand=history["hand"], n_rehearsals=n_used,
+                   demonstrated=shown, perceived=perceived, perceived_labels=perceived_labels,
+                   learned_force=learner.learned())
+        return out
 
     def observe(self, demo, n_trials: int) -> dict:
         """The observation phase: ``n_trials`` covert trials on ``demo`` in one ``run()`` (the
@@ -187,9 +305,14 @@ class ObservationExperiment:
         self._trial()
         return self.pathway.bridge.history()["hand"]
 
-    def run(self, demo, n_trials: int) -> ObservationResult:
-        """Observe ``demo`` for ``n_trials`` trials, then execute it and the straight baseline."""
-        obs = self.observe(demo, n_trials)
+    def run(self, demo, n_trials: int, n_rehearsals: int = 96) -> ObservationResult:
+        """Observe ``demo`` for ``n_trials`` trials (``learner="planner"``: after
+        ``n_rehearsals`` rehearsals that train the planner), then execute it and the straight
+        baseline."""
+        if self.config.learner == "planner":
+            obs = self.observe_planner(demo, n_trials, n_rehearsals)
+        else:
+            obs = self.observe(demo, n_trials)
         learned = obs.pop("learned_force")
         executed = self.execute(demo, learned)
         straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
@@ -211,7 +334,8 @@ def demonstration_metrics(result: ObservationResult, side: int,
         "sse_last": float(sse[-1]),
         "sse_ratio": float(sse[0] / sse[-1]) if sse[-1] > 0 else float("inf"),
         "trials_to_converge": trials_to_converge(sse),
-        "arm_max_displacement_m": max_displacement_m(result.arm_hand),
+        "arm_max_displacement_m": max_displacement_m(
+            result.arm_hand if result.rehearsal_arm_hand is None else result.rehearsal_arm_hand),
         "executed_deviation_cm": executed_deviation_cm(result.executed, result.demonstrated),
         "baseline_deviation_cm": executed_deviation_cm(result.baseline, result.demonstrated),
         "f0_demonstrated": result.demonstrated_force.f0,
@@ -234,6 +358,7 @@ class Sizes:
     n_demos: int
     n_trials: int
     n_reaches: int = 60
+    n_rehearsals: int = 96
 
 
 def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
@@ -248,6 +373,9 @@ def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
 
 _CACHE: dict = {}
 _AGENT_CACHE: dict = {}
+#: The planner readout an agent (seed, map, forward model, config) learned from its own
+#: rehearsals of one reach and direction: every noise condition of that agent reuses it.
+_READOUT_CACHE: dict = {}
 
 
 def agent_parts(seed: int, n_reaches: int = 60) -> tuple:
@@ -283,6 +411,6 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
                                        n_reaches=sizes.n_reaches, prims=prims, forward=forward)
             demos = make_demonstrations(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
                                         config=config)
-            out.append([ex.run(d, sizes.n_trials) for d in demos])
+            out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals) for d in demos])
         _CACHE[key] = out
     return _CACHE[key]

@@ -68,14 +68,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from brian2 import Hz, NeuronGroup, Synapses, amp, ms, nA, second
+from brian2 import Hz, NeuronGroup, Synapses, amp, mV, ms, nA, second
 
 from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
                                 quantity_field)
-from spiking_obs.encoders import PoissonEventConfig, PopulationCodeConfig
+from spiking_obs.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, PoissonEventConfig,
+                                  PopulationCodeConfig, population_rates)
 from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import DIRECTIONS, HigherOrderForce, check_rate_range
 from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.models import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
+                                LIF_RESET, LIF_THRESHOLD, STATIC_SYNAPSE_MODEL,
+                                STATIC_SYNAPSE_ON_PRE)
 from spiking_obs.readouts import LinearReadout, NNReadout, block_average
 from spiking_obs.runtime import rng_for
 
@@ -86,6 +90,8 @@ __all__ = [
     "fit_attractor_readout",
     "planner_features",
     "fit_planner_readout",
+    "PlannerBank",
+    "build_planner_bank",
     "TRACE_SCALE",
 ]
 
@@ -471,3 +477,218 @@ def fit_planner_readout(features, targets, *, seed: int = 0,
     return NNReadout(hidden_layer_sizes=hidden_layer_sizes, alpha=alpha, max_iter=2000,
                      standardize=False, seed=seed).fit(np.asarray(features, float) / TRACE_SCALE,
                                                        np.asarray(targets, float))
+
+
+# --------------------------------------------------------------------------------- planner bank
+#: The bank's analog input: the attractor's readout of the rehearsed force, ``f0_an`` (normalised
+#: start force) decaying at ``k_an`` from ``onset_an``, clipped as the circuit clips its feedback.
+_BANK_ANALOG = """
+u_an = clip(f0_an * exp(-k_an * (t - onset_an)) * int(t >= onset_an), 0, drive_clip) : 1
+I_ext = g_an * (inv + (1 - 2 * inv) * u_an) : amp
+g_an : amp (constant)
+inv : 1 (constant)
+f0_an : 1
+k_an : Hz
+onset_an : second
+drive_clip : 1 (shared, constant)
+"""
+
+
+class PlannerBank:
+    """``n_copies`` identical copies of the circuit's planning liquid, side by side in one merged
+    ``NeuronGroup`` (and one group of inputs, one of dynamic synapses, one of input synapses).
+
+    Every copy has the planner's structure of :func:`build_higher_order_circuit` for the same
+    ``rng`` (neurons, dynamic synapses, input synapses, the push-pull analog gains), so a readout
+    fitted on one copy's states applies to any copy and to the circuit's own planner. Each copy
+    has its own inputs: the start-force train, the object label, the eq-12 code of a SOM label,
+    and the analog input (the attractor's readout of the force rehearsed with the copy; here its
+    target ``F0 exp(−k t)``, normalised by :attr:`HigherOrderConfig.force_scale`, computed by
+    Brian2). Copies share no synapse: they run as independent liquids in one simulation, which is
+    how many rehearsals cost one ``run()``.
+
+    Attributes
+    ----------
+    config : HigherOrderConfig
+    n_copies, size : int
+        Copies and neurons per copy (125).
+    neurons, inputs : brian2.NeuronGroup
+    dynamic_synapses, input_synapses : brian2.Synapses
+    """
+
+    def __init__(self, config, n_copies, neurons, inputs, dynamic, input_syn, layout, rng):
+        self.config, self.n_copies = config, int(n_copies)
+        self.neurons, self.inputs = neurons, inputs
+        self.dynamic_synapses, self.input_synapses = dynamic, input_syn
+        self.size = len(neurons) // self.n_copies
+        self._layout = layout          # input rows per copy: name -> (start, stop) in a block
+        self._rows = sum(b - a for a, b in layout.values())
+        self._rng = rng
+        self._v_init = (13.5, 15.0)
+
+    @property
+    def objects(self) -> list:
+        """Every Brian2 object of the bank, for a ``Network``."""
+        return [self.neurons, self.inputs, self.dynamic_synapses, self.input_synapses]
+
+    @property
+    def active(self) -> bool:
+        return bool(self.neurons.active)
+
+    @active.setter
+    def active(self, value: bool) -> None:
+        for o in self.objects:
+            o.active = bool(value)
+
+    def _block_rows(self, name: str) -> np.ndarray:
+        a, b = self._layout[name]
+        return (np.arange(self.n_copies)[:, None] * self._rows + np.arange(a, b)[None]).ravel()
+
+    def start_trial(self, f0, decay, object_label, onset, rng) -> None:
+        """Fresh liquids (every copy from the same random potentials drawn by ``rng``: the copies
+        then differ only by their inputs' spikes), the start-force train and the analog input
+        for start force ``f0`` (N) and rate ``decay`` (1/s) per copy (scalars or ``(n_copies,)``),
+        the object label (``None``: none), the decay starting at ``onset`` (network time)."""
+        c, m = self.config, self.n_copies
+        f0 = np.broadcast_to(np.asarray(f0, float), (m,))
+        decay = np.broadcast_to(np.asarray(decay, float), (m,))
+        if np.any(f0 < 0) or np.any(decay <= 0) or not np.all(np.isfinite(f0 + decay)):
+            raise ConfigError(f"PlannerBank.start_trial: expected start forces >= 0 N and decay "
+                              f"rates > 0 /s, got {f0!r}, {decay!r}")
+        gen = rng_for(rng, "planner-bank-reset")
+        v = np.tile(gen.uniform(*self._v_init, size=self.size), m)
+        self.neurons.v = v * mV
+        self.neurons.I_exc = 0 * amp
+        self.neurons.I_inh = 0 * amp
+        self.neurons.trace = 0
+        self.dynamic_synapses.u = 0
+        self.dynamic_synapses.x_res = 1
+        u = np.minimum(f0 / c.force_scale, 1.0)
+        self.neurons.f0_an = np.repeat(f0 / c.force_scale, self.size)
+        self.neurons.k_an = np.repeat(decay, self.size) * Hz
+        self.neurons.onset_an = onset
+        rate = float(c.start_rate / Hz)
+        self.inputs.rate_base_[self._block_rows("start")] = np.repeat(u * rate, c.n_start)
+        obj = np.full((m, c.n_classes * c.n_per_class), float(c.base_rate / Hz))
+        if object_label is not None:
+            k = check_int("PlannerBank.start_trial", "object_label", object_label, minimum=0,
+                          maximum=c.n_classes - 1)
+            obj[:, k * c.n_per_class:(k + 1) * c.n_per_class] = float(c.label_rate / Hz)
+        self.inputs.rate_base_[self._block_rows("object")] = obj.ravel()
+
+    def set_som_labels(self, labels) -> None:
+        """Encode one SOM label per copy (``(n_copies,)`` ints, ``row · side + column``; eq 12
+        with its rate noise); a negative label silences that copy's code."""
+        c = self.config
+        lab = np.asarray(labels, dtype=int).reshape(-1)
+        if lab.shape != (self.n_copies,) or np.any(lab >= c.som_side ** 2):
+            raise ConfigError(f"PlannerBank.set_som_labels: expected {self.n_copies} labels below "
+                              f"{c.som_side ** 2}, got {labels!r}")
+        side = max(c.som_side - 1, 1)
+        values = np.stack([np.maximum(lab, 0) // c.som_side, np.maximum(lab, 0) % c.som_side],
+                          axis=1) / side
+        rates = population_rates(values, c.n_per_dim, rng=self._rng)
+        rates[lab < 0] = 0.0
+        self.inputs.rate_base_[self._block_rows("som")] = rates.ravel()
+
+    def states(self) -> np.ndarray:
+        """The liquid states now (filtered spikes, ``trace``), shape ``(n_copies, size)``."""
+        return np.asarray(self.neurons.trace_[:]).reshape(self.n_copies, self.size)
+
+
+def _planner_structure(circuit: HigherOrderCircuit) -> dict:
+    """The planner's neurons, synapses and input rows, cut out of a built circuit."""
+    sub, h = circuit.substrate, circuit.planner
+    a, b = h.start, h.stop
+    n = sub.neurons
+    dyn = sub.dynamic_synapses
+    di, dj = np.asarray(dyn.i[:]), np.asarray(dyn.j[:])
+    keep = (di >= a) & (di < b) & (dj >= a) & (dj < b)
+    ins = sub.input_synapses
+    ii, ij = np.asarray(ins.i[:]), np.asarray(ins.j[:])
+    rows = {k: (circuit.substrate.input(k).start, circuit.substrate.input(k).stop)
+            for k in ("start", "object", "som")}
+    row_map = np.full(len(sub.inputs), -1)
+    layout, pos = {}, 0
+    for k, (r0, r1) in rows.items():
+        row_map[r0:r1] = np.arange(pos, pos + r1 - r0)
+        layout[k] = (pos, pos + r1 - r0)
+        pos += r1 - r0
+    ikeep = (ij >= a) & (ij < b) & (row_map[ii] >= 0)
+    an = circuit.analog_synapses
+    aj, from_out = np.asarray(an.j[:]), np.asarray(an.from_out[:])
+    g_an, inv = np.zeros(b - a), np.zeros(b - a)
+    sel = (from_out == 1.0) & (aj >= a) & (aj < b)
+    g_an[aj[sel] - a] = np.asarray(an.g_an_[:])[sel]
+    inv[aj[sel] - a] = np.asarray(an.inv[:])[sel]
+    return {
+        "neurons": {k: np.asarray(getattr(n, k + "_")[a:b]) for k in
+                    ("I_bg", "tau_refrac", "v_rest", "v_thresh", "v_reset", "R_in", "is_exc")},
+        "shared": {k: getattr(n, k)[:] for k in ("tau_m", "tau_exc", "tau_inh", "tau_state")},
+        "dynamic": {"i": di[keep] - a, "j": dj[keep] - a,
+                    **{k: np.asarray(getattr(dyn, k + "_")[:])[keep]
+                       for k in ("A", "U", "D", "F", "exc_syn", "delay")}},
+        "input": {"i": row_map[ii[ikeep]], "j": ij[ikeep] - a,
+                  **{k: np.asarray(getattr(ins, k + "_")[:])[ikeep]
+                     for k in ("w", "exc_syn", "delay")}},
+        "analog": {"g_an": g_an, "inv": inv},
+        "layout": layout, "rows": pos, "size": b - a,
+    }
+
+
+def build_planner_bank(config: HigherOrderConfig | None = None, n_copies: int = 16, *, rng,
+                       prefix: str = "planner_bank") -> PlannerBank:
+    """``n_copies`` copies of the planning liquid of ``build_higher_order_circuit(config,
+    rng=rng)`` (the same structure), as four merged Brian2 objects named ``f"{prefix}_neurons"``,
+    ``_inputs``, ``_dynamic``, ``_input`` (never runs anything).
+
+    ``rng`` (a Generator or an int seed) is the circuit's structure source; the inputs' eq-12
+    noise comes from a generator derived from it.
+    """
+    config = HigherOrderConfig() if config is None else config
+    m = check_int("build_planner_bank", "n_copies", n_copies, minimum=1)
+    gen = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "higher_order")
+    proto = build_higher_order_circuit(config, rng=gen, prefix=f"{prefix}_proto")
+    st = _planner_structure(proto)
+    for o in proto.objects:
+        o._network = "structure only"     # read, never run: no "unused object" warning
+    noise = rng_for(int(gen.integers(2**63)), "planner-bank-noise")
+    n, rows = st["size"], st["rows"]
+    eqs = LIF_EQUATIONS.replace("I_ext : amp\n", "") + _BANK_ANALOG
+    neurons = NeuronGroup(m * n, eqs, threshold=LIF_THRESHOLD, reset=LIF_RESET,
+                          refractory="tau_refrac", method="exponential_euler",
+                          name=f"{prefix}_neurons", namespace={})
+    for k, v in st["shared"].items():
+        setattr(neurons, k, v)
+    for k, v in st["neurons"].items():
+        getattr(neurons, k + "_")[:] = np.tile(v, m)
+    neurons.g_an_[:] = np.tile(st["analog"]["g_an"], m)
+    neurons.inv = np.tile(st["analog"]["inv"], m)
+    neurons.drive_clip = DRIVE_CLIP
+    neurons.k_an = 1 * Hz
+    inputs = NeuronGroup(m * rows, INPUT_EQUATIONS, threshold=INPUT_THRESHOLD,
+                         name=f"{prefix}_inputs", namespace={})
+    inputs.rate_base = float(config.base_rate / Hz) * Hz
+    inputs.rate_base_[np.concatenate([np.arange(st["layout"]["som"][0], st["layout"]["som"][1])
+                                      + c * rows for c in range(m)])] = 0.0
+
+    def tile(spec, n_pre, n_post):
+        off = np.arange(m)[:, None]
+        return ((spec["i"][None] + off * n_pre).ravel().astype(np.int32),
+                (spec["j"][None] + off * n_post).ravel().astype(np.int32))
+
+    dynamic = Synapses(neurons, neurons, DYNAMIC_SYNAPSE_MODEL, on_pre=DYNAMIC_SYNAPSE_ON_PRE,
+                       name=f"{prefix}_dynamic", namespace={})
+    i, j = tile(st["dynamic"], n, n)
+    dynamic.connect(i=i, j=j)
+    for k in ("A", "U", "D", "F", "exc_syn", "delay"):
+        getattr(dynamic, k + "_")[:] = np.tile(st["dynamic"][k], m)
+    dynamic.u = 0
+    dynamic.x_res = 1
+    input_syn = Synapses(inputs, neurons, STATIC_SYNAPSE_MODEL, on_pre=STATIC_SYNAPSE_ON_PRE,
+                         name=f"{prefix}_input", namespace={})
+    i, j = tile(st["input"], rows, n)
+    input_syn.connect(i=i, j=j)
+    for k in ("w", "exc_syn", "delay"):
+        getattr(input_syn, k + "_")[:] = np.tile(st["input"][k], m)
+    return PlannerBank(config, m, neurons, inputs, dynamic, input_syn, st["layout"], noise)

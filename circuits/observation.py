@@ -41,6 +41,7 @@ from brian2 import Clock, NetworkOperation, second
 from circuits.state_estimation import (ForwardModel, ForwardModelConfig, JointCodeConfig,
                                        ObservationModel, ObservationModelConfig, SymbolicMap,
                                        SymbolicMapConfig, encode_joint_angles, reach_movements)
+from circuits.higher_order import TRACE_SCALE, fit_planner_readout, planner_features
 from spiking_obs.config import check_array, check_int, check_number
 from spiking_obs.coupling import ArmBridge
 from spiking_obs.errors import ConfigError
@@ -50,7 +51,8 @@ from spiking_obs.plant import TwoLinkArm
 from spiking_obs.runtime import rng_for
 
 __all__ = ["ObservationConfig", "StateEstimation", "train_state_estimation", "motor_torque",
-           "InternalArmModel", "HigherOrderLearner", "ObservationPathway",
+           "InternalArmModel", "HigherOrderLearner", "PlannerLearner", "CovertPlanner",
+           "PERCEIVED", "SILENT", "ObservationPathway",
            "build_observation_pathway"]
 
 
@@ -87,6 +89,29 @@ class ObservationConfig:
     min_step : (float, float)
         A proposed change of ``(F0, decay)`` smaller than this on both (N, 1/s) is not taken:
         the learner has converged and keeps rehearsing its best parameters.
+    learner : str
+        ``"planner"`` (default): the spiking higher-order pathway — the planning liquid's
+        readout, trained on the agent's own covert rehearsals, compares what it makes of the
+        perceived and of the covert labels (:class:`PlannerLearner`). ``"lm"``: the NumPy
+        reference, a Levenberg–Marquardt fit of ``(F0, decay)`` on the label residuals
+        (:class:`HigherOrderLearner`).
+    planner_copies : int
+        Copies of the planning liquid simulated side by side (32): the rehearsals of one run.
+    planner_window : float
+        The part of a covert trial (s) the planning liquid reads (0.8: the force has fallen to
+        below a fifth of its start by then for every decay of the rehearsal range but the
+        slowest; the rest of the path is the reaching controller's).
+    planner_f0_range, planner_decay_range : (float, float)
+        Where the agent's own training rehearsals draw ``F0`` (N) and ``decay`` (1/s): wider than
+        any demonstration, inside ``f0_bounds`` / ``decay_bounds``.
+    planner_rate : float
+        η of the update ``u ← u + η (readout(perceived) − readout(covert))`` (1: step by the
+        whole difference the readout sees).
+    planner_max_step : float
+        Largest change of a normalised target in one trial (0.25).
+    planner_from_block : int
+        A liquid's estimate is the mean of the readout over its 100 ms blocks from this one
+        (0-based, 2: the first 200 ms carry almost no bend).
     smoothing : int
         The perceived trajectory the agent keeps is the centred moving average of its views over
         this many control periods (5: 50 ms). Interpretation: the paper's agent keeps track of the
@@ -110,6 +135,14 @@ class ObservationConfig:
     damping: float = 0.1
     min_step: tuple[float, float] = (0.2, 0.05)
     smoothing: int = 5
+    learner: str = "planner"
+    planner_copies: int = 32
+    planner_window: float = 0.8
+    planner_f0_range: tuple[float, float] = (5.0, 40.0)
+    planner_decay_range: tuple[float, float] = (1.5, 7.5)
+    planner_rate: float = 1.0
+    planner_max_step: float = 0.25
+    planner_from_block: int = 2
 
     def __post_init__(self):
         check_int(self, "smoothing", self.smoothing, minimum=1)
@@ -127,6 +160,26 @@ class ObservationConfig:
         if not 0 <= self.f0_bounds[0] < self.f0_bounds[1]:
             raise ConfigError(f"ObservationConfig.f0_bounds: expected 0 <= low < high (N), got "
                               f"{self.f0_bounds!r}")
+        if self.learner not in ("planner", "lm"):
+            raise ConfigError(f"ObservationConfig.learner: expected 'planner' or 'lm', got "
+                              f"{self.learner!r}")
+        check_int(self, "planner_copies", self.planner_copies, minimum=2)
+        check_int(self, "planner_from_block", self.planner_from_block, minimum=0)
+        check_number(self, "planner_window", self.planner_window, low=0.0, low_open=True,
+                     high=self.trial_duration)
+        if self.planner_from_block >= self.planner_blocks:
+            raise ConfigError(f"ObservationConfig.planner_from_block: must be below the "
+                              f"{self.planner_blocks} blocks of planner_window, got "
+                              f"{self.planner_from_block}")
+        for name in ("planner_rate", "planner_max_step"):
+            check_number(self, name, getattr(self, name), low=0.0, low_open=True)
+        for name in ("planner_f0_range", "planner_decay_range"):
+            check_array(self, name, getattr(self, name), shape=(2,))
+        if not (0 < self.planner_f0_range[0] < self.planner_f0_range[1]
+                and 0 < self.planner_decay_range[0] < self.planner_decay_range[1]):
+            raise ConfigError(f"ObservationConfig.planner_f0_range/planner_decay_range: expected "
+                              f"0 < low < high, got {self.planner_f0_range!r}, "
+                              f"{self.planner_decay_range!r}")
         if not 0 < self.decay_bounds[0] < self.decay_bounds[1]:
             raise ConfigError(f"ObservationConfig.decay_bounds: expected 0 < low < high (1/s), "
                               f"got {self.decay_bounds!r}")
@@ -135,6 +188,11 @@ class ObservationConfig:
     def n_steps(self) -> int:
         """Control periods in a trial (150)."""
         return int(round(self.trial_duration / self.period))
+
+    @property
+    def planner_blocks(self) -> int:
+        """100 ms blocks of the planner's window (8)."""
+        return int(round(self.planner_window / (self.period * self.samples_per_block)))
 
     @property
     def time(self) -> np.ndarray:
@@ -182,7 +240,7 @@ def _moving_average(x: np.ndarray, window: int) -> np.ndarray:
 
 def train_state_estimation(rng, *, noise_sd: float = 0.05, n_labels: int = 81,
                            n_reaches: int = 60, forward: ForwardModel | None = None,
-                           arm: TwoLinkArm | None = None) -> StateEstimation:
+                           arm: TwoLinkArm | None = None, map_rng=None) -> StateEstimation:
     """Train the three models on the agent's own reaches (and the demonstrator's, for the
     observation model) as in :mod:`circuits.state_estimation`, on the elbow-up branch
     (:data:`ELBOW_UP_RANGE`: the primitives' and the demonstrations' postures).
@@ -190,7 +248,9 @@ def train_state_estimation(rng, *, noise_sd: float = 0.05, n_labels: int = 81,
     ``forward`` reuses a trained forward model (the one the agent has; only the observation model
     depends on the noise and only the map on its size); ``arm`` gives the postures (default
     :class:`~spiking_obs.plant.TwoLinkArm`). ``n_reaches`` point-to-point reaches train
-    each model.
+    each model. ``map_rng`` trains the map (default: the generator of the other two, after
+    them): a map of its own generator does not depend on the perception noise, so every noise
+    condition of one agent labels its own movements alike.
     """
     gen = rng_for(rng, "state-estimation")
     arm = TwoLinkArm() if arm is None else arm
@@ -201,6 +261,7 @@ def train_state_estimation(rng, *, noise_sd: float = 0.05, n_labels: int = 81,
         forward.fit(arm.inverse_kinematics(xy, elbow_up=True))
     om = ObservationModel(ObservationModelConfig(noise_sd=noise_sd), rng=gen)
     om.fit(reach_movements(n_reaches, rng=gen).flat_xy())
+    gen = gen if map_rng is None else rng_for(map_rng, "map")
     som = SymbolicMap(SymbolicMapConfig(n_labels=n_labels), rng=gen)
     xy = reach_movements(n_reaches, rng=gen).flat_xy()
     # the rate noise from this call's generator, not the (shared) forward model's own
@@ -306,6 +367,10 @@ class InternalArmModel:
     def command(self, t, y) -> np.ndarray:
         """The rehearsed motor command (candidate 0) for the real arm's (frozen) bridge."""
         return self._torque0
+
+    def current_labels(self) -> np.ndarray:
+        """The covert labels of the period now running, one per candidate (K,)."""
+        return self._labels[-1]
 
     def labels(self) -> np.ndarray:
         """Covert labels, shape (K, T): one row per candidate, one column per control period."""
@@ -419,6 +484,140 @@ class HigherOrderLearner:
         """The best parameters seen (the ones the agent executes)."""
         _, f0, decay = self.best
         return self.force(f0, decay)
+
+
+# --------------------------------------------------------------------------------- planner
+#: Source codes of :class:`CovertPlanner`: a copy reads the perceived labels, or none.
+PERCEIVED, SILENT = -1, -2
+
+
+class CovertPlanner:
+    """Feeds label sequences to the copies of the planning liquid (a ``NetworkOperation``).
+
+    Every control period (after the internal model, which has just labelled its copies), copy
+    ``c`` of the :class:`circuits.higher_order.PlannerBank` gets the SOM label of its source:
+    ``sources[c] = k ≥ 0`` the covert label of the internal model's candidate ``k``,
+    :data:`PERCEIVED` the perceived label of the period, :data:`SILENT` nothing; then the
+    copies' states are sampled (10 ms samples, :meth:`features` per 100 ms block).
+    """
+
+    def __init__(self, bank, internal: InternalArmModel, config: ObservationConfig, name: str,
+                 clock: Clock):
+        self.bank, self.internal, self.config = bank, internal, config
+        self.sources = np.full(bank.n_copies, SILENT)
+        self.perceived = np.zeros(config.n_steps, dtype=int)
+        self._samples: list[np.ndarray] = []
+        self.operation = NetworkOperation(self._tick, clock=clock, when="start", order=0,
+                                          name=name)
+
+    def start(self, sources, perceived) -> None:
+        """Set each copy's source (``(n_copies,)`` ints) and the perceived labels (T,)."""
+        src = np.asarray(sources, dtype=int).reshape(-1)
+        if src.shape != (self.bank.n_copies,) or np.any(src < SILENT):
+            raise ConfigError(f"CovertPlanner.sources: expected {self.bank.n_copies} ints >= "
+                              f"{SILENT}, got {sources!r}")
+        self.sources = src
+        self.perceived = np.asarray(perceived, dtype=int)
+        self._samples = []
+
+    def _tick(self, t):
+        k = min(len(self._samples), len(self.perceived) - 1)
+        covert = self.internal.current_labels()
+        src = self.sources
+        labels = np.where(src >= 0, covert[np.clip(src, 0, len(covert) - 1)],
+                          np.where(src == PERCEIVED, self.perceived[k], -1))
+        self.bank.set_som_labels(labels)
+        self._samples.append(self.bank.states())
+
+    def features(self) -> np.ndarray:
+        """:func:`circuits.higher_order.planner_features` of every copy, shape
+        ``(n_copies, n_blocks, 2 · n_neurons)``."""
+        states = np.array(self._samples).transpose(1, 0, 2)
+        return np.array([planner_features(s, self.config.samples_per_block) for s in states])
+
+
+class PlannerLearner(HigherOrderLearner):
+    """Learn the higher-order parameters through the planning liquid (the spiking pathway).
+
+    * Trial 1 finds the direction from probes, as :class:`HigherOrderLearner`.
+    * **Rehearsals**: the agent rehearses its own reach along that direction with random
+      ``(F0, decay)`` (:meth:`rehearsal_forces`), feeds each rehearsal's covert labels to a copy
+      of the planning liquid and fits its feed-forward readout (:meth:`fit`) from the liquid's
+      states to the parameters that made the rehearsal — what a movement looks like → what made
+      it.
+    * Observation trials rehearse the current parameters; the same liquid reads the perceived
+      and the covert labels, and the parameters move by the difference of the two readouts
+      (:meth:`update_from_planner`): ``u ← u + η (R(perceived) − R(covert))``. Both readouts
+      carry the same bias of the readout at this point, so the difference cancels it; the step
+      is zero when the liquid cannot tell the two label sequences apart.
+
+    The readout's target ``u`` is ``(F0 / F_max, J / J_max)`` with ``J = F0 / decay`` the
+    force's impulse (N·s): the start force fixes how fast the path leaves the straight reach,
+    the impulse how far it bends in all, and both show in the labels; ``decay`` alone does not
+    (a strong, fast-decaying force and a weak, slow one bend a path alike), so it is not a
+    target. ``F_max``, ``J_max`` are the largest values of the rehearsal ranges.
+    """
+
+    def __init__(self, config: ObservationConfig, side: int):
+        super().__init__(config, side)
+        c = config
+        self._scale = np.array([c.planner_f0_range[1],
+                                c.planner_f0_range[1] / c.planner_decay_range[0]])
+        self.readout = None
+
+    def candidates(self) -> list[HigherOrderForce]:
+        """Trial 1: the current parameters and the probes; later: the current parameters."""
+        return super().candidates() if self.direction is None else [self.force()]
+
+    def to_target(self, f0, decay) -> np.ndarray:
+        """The readout's target ``(F0 / F_max, (F0 / decay) / J_max)`` (shape (..., 2))."""
+        f0, decay = np.asarray(f0, float), np.asarray(decay, float)
+        return np.stack([f0, f0 / decay], axis=-1) / self._scale
+
+    def from_target(self, u) -> tuple[float, float]:
+        """``(F0, decay)`` of a target, inside the bounds."""
+        c = self.config
+        f0, impulse = np.asarray(u, float) * self._scale
+        f0 = float(np.clip(f0, max(c.f0_bounds[0], 1e-3), c.f0_bounds[1]))
+        decay = float(np.clip(f0 / max(impulse, 1e-6), *c.decay_bounds))
+        return f0, decay
+
+    def rehearsal_forces(self, n: int, rng) -> list[HigherOrderForce]:
+        """``n`` forces along the direction, ``F0`` and ``decay`` uniform in the rehearsal
+        ranges (log-uniform decay: equal weight to fast and slow)."""
+        c = self.config
+        f0 = rng.uniform(*c.planner_f0_range, size=n)
+        decay = np.exp(rng.uniform(*np.log(c.planner_decay_range), size=n))
+        return [self.force(float(a), float(b)) for a, b in zip(f0, decay)]
+
+    def fit(self, features, forces, seed: int = 0) -> None:
+        """Fit the readout on rehearsals: ``features`` ``(n, n_blocks, n_features)``, the
+        rehearsed ``forces`` (n); every block from ``planner_from_block`` on is a sample."""
+        x = np.asarray(features, float)[:, self.config.planner_from_block:]
+        y = self.to_target([f.f0 for f in forces], [f.decay for f in forces])
+        y = np.repeat(y[:, None], x.shape[1], axis=1)
+        self.readout = fit_planner_readout(x.reshape(-1, x.shape[-1]), y.reshape(-1, 2),
+                                           seed=seed)
+
+    def estimate(self, features) -> np.ndarray:
+        """The readout's target estimate from copies' ``features`` ``(n, n_blocks, n_f)``:
+        the mean over copies and blocks from ``planner_from_block`` on."""
+        x = np.asarray(features, float)[:, self.config.planner_from_block:]
+        return self.readout.predict(x.reshape(-1, x.shape[-1]) / TRACE_SCALE).mean(axis=0)
+
+    def update_from_planner(self, covert, perceived, est_perceived, est_covert) -> float:
+        """One observation trial: the SSE of the current parameters (kept as the best if it is
+        the lowest so far), then the step from the two readouts; returns the SSE."""
+        r = self._residuals(np.asarray(covert)[:1], np.asarray(perceived))
+        sse = float(np.sum(r**2))
+        self.trial += 1
+        if sse < self.best[0]:
+            self.best = (sse, self.f0, self.decay)
+        c = self.config
+        step = c.planner_rate * (np.asarray(est_perceived) - np.asarray(est_covert))
+        step = np.clip(step, -c.planner_max_step, c.planner_max_step)
+        self.f0, self.decay = self.from_target(self.to_target(self.f0, self.decay) + step)
+        return sse
 
 
 # --------------------------------------------------------------------------------- pathway

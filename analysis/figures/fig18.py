@@ -3,8 +3,9 @@
 Experiment (:func:`analysis.observation_experiment.run_set`, shared with Fig 19): per seed, the
 agent watches each of ``n_demos`` demonstrations (curved reaches made with known higher-order
 parameters) over ``n_trials`` covert trials of 1500 ms with its real arm frozen, at perception
-noise σ = 0.05 m and an 81-label map, and learns ``(F0, decay, direction)``; protocol and the SSE
-in docs/observation.md.
+noise σ = 0.05 m and an 81-label map, and learns ``(F0, decay, direction)`` through the planning
+liquid (trained first on the agent's own covert rehearsals); protocol and the SSE in
+docs/observation.md.
 
 Figure: demonstrated (red circles) vs perceived (blue squares) path of the first demonstration;
 its SOM labels over time (perceived, covert at the last trial, covert at the first trial); the
@@ -55,6 +56,7 @@ def summarize(results) -> dict:
     out["f0_error_N"] = float(np.mean([abs(m["f0_learned"] - m["f0_demonstrated"]) for m in per]))
     out["decay_error_per_s"] = float(np.mean([abs(m["decay_learned"] - m["decay_demonstrated"])
                                               for m in per]))
+    out["n_rehearsals"] = int(max(r.n_rehearsals for r in flat))
     out["n_runs"] = len(flat)
     return out
 
@@ -100,7 +102,9 @@ def run(ctx):
     }
     return Outcome(figure=plot(results), metrics=metrics, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
-                           "n_trials": sizes.n_trials, "noise_sd": 0.05, "n_labels": 81,
+                           "n_trials": sizes.n_trials, "n_rehearsals": sizes.n_rehearsals,
+                           "learner": ObservationConfig().learner,
+                           "noise_sd": 0.05, "n_labels": 81,
                            "target": ctx.target,
                            "arm_state_observation_axes":
                                "seed, demo, trial, period, (q1, q2, dq1, dq2)"},

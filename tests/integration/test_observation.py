@@ -1,6 +1,7 @@
-"""Observational learning at quick size: the arm stays still, the SSE falls, the executed path
-beats the straight reach, perception noise costs accuracy; fig18/fig19 write their contract
-(numpy target)."""
+"""Observational learning at quick size through the planning liquid: the arm stays still, the
+SSE falls, the executed path beats the straight reach, perception noise costs accuracy, the
+planner's readout beats a shuffled control; fig18/fig19/fig20 write their contract (Cython
+target: the planning liquid's copies are 4000 neurons; the cache makes later runs cheap)."""
 
 import json
 
@@ -18,9 +19,15 @@ from spiking_obs.reproduce import run_reproduction
 QUICK = experiment_sizes(True)
 
 
+pytestmark = pytest.mark.cython
+
+
 @pytest.fixture(scope="module")
 def quick_run():
     """The quick run of fig18/fig19 (seed 0, one demonstration, 5 trials), shared with them."""
+    import brian2
+
+    brian2.prefs.codegen.target = "cython"
     return run_set(0, QUICK)[0][0]
 
 
@@ -31,6 +38,10 @@ def test_observation_never_moves_the_real_arm(quick_run):
     assert r.arm_states.shape == (QUICK.n_trials, ObservationConfig().n_steps, 4)
     assert np.array_equal(r.arm_states, np.broadcast_to(start, r.arm_states.shape))
     assert demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
+    # ... nor did any of the planner's training rehearsals
+    assert r.n_rehearsals >= QUICK.n_rehearsals
+    assert np.array_equal(r.rehearsal_arm_hand,
+                          np.broadcast_to(r.rehearsal_arm_hand[0], r.rehearsal_arm_hand.shape))
     # ... while the internal arm did rehearse a reach (its hand estimate crossed the workspace)
     travel = np.linalg.norm(r.covert_hand[-1, -1] - r.covert_hand[-1, 0])
     assert travel > 0.5 * np.linalg.norm(r.demonstrated[-1] - r.demonstrated[0])
@@ -64,7 +75,7 @@ def test_more_perception_noise_gives_a_larger_deviation():
 
 def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
     for fig in ("fig18", "fig19"):
-        run_reproduction(fig, tmp_path, seed=0, quick=True, target="numpy")
+        run_reproduction(fig, tmp_path, seed=0, quick=True, target="cython")
     m18 = json.loads((tmp_path / "fig18.json").read_text())["metrics"]
     for key in ("perceived_deviation_cm", "label_agreement", "sse_per_trial", "sse_first",
                 "sse_last", "trials_to_converge", "arm_max_displacement_m"):
@@ -82,7 +93,7 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
 
 
 def test_fig20_quick_writes_its_contract(tmp_path):
-    run_reproduction("fig20", tmp_path, seed=0, quick=True, target="numpy")
+    run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython")
     m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
     assert set(m["executed_deviation_cm_by_noise"]) == {"0.01", "0.05", "0.1", "0.3"}
     assert set(m["executed_deviation_cm_by_map"]) == {"25", "81", "144"}

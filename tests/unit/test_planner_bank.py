@@ -1,0 +1,61 @@
+"""The planning liquid's copies (PlannerBank) and the planner learner's update (numpy target)."""
+
+import numpy as np
+import pytest
+from brian2 import Network, second
+
+from circuits.higher_order import HigherOrderConfig, build_higher_order_circuit, build_planner_bank
+from circuits.observation import ObservationConfig, PlannerLearner
+from spiking_obs.errors import ConfigError
+
+
+def _planner_synapses(circuit):
+    """The circuit's planner-internal dynamic synapses as (i, j) -> A, written independently."""
+    h, dyn = circuit.planner, circuit.substrate.dynamic_synapses
+    i, j = np.asarray(dyn.i[:]), np.asarray(dyn.j[:])
+    keep = (i >= h.start) & (i < h.stop) & (j >= h.start) & (j < h.stop)
+    return dict(zip(zip(i[keep] - h.start, j[keep] - h.start), np.asarray(dyn.A_[:])[keep]))
+
+
+def test_every_copy_is_the_circuits_planner():
+    config = HigherOrderConfig()
+    bank = build_planner_bank(config, 3, rng=5, prefix="test_bank")
+    ref = _planner_synapses(build_higher_order_circuit(config, rng=5, prefix="test_ref"))
+    n = bank.size
+    assert n == 125 and len(bank.neurons) == 3 * n
+    i, j = np.asarray(bank.dynamic_synapses.i[:]), np.asarray(bank.dynamic_synapses.j[:])
+    a = np.asarray(bank.dynamic_synapses.A_[:])
+    assert np.all(i // n == j // n)                     # no synapse between copies
+    for c in range(3):
+        sel = i // n == c
+        assert dict(zip(zip(i[sel] - c * n, j[sel] - c * n), a[sel])) == ref
+
+
+def test_copies_with_the_same_inputs_differ_only_by_spike_noise():
+    bank = build_planner_bank(HigherOrderConfig(force_scale=40.0), 4, rng=1, prefix="test_bank2")
+    net = Network(*bank.objects, name="test_bank_net")
+    bank.start_trial([0.0, 0.0, 30.0, 30.0], 3.0, 1, 0 * second, rng=0)
+    bank.set_som_labels([0, 0, 80, 80])
+    net.run(0.3 * second, namespace={})
+    s = bank.states().mean(axis=1)
+    assert np.all(np.isfinite(s)) and np.all(s > 0)
+    assert np.all(np.asarray(bank.neurons.I_ext_[:bank.size]) >= 0)
+    with pytest.raises(ConfigError, match="set_som_labels"):
+        bank.set_som_labels([0, 0, 81, 0])
+
+
+def test_planner_learner_targets_round_trip_and_step():
+    config = ObservationConfig()
+    learner = PlannerLearner(config, 9)
+    u = learner.to_target(24.0, 3.0)
+    assert u == pytest.approx([24.0 / 40.0, 8.0 / (40.0 / 1.5)])
+    assert learner.from_target(u) == pytest.approx((24.0, 3.0))
+    learner.direction, learner.f0, learner.decay = "up", 20.0, 3.5
+    labels = np.zeros((1, config.n_steps), dtype=int)
+    # the step is the difference of the two readouts (clipped), whatever their common bias
+    bias = np.array([0.3, -0.2])
+    learner.update_from_planner(labels, labels, bias + [0.05, 0.0], bias)
+    assert learner.to_target(learner.f0, learner.decay) == pytest.approx(
+        learner.to_target(20.0, 3.5) + [0.05, 0.0])
+    learner.update_from_planner(labels, labels, bias + [1.0, 0.0], bias)
+    assert learner.f0 == pytest.approx(20.0 + 40.0 * (0.05 + config.planner_max_step))
