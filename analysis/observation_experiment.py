@@ -105,6 +105,12 @@ class ObservationResult:
     n_rehearsals: int = 0             # the planner's training rehearsals
 
 
+def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
+    """The higher-order circuit whose planning liquid the experiment copies: start forces up to
+    the rehearsals' largest, the map's side."""
+    return HigherOrderConfig(force_scale=config.planner_f0_range[1], som_side=side)
+
+
 class ObservationExperiment:
     """One seed's agent and its Network; :meth:`run` observes then executes a demonstration.
 
@@ -144,7 +150,7 @@ class ObservationExperiment:
         if self.config.learner == "planner":
             side = self.models.side
             bank = build_planner_bank(
-                HigherOrderConfig(force_scale=self.config.planner_f0_range[1], som_side=side),
+                planner_circuit_config(self.config, side),
                 self.config.planner_copies, rng=rng_for(self.seed, "observation", "planner"),
                 prefix="observation_planner")
             self.planner = CovertPlanner(bank, self.pathway.internal, self.config,
@@ -198,7 +204,7 @@ class ObservationExperiment:
                                          perceived, object_label, (repr(key), run))
             feats.append(f)
             used += forces
-        learner.fit(np.concatenate(feats), used, seed=self.seed)
+        learner.fit(np.concatenate(feats), used)
         return learner.readout, len(used)
 
     def observe_planner(self, demo, n_trials: int, n_rehearsals: int) -> dict:

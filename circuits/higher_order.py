@@ -90,6 +90,8 @@ __all__ = [
     "fit_attractor_readout",
     "planner_features",
     "fit_planner_readout",
+    "planner_sequence_features",
+    "fit_planner_sequence_readout",
     "PlannerBank",
     "build_planner_bank",
     "TRACE_SCALE",
@@ -479,6 +481,41 @@ def fit_planner_readout(features, targets, *, seed: int = 0,
                                                        np.asarray(targets, float))
 
 
+def planner_sequence_features(states, samples_per_block: int = 10) -> np.ndarray:
+    """The planner's state sequence: its mean state in every 100 ms block, concatenated.
+
+    Parameters
+    ----------
+    states : ndarray (..., n_samples, n_neurons)
+        Planner liquid states at 10 ms samples of one window (leading axes: copies).
+
+    Returns
+    -------
+    ndarray (..., n_blocks · n_neurons)
+        One row per window: what the readout of a whole movement sees (where the path went and
+        when), where :func:`planner_features` gives one row per block.
+    """
+    s = np.asarray(states, float)
+    spb = check_int("planner_sequence_features", "samples_per_block", samples_per_block,
+                    minimum=1)
+    n_blocks = s.shape[-2] // spb
+    if n_blocks < 1:
+        raise ConfigError(f"planner_sequence_features.states: {s.shape[-2]} samples, fewer than "
+                          f"one block of {spb}")
+    blocks = s[..., :n_blocks * spb, :].reshape(*s.shape[:-2], n_blocks, spb, s.shape[-1])
+    return blocks.mean(axis=-2).reshape(*s.shape[:-2], -1)
+
+
+def fit_planner_sequence_readout(features, targets, alpha: float = 100.0) -> LinearReadout:
+    """Readout ``state sequence → targets`` (:func:`planner_sequence_features` rows, one per
+    movement). Ridge: with ~10² movements and 10³ features a strong L2 penalty (100) is what
+    generalises; a one-layer tanh network on the same rows needs as strong a penalty and
+    standardised inputs to do as well (docs/observation.md)."""
+    return LinearReadout(alpha=check_number("fit_planner_sequence_readout", "alpha", alpha,
+                                            low=0.0)).fit(np.asarray(features, float),
+                                                          np.asarray(targets, float))
+
+
 # --------------------------------------------------------------------------------- planner bank
 #: The bank's analog input: the attractor's readout of the rehearsed force, ``f0_an`` (normalised
 #: start force) decaying at ``k_an`` from ``onset_an``, clipped as the circuit clips its feedback.
@@ -593,7 +630,8 @@ class PlannerBank:
 
     def states(self) -> np.ndarray:
         """The liquid states now (filtered spikes, ``trace``), shape ``(n_copies, size)``."""
-        return np.asarray(self.neurons.trace_[:]).reshape(self.n_copies, self.size)
+        # a copy: Brian2 hands out a view of its state array, which the next step overwrites
+        return np.array(self.neurons.trace_[:], copy=True).reshape(self.n_copies, self.size)
 
 
 def _planner_structure(circuit: HigherOrderCircuit) -> dict:

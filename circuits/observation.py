@@ -41,7 +41,7 @@ from brian2 import Clock, NetworkOperation, second
 from circuits.state_estimation import (ForwardModel, ForwardModelConfig, JointCodeConfig,
                                        ObservationModel, ObservationModelConfig, SymbolicMap,
                                        SymbolicMapConfig, encode_joint_angles, reach_movements)
-from circuits.higher_order import TRACE_SCALE, fit_planner_readout, planner_features
+from circuits.higher_order import fit_planner_sequence_readout, planner_sequence_features
 from spiking_obs.config import check_array, check_int, check_number
 from spiking_obs.coupling import ArmBridge
 from spiking_obs.errors import ConfigError
@@ -109,9 +109,8 @@ class ObservationConfig:
         whole difference the readout sees).
     planner_max_step : float
         Largest change of a normalised target in one trial (0.25).
-    planner_from_block : int
-        A liquid's estimate is the mean of the readout over its 100 ms blocks from this one
-        (0-based, 2: the first 200 ms carry almost no bend).
+    planner_alpha : float
+        Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
     smoothing : int
         The perceived trajectory the agent keeps is the centred moving average of its views over
         this many control periods (5: 50 ms). Interpretation: the paper's agent keeps track of the
@@ -142,7 +141,7 @@ class ObservationConfig:
     planner_decay_range: tuple[float, float] = (1.5, 7.5)
     planner_rate: float = 1.0
     planner_max_step: float = 0.25
-    planner_from_block: int = 2
+    planner_alpha: float = 100.0
 
     def __post_init__(self):
         check_int(self, "smoothing", self.smoothing, minimum=1)
@@ -164,13 +163,9 @@ class ObservationConfig:
             raise ConfigError(f"ObservationConfig.learner: expected 'planner' or 'lm', got "
                               f"{self.learner!r}")
         check_int(self, "planner_copies", self.planner_copies, minimum=2)
-        check_int(self, "planner_from_block", self.planner_from_block, minimum=0)
         check_number(self, "planner_window", self.planner_window, low=0.0, low_open=True,
                      high=self.trial_duration)
-        if self.planner_from_block >= self.planner_blocks:
-            raise ConfigError(f"ObservationConfig.planner_from_block: must be below the "
-                              f"{self.planner_blocks} blocks of planner_window, got "
-                              f"{self.planner_from_block}")
+        check_number(self, "planner_alpha", self.planner_alpha, low=0.0)
         for name in ("planner_rate", "planner_max_step"):
             check_number(self, name, getattr(self, name), low=0.0, low_open=True)
         for name in ("planner_f0_range", "planner_decay_range"):
@@ -530,10 +525,10 @@ class CovertPlanner:
         self._samples.append(self.bank.states())
 
     def features(self) -> np.ndarray:
-        """:func:`circuits.higher_order.planner_features` of every copy, shape
-        ``(n_copies, n_blocks, 2 · n_neurons)``."""
+        """:func:`circuits.higher_order.planner_sequence_features` of every copy, shape
+        ``(n_copies, n_blocks · n_neurons)``."""
         states = np.array(self._samples).transpose(1, 0, 2)
-        return np.array([planner_features(s, self.config.samples_per_block) for s in states])
+        return planner_sequence_features(states, self.config.samples_per_block)
 
 
 class PlannerLearner(HigherOrderLearner):
@@ -590,20 +585,16 @@ class PlannerLearner(HigherOrderLearner):
         decay = np.exp(rng.uniform(*np.log(c.planner_decay_range), size=n))
         return [self.force(float(a), float(b)) for a, b in zip(f0, decay)]
 
-    def fit(self, features, forces, seed: int = 0) -> None:
-        """Fit the readout on rehearsals: ``features`` ``(n, n_blocks, n_features)``, the
-        rehearsed ``forces`` (n); every block from ``planner_from_block`` on is a sample."""
-        x = np.asarray(features, float)[:, self.config.planner_from_block:]
+    def fit(self, features, forces) -> None:
+        """Fit the readout on rehearsals: ``features`` ``(n, n_features)`` (one state sequence
+        per rehearsal), the rehearsed ``forces`` (n)."""
         y = self.to_target([f.f0 for f in forces], [f.decay for f in forces])
-        y = np.repeat(y[:, None], x.shape[1], axis=1)
-        self.readout = fit_planner_readout(x.reshape(-1, x.shape[-1]), y.reshape(-1, 2),
-                                           seed=seed)
+        self.readout = fit_planner_sequence_readout(features, y, self.config.planner_alpha)
 
     def estimate(self, features) -> np.ndarray:
-        """The readout's target estimate from copies' ``features`` ``(n, n_blocks, n_f)``:
-        the mean over copies and blocks from ``planner_from_block`` on."""
-        x = np.asarray(features, float)[:, self.config.planner_from_block:]
-        return self.readout.predict(x.reshape(-1, x.shape[-1]) / TRACE_SCALE).mean(axis=0)
+        """The readout's target estimate from copies' ``features`` ``(n, n_features)``: the
+        mean over the copies."""
+        return self.readout.predict(np.asarray(features, float)).mean(axis=0)
 
     def update_from_planner(self, covert, perceived, est_perceived, est_covert) -> float:
         """One observation trial: the SSE of the current parameters (kept as the best if it is
