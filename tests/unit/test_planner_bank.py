@@ -59,3 +59,15 @@ def test_planner_learner_targets_round_trip_and_step():
         learner.to_target(20.0, 3.5) + [0.05, 0.0])
     learner.update_from_planner(labels, labels, bias + [1.0, 0.0], bias)
     assert learner.f0 == pytest.approx(20.0 + 40.0 * (0.05 + config.planner_max_step))
+
+
+def test_planner_sequence_features_are_block_means_in_order():
+    from circuits.higher_order import planner_sequence_features
+
+    s = np.arange(2 * 25 * 2, dtype=float).reshape(2, 25, 2)   # 2 copies, 25 samples, 2 neurons
+    f = planner_sequence_features(s, samples_per_block=10)    # the 5 samples left over are dropped
+    assert f.shape == (2, 4)
+    np.testing.assert_allclose(f[0], [9, 10, 29, 30])
+    np.testing.assert_allclose(f[1], [59, 60, 79, 80])
+    with pytest.raises(ConfigError, match="planner_sequence_features"):
+        planner_sequence_features(s[:, :5], samples_per_block=10)
