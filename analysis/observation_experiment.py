@@ -42,7 +42,7 @@ from spiking_obs.runtime import rng_for
 
 __all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperiment",
            "ObservationResult", "demonstration_metrics", "Sizes", "experiment_sizes", "agent_parts",
-           "run_set"]
+           "run_set", "rehearsal_sets", "planner_circuit_config"]
 
 #: Start, target (m) and the perpendicular force directions that bend them: the reaches of the
 #: demonstration set (across the front, in and out on either side, diagonals), inside the task
@@ -204,7 +204,10 @@ class ObservationExperiment:
                                          perceived, object_label, (repr(key), run))
             feats.append(f)
             used += forces
-        learner.fit(np.concatenate(feats), used)
+        feats = np.concatenate(feats)
+        learner.fit(feats, used)
+        _REHEARSALS[key] = (feats, learner.to_target([f.f0 for f in used],
+                                                     [f.decay for f in used]))
         return learner.readout, len(used)
 
     def observe_planner(self, demo, n_trials: int, n_rehearsals: int) -> dict:
@@ -385,6 +388,14 @@ _AGENT_CACHE: dict = {}
 #: The planner readout an agent (seed, map, forward model, config) learned from its own
 #: rehearsals of one reach and direction: every noise condition of that agent reuses it.
 _READOUT_CACHE: dict = {}
+_REHEARSALS: dict = {}
+
+
+def rehearsal_sets() -> list[tuple[np.ndarray, np.ndarray]]:
+    """The planner's training sets of this process so far: per agent, reach and direction,
+    ``(features (n, n_features), targets (n, 2))`` (:class:`circuits.observation.PlannerLearner`
+    targets), to score the readout on held-out rehearsals."""
+    return list(_REHEARSALS.values())
 
 
 def agent_parts(seed: int, n_reaches: int = 60) -> tuple:

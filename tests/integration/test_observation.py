@@ -8,10 +8,11 @@ import json
 import numpy as np
 import pytest
 
-from analysis.observation_experiment import (agent_parts,
-                                             demonstration_metrics, experiment_sizes,
-                                             make_demonstrations, run_set)
+from analysis.observation_experiment import (agent_parts, demonstration_metrics,
+                                             experiment_sizes, make_demonstrations,
+                                             rehearsal_sets, run_set)
 from analysis.observation_metrics import executed_deviation_cm, sse_per_trial
+from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.reproduce import run_reproduction
@@ -49,8 +50,8 @@ def test_observation_never_moves_the_real_arm(quick_run):
 
 def test_sse_falls_over_a_quick_run(quick_run):
     r = quick_run
-    # measured seed 0: 25.3 → 5.4 over 5 trials
-    assert r.sse[-1] < 0.6 * r.sse[0]
+    # measured seeds 0–4: last / first 0.19, 0.13, 0.16, 0.21, 0.23 (seed 0: 17.0 → 3.2)
+    assert r.sse[-1] < 0.4 * r.sse[0]
     assert r.learned_force.direction == r.demonstrated_force.direction
     # the learner's SSE is the metric's, recomputed from the labels
     assert sse_per_trial(r.covert_labels[-1], r.perceived_labels, 9) == pytest.approx(r.sse[-1])
@@ -59,8 +60,8 @@ def test_sse_falls_over_a_quick_run(quick_run):
 def test_execution_after_observation_beats_the_straight_reach(quick_run):
     executed = executed_deviation_cm(quick_run.executed, quick_run.demonstrated)
     baseline = executed_deviation_cm(quick_run.baseline, quick_run.demonstrated)
-    # measured seed 0: 1.76 cm against 11.09 cm
-    assert executed < 0.6 * baseline
+    # measured seeds 0–4: 1.34 / 11.09, 2.83 / 10.46, 1.94 / 11.95, 1.67 / 13.80, 0.62 / 11.24 cm
+    assert executed < 0.5 * baseline
 
 
 def test_more_perception_noise_gives_a_larger_deviation():
@@ -68,9 +69,31 @@ def test_more_perception_noise_gives_a_larger_deviation():
            for seed in (0, 1, 2) for sd in (0.01, 0.3)
            for r in [run_set(seed, QUICK, noise_sd=sd)[0][0]]}
     gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in (0, 1, 2)])
-    # measured (cm): 0.43 → 1.34, 1.39 → 17.73, 1.81 → 18.23 (gaps 0.9, 16.3, 16.4)
-    assert np.all(gaps > 0.4)
-    assert gaps.mean() > 5.0
+    # measured (cm): 0.71 → 11.09, 1.60 → 15.61, 1.59 → 18.54 (gaps 10.4, 14.0, 16.9)
+    assert np.all(gaps > 5.0)
+    assert gaps.mean() > 10.0
+
+
+def test_planner_readout_beats_a_shuffled_control(quick_run):
+    """The planning liquid's readout, fitted on the agent's own rehearsals, estimates the start
+    force and impulse of held-out rehearsals better than a readout fitted on shuffled targets."""
+    features, targets = rehearsal_sets()[0]
+    n_fit = 2 * len(targets) // 3
+    err = {}
+    for tag, y in (("fit", targets[:n_fit]),
+                   ("shuffled", targets[:n_fit][np.random.default_rng(0).permutation(n_fit)])):
+        readout = fit_planner_sequence_readout(features[:n_fit], y)
+        err[tag] = np.abs(readout.predict(features[n_fit:]) - targets[n_fit:]).mean(axis=0)
+    # measured (seed 0, 64 fitted, 32 held out): SEE_MEASURED
+    assert np.all(err["fit"] < 0.6 * err["shuffled"]), err
+
+
+def test_lm_reference_learner_still_learns():
+    r = run_set(0, QUICK, config=ObservationConfig(learner="lm"))[0][0]
+    # measured seeds 0–4: SSE last / first 0.12, 0.13, 0.15, 0.19, 0.20; executed / baseline ≤ 0.27
+    assert r.sse[-1] < 0.5 * r.sse[0]
+    assert executed_deviation_cm(r.executed, r.demonstrated) < 0.5 * executed_deviation_cm(
+        r.baseline, r.demonstrated)
 
 
 def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
@@ -102,7 +125,9 @@ def test_fig20_quick_writes_its_contract(tmp_path):
 
 
 @pytest.mark.parametrize("field, value", [("trial_duration", 0.0), ("samples_per_block", 7),
-                                          ("f0_bounds", (5.0, 1.0)), ("smoothing", 0)])
+                                          ("f0_bounds", (5.0, 1.0)), ("smoothing", 0),
+                                          ("learner", "gradient"), ("planner_window", 2.0),
+                                          ("planner_copies", 1)])
 def test_bad_config_names_the_parameter(field, value):
     with pytest.raises(ConfigError, match=field):
         ObservationConfig(**{field: value})
