@@ -7,8 +7,10 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
 1. **observation** — ``n_trials`` covert trials of 1500 ms: the real arm is frozen (its state at
    every control period is recorded), the demonstration is perceived (observation model →
    egocentric estimate → SOM labels), the internal arm copies rehearse candidate higher-order
-   forces, and :class:`circuits.observation.HigherOrderLearner` updates ``(F0, decay)`` (and the
-   direction in trial 1) from covert vs perceived labels;
+   forces; by default the planning liquid (:class:`circuits.observation.PlannerLearner`, its
+   readout trained first on the agent's own rehearsals) reads the covert and the perceived
+   labels and updates ``(F0, decay)``; the direction comes from probes in trial 1
+   (``learner="lm"``: the NumPy reference :class:`circuits.observation.HigherOrderLearner`);
 2. **execution** — one 1500 ms trial with the real arm under the learned force and the forward
    model for state estimation, and one with the force off (the straight-reach baseline).
 

@@ -23,10 +23,15 @@ Parts
     A Brian2 ``NetworkOperation`` (fixed name) that steps ``K`` copies of the agent's arm, one per
     rehearsed candidate force, every control period and records their covert labels: the
     candidates of one trial are rehearsed side by side in one ``run()``.
+:class:`PlannerLearner`, :class:`CovertPlanner`
+    The default learner, the spiking higher-order pathway: copies of the planning liquid
+    (:class:`circuits.higher_order.PlannerBank`) read covert and perceived label sequences; the
+    liquid's readout, trained on the agent's own covert rehearsals, moves the parameters by the
+    difference of its two readings.
 :class:`HigherOrderLearner`
-    The update of the higher-order parameters from covert and perceived labels
-    (Levenberg–Marquardt on the label residuals, central differences from the rehearsed
-    candidates; the direction is chosen in the first trial from probes along each primitive).
+    The NumPy reference learner (``learner="lm"``): Levenberg–Marquardt on the label residuals,
+    central differences from the rehearsed candidates; the direction is chosen in the first
+    trial from probes along each primitive (both learners).
 :func:`build_observation_pathway`
     The frozen real-arm bridge and the internal model, as named Brian2 objects for one Network.
 """

@@ -84,6 +84,7 @@ def test_planner_readout_beats_a_shuffled_control(quick_run):
                    ("shuffled", targets[:n_fit][np.random.default_rng(0).permutation(n_fit)])):
         readout = fit_planner_sequence_readout(features[:n_fit], y)
         err[tag] = np.abs(readout.predict(features[n_fit:]) - targets[n_fit:]).mean(axis=0)
+    print("READOUT-ERR", err)
     # measured (seed 0, 64 fitted, 32 held out): SEE_MEASURED
     assert np.all(err["fit"] < 0.6 * err["shuffled"]), err
 

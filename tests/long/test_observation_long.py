@@ -1,9 +1,10 @@
-"""Paper-size observational learning (Figs 18/19: 8 demonstrations × 15 covert trials, seeds 0–1,
-σ = 0.05 m, 81 labels). Marked ``long``: ~10 CPU-minutes on the numpy target.
+"""Paper-size observational learning through the planning liquid (Figs 18/19: 8 demonstrations ×
+15 covert trials after 128 rehearsals each, seeds 0–1, σ = 0.05 m, 81 labels). Marked ``long``:
+~8 minutes per seed with Cython on 2 shared cores.
 
-Bounds sit near what was measured (docs/observation.md), with margin: trials to converge mean
-5.6 (max 13), SSE 27.5 → 3.2 (8.6×), executed deviation 2.3 cm against 15.0 cm for the baseline,
-at most 0.45 of it on every run.
+Bounds sit near what was measured on seed 0 (docs/observation.md), with margin: SSE 27.5 → 4.4
+(6.2×), every direction found, executed deviation 2.1 cm against 15.1 cm for the baseline, at
+most 0.21 of it on every demonstration.
 """
 
 import numpy as np
@@ -12,11 +13,14 @@ import pytest
 from analysis.figures import fig18, fig19
 from analysis.observation_experiment import experiment_sizes, run_set
 
-pytestmark = pytest.mark.long
+pytestmark = [pytest.mark.long, pytest.mark.cython]
 
 
 @pytest.fixture(scope="module")
 def results():
+    import brian2
+
+    brian2.prefs.codegen.target = "cython"
     return run_set(0, experiment_sizes(False))
 
 
@@ -24,14 +28,13 @@ def test_observation_converges_and_never_moves_the_arm(results):
     m = fig18.summarize(results)
     assert m["arm_max_displacement_m"] == 0.0
     assert m["trials_to_converge_max"] <= 15
-    assert m["trials_to_converge"] <= 8
-    assert m["sse_ratio"] >= 6.0
+    assert m["sse_ratio"] >= 4.0
     assert m["direction_correct_fraction"] == 1.0
 
 
 def test_execution_within_half_the_baseline_on_every_demonstration(results):
     m = fig19.summarize(results)
     assert m["within_half_baseline_fraction"] >= 0.9
-    assert m["ratio_executed_to_baseline_max"] < 0.6
+    assert m["ratio_executed_to_baseline_max"] < 0.4
     assert m["executed_deviation_cm"] < 0.25 * m["baseline_deviation_cm"]
     assert np.isfinite(m["executed_deviation_cm_sd"])
