@@ -25,11 +25,12 @@ Its ridge readout (:class:`spiking_obs.readouts.LinearReadout` on the 30 ms-filt
 and the drive is computed **in Brian2** by that unit::
 
     teacher = f0_teach · exp(−decay_teach (t − onset)) · [t ≥ onset]
-    drive   = (1 − closed) · teacher + closed · clip(out, 0, 1.5)
+    drive   = (1 − closed) · teacher + closed · loop_gain · clip(out, 0, 1.5)
 
 During training ``closed = 0`` (the analog input is the expected decaying force, teacher forcing);
-after training ``closed = 1``: the readout is fed back as the analog input through the analog
-``Synapses`` (a summed variable onto ``I_ext``), no Python copy. The readout then descends to
+after training ``closed = 1``: the readout, scaled by :attr:`HigherOrderConfig.loop_gain` (< 1, so
+that the loop contracts), is fed back as the analog input through the analog ``Synapses`` (a
+summed variable onto ``I_ext``), no Python copy. The readout then descends to
 zero on its own (Fig 17). Its output, ``force = force_scale · max(out, 0)`` (N), modulates the
 primitive the circuit belongs to (:attr:`HigherOrderConfig.direction`).
 
@@ -51,15 +52,18 @@ Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"higher_or
     (:meth:`set_start`, :meth:`set_object`, :meth:`set_som_label`).
 ``unit`` (``_unit``)
     the attractor's readout unit: ``out`` (normalised force), ``force`` (N), ``drive``,
-    ``teacher``; parameters ``closed``, ``f0_teach``, ``decay_teach`` (Hz), ``onset``.
+    ``teacher``; parameters ``closed``, ``f0_teach``, ``decay_teach`` (Hz), ``onset``,
+    ``loop_gain``.
 ``readout_synapses`` (``_readout_weights``)
     attractor liquid → unit, ``w_ro`` (per unit of trace).
 ``analog_synapses`` (``_analog``)
     unit → both liquids, ``I_ext_post = g_an (inv + (1 − 2 inv) s) (summed)`` with ``s`` the
     drive (attractor) or ``clip(out, 0, 1.5)`` (planner).
 
-The analog synapses own ``I_ext`` of the whole substrate (a summed variable sets it every step),
-so do not add :class:`~spiking_obs.encoders.AnalogInput` s to this substrate.
+The analog synapses own ``I_ext`` of the circuit's substrate (a summed variable sets it every
+step), so do not add :class:`~spiking_obs.encoders.AnalogInput` s to it. As a part of a merged
+substrate (:func:`declare_higher_order_circuit`) they own only its part's rows: other parts'
+analog inputs are untouched.
 """
 
 from __future__ import annotations
@@ -76,7 +80,7 @@ from spiking_obs.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, PoissonEvent
                                   PopulationCodeConfig, population_rates)
 from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import DIRECTIONS, HigherOrderForce, check_rate_range
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
 from spiking_obs.models import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
                                 LIF_RESET, LIF_THRESHOLD, STATIC_SYNAPSE_MODEL,
                                 STATIC_SYNAPSE_ON_PRE)
@@ -87,6 +91,7 @@ __all__ = [
     "HigherOrderConfig",
     "HigherOrderCircuit",
     "build_higher_order_circuit",
+    "declare_higher_order_circuit",
     "fit_attractor_readout",
     "planner_features",
     "fit_planner_readout",
@@ -110,9 +115,10 @@ f0_teach : 1
 decay_teach : Hz
 onset : second
 closed : 1
+loop_gain : 1 (constant)
 teacher = f0_teach * exp(-decay_teach * (t - onset)) * int(t >= onset) : 1
 fed_back = clip(out, 0, drive_clip) : 1
-drive = (1 - closed) * teacher + closed * fed_back : 1
+drive = (1 - closed) * teacher + closed * loop_gain * fed_back : 1
 force = force_scale * clip(out, 0, drive_clip) : 1
 drive_clip : 1 (constant)
 """
@@ -178,6 +184,12 @@ class HigherOrderConfig:
         smooths the spike noise that the feedback would otherwise recirculate.
     ridge_alpha : float
         L2 penalty of the attractor readout (1.0).
+    loop_gain : float
+        Gain of the fed-back readout in the free-running loop, in (0, 1] (0.85): the drive is
+        ``loop_gain · clip(out, 0, 1.5)``. Teacher forcing fits a readout that reproduces its
+        analog input, so the loop's gain is close to 1 and its fitting error decides whether it
+        descends, stalls or runs away to the clip; a gain below 1 makes the loop contract, so
+        the readout descends to zero whatever the small error (docs/higher_order.md §3).
     """
 
     direction: str = "left"
@@ -200,6 +212,7 @@ class HigherOrderConfig:
     input_weight: Any = quantity_field(18 * nA)
     tau_readout: Any = quantity_field(20 * ms)
     ridge_alpha: float = 1.0
+    loop_gain: float = 0.85
 
     def __post_init__(self):
         if self.direction not in DIRECTIONS:
@@ -225,6 +238,7 @@ class HigherOrderConfig:
         check_quantity(self, "input_weight", self.input_weight, amp)
         check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
         check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
+        check_number(self, "loop_gain", self.loop_gain, low=0.0, high=1.0, low_open=True)
 
     def normalise_f0(self, f0: float) -> float:
         """Start force (N) as a fraction of :attr:`force_scale`, checked to lie in [0, 1]."""
@@ -269,6 +283,7 @@ class HigherOrderCircuit:
         self.object_input = substrate.input("object")
         self.som_input = substrate.input("som")
         self.fitted = False
+        unit.loop_gain = config.loop_gain
 
     @property
     def objects(self) -> list:
@@ -350,30 +365,16 @@ def _analog_targets(rng, size: int, fraction: float) -> tuple[np.ndarray, np.nda
     return np.sort(perm[:n]), np.sort(perm[n:2 * n])
 
 
-def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng,
-                               prefix: str = "higher_order") -> HigherOrderCircuit:
-    """Build the two-liquid higher-order control circuit (never runs anything).
-
-    Parameters
-    ----------
-    config : HigherOrderConfig, optional
-    rng : numpy.random.Generator or int
-        Structure source: the same seed gives the same circuit (so fitted weights transfer).
-    prefix : str
-        Prefix of every Brian2 object name (fixed: rebuilding does not recompile).
-
-    Returns
-    -------
-    HigherOrderCircuit
-    """
+def _check_config(config, who: str) -> HigherOrderConfig:
     config = HigherOrderConfig() if config is None else config
     if not isinstance(config, HigherOrderConfig):
-        raise ConfigError(f"build_higher_order_circuit.config: expected a HigherOrderConfig, "
-                          f"got {config!r}")
-    rng = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "higher_order")
-    c = config
+        raise ConfigError(f"{who}.config: expected a HigherOrderConfig, got {config!r}")
+    return config
+
+
+def _declare(b: SubstrateBuilder, c: HigherOrderConfig) -> SubstrateBuilder:
+    """The circuit's liquids, inputs and input connections, declared into ``b``."""
     rest = PoissonEventConfig(rate_on=c.base_rate, rate_off=c.base_rate)
-    b = SubstrateBuilder(prefix, rng=rng)
     b.add_liquid("attractor", c.attractor)
     b.add_liquid("planner", c.planner)
     b.add_poisson_events("start", c.n_start, rest)
@@ -385,36 +386,89 @@ def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng,
                             ("object", ("attractor", "planner")), ("som", ("planner",))):
         for target in targets:
             b.connect(source, target, **kw)
-    substrate = b.build()
+    return b
+
+
+def declare_higher_order_circuit(merged: MergedSubstrateBuilder,
+                                 config: HigherOrderConfig | None = None, *, rng,
+                                 prefix: str = "higher_order") -> SubstrateBuilder:
+    """Declare the circuit's liquids and inputs as part ``prefix`` of a merged substrate.
+
+    Then ``build_higher_order_circuit(config, prefix=prefix, substrate=merged.build())`` binds
+    the readout unit and its synapses to the part: the circuit's structure is the one
+    :func:`build_higher_order_circuit` draws alone from the same ``rng`` (the part keeps the
+    generator), only its liquids share one ``NeuronGroup`` with the other parts.
+
+    Returns
+    -------
+    spiking_obs.liquid.SubstrateBuilder
+        The part (declare nothing more into it: the circuit's analog synapses own its ``I_ext``).
+    """
+    config = _check_config(config, "declare_higher_order_circuit")
+    rng = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "higher_order")
+    return _declare(merged.part(prefix, rng), config)
+
+
+def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng=None,
+                               prefix: str = "higher_order",
+                               substrate: Substrate | None = None) -> HigherOrderCircuit:
+    """Build the two-liquid higher-order control circuit (never runs anything).
+
+    Parameters
+    ----------
+    config : HigherOrderConfig, optional
+    rng : numpy.random.Generator or int
+        Structure source: the same seed gives the same circuit (so fitted weights transfer).
+        Required unless ``substrate`` is given.
+    prefix : str
+        Prefix of every Brian2 object name (fixed: rebuilding does not recompile).
+    substrate : spiking_obs.liquid.Substrate, optional
+        A merged substrate holding the part ``prefix`` that
+        :func:`declare_higher_order_circuit` declared: the circuit binds to it (its structure
+        was drawn there, from that call's ``rng``) instead of building its own substrate.
+
+    Returns
+    -------
+    HigherOrderCircuit
+    """
+    c = _check_config(config, "build_higher_order_circuit")
+    if substrate is None:
+        rng = rng if isinstance(rng, np.random.Generator) else rng_for(
+            rng, "higher_order", name="build_higher_order_circuit.rng")
+        part = _declare(SubstrateBuilder(prefix, rng=rng), c).build()
+    else:
+        part = substrate.part(prefix)
+    rng = part.rng   # the generator after the substrate's draws (as the part's own build)
 
     unit = NeuronGroup(1, _UNIT_EQUATIONS, method="exact", name=f"{prefix}_unit", namespace={})
     unit.tau_readout = c.tau_readout
     unit.force_scale = c.force_scale
     unit.drive_clip = DRIVE_CLIP
-    readout = Synapses(substrate["attractor"].group, unit, model=_READOUT_SYNAPSES,
+    readout = Synapses(part["attractor"].group, unit, model=_READOUT_SYNAPSES,
                        name=f"{prefix}_readout_weights", namespace={})
     readout.connect()
     readout.w_ro = 0
 
-    # analog synapses: unit -> push/pull halves of each liquid
+    # analog synapses: unit -> push/pull halves of each liquid (onto this part's rows only:
+    # the summed variable owns their I_ext, and only theirs)
+    own = part.own_neurons
     j, g, inv, from_out = [], [], [], []
     for name, use_out in (("attractor", 0.0), ("planner", 1.0)):
-        h = substrate[name]
+        h = part[name]
         for half, targets in enumerate(_analog_targets(rng, h.size, c.input_fraction)):
             gains = float(c.input_gain / amp) * rng.uniform(1 - c.gain_spread, 1 + c.gain_spread,
                                                             size=len(targets))
-            j.append(h.start + targets)
+            j.append(h.start - part.span[0] + targets)
             g.append(gains)
             inv.append(np.full(len(targets), float(half)))
             from_out.append(np.full(len(targets), use_out))
-    analog = Synapses(unit, substrate.neurons, model=_ANALOG_SYNAPSES,
-                      name=f"{prefix}_analog", namespace={})
+    analog = Synapses(unit, own, model=_ANALOG_SYNAPSES, name=f"{prefix}_analog", namespace={})
     jj = np.concatenate(j).astype(np.int32)
     analog.connect(i=np.zeros_like(jj), j=jj)
     analog.g_an = np.concatenate(g) * amp
     analog.inv = np.concatenate(inv)
     analog.from_out = np.concatenate(from_out)
-    return HigherOrderCircuit(config, substrate, unit, readout, analog)
+    return HigherOrderCircuit(c, part, unit, readout, analog)
 
 
 def fit_attractor_readout(states, targets, alpha: float = 1.0, skip: int = 3) -> LinearReadout:

@@ -48,6 +48,7 @@ Brian2 objects (fixed names)
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -63,10 +64,12 @@ from spiking_obs.primitives import PRIMITIVES, PrimitiveSet, fit_primitives
 from spiking_obs.runtime import rng_for
 from spiking_obs.trajectories import DEFAULT_WORKSPACE, check_reachable
 
-from .distance import READOUT_UNITS, DistanceCircuit, DistanceConfig, build_distance_circuit
+from .distance import (READOUT_UNITS, DistanceCircuit, DistanceConfig, build_distance_circuit,
+                       declare_distance_circuit)
 
 __all__ = ["PRIMITIVES", "CONTROL_PERIOD", "DISTANCE_FEATURES", "BIAS_FEATURE", "ReachingConfig",
-           "ReachingCircuit", "ReachingController", "TrainingReport", "build_reaching_circuit"]
+           "ReachingCircuit", "ReachingController", "TrainingReport", "build_reaching_circuit",
+           "declare_reaching_circuit"]
 
 #: The default period at which the network and the arm exchange state and the actors re-evaluate.
 CONTROL_PERIOD = 10 * ms
@@ -74,7 +77,7 @@ CONTROL_PERIOD = 10 * ms
 DISTANCE_FEATURES = slice(0, 4)
 BIAS_FEATURE = 4
 #: Each primitive's axis in the distance readout (0 = x, 1 = y), in actor order.
-_AXIS = np.array([1, 1, 0, 0])
+_AXIS = (1, 1, 0, 0)
 #: Which rectified feature an ideal actor would follow (used only to *measure* the learned policy).
 OWN_FEATURE = {"up": 2, "down": 3, "left": 1, "right": 0}
 OPPOSITE_FEATURE = {"up": 3, "down": 2, "left": 0, "right": 1}
@@ -236,18 +239,20 @@ class ReachingConfig:
                          low_open=True)
         check_int(self, "max_trials", self.max_trials, minimum=1)
 
-    @property
+    # cached: the controller reads them every control period (a Quantity division costs µs)
+    @cached_property
     def periods_per_block(self) -> int:
         """Control periods in a full block."""
         return _periods("ReachingConfig", "block", self.block, self.control_period)
 
-    @property
+    @cached_property
     def settle_periods(self) -> int:
         """Control periods the actors stay off at the start of a trial."""
         return _periods("ReachingConfig", "settle", self.settle, self.control_period)
 
-    @property
+    @cached_property
     def control_period_s(self) -> float:
+        """The control period in seconds (float)."""
         return float(self.control_period / second)
 
     def actor_critic_config(self) -> ActorCriticConfig:
@@ -345,9 +350,27 @@ class ReachingCircuit:
         return good / (2 * len(PRIMITIVES))
 
 
+def _check_config(config, who: str) -> ReachingConfig:
+    config = ReachingConfig() if config is None else config
+    if not isinstance(config, ReachingConfig):
+        raise ConfigError(f"{who}.config: expected a ReachingConfig, got {config!r}")
+    return config
+
+
+def declare_reaching_circuit(merged, config: ReachingConfig | None = None, *, seed: int = 0):
+    """Declare the circuit's distance liquid as part ``"distance"`` of a merged substrate
+    (:class:`~spiking_obs.liquid.MergedSubstrateBuilder`), drawn from the generator
+    :func:`build_reaching_circuit` gives it for ``seed``; then
+    ``build_reaching_circuit(config, seed=seed, substrate=merged.build())``. Returns the part."""
+    config = _check_config(config, "declare_reaching_circuit")
+    return declare_distance_circuit(merged, config.distance,
+                                    rng=rng_for(seed, "reaching", "distance"))
+
+
 def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 0,
                            arm: TwoLinkArm | None = None,
-                           primitives: PrimitiveSet | None = None) -> ReachingCircuit:
+                           primitives: PrimitiveSet | None = None,
+                           substrate=None) -> ReachingCircuit:
     """Build the reaching circuit (never builds a Network, never runs).
 
     Parameters
@@ -359,11 +382,11 @@ def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 
         Default ``TwoLinkArm(damping=config.joint_damping)``.
     primitives : PrimitiveSet, optional
         Default :func:`~spiking_obs.primitives.fit_primitives` on ``arm``.
+    substrate : spiking_obs.liquid.Substrate, optional
+        A merged substrate holding the distance liquid :func:`declare_reaching_circuit` declared
+        (same ``seed``): the distance readout binds to it. Default: a substrate of its own.
     """
-    config = ReachingConfig() if config is None else config
-    if not isinstance(config, ReachingConfig):
-        raise ConfigError(f"build_reaching_circuit.config: expected a ReachingConfig, got "
-                          f"{config!r}")
+    config = _check_config(config, "build_reaching_circuit")
     arm = TwoLinkArm(damping=config.joint_damping) if arm is None else arm
     primitives = (fit_primitives(arm, rng=rng_for(seed, "reaching", "primitives"))
                   if primitives is None else primitives)
@@ -374,7 +397,7 @@ def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 
              of="the simulation step defaultclock.dt")
     clock = Clock(dt=config.control_period, name="reaching_control_clock")
     distance = build_distance_circuit(config.distance, rng=rng_for(seed, "reaching", "distance"),
-                                      clock=clock)
+                                      clock=clock, substrate=substrate)
     ac = build_actor_critic(distance.readout, "feature", config.actor_critic_config(),
                             clock=clock, prefix="reaching", absorbing=True)
     critic = np.zeros((len(READOUT_UNITS), 1))
@@ -450,6 +473,9 @@ class ReachingController:
         self.circuit = circuit
         self.config = circuit.config
         self.on_done = on_done
+        # the config is frozen: its derived period counts once, not every control period
+        self._settle_periods = self.config.settle_periods
+        self._periods_per_block = self.config.periods_per_block
         self.movement = Movement()
         self.signal = None              # (hand, target) training signals of the distance mode
         self.states: list = []          # liquid states sampled in the distance mode
@@ -511,9 +537,11 @@ class ReachingController:
         cfg = self.config
         # the readout and the actors' outputs as Brian2 computed them in the period being applied
         out = self._out.get_value()
-        distance_now = np.array([out[0], out[2]])
-        scale = np.minimum(np.abs(distance_now)[_AXIS], cfg.distance.feature_scale)
-        activations = cfg.gain * self._outputs.get_value() * scale
+        cap = cfg.distance.feature_scale
+        scale = (min(abs(float(out[0])), cap), min(abs(float(out[2])), cap))   # |dx|, |dy|
+        gain = cfg.gain
+        activations = np.array([gain * a * scale[axis] for a, axis in
+                                zip(self._outputs.get_value().tolist(), _AXIS)])
         tau = self.circuit.primitives.torque(y[:2], activations)
         if cfg.endpoint_damping:
             jac = self.circuit.arm.jacobian(y[:2])
@@ -538,11 +566,11 @@ class ReachingController:
         distance.set_positions(hand, target)
         m.periods += 1
         m.move_periods += 1
-        if m.periods <= cfg.settle_periods:
+        if m.periods <= self._settle_periods:
             return
-        first = m.periods == cfg.settle_periods + 1
+        first = m.periods == self._settle_periods + 1
         m.block_periods += 1
-        dist = float(np.hypot(*(target - hand)))
+        dist = float(np.hypot(target[0] - hand[0], target[1] - hand[1]))
         train = m.mode == "train"
         tol = cfg.train_tolerance if train else cfg.follow_tolerance
         m.hold = m.hold + 1 if dist < tol else 0
@@ -557,7 +585,7 @@ class ReachingController:
         if not train and not reached and elapsed >= timeout:
             reached = True  # online reaching: show the next point anyway
             m.timeouts += 1
-        if first or reached or failed or m.block_periods >= cfg.periods_per_block:
+        if first or reached or failed or m.block_periods >= self._periods_per_block:
             self._end_block(reached, failed, first)
 
     def _end_block(self, reached: bool, failed: bool, first: bool) -> None:
