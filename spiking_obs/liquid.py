@@ -811,21 +811,14 @@ class SubstrateBuilder:
             bucket = st
             src = h.indices
             src_exc = h.is_excitatory
-        if c.source_index is not None:
-            if np.any(c.source_index >= len(src)):
-                raise ConfigError(f"connect({c.source!r}).source_index: out of range "
-                                  f"[0, {len(src)})")
-            src, src_exc = src[c.source_index], src_exc[c.source_index]
+        src, src_exc = _pick(src, src_exc, c.source_index, f"connect({c.source!r}).source_index")
         if c.source not in self._inputs:
             src = src[src_exc]  # only a liquid's excitatory neurons project out
         th = handles[c.target] if c.layer is None else handles[c.target].layer(c.layer)
         tgt = th.indices
         tgt_exc = th.is_excitatory
-        if c.target_index is not None:
-            if np.any(c.target_index >= len(tgt)):
-                raise ConfigError(f"connect(→ {c.target!r}).target_index: out of range "
-                                  f"[0, {len(tgt)})")
-            tgt, tgt_exc = tgt[c.target_index], tgt_exc[c.target_index]
+        tgt, tgt_exc = _pick(tgt, tgt_exc, c.target_index,
+                             f"connect(→ {c.target!r}).target_index")
         mask = rng.random((len(src), len(tgt))) < c.p
         pi, pj = np.nonzero(mask)
         w_exc = float(c.weight / amp)
@@ -1028,6 +1021,15 @@ def _assemble(prefix: str, cfg: LIFConfig, plans: Sequence[_Plan]) -> Substrate:
     whole.liquids = {f"{p.prefix}/{n}": h for p, own in zip(plans, handles)
                      for n, h in own.items()}
     return whole
+
+
+def _pick(indices: np.ndarray, is_exc: np.ndarray, index, what: str):
+    """``indices`` and ``is_exc`` restricted to positions ``index`` (None: all), range-checked."""
+    if index is None:
+        return indices, is_exc
+    if np.any(index >= len(indices)):
+        raise ConfigError(f"{what}: out of range [0, {len(indices)})")
+    return indices[index], is_exc[index]
 
 
 def _connect_arrays(syn: Synapses, i: np.ndarray, j: np.ndarray) -> None:
