@@ -149,6 +149,9 @@ class ObservationConfig:
     planner_alpha: float = 100.0
 
     def __post_init__(self):
+        if not isinstance(self.reach, ReferenceReachConfig):
+            raise ConfigError(f"ObservationConfig.reach: expected a ReferenceReachConfig, got "
+                              f"{self.reach!r}")
         check_int(self, "smoothing", self.smoothing, minimum=1)
         check_number(self, "trial_duration", self.trial_duration, low=0.0, low_open=True)
         check_number(self, "period", self.period, low=0.0, low_open=True,
@@ -164,6 +167,12 @@ class ObservationConfig:
         if not 0 <= self.f0_bounds[0] < self.f0_bounds[1]:
             raise ConfigError(f"ObservationConfig.f0_bounds: expected 0 <= low < high (N), got "
                               f"{self.f0_bounds!r}")
+        if not 0 < self.decay_bounds[0] < self.decay_bounds[1]:
+            raise ConfigError(f"ObservationConfig.decay_bounds: expected 0 < low < high (1/s), "
+                              f"got {self.decay_bounds!r}")
+        check_number(self, "f0_init", self.f0_init, low=self.f0_bounds[0], high=self.f0_bounds[1])
+        check_number(self, "decay_init", self.decay_init, low=self.decay_bounds[0],
+                     high=self.decay_bounds[1])
         if self.learner not in ("planner", "lm"):
             raise ConfigError(f"ObservationConfig.learner: expected 'planner' or 'lm', got "
                               f"{self.learner!r}")

@@ -65,11 +65,12 @@ def test_execution_after_observation_beats_the_straight_reach(quick_run):
 
 
 def test_more_perception_noise_gives_a_larger_deviation():
+    seeds = (0, 1)     # two seeds keep the default suite within its budget; seed 2 in the note
     dev = {(seed, sd): executed_deviation_cm(r.executed, r.demonstrated)
-           for seed in (0, 1, 2) for sd in (0.01, 0.3)
+           for seed in seeds for sd in (0.01, 0.3)
            for r in [run_set(seed, QUICK, noise_sd=sd)[0][0]]}
-    gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in (0, 1, 2)])
-    # measured (cm): 0.71 → 11.09, 1.60 → 15.61, 1.59 → 18.54 (gaps 10.4, 14.0, 16.9)
+    gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds])
+    # measured (cm): 0.71 → 11.09, 1.60 → 15.61 (gaps 10.4, 14.0); seed 2: 1.59 → 18.54 (16.9)
     assert np.all(gaps > 5.0)
     assert gaps.mean() > 10.0
 
