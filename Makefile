@@ -26,11 +26,15 @@ reproduce: install  ## every figure at the paper's size into results/
 quick: install  ## every figure at reduced size (minutes)
 	$(PY) -m spiking_obs reproduce all --quick --out $(OUT) $(ARGS)
 
-test: install  ## the default suite (no `long` tests)
-	$(PY) -m pytest $(ARGS)
+# The default suite runs one worker per core (pytest-xdist); a test file stays on one worker, so its
+# module fixtures are built once.
+PYTEST_PARALLEL ?= -n auto --dist loadfile
+
+test: install  ## the default suite (no `long` tests), one worker per core
+	$(PY) -m pytest $(PYTEST_PARALLEL) $(ARGS)
 
 test-long: install  ## paper-size learning and figure runs
-	$(PY) -m pytest -m long $(ARGS)
+	$(PY) -m pytest $(PYTEST_PARALLEL) -m long $(ARGS)
 
 bench: install
 	$(PY) benchmarks/bench_liquids.py
