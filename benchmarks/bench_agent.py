@@ -51,6 +51,10 @@ def main(argv=None) -> None:
     parser.add_argument("--modes", nargs="+", default=["execute", "observe"],
                         choices=("execute", "observe"))
     parser.add_argument("--top", type=int, default=12)
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="timed runs per mode (each --seconds long)")
+    parser.add_argument("--profile-seconds", type=float, default=2.0,
+                        help="simulated seconds of the separate profiled run per mode (0: none)")
     args = parser.parse_args(argv)
 
     from brian2 import Network, ms, prefs, profiling_summary, second
@@ -87,15 +91,27 @@ def main(argv=None) -> None:
     print(f"build {build_s:.1f} s + first run (20 ms) {first_s:.1f} s = "
           f"{build_s + first_s:.1f} s{' (cold compile: both compile)' if args.cold else ''}")
     for mode in args.modes:
-        getattr(agent, mode)((0.0, 1.1), [(0.3, 1.2)])
-        load = _load()
-        t0 = time.perf_counter()
-        net.run(args.seconds * second, namespace={}, profile=True)
-        wall = time.perf_counter() - t0
-        agent.finish()
-        print(f"{mode}: {args.seconds:.1f} s simulated in {wall:.1f} s wall: "
-              f"RTF {args.seconds / wall:.2f} (load average {load} -> {_load()})")
-        print(profiling_summary(net, show=args.top))
+        for rep in range(args.repeats):
+            getattr(agent, mode)((0.0, 1.1), [(0.3, 1.2)])
+            load = _load()
+            t0, c0 = time.perf_counter(), time.process_time()
+            net.run(args.seconds * second, namespace={})
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            agent.finish()
+            print(f"{mode}: {args.seconds:.1f} s simulated in {wall:.2f} s wall: "
+                  f"RTF {args.seconds / wall:.2f} (CPU time {cpu:.2f} s: RTF "
+                  f"{args.seconds / cpu:.2f}; load average {load} -> {_load()})")
+        if args.profile_seconds > 0:
+            # profiling times every object (two clock reads each per step): a separate run, so
+            # that it does not slow the timed one
+            getattr(agent, mode)((0.0, 1.1), [(0.3, 1.2)])
+            t0 = time.perf_counter()
+            net.run(args.profile_seconds * second, namespace={}, profile=True)
+            wall = time.perf_counter() - t0
+            agent.finish()
+            print(f"{mode}, profiled ({args.profile_seconds:.1f} s simulated, RTF "
+                  f"{args.profile_seconds / wall:.2f} with profiling):")
+            print(profiling_summary(net, show=args.top))
 
 
 if __name__ == "__main__":

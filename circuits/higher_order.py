@@ -105,22 +105,24 @@ __all__ = [
 #: Largest value the fed-back readout may take (normalised force): keeps the loop bounded.
 DRIVE_CLIP = 1.5
 
+# One row: its parameters are ``shared``, so that code reading them (the analog synapses: the
+# teacher's ``exp``) computes them once per step rather than once per synapse.
 _UNIT_EQUATIONS = """
 dout/dt = (out_in + out_bias - out) / tau_readout : 1
 out_in : 1
 out_bias : 1
-tau_readout : second (constant)
-force_scale : 1 (constant)
-f0_teach : 1
-decay_teach : Hz
-onset : second
-closed : 1
-loop_gain : 1 (constant)
-teacher = f0_teach * exp(-decay_teach * (t - onset)) * int(t >= onset) : 1
+tau_readout : second (shared, constant)
+force_scale : 1 (shared, constant)
+f0_teach : 1 (shared)
+decay_teach : Hz (shared)
+onset : second (shared)
+closed : 1 (shared)
+loop_gain : 1 (shared, constant)
+teacher = f0_teach * exp(-decay_teach * (t - onset)) * int(t >= onset) : 1 (shared)
 fed_back = clip(out, 0, drive_clip) : 1
 drive = (1 - closed) * teacher + closed * loop_gain * fed_back : 1
 force = force_scale * clip(out, 0, drive_clip) : 1
-drive_clip : 1 (constant)
+drive_clip : 1 (shared, constant)
 """
 
 _READOUT_SYNAPSES = """
