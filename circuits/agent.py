@@ -195,12 +195,15 @@ class AgentController(ReachingController):
             self._frozen_state = real.copy()
             self.internal.reset(self.start_state(start))
 
-    def higher_order_torque(self, q) -> np.ndarray:
-        """Joint torque (N·m) of the attractor's force now (its ``out`` as Brian2 computed it)."""
+    def higher_order_force(self) -> float:
+        """The attractor's force now (N, >= 0: its ``out`` as Brian2 computed it, clipped)."""
         c = self.higher_order.config
-        force = c.force_scale * float(np.clip(self._ho_out.get_value()[0], 0.0, DRIVE_CLIP))
+        return c.force_scale * float(np.clip(self._ho_out.get_value()[0], 0.0, DRIVE_CLIP))
+
+    def higher_order_torque(self, q, force: float | None = None) -> np.ndarray:
+        """Joint torque (N·m) of the attractor's force (default: :meth:`higher_order_force`)."""
         a = np.zeros(len(DIRECTIONS))
-        a[self._ho_index] = force
+        a[self._ho_index] = self.higher_order_force() if force is None else force
         return self.circuit.primitives.torque(q, a)
 
     def torque(self, t, y) -> np.ndarray:
@@ -208,7 +211,9 @@ class AgentController(ReachingController):
         y = self.internal.state if self.covert else y
         tau = super().torque(t, y)
         if self.movement.mode not in ("idle", "distance"):
-            tau = tau + self.higher_order_torque(y[:2])
+            force = self.higher_order_force()
+            if force != 0.0:     # no force, no torque: the field need not be evaluated
+                tau = tau + self.higher_order_torque(y[:2], force)
         if self.covert:
             self.internal.step(tau)
         return tau
