@@ -7,10 +7,18 @@ readout and policy that move the arm (the benchmark measures cost, not skill), a
   (``--cold``; otherwise the shared cache, and the number is the warm start-up);
 * the **RTF** of ``--seconds`` of closed-loop execution (the arm moves) and of covert observation
   (the arm frozen, the internal copy moves) once everything is compiled (simulated seconds per
-  wall second), each with Brian2's profile's top entries and the machine's load average.
+  wall second, the ``run()`` call's start-up included; "steady" leaves out that start-up,
+  timed as a one-step run just before), and the process CPU time (less moved by other jobs);
+* then, in a **separate** run per mode, Brian2's profile's top entries: profiling times every
+  object at every step (two clock reads each), which slows the run by 15–35 %, so the timed run
+  is not profiled.
+
+``run()`` is timed inside :func:`spiking_obs.runtime.frozen_gc`, as the package's experiments
+run it (``--no-frozen-gc``: without, i.e. with Brian2's full ``gc.collect()`` at every start).
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_agent.py [--target cython|numpy] [--cold]
-        [--seconds S] [--quick] [--modes execute observe] [--top N]
+        [--seconds S] [--repeats N] [--profile-seconds S] [--quick]
+        [--modes execute observe] [--top N] [--no-frozen-gc]
 
 Run it against another checkout with ``PYTHONPATH=<checkout>`` (it uses only ``build_agent``,
 ``execute``, ``observe`` and ``finish``), back to back on the same machine, and compare ratios:
@@ -20,6 +28,7 @@ on a shared machine the load moves every absolute number.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import tempfile
 import time
@@ -29,6 +38,17 @@ import numpy as np
 
 def _load() -> str:
     return " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def _timed_run(net, duration, frozen: bool) -> tuple[float, float]:
+    """Wall and process CPU time (s) of ``net.run(duration)``; ``frozen``: inside
+    :func:`spiking_obs.runtime.frozen_gc`, as the package's experiments run."""
+    from spiking_obs.runtime import frozen_gc
+
+    with frozen_gc() if frozen else contextlib.nullcontext():
+        t0, c0 = time.perf_counter(), time.process_time()
+        net.run(duration, namespace={})
+        return time.perf_counter() - t0, time.process_time() - c0
 
 
 def _size(agent) -> tuple[int, int, int]:
@@ -55,6 +75,9 @@ def main(argv=None) -> None:
                         help="timed runs per mode (each --seconds long)")
     parser.add_argument("--profile-seconds", type=float, default=2.0,
                         help="simulated seconds of the separate profiled run per mode (0: none)")
+    parser.add_argument("--no-frozen-gc", dest="frozen_gc", action="store_false",
+                        help="time run() without spiking_obs.runtime.frozen_gc (its full "
+                             "gc.collect() at every start)")
     args = parser.parse_args(argv)
 
     from brian2 import Network, ms, prefs, profiling_summary, second
@@ -91,15 +114,15 @@ def main(argv=None) -> None:
     print(f"build {build_s:.1f} s + first run (20 ms) {first_s:.1f} s = "
           f"{build_s + first_s:.1f} s{' (cold compile: both compile)' if args.cold else ''}")
     for mode in args.modes:
-        for rep in range(args.repeats):
+        for _ in range(args.repeats):
             getattr(agent, mode)((0.0, 1.1), [(0.3, 1.2)])
+            start, _ = _timed_run(net, 0.1 * ms, args.frozen_gc)   # one step: run()'s start-up
             load = _load()
-            t0, c0 = time.perf_counter(), time.process_time()
-            net.run(args.seconds * second, namespace={})
-            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            wall, cpu = _timed_run(net, args.seconds * second, args.frozen_gc)
             agent.finish()
             print(f"{mode}: {args.seconds:.1f} s simulated in {wall:.2f} s wall: "
-                  f"RTF {args.seconds / wall:.2f} (CPU time {cpu:.2f} s: RTF "
+                  f"RTF {args.seconds / wall:.2f}, steady {args.seconds / (wall - start):.2f} "
+                  f"(run() start-up {start:.2f} s; CPU time {cpu:.2f} s: RTF "
                   f"{args.seconds / cpu:.2f}; load average {load} -> {_load()})")
         if args.profile_seconds > 0:
             # profiling times every object (two clock reads each per step): a separate run, so
