@@ -89,3 +89,45 @@ def test_dorsal_readout_beats_shuffled_control():
     shuffled = np.linalg.norm(out["dorsal_estimate_shuffled"] - out["dorsal_truth"],
                               axis=1).mean()
     assert err < 0.75 * shuffled, (err, shuffled)
+
+
+def test_analog_input_is_the_teacher_then_the_fed_back_readout():
+    """Every step the analog synapses set each targeted neuron's I_ext to g (inv + (1 − 2 inv) s):
+    s the teacher f0 exp(−k (t − onset)) (attractor, loop open) or the loop gain times the
+    clipped readout (attractor, loop closed), and the clipped readout for the planner; recomputed
+    here in NumPy from the unit's recorded ``out`` (the unit's parameters are shared: one value
+    per step for every synapse)."""
+    import brian2
+    from brian2 import Network, StateMonitor, ms
+
+    from circuits.higher_order import DRIVE_CLIP, HigherOrderConfig
+    from spiking_obs.liquid import LiquidConfig
+
+    brian2.prefs.codegen.target = "numpy"
+    small = LiquidConfig(shape=(3, 3, 3))
+    c = build_higher_order_circuit(HigherOrderConfig(attractor=small, planner=small), rng=5)
+    c.readout_synapses.w_ro = np.random.default_rng(0).normal(0.0, 0.3, c.attractor.size)
+    syn = c.analog_synapses
+    j, g = np.asarray(syn.j[:]), np.asarray(syn.g_an_[:])
+    inv, from_out = np.asarray(syn.inv[:]), np.asarray(syn.from_out[:])
+    rows = StateMonitor(c.substrate.neurons, "I_ext", record=j, name="ho_test_iext")
+    unit = StateMonitor(c.unit, "out", record=0, name="ho_test_out")
+    net = Network(*c.objects, rows, unit)
+    f0, k, onset, gain = 0.6, 4.0, 5 * ms, c.config.loop_gain
+    for closed in (False, True):
+        c.start_trial(HigherOrderForce(f0 * c.config.force_scale, k, c.config.direction),
+                      net.t + onset, closed=closed)
+        t_on = float(net.t + onset)
+        net.run(30 * ms, namespace={})
+    t, out = np.asarray(unit.t_[:]), np.asarray(unit.out[0])
+    # the monitors record at a step's start: I_ext then is what the step before computed
+    t, out, i_ext = t[:-1], out[:-1], np.asarray(rows.I_ext_)[:, 1:]
+    fed = np.clip(out, 0.0, DRIVE_CLIP)
+    closed_now = t >= 30e-3 - 1e-9
+    start = np.where(closed_now, t_on, t_on - 30e-3)
+    teacher = f0 * np.exp(-k * (t - start)) * (t >= start - 1e-9)
+    drive = np.where(closed_now, gain * fed, teacher)
+    signal = np.where(from_out[:, None] == 1.0, fed[None], drive[None])
+    expected = g[:, None] * (inv[:, None] + (1 - 2 * inv[:, None]) * signal)
+    np.testing.assert_allclose(i_ext, expected, rtol=1e-9, atol=1e-15)
+    assert np.ptp(drive[~closed_now]) > 0.1 and np.ptp(fed[closed_now]) > 0.01   # both move
