@@ -53,7 +53,8 @@ Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"higher_or
 ``unit`` (``_unit``)
     the attractor's readout unit: ``out`` (normalised force), ``force`` (N), ``drive``,
     ``teacher``; parameters ``closed``, ``f0_teach``, ``decay_teach`` (Hz), ``onset``,
-    ``loop_gain``.
+    ``loop_gain`` (``shared``: the unit is one row, and shared values are computed once per step
+    by the code that reads them).
 ``readout_synapses`` (``_readout_weights``)
     attractor liquid → unit, ``w_ro`` (per unit of trace).
 ``analog_synapses`` (``_analog``)
