@@ -120,7 +120,7 @@ def main(argv=None) -> None:
             load = _load()
             wall, cpu = _timed_run(net, args.seconds * second, args.frozen_gc)
             agent.finish()
-            print(f"{mode}: {args.seconds:.1f} s simulated in {wall:.2f} s wall: "
+            print(f"{mode}: {args.seconds:g} s simulated in {wall:.2f} s wall: "
                   f"RTF {args.seconds / wall:.2f}, steady {args.seconds / (wall - start):.2f} "
                   f"(run() start-up {start:.2f} s; CPU time {cpu:.2f} s: RTF "
                   f"{args.seconds / cpu:.2f}; load average {load} -> {_load()})")
@@ -132,7 +132,7 @@ def main(argv=None) -> None:
             net.run(args.profile_seconds * second, namespace={}, profile=True)
             wall = time.perf_counter() - t0
             agent.finish()
-            print(f"{mode}, profiled ({args.profile_seconds:.1f} s simulated, RTF "
+            print(f"{mode}, profiled ({args.profile_seconds:g} s simulated, RTF "
                   f"{args.profile_seconds / wall:.2f} with profiling):")
             print(profiling_summary(net, show=args.top))
 
