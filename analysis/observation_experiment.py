@@ -32,9 +32,11 @@ from analysis.observation_metrics import (executed_deviation_cm, label_agreement
                                           max_displacement_m, perceived_deviation_cm,
                                           sse_per_trial, trials_to_converge)
 from circuits.higher_order import HigherOrderConfig, build_planner_bank
-from circuits.observation import (PERCEIVED, CovertPlanner, HigherOrderLearner, ObservationConfig,
-                                  PlannerLearner, build_observation_pathway,
-                                  train_state_estimation)
+from circuits.dorsal import DorsalConfig, build_dorsal_bank
+from circuits.observation import (PERCEIVED, CovertDorsal, CovertPlanner, HigherOrderLearner,
+                                  ObservationConfig, PlannerLearner, build_observation_pathway,
+                                  dorsal_direction, dorsal_rehearsal_forces,
+                                  fit_dorsal_direction_readout, train_state_estimation)
 from spiking_obs.config import check_int
 from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import HigherOrderForce, ReferenceReachConfig, demonstrate
@@ -43,8 +45,9 @@ from spiking_obs.primitives import fit_primitives
 from spiking_obs.runtime import rng_for
 
 __all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperiment",
-           "ObservationResult", "demonstration_metrics", "Sizes", "experiment_sizes", "agent_parts",
-           "run_set", "rehearsal_sets", "planner_circuit_config"]
+           "ObservationResult", "demonstration_metrics", "direction_metrics", "Sizes",
+           "experiment_sizes", "agent_parts", "run_set", "rehearsal_sets",
+           "planner_circuit_config", "DORSAL"]
 
 #: Start, target (m) and the perpendicular force directions that bend them: the reaches of the
 #: demonstration set (across the front, in and out on either side, diagonals), inside the task
@@ -55,6 +58,10 @@ DEMONSTRATION_REACHES = (
     ((-0.6, 1.4), (-0.6, 0.6), ("right", "left")),
     ((0.4, 0.8), (-0.4, 1.4), ("up", "right")),
 )
+
+
+#: The dorsal stream of the agent (paper §4.3, :mod:`circuits.dorsal`).
+DORSAL = DorsalConfig()
 
 
 def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_range=(2.5, 4.5),
@@ -105,6 +112,10 @@ class ObservationResult:
     object_label: int
     rehearsal_arm_hand: np.ndarray | None = None   # (n, 2) m real arm over every covert run
     n_rehearsals: int = 0             # the planner's training rehearsals
+    direction_source: str = "probes"  # where the direction came from: "dorsal" or "probes"
+    direction_probes: str | None = None   # the label probes' choice
+    direction_dorsal: str | None = None   # the dorsal stream's (None: ambiguous or not used)
+    dorsal_estimate: np.ndarray | None = None   # (2,) N the dorsal readout's F0·d estimate
 
 
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
@@ -159,6 +170,15 @@ class ObservationExperiment:
                                          "observation_planner_feed", self.pathway.clock)
             objects += [*bank.objects, self.planner.operation]
             self._planner_active(False)
+        self.dorsal = None
+        if self.config.learner == "planner" and self.config.direction_source == "dorsal":
+            dbank = build_dorsal_bank(DORSAL, self.config.dorsal_copies,
+                                      rng=rng_for(self.seed, "observation", "dorsal"),
+                                      prefix="observation_dorsal")
+            self.dorsal = CovertDorsal(dbank, self.pathway.internal, self.config,
+                                       "observation_dorsal_feed", self.pathway.clock)
+            objects += [*dbank.objects, self.dorsal.operation]
+            self._dorsal_active(False)
         self.network = Network(objects, name="observation_network")
 
     def _trial(self) -> None:
@@ -167,6 +187,56 @@ class ObservationExperiment:
     def _planner_active(self, on: bool) -> None:
         self.planner.bank.active = on
         self.planner.operation.active = on
+
+    def _dorsal_active(self, on: bool) -> None:
+        self.dorsal.bank.active = on
+        self.dorsal.operation.active = on
+
+    def _dorsal_trial(self, start_state, target, forces, perceived, key):
+        """Trial 1 with the dorsal stream: the internal model rehearses ``forces``; copy ``k <
+        len(forces)`` of the dorsal bank watches candidate ``k``'s covert hand, the others the
+        perceived hand, during the planner's window. Returns the covert labels and the copies'
+        states ``(n_copies, n_samples, n_neurons)``."""
+        c, feed = self.config, self.dorsal
+        self.pathway.internal.start(start_state, target, forces)
+        feed.bank.reset(rng_for(self.seed, "dorsal-trial", *key))
+        src = np.full(feed.bank.n_copies, PERCEIVED)
+        src[:len(forces)] = np.arange(len(forces))
+        feed.start(src, perceived)
+        self._dorsal_active(True)
+        self.network.run(c.planner_window * second, namespace={})
+        self._dorsal_active(False)
+        self.network.run((c.trial_duration - c.planner_window) * second, namespace={})
+        return self.pathway.internal.labels(), self.pathway.internal.hands(), feed.states()
+
+    def _first_trial(self, learner, start, target, perceived, perceived_labels, tag):
+        """Trial 1: the straight reach and the probes (and, with the dorsal stream, its training
+        rehearsals and the watched demonstration); the learner takes a direction. Returns the
+        covert labels and hands, the SSE of the straight reach and the direction record."""
+        forces = learner.candidates()
+        info = {"direction_source": "probes", "direction_dorsal": None, "dorsal_estimate": None}
+        if self.dorsal is None:
+            labels, hands, _ = self._covert_trial(start, target, forces)
+            sse = learner.update(labels, perceived_labels)
+            info["direction_probes"] = learner.direction
+            return labels, hands, sse, info
+        own = forces + dorsal_rehearsal_forces(self.config,
+                                               rng_for(self.seed, "dorsal-rehearsals", tag))
+        labels, hands, states = self._dorsal_trial(start, target, own, perceived, (tag,))
+        sse = learner.update(labels[:len(forces)], perceived_labels)
+        info["direction_probes"] = learner.direction
+        key = (self.seed, self._readout_key[2], self.config, tuple(np.round(start, 9)),
+               tuple(np.round(target, 9)))
+        if key not in _DORSAL_CACHE:
+            _DORSAL_CACHE[key] = fit_dorsal_direction_readout(
+                states[:len(own)], own, self.config, DORSAL.force_scale, seed=self.seed)
+        direction, est = dorsal_direction(_DORSAL_CACHE[key], states[len(own):], self.config,
+                                          DORSAL.force_scale)
+        info.update(direction_dorsal=direction, dorsal_estimate=est)
+        if direction is not None:
+            learner.take_direction(direction)
+            info["direction_source"] = "dorsal"
+        return labels[:len(forces)], hands[:len(forces)], sse, info
 
     def _covert_trial(self, start_state, target, forces, sources=None, context=None,
                       perceived=None, object_label=None, key=()):
@@ -227,6 +297,7 @@ class ObservationExperiment:
         start, target = demo.states[0], demo.target
         self.pathway.observe(start, start, target, learner.candidates(), None)
         tag = f"{demo.force.direction}:{demo.force.f0:.9g}:{demo.force.decay:.9g}"
+        init = learner.force()
 
         def record(labels, hands, sse, f):
             rec["sse"].append(sse)
@@ -234,9 +305,9 @@ class ObservationExperiment:
             rec["covert_hand"].append(hands[0])
             rec["params"].append((f.f0, f.decay))
 
-        forces = learner.candidates()
-        labels, hands, _ = self._covert_trial(start, target, forces)
-        record(labels, hands, learner.update(labels, perceived_labels), forces[0])
+        labels, hands, sse, info = self._first_trial(learner, start, target, perceived,
+                                                     perceived_labels, tag)
+        record(labels, hands, sse, init)
         n_obs = T
         key = self._readout_key + (tuple(np.round(start, 9)), tuple(np.round(target, 9)),
                                    learner.direction, int(n_rehearsals), demo.object_label)
@@ -261,7 +332,7 @@ class ObservationExperiment:
         out = {k: np.asarray(v) for k, v in rec.items()}
         out.update(arm_states=history["y"][keep].reshape(n_trials, T, 4),
                    arm_hand=history["hand"][keep].reshape(n_trials, T, 2),
-                   rehearsal_arm_hand=history["hand"], n_rehearsals=n_used,
+                   rehearsal_arm_hand=history["hand"], n_rehearsals=n_used, **info,
                    demonstrated=shown, perceived=perceived, perceived_labels=perceived_labels,
                    learned_force=learner.learned())
         return out
@@ -355,8 +426,40 @@ def demonstration_metrics(result: ObservationResult, side: int,
         "f0_learned": result.learned_force.f0,
         "decay_learned": result.learned_force.decay,
         "direction_learned": result.learned_force.direction,
+        "direction_source": result.direction_source,
+        "direction_probes": result.direction_probes,
+        "direction_dorsal": result.direction_dorsal,
+        "dorsal_force_estimate_N": (None if result.dorsal_estimate is None
+                                    else [float(v) for v in result.dorsal_estimate]),
         "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
                                          samples_per_block)),
+    }
+
+
+def direction_metrics(results) -> dict:
+    """Where the direction came from and how often each source was right, over
+    ``results[seed][demo]`` (fig19.json): per seed and demonstration the demonstrated direction,
+    the dorsal stream's (``None``: ambiguous or not used), the probes' and the one taken
+    (``direction_source``); fractions over all demonstrations (the dorsal one's over those it
+    decided)."""
+    flat = [r for runs in results for r in runs]
+    truth = [r.demonstrated_force.direction for r in flat]
+    dorsal = [r.direction_dorsal for r in flat]
+    decided = [(d, t) for d, t in zip(dorsal, truth) if d is not None]
+    per = (lambda f: [[f(r) for r in runs] for runs in results])
+    return {
+        "direction_demonstrated_per_seed_demo": per(lambda r: r.demonstrated_force.direction),
+        "direction_source_per_seed_demo": per(lambda r: r.direction_source),
+        "direction_dorsal_per_seed_demo": per(lambda r: r.direction_dorsal),
+        "direction_probes_per_seed_demo": per(lambda r: r.direction_probes),
+        "direction_from_dorsal_fraction": float(np.mean(
+            [r.direction_source == "dorsal" for r in flat])),
+        "direction_dorsal_correct_fraction": (float(np.mean([d == t for d, t in decided]))
+                                              if decided else None),
+        "direction_probes_correct_fraction": float(np.mean(
+            [r.direction_probes == t for r, t in zip(flat, truth)])),
+        "direction_correct_fraction": float(np.mean(
+            [r.learned_force.direction == t for r, t in zip(flat, truth)])),
     }
 
 
@@ -391,6 +494,9 @@ _AGENT_CACHE: dict = {}
 #: rehearsals of one reach and direction: every noise condition of that agent reuses it.
 _READOUT_CACHE: dict = {}
 _REHEARSALS: dict = {}
+#: The dorsal readout an agent (seed, map size, forward model) trained on its own movements of
+#: one reach: every noise condition of that agent reuses it.
+_DORSAL_CACHE: dict = {}
 
 
 def rehearsal_sets() -> list[tuple[np.ndarray, np.ndarray]]:

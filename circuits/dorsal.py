@@ -30,7 +30,8 @@ from typing import Any
 import numpy as np
 from brian2 import nA
 
-from spiking_obs.config import check_number, check_probability, check_quantity, quantity_field
+from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
+                                quantity_field)
 from spiking_obs.encoders import GridInputConfig, grid_rates
 from spiking_obs.errors import ConfigError
 from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
@@ -39,7 +40,7 @@ from spiking_obs.readouts import NNReadout
 from spiking_obs.runtime import rng_for
 
 __all__ = ["DorsalConfig", "DorsalStream", "build_dorsal_stream", "declare_dorsal_stream",
-           "fit_dorsal_readout",
+           "fit_dorsal_readout", "DorsalBank", "build_dorsal_bank",
            "raw_grid_features"]
 
 
@@ -196,3 +197,78 @@ def fit_dorsal_readout(features, forces, force_scale: float = 20.0, *, seed: int
                                                  force_scale, low=0.0, low_open=True)
     return NNReadout(hidden_layer_sizes=(30,), alpha=1e-2, max_iter=2000,
                      seed=seed).fit(np.asarray(features, float), y)
+
+
+class DorsalBank:
+    """``n_copies`` identical copies of the dorsal stream side by side in one merged substrate
+    (one neuron group, one input group, one group per kind of synapse; no synapse between
+    copies): many watched hand paths cost one ``run()``. Every copy has the structure
+    :func:`build_dorsal_stream` draws alone from the bank's seed, so a readout fitted on some
+    copies' states applies to the others. Never runs anything.
+
+    Attributes
+    ----------
+    substrate : spiking_obs.liquid.Substrate
+        The merged substrate (parts ``f"{prefix}_c<k>"``).
+    streams : list of DorsalStream
+        One view per copy (its grid and liquid).
+    n_copies, size : int
+        Copies and liquid neurons per copy (125).
+    """
+
+    def __init__(self, config: DorsalConfig, substrate, prefixes):
+        self.config, self.substrate = config, substrate
+        self.streams = [DorsalStream(config, substrate.part(p)) for p in prefixes]
+        self.n_copies = len(self.streams)
+        self.size = self.streams[0].liquid.size
+        self._rows = np.concatenate([s.liquid.indices for s in self.streams])
+
+    @property
+    def objects(self) -> list:
+        """Every Brian2 object of the bank, for a ``Network``."""
+        return list(self.substrate.objects)
+
+    @property
+    def active(self) -> bool:
+        return bool(self.substrate.neurons.active)
+
+    @active.setter
+    def active(self, value: bool) -> None:
+        for o in self.objects:
+            o.active = bool(value)
+
+    def reset(self, rng) -> None:
+        """Fresh liquids for a new trial (``rng``: the membrane potentials' draw)."""
+        self.substrate.reset_state(rng)
+
+    def set_hands(self, points) -> None:
+        """One hand position per copy (``(n_copies, 2)`` m; a row of NaN: no hand seen)."""
+        pts = np.asarray(points, float)
+        if pts.shape != (self.n_copies, 2):
+            raise ConfigError(f"DorsalBank.set_hands: expected shape ({self.n_copies}, 2) m, got "
+                              f"{pts.shape}")
+        for stream, p in zip(self.streams, pts):
+            stream.set_hand(None if np.isnan(p).any() else p)
+
+    def states(self) -> np.ndarray:
+        """The liquid states now (filtered spikes, ``trace``), shape ``(n_copies, size)``."""
+        trace = np.asarray(self.substrate.neurons.trace_[:])
+        return trace[self._rows].reshape(self.n_copies, self.size)
+
+
+def build_dorsal_bank(config: DorsalConfig | None = None, n_copies: int = 16, *, rng,
+                      prefix: str = "dorsal_bank") -> DorsalBank:
+    """``n_copies`` copies of the dorsal stream, merged into Brian2 objects named
+    ``f"{prefix}_neurons"``, ``_inputs``, ``_dynamic``, ``_input`` (never runs anything).
+
+    ``rng`` (a Generator or an int seed) gives the one structure every copy shares.
+    """
+    config = _check_config(config, "build_dorsal_bank")
+    m = check_int("build_dorsal_bank", "n_copies", n_copies, minimum=1)
+    gen = _rng(rng, "build_dorsal_bank.rng")
+    seed = int(gen.integers(2**63))
+    merged = MergedSubstrateBuilder(prefix)
+    prefixes = [f"{prefix}_c{k:02d}" for k in range(m)]
+    for p in prefixes:
+        _declare(merged.part(p, rng_for(seed, "dorsal-copy")), config, None)
+    return DorsalBank(config, merged.build(), prefixes)

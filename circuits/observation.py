@@ -57,6 +57,8 @@ from spiking_obs.runtime import rng_for
 
 __all__ = ["ObservationConfig", "StateEstimation", "train_state_estimation", "motor_torque",
            "InternalArmModel", "HigherOrderLearner", "PlannerLearner", "CovertPlanner",
+           "CovertDorsal", "dorsal_rehearsal_forces", "fit_dorsal_direction_readout",
+           "dorsal_direction",
            "PERCEIVED", "SILENT", "ObservationPathway",
            "build_observation_pathway"]
 
@@ -116,6 +118,27 @@ class ObservationConfig:
         Largest change of a normalised target in one trial (0.25).
     planner_alpha : float
         Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
+    direction_source : str
+        Where the planner learner takes the force's direction from: ``"dorsal"`` (default) — the
+        dorsal stream's estimate of the demonstration's extra force (:class:`CovertDorsal`,
+        :func:`dorsal_direction`), its readout trained on the agent's own covert rehearsals of
+        trial 1, with the probes' choice as the fallback when the estimate is ambiguous;
+        ``"probes"``: the label probes of trial 1 (:class:`HigherOrderLearner`). The ``"lm"``
+        learner always uses the probes.
+    dorsal_rehearsals : int
+        The agent's own rehearsals in trial 1 that train the dorsal readout, random ``F0`` and
+        ``decay`` (the planner's rehearsal ranges), the four directions in turn (16); the
+        straight reach and the four probes of the trial train it too.
+    dorsal_watchers : int
+        Copies of the dorsal stream that watch the perceived demonstration (4): the estimate is
+        their mean (each copy's inputs are Poisson: more copies, less noise).
+    dorsal_from_sample : int
+        The first 10 ms state sample of the planner's window that trains and reads the dorsal
+        readout (10: the first 100 ms carry no bend yet).
+    dorsal_min_force, dorsal_margin : float
+        The dorsal estimate is *ambiguous* (the probes decide) when its projection on the best
+        direction is below ``dorsal_min_force`` (N) or exceeds the second best by less than
+        ``dorsal_margin`` (N).
     smoothing : int
         The perceived trajectory the agent keeps is the centred moving average of its views over
         this many control periods (5: 50 ms). Interpretation: the paper's agent keeps track of the
@@ -147,6 +170,12 @@ class ObservationConfig:
     planner_rate: float = 1.0
     planner_max_step: float = 0.25
     planner_alpha: float = 100.0
+    direction_source: str = "dorsal"
+    dorsal_rehearsals: int = 16
+    dorsal_watchers: int = 4
+    dorsal_from_sample: int = 10
+    dorsal_min_force: float = 5.0
+    dorsal_margin: float = 2.0
 
     def __post_init__(self):
         if not isinstance(self.reach, ReferenceReachConfig):
@@ -189,9 +218,15 @@ class ObservationConfig:
             raise ConfigError(f"ObservationConfig.planner_f0_range/planner_decay_range: expected "
                               f"0 < low < high, got {self.planner_f0_range!r}, "
                               f"{self.planner_decay_range!r}")
-        if not 0 < self.decay_bounds[0] < self.decay_bounds[1]:
-            raise ConfigError(f"ObservationConfig.decay_bounds: expected 0 < low < high (1/s), "
-                              f"got {self.decay_bounds!r}")
+        if self.direction_source not in ("dorsal", "probes"):
+            raise ConfigError(f"ObservationConfig.direction_source: expected 'dorsal' or "
+                              f"'probes', got {self.direction_source!r}")
+        check_int(self, "dorsal_rehearsals", self.dorsal_rehearsals, minimum=4)
+        check_int(self, "dorsal_watchers", self.dorsal_watchers, minimum=1)
+        check_int(self, "dorsal_from_sample", self.dorsal_from_sample, minimum=0,
+                  maximum=self.planner_blocks * self.samples_per_block - 1)
+        for name in ("dorsal_min_force", "dorsal_margin"):
+            check_number(self, name, getattr(self, name), low=0.0)
 
     @property
     def n_steps(self) -> int:
@@ -202,6 +237,12 @@ class ObservationConfig:
     def planner_blocks(self) -> int:
         """100 ms blocks of the planner's window (8)."""
         return int(round(self.planner_window / (self.period * self.samples_per_block)))
+
+    @property
+    def dorsal_copies(self) -> int:
+        """Copies of the dorsal stream: the straight reach, the four probes, the rehearsals and
+        the watchers (25)."""
+        return 1 + len(DIRECTIONS) + self.dorsal_rehearsals + self.dorsal_watchers
 
     @property
     def time(self) -> np.ndarray:
@@ -381,6 +422,10 @@ class InternalArmModel:
         """The covert labels of the period now running, one per candidate (K,)."""
         return self._labels[-1]
 
+    def current_hands(self) -> np.ndarray:
+        """The forward-model hand estimates (m) of the period now running, shape (K, 2)."""
+        return self._hands[-1]
+
     def labels(self) -> np.ndarray:
         """Covert labels, shape (K, T): one row per candidate, one column per control period."""
         return np.array(self._labels, dtype=int).reshape(-1, len(self.forces)).T
@@ -422,6 +467,15 @@ class HigherOrderLearner:
         self._jac = np.zeros((0, 2))
         self._r0 = np.zeros(0)
         self.trial = 0
+        self.probe_sse = np.full(len(DIRECTIONS), np.nan)
+
+    def take_direction(self, direction: str) -> None:
+        """After trial 1, follow ``direction`` (e.g. the dorsal stream's) instead of the best
+        probe's: the best SSE seen becomes that direction's probe's."""
+        k = DIRECTIONS.index(direction)
+        self.direction = direction
+        self.f0 = self.config.probe_f0
+        self.best = (float(self.probe_sse[k]), self.f0, self.decay)
 
     def force(self, f0=None, decay=None, direction=None) -> HigherOrderForce:
         """The force of the current (or given) parameters."""
@@ -454,6 +508,7 @@ class HigherOrderLearner:
         sse = np.sum(r**2, axis=1)
         self.trial += 1
         if self.direction is None:
+            self.probe_sse = sse[1:1 + len(DIRECTIONS)]
             best = int(np.argmin(sse[1:]))
             self.direction = DIRECTIONS[best]
             self.f0 = self.config.probe_f0
@@ -543,6 +598,89 @@ class CovertPlanner:
         ``(n_copies, n_blocks · n_neurons)``."""
         states = np.array(self._samples).transpose(1, 0, 2)
         return planner_sequence_features(states, self.config.samples_per_block)
+
+
+class CovertDorsal:
+    """Feeds hand paths to the copies of the dorsal stream (a ``NetworkOperation``).
+
+    Every control period (after the internal model), copy ``c`` of the
+    :class:`circuits.dorsal.DorsalBank` sees the hand of its source in its grid:
+    ``sources[c] = k ≥ 0`` the forward-model hand of the internal model's candidate ``k`` (the
+    agent's own covert movement), :data:`PERCEIVED` the perceived (egocentric) hand of the
+    demonstration at that period; then the copies' states are sampled (10 ms samples).
+    """
+
+    def __init__(self, bank, internal: InternalArmModel, config: ObservationConfig, name: str,
+                 clock: Clock):
+        self.bank, self.internal, self.config = bank, internal, config
+        self.sources = np.full(bank.n_copies, PERCEIVED)
+        self.perceived = np.zeros((config.n_steps, 2))
+        self._samples: list[np.ndarray] = []
+        self.operation = NetworkOperation(self._tick, clock=clock, when="start", order=1,
+                                          name=name)
+
+    def start(self, sources, perceived) -> None:
+        """Set each copy's source (``(n_copies,)`` ints) and the perceived hand (T, 2) m."""
+        src = np.asarray(sources, dtype=int).reshape(-1)
+        if src.shape != (self.bank.n_copies,) or np.any(src < PERCEIVED):
+            raise ConfigError(f"CovertDorsal.sources: expected {self.bank.n_copies} ints >= "
+                              f"{PERCEIVED}, got {sources!r}")
+        self.sources = src
+        self.perceived = np.asarray(perceived, dtype=float)
+        self._samples = []
+
+    def _tick(self, t):
+        k = min(len(self._samples), len(self.perceived) - 1)
+        covert = self.internal.current_hands()
+        src = self.sources
+        own = covert[np.clip(src, 0, len(covert) - 1)]
+        self.bank.set_hands(np.where((src >= 0)[:, None], own, self.perceived[k][None]))
+        self._samples.append(self.bank.states())
+
+    def states(self) -> np.ndarray:
+        """The copies' sampled states, shape ``(n_copies, n_samples, n_neurons)``."""
+        return np.array(self._samples).transpose(1, 0, 2)
+
+
+def dorsal_rehearsal_forces(config: ObservationConfig, rng) -> list[HigherOrderForce]:
+    """The forces that train the dorsal readout in trial 1 (besides the straight reach and the
+    probes): ``config.dorsal_rehearsals`` of them, the directions in turn, ``F0`` uniform and
+    ``decay`` log-uniform in the planner's rehearsal ranges."""
+    n = config.dorsal_rehearsals
+    f0 = rng.uniform(*config.planner_f0_range, size=n)
+    decay = np.exp(rng.uniform(*np.log(config.planner_decay_range), size=n))
+    return [HigherOrderForce(float(a), float(b), DIRECTIONS[k % len(DIRECTIONS)])
+            for k, (a, b) in enumerate(zip(f0, decay))]
+
+
+def fit_dorsal_direction_readout(states, forces, config: ObservationConfig, force_scale: float,
+                                 seed: int = 0):
+    """The dorsal readout trained on the agent's own movements: every 10 ms state of copy ``c``
+    (``states`` ``(n, n_samples, n_neurons)``, from ``config.dorsal_from_sample`` on) → the
+    start-force vector ``F0 · d`` of the force ``forces[c]`` that made the movement
+    (:func:`circuits.dorsal.fit_dorsal_readout`, one tanh layer of 30)."""
+    from circuits.dorsal import fit_dorsal_readout
+
+    x = np.asarray(states, float)[:, config.dorsal_from_sample:]
+    y = np.array([f.f0 * f.unit_vector for f in forces])
+    return fit_dorsal_readout(x.reshape(-1, x.shape[-1]), np.repeat(y, x.shape[1], axis=0),
+                              force_scale, seed=seed)
+
+
+def dorsal_direction(readout, states, config: ObservationConfig, force_scale: float
+                     ) -> tuple[str | None, np.ndarray]:
+    """The direction the dorsal stream sees in watched ``states`` (``(n, n_samples,
+    n_neurons)``): the readout's force estimate (N, (2,)), averaged over the samples from
+    ``config.dorsal_from_sample`` on and over the copies, projected on each primitive's
+    direction; the best, or ``None`` when ambiguous (``dorsal_min_force``, ``dorsal_margin``).
+    Returns ``(direction or None, estimate)``."""
+    x = np.asarray(states, float)[:, config.dorsal_from_sample:]
+    est = readout.predict(x.reshape(-1, x.shape[-1])).mean(axis=0) * force_scale
+    proj = np.array([est @ HigherOrderForce(1.0, 1.0, d).unit_vector for d in DIRECTIONS])
+    order = np.argsort(proj)[::-1]
+    best, second = proj[order[0]], proj[order[1]]
+    ok = best >= config.dorsal_min_force and best - second >= config.dorsal_margin
+    return (DIRECTIONS[order[0]] if ok else None), est
 
 
 class PlannerLearner(HigherOrderLearner):

@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import experiment_sizes, run_set
+from analysis.observation_experiment import direction_metrics, experiment_sizes, run_set
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
@@ -32,7 +32,8 @@ def simulate(seed: int, quick: bool) -> list:
 
 
 def summarize(results) -> dict:
-    """``executed_deviation_cm`` and ``baseline_deviation_cm`` per demonstration and mean."""
+    """``executed_deviation_cm`` and ``baseline_deviation_cm`` per demonstration and mean; where
+    the direction came from (:func:`analysis.observation_experiment.direction_metrics`)."""
     ex = np.array([[executed_deviation_cm(r.executed, r.demonstrated) for r in runs]
                    for runs in results])
     base = np.array([[executed_deviation_cm(r.baseline, r.demonstrated) for r in runs]
@@ -49,6 +50,7 @@ def summarize(results) -> dict:
         "baseline_deviation_cm_per_seed_demo": base.tolist(),
         "ratio_executed_to_baseline_max": float((ex / base).max()),
         "within_half_baseline_fraction": float(np.mean(ex <= 0.5 * base)),
+        **direction_metrics(results),
     }
 
 

@@ -57,6 +57,17 @@ def test_sse_falls_over_a_quick_run(quick_run):
     assert sse_per_trial(r.covert_labels[-1], r.perceived_labels, 9) == pytest.approx(r.sse[-1])
 
 
+def test_the_dorsal_stream_gives_the_direction(quick_run):
+    """The dorsal readout, trained on the agent's own covert movements of trial 1, sees the
+    demonstrated direction in the perceived demonstration (the probes are only its fallback)."""
+    r = quick_run
+    # measured quick agents, 8 demonstrations each: seeds 0, 2 8/8, seed 1 7/8 (one ambiguous,
+    # 3.2 N < 5 N), none wrong; seed 0 here: (−0.2, 9.0) N, the true 20.2 N up
+    assert r.direction_source == "dorsal"
+    assert r.direction_dorsal == r.demonstrated_force.direction == r.direction_probes
+    assert r.dorsal_estimate @ r.demonstrated_force.unit_vector > 5.0
+
+
 def test_execution_after_observation_beats_the_straight_reach(quick_run):
     executed = executed_deviation_cm(quick_run.executed, quick_run.demonstrated)
     baseline = executed_deviation_cm(quick_run.baseline, quick_run.demonstrated)
@@ -129,7 +140,8 @@ def test_fig20_quick_writes_its_contract(tmp_path):
 @pytest.mark.parametrize("field, value", [("trial_duration", 0.0), ("samples_per_block", 7),
                                           ("f0_bounds", (5.0, 1.0)), ("smoothing", 0),
                                           ("learner", "gradient"), ("planner_window", 2.0),
-                                          ("planner_copies", 1)])
+                                          ("planner_copies", 1), ("direction_source", "gaze"),
+                                          ("dorsal_watchers", 0), ("dorsal_from_sample", 80)])
 def test_bad_config_names_the_parameter(field, value):
     with pytest.raises(ConfigError, match=field):
         ObservationConfig(**{field: value})
