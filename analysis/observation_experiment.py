@@ -26,13 +26,15 @@ from dataclasses import dataclass
 
 import brian2
 import numpy as np
-from brian2 import Network, second
+from brian2 import Network, ms, second
 
 from analysis.observation_metrics import (executed_deviation_cm, label_agreement,
                                           max_displacement_m, perceived_deviation_cm,
                                           sse_per_trial, trials_to_converge)
 from circuits.higher_order import HigherOrderConfig, build_planner_bank
 from circuits.dorsal import DorsalConfig, build_dorsal_bank
+from circuits.visual import (VentralClassifier, VentralNetworkConfig, build_ventral_stream,
+                             gabor_grids, grid_rates, presentation_states)
 from circuits.observation import (PERCEIVED, CovertDorsal, CovertPlanner, HigherOrderLearner,
                                   ObservationConfig, PlannerLearner, build_observation_pathway,
                                   dorsal_direction, dorsal_rehearsal_forces,
@@ -40,14 +42,15 @@ from circuits.observation import (PERCEIVED, CovertDorsal, CovertPlanner, Higher
 from spiking_obs.config import check_int
 from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import HigherOrderForce, ReferenceReachConfig, demonstrate
-from spiking_obs.objects import DEFAULT_CLASSES
+from spiking_obs.objects import DEFAULT_CLASSES, make_object_images
 from spiking_obs.primitives import fit_primitives
 from spiking_obs.runtime import rng_for
 
 __all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperiment",
            "ObservationResult", "demonstration_metrics", "direction_metrics", "Sizes",
            "experiment_sizes", "agent_parts", "run_set", "rehearsal_sets",
-           "planner_circuit_config", "DORSAL"]
+           "planner_circuit_config", "DORSAL", "VENTRAL", "recognise_objects",
+           "object_metrics"]
 
 #: Start, target (m) and the perpendicular force directions that bend them: the reaches of the
 #: demonstration set (across the front, in and out on either side, diagonals), inside the task
@@ -62,6 +65,39 @@ DEMONSTRATION_REACHES = (
 
 #: The dorsal stream of the agent (paper §4.3, :mod:`circuits.dorsal`).
 DORSAL = DorsalConfig()
+
+
+#: The ventral stream of the agent (paper §4.3, :mod:`circuits.visual`): each view shown for
+#: 100 ms, the class read from its last 60 ms (the quick size of the visual figure).
+VENTRAL = VentralNetworkConfig(presentation=100 * ms, state_window=60 * ms)
+
+
+def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
+    """The class the agent's ventral stream sees in each demonstration's object image.
+
+    The stream (:func:`circuits.visual.build_ventral_stream`, the seed's structure) is shown, in
+    one ``run()`` of a Network of its own, the agent's own views of the objects — ``n_views``
+    images per class of :data:`spiking_obs.objects.DEFAULT_CLASSES` — then one new image of
+    each demonstration's object (class ``classes[i]``; images from a generator of their own,
+    none of them a training view). Its readout (:class:`circuits.visual.VentralClassifier`) is
+    fitted on the agent's views only. Returns the seen class per demonstration.
+    """
+    views = make_object_images(check_int("recognise_objects", "n_views", n_views),
+                               rng=rng_for(seed, "observation", "ventral", "views"))
+    shown = [make_object_images(1, classes=(DEFAULT_CLASSES[int(k)],),
+                                rng=rng_for(seed, "observation", "ventral", "demonstration", i)
+                                ).images[0] for i, k in enumerate(classes)]
+    images = np.concatenate([views.images, shown])
+    stream = build_ventral_stream(VENTRAL, rng=rng_for(seed, "observation", "ventral"),
+                                  prefix="observation_ventral")
+    monitor = stream.substrate.spike_monitor("spikes", liquid="liquid")
+    duration = stream.schedule(grid_rates(gabor_grids(images, VENTRAL.front), VENTRAL.front))
+    Network(stream.objects, monitor, name="observation_ventral_network").run(duration,
+                                                                             namespace={})
+    i, t = stream.liquid.spikes(monitor)
+    states = presentation_states(i, t, stream.liquid.size, len(images), VENTRAL)
+    clf = VentralClassifier(VENTRAL.readout_alpha).fit(states[:len(views)], views.labels)
+    return clf.predict(states[len(views):]).astype(int)
 
 
 def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_range=(2.5, 4.5),
@@ -109,13 +145,14 @@ class ObservationResult:
     baseline: np.ndarray              # (T, 2) m
     demonstrated_force: HigherOrderForce
     learned_force: HigherOrderForce
-    object_label: int
+    object_label: int                 # the demonstration's object class
     rehearsal_arm_hand: np.ndarray | None = None   # (n, 2) m real arm over every covert run
     n_rehearsals: int = 0             # the planner's training rehearsals
     direction_source: str = "probes"  # where the direction came from: "dorsal" or "probes"
     direction_probes: str | None = None   # the label probes' choice
     direction_dorsal: str | None = None   # the dorsal stream's (None: ambiguous or not used)
     dorsal_estimate: np.ndarray | None = None   # (2,) N the dorsal readout's F0·d estimate
+    object_label_seen: int | None = None   # the class the higher-order pathway received
 
 
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
@@ -282,13 +319,16 @@ class ObservationExperiment:
                                                      [f.decay for f in used]))
         return learner.readout, len(used)
 
-    def observe_planner(self, demo, n_trials: int, n_rehearsals: int) -> dict:
+    def observe_planner(self, demo, n_trials: int, n_rehearsals: int,
+                        object_label: int | None = None) -> dict:
         """The observation phase with the planning liquid (``learner="planner"``; protocol in
         docs/observation.md): trial 1 finds the direction from probes; ``n_rehearsals`` covert
         rehearsals of random parameters along it train the planner's readout; then
         ``n_trials − 1`` trials rehearse the current parameters and move them by the difference
-        of the readouts of the perceived and the covert labels."""
+        of the readouts of the perceived and the covert labels. ``object_label``: the class the
+        higher-order pathway receives (the ventral stream's; default the demonstration's)."""
         c = self.config
+        seen = int(demo.object_label if object_label is None else object_label)
         T, m = c.n_steps, c.planner_copies
         shown = demo.hand[:T]
         perceived, perceived_labels = self.models.perceive(shown, c.smoothing)
@@ -310,10 +350,10 @@ class ObservationExperiment:
         record(labels, hands, sse, init)
         n_obs = T
         key = self._readout_key + (tuple(np.round(start, 9)), tuple(np.round(target, 9)),
-                                   learner.direction, int(n_rehearsals), demo.object_label)
+                                   learner.direction, int(n_rehearsals), seen)
         if key not in _READOUT_CACHE:
             _READOUT_CACHE[key] = self._rehearse(learner, start, target, n_rehearsals,
-                                                 perceived_labels, demo.object_label, key)
+                                                 perceived_labels, seen, key)
         learner.readout, n_used = _READOUT_CACHE[key]
         rehearsal_rows = len(self.pathway.bridge.history()["hand"]) - n_obs
         half = np.arange(m) % 2 == 0
@@ -322,7 +362,7 @@ class ObservationExperiment:
             f = learner.force()
             labels, hands, feat = self._covert_trial(
                 start, target, [f], sources, (f.f0, f.decay), perceived_labels,
-                demo.object_label, (tag, "o", trial))
+                seen, (tag, "o", trial))
             sse = learner.update_from_planner(labels, perceived_labels,
                                               learner.estimate(feat[half]),
                                               learner.estimate(feat[~half]))
@@ -387,12 +427,15 @@ class ObservationExperiment:
         self._trial()
         return self.pathway.bridge.history()["hand"]
 
-    def run(self, demo, n_trials: int, n_rehearsals: int = 96) -> ObservationResult:
+    def run(self, demo, n_trials: int, n_rehearsals: int = 96,
+            object_label: int | None = None) -> ObservationResult:
         """Observe ``demo`` for ``n_trials`` trials (``learner="planner"``: after
-        ``n_rehearsals`` rehearsals that train the planner), then execute it and the straight
-        baseline."""
+        ``n_rehearsals`` rehearsals that train the planner, the higher-order pathway receiving
+        the class ``object_label``, default the demonstration's), then execute it and the
+        straight baseline."""
+        seen = int(demo.object_label if object_label is None else object_label)
         if self.config.learner == "planner":
-            obs = self.observe_planner(demo, n_trials, n_rehearsals)
+            obs = self.observe_planner(demo, n_trials, n_rehearsals, seen)
         else:
             obs = self.observe(demo, n_trials)
         learned = obs.pop("learned_force")
@@ -401,7 +444,8 @@ class ObservationExperiment:
         baseline = self.execute(demo, straight)
         return ObservationResult(executed=executed, baseline=baseline,
                                  demonstrated_force=demo.force, learned_force=learned,
-                                 object_label=int(demo.object_label), **obs)
+                                 object_label=int(demo.object_label), object_label_seen=seen,
+                                 **obs)
 
 
 def demonstration_metrics(result: ObservationResult, side: int,
@@ -429,10 +473,30 @@ def demonstration_metrics(result: ObservationResult, side: int,
         "direction_source": result.direction_source,
         "direction_probes": result.direction_probes,
         "direction_dorsal": result.direction_dorsal,
+        "object_label_true": int(result.object_label),
+        "object_label_seen": (None if result.object_label_seen is None
+                              else int(result.object_label_seen)),
         "dorsal_force_estimate_N": (None if result.dorsal_estimate is None
                                     else [float(v) for v in result.dorsal_estimate]),
         "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
                                          samples_per_block)),
+    }
+
+
+def object_metrics(results) -> dict:
+    """The ventral stream's recognition of the demonstrations' objects over
+    ``results[seed][demo]``: ``object_label_agreement`` (the fraction whose seen class is the
+    true one) and the classes per seed and demonstration."""
+    flat = [r for runs in results for r in runs]
+    seen = [r.object_label if r.object_label_seen is None else r.object_label_seen for r in flat]
+    return {
+        "object_label_agreement": float(np.mean([k == r.object_label
+                                                 for k, r in zip(seen, flat)])),
+        "object_label_true_per_seed_demo": [[int(r.object_label) for r in runs]
+                                            for runs in results],
+        "object_label_seen_per_seed_demo": [[None if r.object_label_seen is None
+                                             else int(r.object_label_seen) for r in runs]
+                                            for runs in results],
     }
 
 
@@ -473,6 +537,7 @@ class Sizes:
     n_trials: int
     n_reaches: int = 60
     n_rehearsals: int = 96
+    n_views: int = 10
 
 
 def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
@@ -497,6 +562,7 @@ _REHEARSALS: dict = {}
 #: The dorsal readout an agent (seed, map size, forward model) trained on its own movements of
 #: one reach: every noise condition of that agent reuses it.
 _DORSAL_CACHE: dict = {}
+_OBJECT_CACHE: dict = {}
 
 
 def rehearsal_sets() -> list[tuple[np.ndarray, np.ndarray]]:
@@ -504,6 +570,16 @@ def rehearsal_sets() -> list[tuple[np.ndarray, np.ndarray]]:
     ``(features (n, n_features), targets (n, 2))`` (:class:`circuits.observation.PlannerLearner`
     targets), to score the readout on held-out rehearsals."""
     return list(_REHEARSALS.values())
+
+
+def _seen_objects(seed: int, demos, n_views: int) -> np.ndarray:
+    """:func:`recognise_objects` of the demonstrations, once per process (it depends neither on
+    the perception noise nor on the map)."""
+    classes = tuple(int(d.object_label) for d in demos)
+    key = (int(seed), classes, int(n_views))
+    if key not in _OBJECT_CACHE:
+        _OBJECT_CACHE[key] = recognise_objects(seed, classes, n_views)
+    return _OBJECT_CACHE[key]
 
 
 def agent_parts(seed: int, n_reaches: int = 60) -> tuple:
@@ -539,6 +615,8 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
                                        n_reaches=sizes.n_reaches, prims=prims, forward=forward)
             demos = make_demonstrations(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
                                         config=config)
-            out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals) for d in demos])
+            seen = _seen_objects(s, demos, sizes.n_views)
+            out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals, int(k))
+                        for d, k in zip(demos, seen)])
         _CACHE[key] = out
     return _CACHE[key]

@@ -18,7 +18,8 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import demonstration_metrics, experiment_sizes, run_set
+from analysis.observation_experiment import (demonstration_metrics, experiment_sizes,
+                                             object_metrics, run_set)
 from analysis.observation_plots import plot_force_blocks, plot_labels, plot_paths, plot_sse
 from circuits.observation import ObservationConfig
 from spiking_obs.reproduce import Outcome, reproduction
@@ -58,6 +59,7 @@ def summarize(results) -> dict:
                                               for m in per]))
     out["n_rehearsals"] = int(max(r.n_rehearsals for r in flat))
     out["n_runs"] = len(flat)
+    out.update(object_metrics(results))
     return out
 
 

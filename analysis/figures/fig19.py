@@ -14,7 +14,8 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import direction_metrics, experiment_sizes, run_set
+from analysis.observation_experiment import (direction_metrics, experiment_sizes,
+                                             object_metrics, run_set)
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
@@ -51,6 +52,7 @@ def summarize(results) -> dict:
         "ratio_executed_to_baseline_max": float((ex / base).max()),
         "within_half_baseline_fraction": float(np.mean(ex <= 0.5 * base)),
         **direction_metrics(results),
+        **object_metrics(results),
     }
 
 
