@@ -555,7 +555,43 @@ class HigherOrderLearner:
 PERCEIVED, SILENT = -1, -2
 
 
-class CovertPlanner:
+class _CovertFeed:
+    """A ``NetworkOperation`` that, every control period after the internal model, feeds each
+    copy of a bank from its source (:meth:`_feed`) and samples the copies' states."""
+
+    _lowest = SILENT          # the smallest source code a copy may have
+    _item: tuple = ()         # the shape of one period's perceived value
+    _dtype = int
+    _order = 0                # the operation's order among the control clock's
+
+    def __init__(self, bank, internal: InternalArmModel, config: ObservationConfig, name: str,
+                 clock: Clock):
+        self.bank, self.internal, self.config = bank, internal, config
+        self.sources = np.full(bank.n_copies, self._lowest)
+        self.perceived = np.zeros((config.n_steps, *self._item), dtype=self._dtype)
+        self._samples: list[np.ndarray] = []
+        self.operation = NetworkOperation(self._tick, clock=clock, when="start",
+                                          order=self._order, name=name)
+
+    def start(self, sources, perceived) -> None:
+        """Set each copy's source (``(n_copies,)`` ints) and the perceived values (T, ...)."""
+        src = np.asarray(sources, dtype=int).reshape(-1)
+        if src.shape != (self.bank.n_copies,) or np.any(src < self._lowest):
+            raise ConfigError(f"{type(self).__name__}.sources: expected {self.bank.n_copies} "
+                              f"ints >= {self._lowest}, got {sources!r}")
+        self.sources = src
+        self.perceived = np.asarray(perceived, dtype=self._dtype)
+        self._samples = []
+
+    def _tick(self, t):
+        self._feed(min(len(self._samples), len(self.perceived) - 1))
+        self._samples.append(self.bank.states())
+
+    def _feed(self, k: int) -> None:
+        raise NotImplementedError
+
+
+class CovertPlanner(_CovertFeed):
     """Feeds label sequences to the copies of the planning liquid (a ``NetworkOperation``).
 
     Every control period (after the internal model, which has just labelled its copies), copy
@@ -565,33 +601,14 @@ class CovertPlanner:
     copies' states are sampled (10 ms samples, :meth:`features` per 100 ms block).
     """
 
-    def __init__(self, bank, internal: InternalArmModel, config: ObservationConfig, name: str,
-                 clock: Clock):
-        self.bank, self.internal, self.config = bank, internal, config
-        self.sources = np.full(bank.n_copies, SILENT)
-        self.perceived = np.zeros(config.n_steps, dtype=int)
-        self._samples: list[np.ndarray] = []
-        self.operation = NetworkOperation(self._tick, clock=clock, when="start", order=0,
-                                          name=name)
+    _order = 0
 
-    def start(self, sources, perceived) -> None:
-        """Set each copy's source (``(n_copies,)`` ints) and the perceived labels (T,)."""
-        src = np.asarray(sources, dtype=int).reshape(-1)
-        if src.shape != (self.bank.n_copies,) or np.any(src < SILENT):
-            raise ConfigError(f"CovertPlanner.sources: expected {self.bank.n_copies} ints >= "
-                              f"{SILENT}, got {sources!r}")
-        self.sources = src
-        self.perceived = np.asarray(perceived, dtype=int)
-        self._samples = []
-
-    def _tick(self, t):
-        k = min(len(self._samples), len(self.perceived) - 1)
+    def _feed(self, k: int) -> None:
         covert = self.internal.current_labels()
         src = self.sources
         labels = np.where(src >= 0, covert[np.clip(src, 0, len(covert) - 1)],
                           np.where(src == PERCEIVED, self.perceived[k], -1))
         self.bank.set_som_labels(labels)
-        self._samples.append(self.bank.states())
 
     def features(self) -> np.ndarray:
         """:func:`circuits.higher_order.planner_sequence_features` of every copy, shape
@@ -600,42 +617,27 @@ class CovertPlanner:
         return planner_sequence_features(states, self.config.samples_per_block)
 
 
-class CovertDorsal:
+class CovertDorsal(_CovertFeed):
     """Feeds hand paths to the copies of the dorsal stream (a ``NetworkOperation``).
 
     Every control period (after the internal model), copy ``c`` of the
     :class:`circuits.dorsal.DorsalBank` sees the hand of its source in its grid:
     ``sources[c] = k ≥ 0`` the forward-model hand of the internal model's candidate ``k`` (the
     agent's own covert movement), :data:`PERCEIVED` the perceived (egocentric) hand of the
-    demonstration at that period; then the copies' states are sampled (10 ms samples).
+    demonstration at that period (m); then the copies' states are sampled (10 ms samples).
     """
 
-    def __init__(self, bank, internal: InternalArmModel, config: ObservationConfig, name: str,
-                 clock: Clock):
-        self.bank, self.internal, self.config = bank, internal, config
-        self.sources = np.full(bank.n_copies, PERCEIVED)
-        self.perceived = np.zeros((config.n_steps, 2))
-        self._samples: list[np.ndarray] = []
-        self.operation = NetworkOperation(self._tick, clock=clock, when="start", order=1,
-                                          name=name)
+    _lowest = PERCEIVED
+    _item = (2,)
+    _dtype = float
 
-    def start(self, sources, perceived) -> None:
-        """Set each copy's source (``(n_copies,)`` ints) and the perceived hand (T, 2) m."""
-        src = np.asarray(sources, dtype=int).reshape(-1)
-        if src.shape != (self.bank.n_copies,) or np.any(src < PERCEIVED):
-            raise ConfigError(f"CovertDorsal.sources: expected {self.bank.n_copies} ints >= "
-                              f"{PERCEIVED}, got {sources!r}")
-        self.sources = src
-        self.perceived = np.asarray(perceived, dtype=float)
-        self._samples = []
+    _order = 1
 
-    def _tick(self, t):
-        k = min(len(self._samples), len(self.perceived) - 1)
+    def _feed(self, k: int) -> None:
         covert = self.internal.current_hands()
         src = self.sources
         own = covert[np.clip(src, 0, len(covert) - 1)]
         self.bank.set_hands(np.where((src >= 0)[:, None], own, self.perceived[k][None]))
-        self._samples.append(self.bank.states())
 
     def states(self) -> np.ndarray:
         """The copies' sampled states, shape ``(n_copies, n_samples, n_neurons)``."""
