@@ -25,7 +25,7 @@ pytestmark = pytest.mark.cython
 
 @pytest.fixture(scope="module")
 def quick_run():
-    """The quick run of fig18/fig19 (seed 0, one demonstration, 5 trials), shared with them."""
+    """The quick run of fig18/fig19 (seed 0, one demonstration, 4 trials), shared with them."""
     import brian2
 
     brian2.prefs.codegen.target = "cython"
@@ -50,7 +50,7 @@ def test_observation_never_moves_the_real_arm(quick_run):
 
 def test_sse_falls_over_a_quick_run(quick_run):
     r = quick_run
-    # measured seeds 0–4: last / first 0.19, 0.13, 0.16, 0.21, 0.23 (seed 0: 17.0 → 3.2)
+    # measured seeds 0–2: last / first 0.14, 0.13, 0.15 (seed 0: 17.0 → 2.3)
     assert r.sse[-1] < 0.4 * r.sse[0]
     assert r.learned_force.direction == r.demonstrated_force.direction
     # the learner's SSE is the metric's, recomputed from the labels
@@ -78,7 +78,7 @@ def test_the_ventral_stream_names_the_object(quick_run):
 def test_execution_after_observation_beats_the_straight_reach(quick_run):
     executed = executed_deviation_cm(quick_run.executed, quick_run.demonstrated)
     baseline = executed_deviation_cm(quick_run.baseline, quick_run.demonstrated)
-    # measured seeds 0–4: 1.34 / 11.09, 2.83 / 10.46, 1.94 / 11.95, 1.67 / 13.80, 0.62 / 11.24 cm
+    # measured seeds 0–2: 2.33 / 11.09, 1.51 / 10.46, 1.29 / 11.95 cm
     assert executed < 0.5 * baseline
 
 
@@ -88,11 +88,11 @@ def test_more_perception_noise_gives_a_larger_deviation():
            for seed in seeds for sd in (0.01, 0.3)
            for r in [run_set(seed, QUICK, noise_sd=sd)[0][0]]}
     gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds])
-    # measured (cm): 0.58 → 6.50, 1.86 → 14.34 (gaps 5.9, 12.5; in this suite's order 6.3,
-    # 12.9); seed 2: 0.73 → 15.85 (15.1). Seed 0 at σ = 0.3 m: the dorsal stream still sees
+    # measured (cm): 0.58 → 8.65, 1.86 → 14.34 (gaps 8.1, 12.5); seed 2: 1.41 → 15.85 (14.4);
+    # with 5 trials seed 0's gap was 5.9. Seed 0 at σ = 0.3 m: the dorsal stream still sees
     # `up` where the probes pick `right`, so its path is bent the right way
-    assert np.all(gaps > 3.0)
-    assert gaps.mean() > 7.0
+    assert np.all(gaps > 4.0)
+    assert gaps.mean() > 8.0
 
 
 def test_planner_readout_beats_a_shuffled_control(quick_run):
