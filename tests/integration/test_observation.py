@@ -112,7 +112,8 @@ def test_planner_readout_beats_a_shuffled_control(quick_run):
 
 def test_lm_reference_learner_still_learns():
     r = run_set(0, QUICK, config=ObservationConfig(learner="lm"))[0][0]
-    # measured seeds 0–4: SSE last / first 0.12, 0.13, 0.15, 0.19, 0.20; executed / baseline ≤ 0.27
+    # measured seeds 0–2 (4 trials): SSE last / first 0.12, 0.12, 0.20; executed / baseline
+    # 0.15, 0.22, 0.18
     assert r.sse[-1] < 0.5 * r.sse[0]
     assert executed_deviation_cm(r.executed, r.demonstrated) < 0.5 * executed_deviation_cm(
         r.baseline, r.demonstrated)
