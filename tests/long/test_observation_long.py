@@ -2,9 +2,10 @@
 15 covert trials after 128 rehearsals each, seeds 0–1, σ = 0.05 m, 81 labels). Marked ``long``:
 ~8 minutes per seed with Cython on 2 shared cores.
 
-Bounds sit near what was measured on seed 0 (docs/observation.md), with margin: SSE 27.5 → 4.4
-(6.2×), every direction found, executed deviation 2.1 cm against 15.1 cm for the baseline, at
-most 0.21 of it on every demonstration.
+Bounds sit near what was measured on seed 0 (docs/observation.md), with margin: SSE 27.5 → 3.7
+(7.4×), every direction found (8 / 8 by the dorsal stream), every object recognised by the
+ventral stream, executed deviation 2.3 cm against 15.1 cm for the baseline, at most 0.25 of it
+on every demonstration. Seed 1 was not measured at this size.
 """
 
 import numpy as np
@@ -30,6 +31,8 @@ def test_observation_converges_and_never_moves_the_arm(results):
     assert m["trials_to_converge_max"] <= 15
     assert m["sse_ratio"] >= 4.0
     assert m["direction_correct_fraction"] == 1.0
+    # the ventral stream's class (measured: 8 / 8 on seed 0, 195 / 200 new images on seeds 0–4)
+    assert m["object_label_agreement"] >= 0.75
 
 
 def test_execution_within_half_the_baseline_on_every_demonstration(results):
@@ -38,3 +41,7 @@ def test_execution_within_half_the_baseline_on_every_demonstration(results):
     assert m["ratio_executed_to_baseline_max"] < 0.4
     assert m["executed_deviation_cm"] < 0.25 * m["baseline_deviation_cm"]
     assert np.isfinite(m["executed_deviation_cm_sd"])
+    # the direction from the dorsal stream (measured seed 0: 8 / 8; quick agents: 30 of 32
+    # decided, all right), the probes only where it was ambiguous
+    assert m["direction_from_dorsal_fraction"] >= 0.75
+    assert m["direction_dorsal_correct_fraction"] >= 0.9
