@@ -9,8 +9,11 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
    egocentric estimate → SOM labels), the internal arm copies rehearse candidate higher-order
    forces; by default the planning liquid (:class:`circuits.observation.PlannerLearner`, its
    readout trained first on the agent's own rehearsals) reads the covert and the perceived
-   labels and updates ``(F0, decay)``; the direction comes from probes in trial 1
-   (``learner="lm"``: the NumPy reference :class:`circuits.observation.HigherOrderLearner`);
+   labels and updates ``(F0, decay)``; the direction comes from the dorsal stream watching the
+   perceived demonstration in trial 1 (its readout trained on the agent's own covert movements
+   of that trial; the label probes of trial 1 when its estimate is ambiguous), the object class
+   from the ventral stream (:func:`recognise_objects`) (``learner="lm"``: the NumPy reference
+   :class:`circuits.observation.HigherOrderLearner`, the probes' direction);
 2. **execution** — one 1500 ms trial with the real arm under the learned force and the forward
    model for state estimation, and one with the force off (the straight-reach baseline).
 
