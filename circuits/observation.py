@@ -28,7 +28,8 @@ Parts
     (:class:`circuits.higher_order.PlannerBank`) read covert and perceived label sequences; the
     liquid's readout, trained on the agent's own covert rehearsals, moves the parameters by the
     difference of its two readings.
-:class:`CovertDorsal`, :func:`dorsal_rehearsal_forces`, :func:`fit_dorsal_direction_readout`, :func:`dorsal_direction`
+:class:`CovertDorsal`, :func:`dorsal_rehearsal_forces`, :func:`fit_dorsal_direction_readout`,
+:func:`dorsal_direction`
     The direction from the dorsal stream: copies of it (:class:`circuits.dorsal.DorsalBank`)
     watch the agent's own covert movements of trial 1, which train its readout of the extra
     force, and the perceived demonstration, whose estimated force gives the direction.
