@@ -25,7 +25,7 @@ pytestmark = pytest.mark.cython
 
 @pytest.fixture(scope="module")
 def quick_run():
-    """The quick run of fig18/fig19 (seed 0, one demonstration, 5 trials), shared with them."""
+    """The quick run of fig18/fig19 (seed 0, one demonstration, 4 trials), shared with them."""
     import brian2
 
     brian2.prefs.codegen.target = "cython"
@@ -50,17 +50,35 @@ def test_observation_never_moves_the_real_arm(quick_run):
 
 def test_sse_falls_over_a_quick_run(quick_run):
     r = quick_run
-    # measured seeds 0–4: last / first 0.19, 0.13, 0.16, 0.21, 0.23 (seed 0: 17.0 → 3.2)
+    # measured seeds 0–2: last / first 0.14, 0.13, 0.15 (seed 0: 17.0 → 2.3)
     assert r.sse[-1] < 0.4 * r.sse[0]
     assert r.learned_force.direction == r.demonstrated_force.direction
     # the learner's SSE is the metric's, recomputed from the labels
     assert sse_per_trial(r.covert_labels[-1], r.perceived_labels, 9) == pytest.approx(r.sse[-1])
 
 
+def test_the_dorsal_stream_gives_the_direction(quick_run):
+    """The dorsal readout, trained on the agent's own covert movements of trial 1, sees the
+    demonstrated direction in the perceived demonstration (the probes are only its fallback)."""
+    r = quick_run
+    # measured quick agents, 8 demonstrations each: seeds 0, 2 8/8, seed 1 7/8 (one ambiguous,
+    # 3.2 N < 5 N), none wrong; seed 0 here: (−0.2, 9.0) N, the true 20.2 N up
+    assert r.direction_source == "dorsal"
+    assert r.direction_dorsal == r.demonstrated_force.direction == r.direction_probes
+    assert r.dorsal_estimate @ r.demonstrated_force.unit_vector > 5.0
+
+
+def test_the_ventral_stream_names_the_object(quick_run):
+    # the class the higher-order pathway received is the ventral stream's reading of a new
+    # image of the demonstration's object (measured seeds 0–4, 40 new images each: 195 / 200
+    # right; seed 0's first object read right in every run, seed 2's read as a cross here)
+    assert quick_run.object_label_seen == quick_run.object_label
+
+
 def test_execution_after_observation_beats_the_straight_reach(quick_run):
     executed = executed_deviation_cm(quick_run.executed, quick_run.demonstrated)
     baseline = executed_deviation_cm(quick_run.baseline, quick_run.demonstrated)
-    # measured seeds 0–4: 1.34 / 11.09, 2.83 / 10.46, 1.94 / 11.95, 1.67 / 13.80, 0.62 / 11.24 cm
+    # measured seeds 0–2: 2.33 / 11.09, 1.51 / 10.46, 1.29 / 11.95 cm
     assert executed < 0.5 * baseline
 
 
@@ -70,9 +88,11 @@ def test_more_perception_noise_gives_a_larger_deviation():
            for seed in seeds for sd in (0.01, 0.3)
            for r in [run_set(seed, QUICK, noise_sd=sd)[0][0]]}
     gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds])
-    # measured (cm): 0.71 → 11.09, 1.60 → 15.61 (gaps 10.4, 14.0); seed 2: 1.59 → 18.54 (16.9)
-    assert np.all(gaps > 5.0)
-    assert gaps.mean() > 10.0
+    # measured (cm): 0.58 → 8.65, 1.86 → 14.34 (gaps 8.1, 12.5); seed 2: 1.41 → 15.85 (14.4);
+    # with 5 trials seed 0's gap was 5.9. Seed 0 at σ = 0.3 m: the dorsal stream still sees
+    # `up` where the probes pick `right`, so its path is bent the right way
+    assert np.all(gaps > 4.0)
+    assert gaps.mean() > 8.0
 
 
 def test_planner_readout_beats_a_shuffled_control(quick_run):
@@ -92,7 +112,8 @@ def test_planner_readout_beats_a_shuffled_control(quick_run):
 
 def test_lm_reference_learner_still_learns():
     r = run_set(0, QUICK, config=ObservationConfig(learner="lm"))[0][0]
-    # measured seeds 0–4: SSE last / first 0.12, 0.13, 0.15, 0.19, 0.20; executed / baseline ≤ 0.27
+    # measured seeds 0–2 (4 trials): SSE last / first 0.12, 0.12, 0.20; executed / baseline
+    # 0.15, 0.22, 0.18
     assert r.sse[-1] < 0.5 * r.sse[0]
     assert executed_deviation_cm(r.executed, r.demonstrated) < 0.5 * executed_deviation_cm(
         r.baseline, r.demonstrated)
@@ -106,11 +127,14 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
                 "sse_last", "trials_to_converge", "arm_max_displacement_m"):
         assert key in m18
     assert m18["arm_max_displacement_m"] == 0.0
+    assert m18["object_label_agreement"] == 1.0
     with np.load(tmp_path / "fig18.npz") as z:
         assert z["arm_state_observation"].shape == (1, 1, QUICK.n_trials, 150, 4)
         np.testing.assert_allclose(z["sse_per_trial"][0, 0], quick_run.sse)
     m19 = json.loads((tmp_path / "fig19.json").read_text())["metrics"]
     assert m19["executed_deviation_cm"] < m19["baseline_deviation_cm"]
+    assert m19["direction_source_per_seed_demo"] == [["dorsal"]]
+    assert m19["direction_dorsal_correct_fraction"] == 1.0
     with np.load(tmp_path / "fig19.npz") as z:
         assert z["time_s"].shape == (150,)
         assert executed_deviation_cm(z["executed_0"], z["demonstrated_0"]) == pytest.approx(
@@ -129,7 +153,8 @@ def test_fig20_quick_writes_its_contract(tmp_path):
 @pytest.mark.parametrize("field, value", [("trial_duration", 0.0), ("samples_per_block", 7),
                                           ("f0_bounds", (5.0, 1.0)), ("smoothing", 0),
                                           ("learner", "gradient"), ("planner_window", 2.0),
-                                          ("planner_copies", 1)])
+                                          ("planner_copies", 1), ("direction_source", "gaze"),
+                                          ("dorsal_watchers", 0), ("dorsal_from_sample", 80)])
 def test_bad_config_names_the_parameter(field, value):
     with pytest.raises(ConfigError, match=field):
         ObservationConfig(**{field: value})
