@@ -129,10 +129,11 @@ class ReachingExperiment:
             self.network.remove(mon)
         return np.asarray(mon.out).T[:len(hand)]
 
-    def run_trial(self, block: TrainingBlock) -> bool:
-        """One training trial of ``block`` (exploring, learning): did every movement succeed?"""
+    def run_trial(self, block: TrainingBlock, greedy: bool = False) -> bool:
+        """One training trial of ``block`` (exploring, learning; ``greedy``: neither): did every
+        movement succeed?"""
         targets = self.controller.check_points(block.targets, "run_trial")
-        self.controller.begin("train", block.start, targets)
+        self.controller.begin("train", block.start, targets, greedy=greedy)
         cfg = self.config
         self._run(float(cfg.settle / second) + len(targets) * cfg.movement_timeout + 0.2)
         return bool(self.controller.movement.success)
@@ -164,15 +165,14 @@ class ReachingExperiment:
         for block in blocks:
             streak, used = 0, 0
             while streak < cfg.pass_streak and report.trials < cfg.max_trials:
-                s0 = self.simulated_s
-                ok = self.run_trial(block)
-                if progress is not None:
-                    progress(self.simulated_s - s0)
-                report.trials += 1
+                ok = self._counted_trial(block, report, progress)
                 used += 1
-                report.successes.append(ok)
-                report.block_of_trial.append(block.index)
                 streak = streak + 1 if self.trial_passes(ok) else 0
+                if (streak == cfg.pass_streak and cfg.pass_greedy
+                        and report.trials < cfg.max_trials):
+                    used += 1
+                    if not self._counted_trial(block, report, progress, greedy=True):
+                        streak = 0
             report.trials_per_block.append(used)
             if streak < cfg.pass_streak:
                 break
@@ -181,6 +181,17 @@ class ReachingExperiment:
         report.simulated_s = self.simulated_s - sim0
         report.wall_s = self.wall_s - wall0
         return report
+
+    def _counted_trial(self, block, report, progress, greedy: bool = False) -> bool:
+        """Run one trial of ``block`` and record it in ``report``."""
+        s0 = self.simulated_s
+        ok = self.run_trial(block, greedy=greedy)
+        if progress is not None:
+            progress(self.simulated_s - s0)
+        report.trials += 1
+        report.successes.append(ok)
+        report.block_of_trial.append(block.index)
+        return ok
 
     def follow(self, points, start=None, profile: bool = False) -> dict:
         """Online reaching: follow ``points`` in order with the trained policy (no learning).

@@ -147,6 +147,12 @@ class ReachingConfig:
         early failures are worse than predicted and wrong actions are unlearned (from 0 the
         critic predicts ≈ 0 where every trial fails and δ ≈ 0 stops the actors learning).
         Every weight is then learned by TD.
+    rectified_critic : bool
+        The critic's prediction is a firing rate, ``P = max(0, wᵀ f)`` (True). The binary
+        reward makes every value ``≥ 0``, but the linear prior is negative more than 0.5 m (in
+        the features' L1 sum) from a target and TD pushes it lower while a block fails; a failed
+        trial then ends with ``δ = 0 − P < 0 ... > 0`` that rewards the actions that ran away.
+        False: the linear critic (docs/reaching.md, "Seed 2").
     train_tolerance : float
         Distance (m) at which a training movement counts as done (0.12: generous, so that an
         exploring agent succeeds by chance now and then).
@@ -161,6 +167,12 @@ class ReachingConfig:
         Stricter pass rule: a successful trial counts towards the streak only if each of its
         movements reached its target within this many seconds (None: off, every success counts).
         The reward stays the binary one; only when a block is passed changes.
+    pass_greedy : bool
+        Stricter pass rule: once a block's streak is complete, one more trial of it runs with
+        exploration and learning off (the policy as it follows trajectories); the block passes
+        only if that trial succeeds too, else the streak starts again (True; False: off).
+        Interpretation of "finishes a trial successfully": the learned policy, not a lucky
+        exploration, performs the block (docs/reaching.md, "Seed 2").
     max_trials : int
         Give up training after this many trials in all (400).
     follow_tolerance : float
@@ -199,11 +211,13 @@ class ReachingConfig:
     temperature: float = 0.5
     actor_inhibition: float = 0.0
     critic_prior: float = 0.5
+    rectified_critic: bool = True
     train_tolerance: float = 0.12
     movement_timeout: float = 2.0
     runaway: float = 1.0
     pass_streak: int = 3
     pass_movement_time: float | None = None
+    pass_greedy: bool = True
     max_trials: int = 400
     follow_tolerance: float = 0.02
     follow_hold: float = 0.05
@@ -240,6 +254,9 @@ class ReachingConfig:
         check_array(self, "square_center", self.square_center, (2,))   # (x, y) m, finite
         check_choice(self, "reevaluate", self.reevaluate, ("block", "online", "always"))
         check_int(self, "pass_streak", self.pass_streak, minimum=1)
+        if not isinstance(self.pass_greedy, (bool, np.bool_)):
+            raise ConfigError(f"ReachingConfig.pass_greedy: expected True or False, got "
+                              f"{self.pass_greedy!r}")
         if self.pass_movement_time is not None:
             check_number(self, "pass_movement_time", self.pass_movement_time, low=0.0,
                          low_open=True)
@@ -270,7 +287,7 @@ class ReachingConfig:
             actor_learning_rate=self.actor_learning_rate, threshold=0.0,
             temperature=self.temperature, trace_decay=self.trace_decay, averaged=False,
             opponents=_OPPONENTS if self.actor_inhibition > 0 else None,
-            inhibition=self.actor_inhibition)
+            inhibition=self.actor_inhibition, rectified_critic=self.rectified_critic)
 
 
 @dataclass
@@ -510,8 +527,11 @@ class ReachingController:
         return p
 
     # -- trials ------------------------------------------------------------------------------
-    def begin(self, mode: str, start=None, targets=None) -> None:
-        """Start a trial (``"train"``, ``"follow"``) or the distance training (``"distance"``)."""
+    def begin(self, mode: str, start=None, targets=None, greedy: bool = False) -> None:
+        """Start a trial (``"train"``, ``"follow"``) or the distance training (``"distance"``).
+
+        ``greedy``: a training trial (training's tolerances and timeouts) with exploration and
+        learning off, the policy as it would follow (``pass_greedy``)."""
         cfg = self.config
         self.movement = Movement(mode=mode)
         ac = self.circuit.actor_critic
@@ -526,7 +546,8 @@ class ReachingController:
         m.d0 = float(np.hypot(*(m.targets[0] - np.asarray(start, float))))
         train = mode == "train"
         reeval = cfg.reevaluate == "always" or (cfg.reevaluate == "online" and not train)
-        ac.begin_episode(learn=train, explore=train, reevaluate=reeval)
+        ac.begin_episode(learn=train and not greedy, explore=train and not greedy,
+                         reevaluate=reeval)
         self.bridge.frozen = False
         self.bridge.reset(self.start_state(start))
 

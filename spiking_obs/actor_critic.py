@@ -8,7 +8,7 @@ circuits), with no NumPy copy in Python (docs/model.md §4):
 
 ``critic`` (``<prefix>_critic``)
     linear units; ``drive = Σ_i w_i x_i`` (a summed variable of ``critic_weights``), the block
-    value ``value`` (``P_t``), ``previous`` (``P_{t−1}``), ``delta`` (``δ_t = r_t + γ P_t −
+    value ``value`` (``P_t``; with ``rectified_critic`` a firing rate, ``max(0, ·)``), ``previous`` (``P_{t−1}``), ``delta`` (``δ_t = r_t + γ P_t −
     P_{t−1}``), ``reward`` (``r_t``, written by the trial logic), ``output`` (``r_t + P_t``, the
     dopamine-like neuron's response: a fixed unconditioned input of the reward plus the learned
     prediction).
@@ -41,7 +41,9 @@ reached); every average (block value, eligibility) is over the periods the block
 
 Learning rules (:mod:`spiking_obs.learning` holds the independent NumPy reference):
 
-- critic, eq 10: ``w += η_c δ_t x_{t−1}`` per synapse;
+- critic, eq 10: ``w += η_c δ_t x_{t−1}`` per synapse (also with ``rectified_critic``: where
+  ``P_{t−1}`` is clipped at 0, ``δ = r + γ P_t ≥ 0`` for rewards ``≥ 0``, so the weights can only
+  move towards predicting again and the unit never falls silent for good);
 - actors, eq 11 as interpreted (docs/model.md §4): ``w += η_a δ_t e`` with the Bernoulli
   eligibility ``x (A − π)`` of each decision of the block (Williams 1992), averaged over its
   decisions and decayed by ``λ`` across blocks.
@@ -90,6 +92,7 @@ delta : 1
 reward : 1
 output : 1
 absorbing : 1
+rectified : 1 (constant)
 gamma : 1 (constant)
 """
 
@@ -126,6 +129,7 @@ restart = 0
 """
 
 CRITIC_CODE = _BLOCK_CODE + """
+value = value*(1 - rectified*int(value < 0))
 delta = ended*(reward + gamma*value*(1 - absorbing*last) - previous*(1 - first)) + (1 - ended)*delta
 output = ended*(reward + value) + (1 - ended)*output
 previous = ended*value + (1 - ended)*previous
@@ -218,6 +222,12 @@ class ActorCriticConfig:
     inhibition : float
         Strength β >= 0 of that inhibition: actor ``k`` decides on ``u_k − β u_opp(k)``, with
         the opponent's drive ``u_opp`` as it was summed in the same control period (0.0).
+    rectified_critic : bool
+        The critic's prediction is a firing rate, ``P = max(0, Σ_i w_i x_i)`` (False: linear,
+        ``P`` may be negative). With rewards ``≥ 0`` the value eq 9 defines is ``≥ 0``; a linear
+        critic that predicts ``P < 0`` makes an episode that ends without reward better than
+        predicted (``δ = 0 − P_{t−1} > 0``) and so reinforces the actions that led to the
+        failure. The rectified unit cannot.
     """
 
     n_critics: int = 1
@@ -232,6 +242,7 @@ class ActorCriticConfig:
     actor_critic: int = 0
     opponents: tuple | None = None
     inhibition: float = 0.0
+    rectified_critic: bool = False
 
     def __post_init__(self):
         check_int(self, "n_critics", self.n_critics, minimum=1)
@@ -246,6 +257,9 @@ class ActorCriticConfig:
         check_number(self, "trace_decay", self.trace_decay, low=0.0, high=1.0)
         check_int(self, "actor_critic", self.actor_critic, minimum=0, maximum=self.n_critics - 1)
         check_number(self, "inhibition", self.inhibition, low=0.0)
+        if not isinstance(self.rectified_critic, (bool, np.bool_)):
+            raise ConfigError(f"ActorCriticConfig.rectified_critic: expected True or False, got "
+                              f"{self.rectified_critic!r}")
         if self.opponents is not None and not _actor_indices(self.opponents, self.n_actors):
             raise ConfigError(f"ActorCriticConfig.opponents: expected {self.n_actors} actor "
                               f"indices in [-1, {self.n_actors - 1}], got {self.opponents!r}")
@@ -422,6 +436,7 @@ def build_actor_critic(features: NeuronGroup, feature: str, config: ActorCriticC
                          name=f"{prefix}_critic", namespace={})
     critic.gamma = np.asarray(config.gammas, dtype=float)
     critic.absorbing = float(absorbing)
+    critic.rectified = float(config.rectified_critic)
     critic_w = _weights(features, critic, feature, CRITIC_SYNAPSE_MODEL, CRITIC_SYNAPSE_CODE,
                         clock, f"{prefix}_critic_weights", config.critic_learning_rate)
     critic.run_regularly(CRITIC_CODE, clock=clock, when="groups", order=CRITIC_ORDER,

@@ -119,7 +119,7 @@ def test_brian2_actors_and_critic_equal_numpy_on_recorded_features(session):
     w, prev_x, prev_p, first = wc0.copy(), None, 0.0, True
     for k in ended:
         x = f[k]
-        p = w @ x
+        p = max(0.0, w @ x) if session.config.rectified_critic else w @ x   # a rate
         last = crit.last[0][k] > 0.5
         delta = crit.reward[0][k] + gamma * p * (not last) - (0.0 if first else prev_p)
         assert crit.delta[0][k] == pytest.approx(delta, abs=1e-9)

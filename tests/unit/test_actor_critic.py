@@ -23,10 +23,11 @@ def _sigmoid(z):
     return 1.0 / (1.0 + np.exp(-np.clip(z, -60, 60)))
 
 
-def run_toy(averaged: bool, absorbing: bool, reevaluate: bool):
+def run_toy(averaged: bool, absorbing: bool, reevaluate: bool, rectified: bool = False):
     cfg = ActorCriticConfig(n_critics=2, n_actors=3, gamma=(0.9, 0.5), critic_learning_rate=0.3,
                             actor_learning_rate=0.7, threshold=0.1, temperature=0.4,
-                            trace_decay=0.5, averaged=averaged, actor_critic=1)
+                            trace_decay=0.5, averaged=averaged, actor_critic=1,
+                            rectified_critic=rectified)
     clock = Clock(dt=10 * ms, name="toy_clock")
     feats = NeuronGroup(3, "x : 1", name="toy_features")
     ac = build_actor_critic(feats, "x", cfg, clock=clock, prefix="toy", absorbing=absorbing)
@@ -82,6 +83,8 @@ def numpy_reference(d):
             last = block in LAST
             xb = np.mean(acc, axis=0) if d["averaged"] else x
             p = wc.T @ xb
+            if d["cfg"].rectified_critic:      # a firing rate: never below 0
+                p = np.maximum(p, 0.0)
             delta = d["rewards"][block] + gam * p * (0 if (d["absorbing"] and last) else 1) \
                 - (0 if first else prev_p)
             deltas.append(delta)
@@ -110,14 +113,19 @@ def numpy_reference(d):
     return dict(wc=wc, wa=wa, deltas=np.array(deltas), outputs=outputs, lengths=lengths)
 
 
-@pytest.mark.parametrize("averaged, absorbing, reevaluate", [
-    (True, False, False),      # as the reward pathway uses it
-    (False, True, True),       # as the reaching circuit uses it
+@pytest.mark.parametrize("averaged, absorbing, reevaluate, rectified", [
+    (True, False, False, False),      # as the reward pathway uses it
+    (False, True, True, True),        # as the reaching circuit uses it
+    (False, True, True, False),       # the reaching circuit with a linear critic
 ])
-def test_brian2_actor_critic_equals_numpy_reference(averaged, absorbing, reevaluate):
-    d = run_toy(averaged, absorbing, reevaluate)
+def test_brian2_actor_critic_equals_numpy_reference(averaged, absorbing, reevaluate, rectified):
+    d = run_toy(averaged, absorbing, reevaluate, rectified)
     ref = numpy_reference(d)
     mc, ma = d["mc"], d["ma"]
+    values = np.asarray(mc.value).T[np.asarray(mc.ended[0]) > 0.5]
+    # the toy's random weights and features give negative predictions; rectified, they read 0
+    assert np.any(values < 0) != rectified
+    assert np.any(values == 0) == rectified
     ended = np.asarray(mc.ended[0]) > 0.5
     # blocks end when the trial logic says so, and have the length it gave them (one ends early)
     np.testing.assert_array_equal(np.asarray(mc.periods[0])[ended], BLOCKS)
