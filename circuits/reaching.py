@@ -19,19 +19,22 @@ through :class:`spiking_obs.coupling.ArmBridge` every control period (10 ms):
   primitive except the actor weights.
 
 Learning: a time block lasts ``block`` (100 ms) or ends early when a target is reached; at its end
-the critic computes ``δ = r + γ P_t − P_{t−1}`` (``P_t = 0`` at the end of a trial) and learns
-(eq 10), the actors learn ``W += η_a δ e`` (eq 11 as interpreted) with the eligibility ``e`` the
-λ-decaying sum over blocks of the block's mean ``f (A − π)`` over its control periods, and each
-actor draws one uniform ``ξ`` for the next block; within the block its output follows the
-readout every control period, ``A = [ξ < σ(Wᵀ f / T)]`` (exploration off: ``A = [Wᵀ f > 0]``).
+the critic, a rate unit ``P = max(0, wᵀ f)``, computes ``δ = r + γ P_t − P_{t−1}`` (``P_t = 0``
+at the end of a trial) and learns (eq 10), the actors learn ``W += η_a δ e`` (eq 11 as
+interpreted) with the eligibility ``e`` the λ-decaying sum over blocks of the block's mean
+``f (A − π)`` over its control periods, and each actor draws one uniform ``ξ`` for the next
+block; within the block its output follows the readout every control period,
+``A = [ξ < σ(Wᵀ f / T)]`` (exploration off: ``A = [Wᵀ f > 0]``).
 
 Training (paper §4.5): the eight-point square of :func:`spiking_obs.trajectories.square_trajectory`,
 trained backwards from the final point in four nested blocks
 (:func:`~spiking_obs.trajectories.training_blocks`); the **binary reward** arrives only when every
 movement of a block succeeded (the hand came within ``train_tolerance`` of each target before
-``movement_timeout``). Online reaching (paper §5.5) presents a trajectory's points one by one
-with exploration and learning off. The experiment (distance training, policy training, following)
-is :mod:`analysis.reaching_experiment`; docs/reaching.md records what was measured.
+``movement_timeout``); a block is passed by three successes in a row and one more with
+exploration and learning off (``pass_greedy``). Online reaching (paper §5.5) presents a
+trajectory's points one by one with exploration and learning off. The experiment (distance
+training, policy training, following) is :mod:`analysis.reaching_experiment`; docs/reaching.md
+records what was measured.
 
 Brian2 objects (fixed names)
 ----------------------------
@@ -150,9 +153,9 @@ class ReachingConfig:
     rectified_critic : bool
         The critic's prediction is a firing rate, ``P = max(0, wᵀ f)`` (True). The binary
         reward makes every value ``≥ 0``, but the linear prior is negative more than 0.5 m (in
-        the features' L1 sum) from a target and TD pushes it lower while a block fails; a failed
-        trial then ends with ``δ = 0 − P < 0 ... > 0`` that rewards the actions that ran away.
-        False: the linear critic (docs/reaching.md, "Seed 2").
+        the features' L1 sum) from a target and TD pushes it lower while a block fails; a
+        linear critic then ends a failed trial with ``δ = 0 − P_{t−1} > 0``, which rewards the
+        actions that ran away. False: the linear critic (docs/reaching.md, "Seed 2's stall").
     train_tolerance : float
         Distance (m) at which a training movement counts as done (0.12: generous, so that an
         exploring agent succeeds by chance now and then).
@@ -172,7 +175,7 @@ class ReachingConfig:
         exploration and learning off (the policy as it follows trajectories); the block passes
         only if that trial succeeds too, else the streak starts again (True; False: off).
         Interpretation of "finishes a trial successfully": the learned policy, not a lucky
-        exploration, performs the block (docs/reaching.md, "Seed 2").
+        exploration, performs the block (docs/reaching.md, "Seed 2's stall").
     max_trials : int
         Give up training after this many trials in all (400).
     follow_tolerance : float

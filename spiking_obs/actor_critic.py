@@ -8,10 +8,10 @@ circuits), with no NumPy copy in Python (docs/model.md §4):
 
 ``critic`` (``<prefix>_critic``)
     linear units; ``drive = Σ_i w_i x_i`` (a summed variable of ``critic_weights``), the block
-    value ``value`` (``P_t``; with ``rectified_critic`` a firing rate, ``max(0, ·)``), ``previous`` (``P_{t−1}``), ``delta`` (``δ_t = r_t + γ P_t −
-    P_{t−1}``), ``reward`` (``r_t``, written by the trial logic), ``output`` (``r_t + P_t``, the
-    dopamine-like neuron's response: a fixed unconditioned input of the reward plus the learned
-    prediction).
+    value ``value`` (``P_t``; with ``rectified_critic`` a firing rate, ``max(0, ·)``),
+    ``previous`` (``P_{t−1}``), ``delta`` (``δ_t = r_t + γ P_t − P_{t−1}``), ``reward``
+    (``r_t``, written by the trial logic), ``output`` (``r_t + P_t``, the dopamine-like neuron's
+    response: a fixed unconditioned input of the reward plus the learned prediction).
 ``actor`` (``<prefix>_actor``)
     binary units; ``drive`` (``u = Σ_i w_i x_i``), ``value`` (the block's ``u``), ``draw`` (one
     uniform exploration draw per block, Brian2's ``rand()``), ``probability`` (``π = σ((u − θ) /

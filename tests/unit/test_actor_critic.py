@@ -183,3 +183,31 @@ def test_mutual_inhibition_decides_on_drive_minus_opponent():
         ActorCriticConfig(n_actors=2, opponents=(1, 2))
     with pytest.raises(ConfigError, match="inhibition"):
         ActorCriticConfig(inhibition=-1.0)
+
+
+@pytest.mark.parametrize("rectified", [False, True])
+def test_a_failure_is_rewarding_only_to_a_critic_that_predicts_below_zero(rectified):
+    """The seed-2 stall of the reaching training (docs/reaching.md): an episode that ends without
+    reward in a terminal state (absorbing) has ``δ = 0 − P_{t−1}``. With constant features and
+    critic weights summing to −0.6, a linear critic predicts −0.6, so the failure is 0.6 better
+    than predicted and the actor that was on is reinforced by ``η δ x (A − π)``; the rectified
+    critic predicts 0, so nothing is learned from the failure."""
+    clock = Clock(dt=10 * ms, name="fail_clock")
+    feats = NeuronGroup(2, "x : 1", clock=clock, name="fail_features")
+    feats.x = 1.0
+    cfg = ActorCriticConfig(n_critics=1, n_actors=1, gamma=0.9, actor_learning_rate=1.0,
+                            critic_learning_rate=0.0, threshold=-1.0, temperature=0.5,
+                            averaged=False, rectified_critic=rectified)
+    ac = build_actor_critic(feats, "x", cfg, clock=clock, prefix="fail", absorbing=True)
+    ac.set_weights(critic=[[-0.8], [0.2]], actor=[[0.0], [0.0]])
+    net = Network(feats, *ac.objects, name="fail_network")
+    ac.begin_episode(learn=True, explore=True)
+    ac.end_block(0.0)                      # the episode's first decision
+    net.run(10 * ms)
+    on, pi = ac.actor.output[0], ac.actor.probability[0]
+    assert pi == pytest.approx(1 / (1 + np.exp(-2.0)))     # σ((0 − (−1)) / 0.5)
+    ac.end_block(0.0, last=True)           # the episode fails: terminal, no reward
+    net.run(10 * ms)
+    p = 0.0 if rectified else -0.6
+    assert ac.critic.delta[0] == pytest.approx(0.0 - p)
+    np.testing.assert_allclose(ac.actor_matrix[:, 0], (0.0 - p) * 1.0 * (on - pi), atol=1e-12)
