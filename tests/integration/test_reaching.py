@@ -163,8 +163,9 @@ def test_mechanics_hand_set_gating_reaches_a_fixed_target(session):
 
 
 STARTS = [(-0.25, 1.15), (0.4, 1.2), (0.1, 1.45), (0.05, 0.9)]
-#: measured (seed 1, Cython): 1.07, 1.06, 1.16, 1.21 from the four starts with gain 150 N/m and
-#: D 15 N·s/m (1.10, 1.33, 1.06, 1.40 with gain 60, D 6)
+#: measured (seed 1, Cython): 1.09, 1.11, 1.13, 1.08 from the four starts (34 trials) with the
+#: rectified critic and the greedy pass check; 1.07, 1.06, 1.16, 1.21 before them (gain 150 N/m,
+#: D 15 N·s/m; 1.10, 1.33, 1.06, 1.40 with gain 60, D 6)
 PATH_RATIO_BOUND = 1.4
 TARGET = np.array([0.1, 1.15])
 
