@@ -257,9 +257,8 @@ class ReachingConfig:
         check_array(self, "square_center", self.square_center, (2,))   # (x, y) m, finite
         check_choice(self, "reevaluate", self.reevaluate, ("block", "online", "always"))
         check_int(self, "pass_streak", self.pass_streak, minimum=1)
-        if not isinstance(self.pass_greedy, (bool, np.bool_)):
-            raise ConfigError(f"ReachingConfig.pass_greedy: expected True or False, got "
-                              f"{self.pass_greedy!r}")
+        check_choice(self, "pass_greedy", self.pass_greedy, (True, False))
+        check_choice(self, "rectified_critic", self.rectified_critic, (True, False))
         if self.pass_movement_time is not None:
             check_number(self, "pass_movement_time", self.pass_movement_time, low=0.0,
                          low_open=True)

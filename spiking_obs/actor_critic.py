@@ -60,7 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 from brian2 import Clock, NeuronGroup, Synapses
 
-from .config import check_int, check_number
+from .config import check_choice, check_int, check_number
 from .errors import ConfigError
 
 __all__ = ["ActorCriticConfig", "ActorCritic", "build_actor_critic", "matrix_to_synapses",
@@ -257,9 +257,7 @@ class ActorCriticConfig:
         check_number(self, "trace_decay", self.trace_decay, low=0.0, high=1.0)
         check_int(self, "actor_critic", self.actor_critic, minimum=0, maximum=self.n_critics - 1)
         check_number(self, "inhibition", self.inhibition, low=0.0)
-        if not isinstance(self.rectified_critic, (bool, np.bool_)):
-            raise ConfigError(f"ActorCriticConfig.rectified_critic: expected True or False, got "
-                              f"{self.rectified_critic!r}")
+        check_choice(self, "rectified_critic", self.rectified_critic, (True, False))
         if self.opponents is not None and not _actor_indices(self.opponents, self.n_actors):
             raise ConfigError(f"ActorCriticConfig.opponents: expected {self.n_actors} actor "
                               f"indices in [-1, {self.n_actors - 1}], got {self.opponents!r}")
