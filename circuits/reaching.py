@@ -19,19 +19,22 @@ through :class:`spiking_obs.coupling.ArmBridge` every control period (10 ms):
   primitive except the actor weights.
 
 Learning: a time block lasts ``block`` (100 ms) or ends early when a target is reached; at its end
-the critic computes ``δ = r + γ P_t − P_{t−1}`` (``P_t = 0`` at the end of a trial) and learns
-(eq 10), the actors learn ``W += η_a δ e`` (eq 11 as interpreted) with the eligibility ``e`` the
-λ-decaying sum over blocks of the block's mean ``f (A − π)`` over its control periods, and each
-actor draws one uniform ``ξ`` for the next block; within the block its output follows the
-readout every control period, ``A = [ξ < σ(Wᵀ f / T)]`` (exploration off: ``A = [Wᵀ f > 0]``).
+the critic, a rate unit ``P = max(0, wᵀ f)``, computes ``δ = r + γ P_t − P_{t−1}`` (``P_t = 0``
+at the end of a trial) and learns (eq 10), the actors learn ``W += η_a δ e`` (eq 11 as
+interpreted) with the eligibility ``e`` the λ-decaying sum over blocks of the block's mean
+``f (A − π)`` over its control periods, and each actor draws one uniform ``ξ`` for the next
+block; within the block its output follows the readout every control period,
+``A = [ξ < σ(Wᵀ f / T)]`` (exploration off: ``A = [Wᵀ f > 0]``).
 
 Training (paper §4.5): the eight-point square of :func:`spiking_obs.trajectories.square_trajectory`,
 trained backwards from the final point in four nested blocks
 (:func:`~spiking_obs.trajectories.training_blocks`); the **binary reward** arrives only when every
 movement of a block succeeded (the hand came within ``train_tolerance`` of each target before
-``movement_timeout``). Online reaching (paper §5.5) presents a trajectory's points one by one
-with exploration and learning off. The experiment (distance training, policy training, following)
-is :mod:`analysis.reaching_experiment`; docs/reaching.md records what was measured.
+``movement_timeout``); a block is passed by three successes in a row and one more with
+exploration and learning off (``pass_greedy``). Online reaching (paper §5.5) presents a
+trajectory's points one by one with exploration and learning off. The experiment (distance
+training, policy training, following) is :mod:`analysis.reaching_experiment`; docs/reaching.md
+records what was measured.
 
 Brian2 objects (fixed names)
 ----------------------------
@@ -147,6 +150,12 @@ class ReachingConfig:
         early failures are worse than predicted and wrong actions are unlearned (from 0 the
         critic predicts ≈ 0 where every trial fails and δ ≈ 0 stops the actors learning).
         Every weight is then learned by TD.
+    rectified_critic : bool
+        The critic's prediction is a firing rate, ``P = max(0, wᵀ f)`` (True). The binary
+        reward makes every value ``≥ 0``, but the linear prior is negative more than 0.5 m (in
+        the features' L1 sum) from a target and TD pushes it lower while a block fails; a
+        linear critic then ends a failed trial with ``δ = 0 − P_{t−1} > 0``, which rewards the
+        actions that ran away. False: the linear critic (docs/reaching.md, "Seed 2's stall").
     train_tolerance : float
         Distance (m) at which a training movement counts as done (0.12: generous, so that an
         exploring agent succeeds by chance now and then).
@@ -161,6 +170,12 @@ class ReachingConfig:
         Stricter pass rule: a successful trial counts towards the streak only if each of its
         movements reached its target within this many seconds (None: off, every success counts).
         The reward stays the binary one; only when a block is passed changes.
+    pass_greedy : bool
+        Stricter pass rule: once a block's streak is complete, one more trial of it runs with
+        exploration and learning off (the policy as it follows trajectories); the block passes
+        only if that trial succeeds too, else the streak starts again (True; False: off).
+        Interpretation of "finishes a trial successfully": the learned policy, not a lucky
+        exploration, performs the block (docs/reaching.md, "Seed 2's stall").
     max_trials : int
         Give up training after this many trials in all (400).
     follow_tolerance : float
@@ -199,11 +214,13 @@ class ReachingConfig:
     temperature: float = 0.5
     actor_inhibition: float = 0.0
     critic_prior: float = 0.5
+    rectified_critic: bool = True
     train_tolerance: float = 0.12
     movement_timeout: float = 2.0
     runaway: float = 1.0
     pass_streak: int = 3
     pass_movement_time: float | None = None
+    pass_greedy: bool = True
     max_trials: int = 400
     follow_tolerance: float = 0.02
     follow_hold: float = 0.05
@@ -240,6 +257,8 @@ class ReachingConfig:
         check_array(self, "square_center", self.square_center, (2,))   # (x, y) m, finite
         check_choice(self, "reevaluate", self.reevaluate, ("block", "online", "always"))
         check_int(self, "pass_streak", self.pass_streak, minimum=1)
+        check_choice(self, "pass_greedy", self.pass_greedy, (True, False))
+        check_choice(self, "rectified_critic", self.rectified_critic, (True, False))
         if self.pass_movement_time is not None:
             check_number(self, "pass_movement_time", self.pass_movement_time, low=0.0,
                          low_open=True)
@@ -270,7 +289,7 @@ class ReachingConfig:
             actor_learning_rate=self.actor_learning_rate, threshold=0.0,
             temperature=self.temperature, trace_decay=self.trace_decay, averaged=False,
             opponents=_OPPONENTS if self.actor_inhibition > 0 else None,
-            inhibition=self.actor_inhibition)
+            inhibition=self.actor_inhibition, rectified_critic=self.rectified_critic)
 
 
 @dataclass
@@ -510,8 +529,11 @@ class ReachingController:
         return p
 
     # -- trials ------------------------------------------------------------------------------
-    def begin(self, mode: str, start=None, targets=None) -> None:
-        """Start a trial (``"train"``, ``"follow"``) or the distance training (``"distance"``)."""
+    def begin(self, mode: str, start=None, targets=None, greedy: bool = False) -> None:
+        """Start a trial (``"train"``, ``"follow"``) or the distance training (``"distance"``).
+
+        ``greedy``: a training trial (training's tolerances and timeouts) with exploration and
+        learning off, the policy as it would follow (``pass_greedy``)."""
         cfg = self.config
         self.movement = Movement(mode=mode)
         ac = self.circuit.actor_critic
@@ -526,7 +548,8 @@ class ReachingController:
         m.d0 = float(np.hypot(*(m.targets[0] - np.asarray(start, float))))
         train = mode == "train"
         reeval = cfg.reevaluate == "always" or (cfg.reevaluate == "online" and not train)
-        ac.begin_episode(learn=train, explore=train, reevaluate=reeval)
+        ac.begin_episode(learn=train and not greedy, explore=train and not greedy,
+                         reevaluate=reeval)
         self.bridge.frozen = False
         self.bridge.reset(self.start_state(start))
 

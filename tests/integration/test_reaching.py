@@ -119,7 +119,7 @@ def test_brian2_actors_and_critic_equal_numpy_on_recorded_features(session):
     w, prev_x, prev_p, first = wc0.copy(), None, 0.0, True
     for k in ended:
         x = f[k]
-        p = w @ x
+        p = max(0.0, w @ x) if session.config.rectified_critic else w @ x   # a rate
         last = crit.last[0][k] > 0.5
         delta = crit.reward[0][k] + gamma * p * (not last) - (0.0 if first else prev_p)
         assert crit.delta[0][k] == pytest.approx(delta, abs=1e-9)
@@ -163,8 +163,9 @@ def test_mechanics_hand_set_gating_reaches_a_fixed_target(session):
 
 
 STARTS = [(-0.25, 1.15), (0.4, 1.2), (0.1, 1.45), (0.05, 0.9)]
-#: measured (seed 1, Cython): 1.07, 1.06, 1.16, 1.21 from the four starts with gain 150 N/m and
-#: D 15 N·s/m (1.10, 1.33, 1.06, 1.40 with gain 60, D 6)
+#: measured (seed 1, Cython): 1.09, 1.11, 1.13, 1.08 from the four starts (34 trials) with the
+#: rectified critic and the greedy pass check; 1.07, 1.06, 1.16, 1.21 before them (gain 150 N/m,
+#: D 15 N·s/m; 1.10, 1.33, 1.06, 1.40 with gain 60, D 6)
 PATH_RATIO_BOUND = 1.4
 TARGET = np.array([0.1, 1.15])
 
