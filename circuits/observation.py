@@ -51,6 +51,7 @@ from brian2 import Clock, NetworkOperation, second
 from circuits.state_estimation import (ForwardModel, ForwardModelConfig, JointCodeConfig,
                                        ObservationModel, ObservationModelConfig, SymbolicMap,
                                        SymbolicMapConfig, encode_joint_angles, reach_movements)
+from circuits.dorsal import fit_dorsal_readout
 from circuits.higher_order import fit_planner_sequence_readout, planner_sequence_features
 from spiking_obs.config import check_array, check_int, check_number
 from spiking_obs.coupling import ArmBridge
@@ -58,6 +59,7 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       reference_activations)
 from spiking_obs.plant import TwoLinkArm
+from spiking_obs.primitives import PRIMITIVE_DIRECTIONS
 from spiking_obs.runtime import rng_for
 
 __all__ = ["ObservationConfig", "StateEstimation", "train_state_estimation", "motor_torque",
@@ -635,7 +637,6 @@ class CovertDorsal(_CovertFeed):
     _lowest = PERCEIVED
     _item = (2,)
     _dtype = float
-
     _order = 1
 
     def _feed(self, k: int) -> None:
@@ -666,8 +667,6 @@ def fit_dorsal_direction_readout(states, forces, config: ObservationConfig, forc
     (``states`` ``(n, n_samples, n_neurons)``, from ``config.dorsal_from_sample`` on) → the
     start-force vector ``F0 · d`` of the force ``forces[c]`` that made the movement
     (:func:`circuits.dorsal.fit_dorsal_readout`, one tanh layer of 30)."""
-    from circuits.dorsal import fit_dorsal_readout
-
     x = np.asarray(states, float)[:, config.dorsal_from_sample:]
     y = np.array([f.f0 * f.unit_vector for f in forces])
     return fit_dorsal_readout(x.reshape(-1, x.shape[-1]), np.repeat(y, x.shape[1], axis=0),
@@ -683,7 +682,7 @@ def dorsal_direction(readout, states, config: ObservationConfig, force_scale: fl
     Returns ``(direction or None, estimate)``."""
     x = np.asarray(states, float)[:, config.dorsal_from_sample:]
     est = readout.predict(x.reshape(-1, x.shape[-1])).mean(axis=0) * force_scale
-    proj = np.array([est @ HigherOrderForce(1.0, 1.0, d).unit_vector for d in DIRECTIONS])
+    proj = np.array([est @ np.asarray(PRIMITIVE_DIRECTIONS[d], float) for d in DIRECTIONS])
     order = np.argsort(proj)[::-1]
     best, second = proj[order[0]], proj[order[1]]
     ok = best >= config.dorsal_min_force and best - second >= config.dorsal_margin
