@@ -19,8 +19,11 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
 
 Demonstrations (:func:`make_demonstrations`) are made by the model itself with known parameters
 ``(F0, decay, direction)``: :func:`spiking_obs.higher_order.demonstrate` (the reference reaching
-controller plus the force, on the same arm and primitives), toward an object of a known class,
-seen from the demonstrator's side (the observation model's allocentric frame, Gaussian noise σ).
+controller plus the force, on the same arm and primitives; ``demonstrator="reference"``, the
+default) or :func:`analysis.learned_demonstrations.demonstrate_learned` (the trained spiking
+reaching policy plus the force; ``demonstrator="learned"``, which also executes on it), toward an
+object of a known class, seen from the demonstrator's side (the observation model's allocentric
+frame, Gaussian noise σ).
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ from circuits.observation import (PERCEIVED, CovertDorsal, CovertPlanner, Higher
                                   ObservationConfig, PlannerLearner, build_observation_pathway,
                                   dorsal_direction, dorsal_rehearsal_forces,
                                   fit_dorsal_direction_readout, train_state_estimation)
-from spiking_obs.config import check_int
+from spiking_obs.config import check_choice, check_int
 from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import HigherOrderForce, ReferenceReachConfig, demonstrate
 from spiking_obs.objects import DEFAULT_CLASSES, make_object_images
@@ -53,7 +56,11 @@ __all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperimen
            "ObservationResult", "demonstration_metrics", "direction_metrics", "Sizes",
            "experiment_sizes", "agent_parts", "run_set", "rehearsal_sets",
            "planner_circuit_config", "DORSAL", "VENTRAL", "recognise_objects",
-           "object_metrics"]
+           "object_metrics", "DEMONSTRATORS"]
+
+#: Who makes the demonstrations (and, for ``"learned"``, executes them): the NumPy reference
+#: reaching controller, or the trained spiking reaching policy (docs/learned_demonstrations.md).
+DEMONSTRATORS = ("reference", "learned")
 
 #: Start, target (m) and the perpendicular force directions that bend them: the reaches of the
 #: demonstration set (across the front, in and out on either side, diagonals), inside the task
@@ -103,18 +110,41 @@ def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
     return clf.predict(states[len(views):]).astype(int)
 
 
+def _learned_policy(who: str, policy):
+    """``policy`` if it is a trained :class:`analysis.learned_demonstrations.LearnedPolicy`,
+    else a ConfigError naming ``who.policy``."""
+    from analysis.learned_demonstrations import LearnedPolicy
+
+    if not isinstance(policy, LearnedPolicy):
+        raise ConfigError(f"{who}.policy: demonstrator='learned' needs the trained reaching "
+                          f"policy (analysis.learned_demonstrations.trained_policy(seed, quick)),"
+                          f" got {policy!r}")
+    return policy
+
+
 def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_range=(2.5, 4.5),
-                        config: ObservationConfig | None = None) -> list:
+                        config: ObservationConfig | None = None,
+                        demonstrator: str = "reference", policy=None) -> list:
     """``n`` demonstrations: reaches of :data:`DEMONSTRATION_REACHES` in turn, each direction of a
     reach in turn, ``F0`` and ``decay`` uniform in their ranges, object classes in turn.
 
     The default ranges bend the reaches by 10–35 cm (mean distance from the straight reach of the
-    same controller) and still end within ~3 cm of the target by 1.5 s.
+    same controller) and still end within ~3 cm of the target by 1.5 s with the reference
+    controller; the learned policy is stiffer and bends less (docs/learned_demonstrations.md).
+
+    ``demonstrator``: ``"reference"`` (default) makes each reach with
+    :func:`spiking_obs.higher_order.demonstrate` on ``prims``; ``"learned"`` with
+    :func:`analysis.learned_demonstrations.demonstrate_learned` on ``policy`` (a trained
+    :class:`~analysis.learned_demonstrations.LearnedPolicy`; its own arm and primitives). The
+    parameter draws are the same for both, demonstration by demonstration.
 
     Returns :class:`spiking_obs.higher_order.Demonstration` objects (``object_label`` is the
     class index in :data:`spiking_obs.objects.DEFAULT_CLASSES`).
     """
     n = check_int("make_demonstrations", "n", n, minimum=1)
+    check_choice("make_demonstrations", "demonstrator", demonstrator, DEMONSTRATORS)
+    if demonstrator == "learned":
+        _learned_policy("make_demonstrations", policy)
     config = ObservationConfig() if config is None else config
     gen = rng_for(rng, "demonstrations")
     reach = ReferenceReachConfig(stiffness=config.reach.stiffness,
@@ -126,8 +156,14 @@ def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_rang
         direction = dirs[(i // len(DEMONSTRATION_REACHES)) % len(dirs)]
         force = HigherOrderForce(float(gen.uniform(*f0_range)), float(gen.uniform(*decay_range)),
                                  direction)
-        demos.append(demonstrate(prims, start, target, force, reach,
-                                 object_label=i % len(DEFAULT_CLASSES)))
+        label = i % len(DEFAULT_CLASSES)
+        if demonstrator == "learned":
+            from analysis.learned_demonstrations import demonstrate_learned
+
+            demos.append(demonstrate_learned(policy, start, target, force, label,
+                                             n_periods=config.n_steps))
+        else:
+            demos.append(demonstrate(prims, start, target, force, reach, object_label=label))
     return demos
 
 
@@ -179,12 +215,20 @@ class ObservationExperiment:
         Reaches that train each state-estimation model.
     prims, forward : optional
         Reuse fitted primitives / a trained forward model (they depend on the seed only).
+    policy : analysis.learned_demonstrations.LearnedPolicy, optional
+        Execute on this trained reaching policy (``demonstrator="learned"``): the execution
+        and the straight baseline are its reaches plus the learned force, as its demonstrations
+        are. Default ``None``: the reference controller on the estimated hand
+        (:meth:`circuits.observation.ObservationPathway.execute`). The covert rehearsals stay on
+        the internal model's reference controller either way.
     """
 
     def __init__(self, seed: int, *, noise_sd: float = 0.05, n_labels: int = 81,
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
-                 forward=None):
+                 forward=None, policy=None):
         self.seed = int(seed)
+        self.policy = None if policy is None else _learned_policy("ObservationExperiment",
+                                                                  policy)
         self.config = ObservationConfig() if config is None else config
         brian2.seed(self.seed)
         self.prims = prims if prims is not None else fit_primitives(
@@ -421,8 +465,17 @@ class ObservationExperiment:
         """One execution trial from the demonstration's start; the real hand path (T, 2) m.
 
         The rate noise of the proprioceptive code comes from a generator keyed by the seed, the
-        demonstration and the force, so a trial does not depend on what ran before it.
+        demonstration and the force, so a trial does not depend on what ran before it. With a
+        :attr:`policy`, the trial is that policy's reach under ``force``
+        (:func:`analysis.learned_demonstrations.demonstrate_learned`; its Brian2 seed keyed
+        alike) and the hand the arm's at the same ``T`` control periods as the demonstration's.
         """
+        if self.policy is not None:
+            from analysis.learned_demonstrations import demonstrate_learned
+
+            T = self.config.n_steps
+            return demonstrate_learned(self.policy, demo.start, demo.target, force,
+                                       n_periods=T).hand[:T]
         key = (f"{demo.force.direction}:{demo.force.f0:.9g}:{demo.force.decay:.9g}",
                f"{force.direction}:{force.f0:.9g}:{force.decay:.9g}")
         self.pathway.execute(demo.states[0], demo.target, force,
@@ -541,6 +594,7 @@ class Sizes:
     n_reaches: int = 60
     n_rehearsals: int = 96
     n_views: int = 10
+    quick_policy: bool = False    # demonstrator="learned": train Fig 16's --quick policy
 
 
 def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
@@ -551,7 +605,8 @@ def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
     direction (96 quick, 128 at paper size: the readout's held-out error hardly changes
     beyond, docs/observation.md)."""
     if quick:
-        return Sizes(n_seeds=1, n_demos=1, n_trials=4, n_reaches=30, n_rehearsals=96)
+        return Sizes(n_seeds=1, n_demos=1, n_trials=4, n_reaches=30, n_rehearsals=96,
+                     quick_policy=True)
     if sweep:
         return Sizes(n_seeds=2, n_demos=4, n_trials=8, n_rehearsals=128)
     return Sizes(n_seeds=2, n_demos=8, n_trials=15, n_rehearsals=128)
@@ -603,22 +658,38 @@ def _agent(seed: int, n_reaches: int) -> ObservationExperiment:
 
 
 def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 81,
-            config: ObservationConfig | None = None) -> list[list[ObservationResult]]:
+            config: ObservationConfig | None = None, demonstrator: str = "reference"
+            ) -> list[list[ObservationResult]]:
     """Observe and execute ``sizes.n_demos`` demonstrations for seeds ``seed … seed+n_seeds−1``.
+
+    ``demonstrator`` (:data:`DEMONSTRATORS`): ``"reference"`` (default) demonstrates with the
+    reference reaching controller and executes with it on the estimated hand; ``"learned"``
+    demonstrates and executes (the learned force and the straight baseline) on seed ``s``'s
+    trained reaching policy (:func:`analysis.learned_demonstrations.trained_policy`, Fig 16's
+    ``--quick`` policy if ``sizes.quick_policy``, trained once per process). The parameter
+    draws are the same for both.
 
     Returns ``results[s][i]``. Results are kept for the process (Figs 18 and 19 share one run);
     primitives and the forward model are fitted once per seed and shared by every condition.
     """
     config = ObservationConfig() if config is None else config
-    key = (seed, sizes, float(noise_sd), int(n_labels), config)
+    check_choice("run_set", "demonstrator", demonstrator, DEMONSTRATORS)
+    key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator)
     if key not in _CACHE:
         out = []
         for s in range(seed, seed + sizes.n_seeds):
             prims, forward = agent_parts(s, sizes.n_reaches)
+            policy = None
+            if demonstrator == "learned":   # trained before the experiment seeds Brian2
+                from analysis.learned_demonstrations import trained_policy
+
+                policy = trained_policy(s, sizes.quick_policy)
             ex = ObservationExperiment(s, noise_sd=noise_sd, n_labels=n_labels, config=config,
-                                       n_reaches=sizes.n_reaches, prims=prims, forward=forward)
+                                       n_reaches=sizes.n_reaches, prims=prims, forward=forward,
+                                       policy=policy)
             demos = make_demonstrations(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
-                                        config=config)
+                                        config=config, demonstrator=demonstrator,
+                                        policy=policy)
             seen = _seen_objects(s, demos, sizes.n_views)
             out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals, int(k))
                         for d, k in zip(demos, seen)])

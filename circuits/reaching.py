@@ -71,8 +71,8 @@ from .distance import (READOUT_UNITS, DistanceCircuit, DistanceConfig, build_dis
                        declare_distance_circuit)
 
 __all__ = ["PRIMITIVES", "CONTROL_PERIOD", "DISTANCE_FEATURES", "BIAS_FEATURE", "ReachingConfig",
-           "ReachingCircuit", "ReachingController", "TrainingReport", "build_reaching_circuit",
-           "declare_reaching_circuit"]
+           "ReachingCircuit", "ReachingController", "DemonstratingController", "TrainingReport",
+           "build_reaching_circuit", "declare_reaching_circuit"]
 
 #: The default period at which the network and the arm exchange state and the actors re-evaluate.
 CONTROL_PERIOD = 10 * ms
@@ -646,3 +646,81 @@ class ReachingController:
         if k < len(hand):
             self.states.append(self.circuit.distance.states_now())
             self.circuit.distance.set_positions(hand[k], target[k])
+
+
+class DemonstratingController(ReachingController):
+    """The reaching controller plus a known higher-order force, for a fixed-length reach.
+
+    With :meth:`demonstrate` it runs the trained policy as :meth:`ReachingController.begin`
+    ``("follow", ...)`` does (exploration and learning off, the distance LSM on the arm's true
+    end point) and adds, from movement onset (the end of ``settle``, when the actors first
+    act), the torque ``primitives.torque(q, a_h(t))`` of ``force`` (eq 8: the linear sum of the
+    policy's and the force's primitive fields; ``a_h`` is the force's magnitude on its
+    direction's primitive, :meth:`spiking_obs.higher_order.HigherOrderForce.activations`) at
+    ``t = k · control_period`` in control period ``k`` after onset, held over the period like
+    the policy's torque. The run does not end when the hand reaches the target or after
+    ``follow_timeout``: the target stays shown and the policy keeps acting, so a run of any
+    length records the whole reach. Until it reaches, a run is period by period the one
+    :meth:`ReachingController.begin` ``("follow", ...)`` gives (no force): it reuses the same
+    trial logic and changes only what happens at the target.
+
+    Without :meth:`demonstrate` (training, following) it is a :class:`ReachingController`.
+
+    Parameters
+    ----------
+    circuit : ReachingCircuit
+    on_done : callable, optional
+    """
+
+    def __init__(self, circuit: ReachingCircuit, on_done=None):
+        super().__init__(circuit, on_done=on_done)
+        self.force = None           # the higher-order force of the current demonstration
+        self.fixed_length = False   # a demonstration: the run never ends at the target
+
+    def demonstrate(self, start, target, force) -> None:
+        """Start a fixed-length reach from rest at ``start`` to ``target`` (m) with ``force``
+        (a :class:`~spiking_obs.higher_order.HigherOrderForce` or ``ForceProfile``; ``None``:
+        no force). Then ``run()`` the Network for as long as the record should be."""
+        if force is not None and not hasattr(force, "activations"):
+            raise ConfigError(f"DemonstratingController.force: expected a HigherOrderForce, "
+                              f"a ForceProfile or None, got {force!r}")
+        self.begin("follow", start, self.check_points([target], "demonstrate.target"))
+        self.force = force
+        self.fixed_length = True
+
+    def finish(self) -> None:
+        """Back to idle; the force is off until the next :meth:`demonstrate`."""
+        super().finish()
+        self.force = None
+        self.fixed_length = False
+
+    def onset_period(self) -> int:
+        """Index, among the run's control periods, of the first one after ``settle``."""
+        return self._settle_periods
+
+    def torque(self, t, y) -> np.ndarray:
+        """The policy's torque plus, from onset, the higher-order force's."""
+        tau = super().torque(t, y)
+        if self.force is None or self.movement.mode != "follow":
+            return tau
+        # the bridge reads the torque of period k after on_period counted k + 1 periods
+        k = self.movement.periods - 1 - self._settle_periods
+        if k < 0:
+            return tau
+        a = self.force.activations(k * self.config.control_period_s)
+        return tau + self.circuit.primitives.torque(y[:2], a)
+
+    def _end_block(self, reached: bool, failed: bool, first: bool) -> None:
+        """As :meth:`ReachingController._end_block`, but a demonstration that reaches its
+        target (or times out on it) ends the block only: the target stays shown."""
+        m = self.movement
+        if not (self.fixed_length and reached and m.k == len(m.targets) - 1):
+            super()._end_block(reached, failed, first)
+            return
+        self.circuit.actor_critic.end_block(0.0, last=False)
+        if not first:
+            m.block_lengths.append(m.block_periods)
+        m.block_periods = 0
+        m.move_times.append(m.move_periods * self.config.control_period_s)
+        m.move_periods = 0
+        m.hold = 0

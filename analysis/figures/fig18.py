@@ -18,21 +18,30 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import (demonstration_metrics, experiment_sizes,
-                                             object_metrics, run_set)
+from analysis.observation_experiment import (DEMONSTRATORS, demonstration_metrics,
+                                             experiment_sizes, object_metrics, run_set)
 from analysis.observation_plots import plot_force_blocks, plot_labels, plot_paths, plot_sse
 from circuits.observation import ObservationConfig
 from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.settings import Setting
 
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
+__all__ = ["PAPER", "SETTINGS", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"figure": "Fig 18", "trials_to_converge": 40, "sse_first": 9.0, "sse_last": 0.2,
          "sse_ratio": 45.0, "noise_sd": 0.05, "n_labels": 81}
 
 
-def simulate(seed: int, quick: bool) -> list:
-    """``results[s][i]`` for seeds ``seed…`` and demonstrations ``i`` (σ = 0.05, 81 labels)."""
-    return run_set(seed, experiment_sizes(quick))
+#: ``--set demonstrator=learned``: demonstrations and executions on the trained reaching policy
+#: (:func:`analysis.observation_experiment.run_set`, docs/learned_demonstrations.md).
+SETTINGS = {"demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
+                                    "controller or the trained reaching policy",
+                                    choices=DEMONSTRATORS)}
+
+
+def simulate(seed: int, quick: bool, demonstrator: str = "reference") -> list:
+    """``results[s][i]`` for seeds ``seed…`` and demonstrations ``i`` (σ = 0.05, 81 labels);
+    ``demonstrator``: see :func:`analysis.observation_experiment.run_set`."""
+    return run_set(seed, experiment_sizes(quick), demonstrator=demonstrator)
 
 
 def summarize(results) -> dict:
@@ -88,11 +97,12 @@ def plot(results):
 
 
 @reproduction("fig18", "Observational learning: perceived and covert state during observation",
-              order=18, headline=(("trials_to_converge", "<="), ("sse_ratio", ">="),
+              order=18, settings=SETTINGS, headline=(("trials_to_converge", "<="), ("sse_ratio", ">="),
                                   "label_agreement", ("arm_max_displacement_m", "==", 0.0)))
 def run(ctx):
-    results = simulate(ctx.seed, ctx.quick)
-    metrics = summarize(results)
+    demonstrator = ctx.setting("demonstrator", "reference")
+    results = simulate(ctx.seed, ctx.quick, demonstrator)
+    metrics = {**summarize(results), "demonstrator": demonstrator}
     sizes = experiment_sizes(ctx.quick)
     arrays = {
         "arm_state_observation": np.array([[r.arm_states for r in runs] for runs in results]),
@@ -106,6 +116,7 @@ def run(ctx):
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
                            "n_trials": sizes.n_trials, "n_rehearsals": sizes.n_rehearsals,
                            "learner": ObservationConfig().learner,
+                           "demonstrator": demonstrator,
                            "noise_sd": 0.05, "n_labels": 81,
                            "target": ctx.target,
                            "arm_state_observation_axes":

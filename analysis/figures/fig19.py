@@ -14,22 +14,30 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import (direction_metrics, experiment_sizes,
-                                             object_metrics, run_set)
+from analysis.observation_experiment import (DEMONSTRATORS, direction_metrics,
+                                             experiment_sizes, object_metrics, run_set)
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
 from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.settings import Setting
 
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
+__all__ = ["PAPER", "SETTINGS", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"figure": "Fig 19", "claim": "the executed trajectory reproduces the demonstrated one",
          "target": "executed_deviation_cm <= baseline_deviation_cm / 2 on every demonstration"}
 
 
-def simulate(seed: int, quick: bool) -> list:
+#: ``--set demonstrator=learned``: demonstrations and executions on the trained reaching policy
+#: (:func:`analysis.observation_experiment.run_set`, docs/learned_demonstrations.md).
+SETTINGS = {"demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
+                                    "controller or the trained reaching policy",
+                                    choices=DEMONSTRATORS)}
+
+
+def simulate(seed: int, quick: bool, demonstrator: str = "reference") -> list:
     """The Fig 18 runs (cached within the process)."""
-    return run_set(seed, experiment_sizes(quick))
+    return run_set(seed, experiment_sizes(quick), demonstrator=demonstrator)
 
 
 def summarize(results) -> dict:
@@ -77,18 +85,22 @@ def plot(results):
 
 
 @reproduction("fig19", "Observational learning: the executed trajectory", order=19,
+              settings=SETTINGS,
               headline=("executed_deviation_cm", "baseline_deviation_cm"))
 def run(ctx):
-    results = simulate(ctx.seed, ctx.quick)
+    demonstrator = ctx.setting("demonstrator", "reference")
+    results = simulate(ctx.seed, ctx.quick, demonstrator)
     arrays = {"time_s": ObservationConfig().time}
     for i, r in enumerate(results[0]):
         arrays[f"demonstrated_{i}"] = r.demonstrated
         arrays[f"executed_{i}"] = r.executed
         arrays[f"baseline_{i}"] = r.baseline
     sizes = experiment_sizes(ctx.quick)
-    return Outcome(figure=plot(results), metrics=summarize(results), paper=PAPER,
+    return Outcome(figure=plot(results),
+                   metrics={**summarize(results), "demonstrator": demonstrator}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
                            "n_trials": sizes.n_trials, "noise_sd": 0.05, "n_labels": 81,
+                           "demonstrator": demonstrator,
                            "arrays_seed": ctx.seed, "target": ctx.target},
                    arrays=arrays)
 

@@ -13,13 +13,14 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import experiment_sizes, run_set
+from analysis.observation_experiment import DEMONSTRATORS, experiment_sizes, run_set
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
 from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.settings import Setting
 
-__all__ = ["PAPER", "NOISES", "MAP_SIZES", "simulate", "summarize", "plot", "run"]
+__all__ = ["PAPER", "SETTINGS", "NOISES", "MAP_SIZES", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"figure": "Fig 20", "noise_sd": [0.01, 0.05, 0.1, 0.3],
          "claim": "larger noise compromises the agent's ability to keep track of the movement"}
@@ -27,11 +28,21 @@ NOISES = (0.01, 0.05, 0.1, 0.3)
 MAP_SIZES = (25, 81, 144)
 
 
-def simulate(seed: int, quick: bool) -> dict:
-    """``{("noise", σ): results, ("map", n): results}`` for every condition."""
+#: ``--set demonstrator=learned``: demonstrations and executions on the trained reaching policy
+#: (:func:`analysis.observation_experiment.run_set`, docs/learned_demonstrations.md).
+SETTINGS = {"demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
+                                    "controller or the trained reaching policy",
+                                    choices=DEMONSTRATORS)}
+
+
+def simulate(seed: int, quick: bool, demonstrator: str = "reference") -> dict:
+    """``{("noise", σ): results, ("map", n): results}`` for every condition (``demonstrator``:
+    see :func:`analysis.observation_experiment.run_set`)."""
     sizes = experiment_sizes(quick, sweep=True)
-    out = {("noise", s): run_set(seed, sizes, noise_sd=s) for s in NOISES}
-    out.update({("map", n): run_set(seed, sizes, n_labels=n) for n in MAP_SIZES})
+    out = {("noise", s): run_set(seed, sizes, noise_sd=s, demonstrator=demonstrator)
+           for s in NOISES}
+    out.update({("map", n): run_set(seed, sizes, n_labels=n, demonstrator=demonstrator)
+                for n in MAP_SIZES})
     return out
 
 
@@ -82,18 +93,22 @@ def plot(conditions):
 
 
 @reproduction("fig20", "Observational learning under perception noise and map size", order=20,
+              settings=SETTINGS,
               headline=tuple(f"executed_deviation_cm_by_noise.{s}" for s in NOISES)
               + tuple(f"executed_deviation_cm_by_map.{n}" for n in MAP_SIZES))
 def run(ctx):
-    conditions = simulate(ctx.seed, ctx.quick)
+    demonstrator = ctx.setting("demonstrator", "reference")
+    conditions = simulate(ctx.seed, ctx.quick, demonstrator)
     sizes = experiment_sizes(ctx.quick, sweep=True)
     arrays = {"time_s": ObservationConfig().time,
               "demonstrated_0": conditions[("noise", NOISES[0])][0][0].demonstrated}
     for (kind, v), res in conditions.items():
         arrays[f"executed_0_{kind}_{v}"] = res[0][0].executed
-    return Outcome(figure=plot(conditions), metrics=summarize(conditions), paper=PAPER,
+    return Outcome(figure=plot(conditions),
+                   metrics={**summarize(conditions), "demonstrator": demonstrator}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
-                           "n_trials": sizes.n_trials, "target": ctx.target},
+                           "n_trials": sizes.n_trials, "target": ctx.target,
+                           "demonstrator": demonstrator},
                    arrays=arrays)
 
 

@@ -1,0 +1,196 @@
+"""Demonstrations and executions on the learned reaching policy (Figs 18–20, ``demonstrator="learned"``).
+
+The observation experiment's default demonstrator is the NumPy reference reaching controller of
+:func:`spiking_obs.higher_order.demonstrate`. Here the reach is the **learned** one: the spiking
+actor-critic of :mod:`circuits.reaching`, trained as Fig 16 trains it
+(:class:`analysis.reaching_experiment.ReachingExperiment`: the distance readout, then the actors;
+``quick``: :func:`analysis.figures.fig16.quick_config` and ``quick_blocks``), run with
+exploration and learning off, plus the analytic higher-order force
+``F0 · exp(−decay · t) · d`` (:class:`spiking_obs.higher_order.HigherOrderForce`) from movement
+onset, through the reaching circuit's own fitted primitives
+(:class:`circuits.reaching.DemonstratingController`). The arm is the reaching circuit's; its
+state at rest at the start is the one :func:`spiking_obs.higher_order.demonstrate` starts from
+(the same arm, the elbow-up inverse kinematics).
+
+:class:`LearnedPolicy` wraps a trained experiment; :func:`trained_policy` trains one per
+``(seed, quick)`` once per process, so Figs 18, 19, 20 and every noise or map condition share it;
+:func:`demonstrate_learned` makes one demonstration. Protocol and measurements:
+docs/learned_demonstrations.md.
+"""
+
+from __future__ import annotations
+
+import time
+
+import brian2
+import numpy as np
+from brian2 import second
+
+from analysis.reaching_experiment import ReachingExperiment
+from circuits.reaching import DemonstratingController, ReachingConfig
+from spiking_obs.config import check_int
+from spiking_obs.errors import ConfigError
+from spiking_obs.higher_order import Demonstration, ForceProfile, HigherOrderForce
+from spiking_obs.runtime import rng_for
+
+__all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "DURATION_PERIODS"]
+
+#: Control periods of one record (1.5 s of 10 ms from movement onset: an observation trial).
+DURATION_PERIODS = 150
+
+#: The trained policy of ``(seed, quick)`` for the process.
+_POLICY_CACHE: dict = {}
+
+
+class LearnedPolicy:
+    """A trained :class:`ReachingExperiment` that reaches from rest under a known extra force.
+
+    On construction the experiment's controller is replaced by a
+    :class:`circuits.reaching.DemonstratingController` on the same circuit (it trains and
+    follows as the plain controller does) and the trained network's state is stored; every
+    :meth:`reach` restores it and seeds Brian2 from the seed and the reach's key, so a reach
+    does not depend on what ran before it.
+
+    Parameters
+    ----------
+    experiment : ReachingExperiment
+        Trained (distance readout and actors).
+    training_wall_s : float
+        Wall time (s) its training took, for the record (default 0).
+    report : circuits.reaching.TrainingReport, optional
+        What its policy training did, for the record.
+    """
+
+    def __init__(self, experiment: ReachingExperiment, training_wall_s: float = 0.0,
+                 report=None):
+        if not isinstance(experiment, ReachingExperiment):
+            raise ConfigError(f"LearnedPolicy.experiment: expected a trained ReachingExperiment,"
+                              f" got {experiment!r}")
+        if not experiment.distance.fitted:
+            raise ConfigError("LearnedPolicy.experiment: train the distance readout and the "
+                              "actors first (train_distance(), train_policy())")
+        self.experiment = experiment
+        self.training_wall_s = float(training_wall_s)
+        self.report = report
+        if not isinstance(experiment.controller, DemonstratingController):
+            _install_demonstrating_controller(experiment)
+        experiment.network.store("learned_policy")
+
+    @property
+    def controller(self) -> DemonstratingController:
+        return self.experiment.controller
+
+    @property
+    def seed(self) -> int:
+        return self.experiment.seed
+
+    def _fresh(self, *key) -> None:
+        """The trained network's stored state, Brian2's generator seeded from the key."""
+        self.experiment.network.restore("learned_policy")
+        brian2.seed(int(rng_for(self.seed, "learned-policy", *key).integers(2**31)))
+
+    def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
+        """One reach from rest at ``start`` to ``target`` (m) under ``force`` (``None``: none).
+
+        Runs ``settle`` plus ``n_periods + 1`` control periods whatever the hand does. Returns
+        ``(time (n + 1,) s from onset, states (n + 1, 4), hand (n + 1, 2) m)``, row ``k`` at
+        ``k`` control periods after movement onset (row 0: at rest at ``start``).
+        """
+        n = check_int("LearnedPolicy.reach", "n_periods", n_periods, minimum=1)
+        ctl, exp = self.controller, self.experiment
+        self._fresh("reach", *key)
+        ctl.demonstrate(start, target, force)
+        onset = ctl.onset_period()
+        dt = self.experiment.config.control_period_s
+        try:
+            exp.network.run((onset + n + 1) * dt * second, namespace={})
+        finally:
+            ctl.finish()
+        states = np.vstack([exp.bridge.history()["y"][onset:], exp.bridge.state])
+        if len(states) != n + 1:
+            raise ConfigError(f"LearnedPolicy.reach: recorded {len(states)} states, expected "
+                              f"{n + 1}")
+        arm = exp.circuit.arm
+        hand = np.array([arm.forward_kinematics(q) for q in states[:, :2]])
+        return dt * np.arange(n + 1), states, hand
+
+    def follow(self, target, start, key=()) -> dict:
+        """:meth:`ReachingExperiment.follow` ``([target], start)`` from the same stored state and
+        seed as :meth:`reach` with the same ``key`` (to compare the two)."""
+        self._fresh("reach", *key)
+        return self.experiment.follow([target], start)
+
+
+def _install_demonstrating_controller(experiment: ReachingExperiment) -> None:
+    """Replace the experiment's controller (and its bridge's operation in the Network) by a
+    :class:`DemonstratingController` on the same circuit."""
+    old = experiment.controller
+    new = DemonstratingController(experiment.circuit, on_done=experiment.network.stop)
+    experiment.network.remove(old.bridge.operation)
+    experiment.network.add(new.bridge.operation)
+    experiment.controller = new
+
+
+def _point_key(p) -> str:
+    return f"{p[0]:.9g},{p[1]:.9g}"
+
+
+def _force_key(force) -> str:
+    if force is None:
+        return "none"
+    if isinstance(force, HigherOrderForce):
+        return f"{force.direction}:{force.f0:.9g}:{force.decay:.9g}"
+    return f"{force.direction}:{hash(force.magnitudes.tobytes())}"
+
+
+def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_label: int = -1,
+                        n_periods: int = DURATION_PERIODS) -> Demonstration:
+    """One demonstration on the learned policy: a 1.5 s reach from rest (``n_periods`` control
+    periods from movement onset) with the trained actors plus ``force``.
+
+    Returns a :class:`spiking_obs.higher_order.Demonstration` shaped as
+    :func:`spiking_obs.higher_order.demonstrate`'s (``states`` (n + 1, 4), ``hand`` (n + 1, 2),
+    ``time`` (n + 1,) s).
+
+    Raises
+    ------
+    ConfigError
+        ``policy`` not a :class:`LearnedPolicy`, ``force`` not a force, a bad point.
+    """
+    if not isinstance(policy, LearnedPolicy):
+        raise ConfigError(f"demonstrate_learned.policy: expected a LearnedPolicy "
+                          f"(trained_policy(seed, quick)), got {policy!r}")
+    if not isinstance(force, (HigherOrderForce, ForceProfile)):
+        raise ConfigError(f"demonstrate_learned.force: expected a HigherOrderForce or "
+                          f"ForceProfile, got {force!r}")
+    s, e = (np.asarray(p, dtype=float).reshape(-1) for p in (start, target))
+    for name, p in (("start", s), ("target", e)):
+        if p.shape != (2,) or not np.all(np.isfinite(p)):
+            raise ConfigError(f"demonstrate_learned.{name}: expected two finite coordinates "
+                              f"(m), got {p}")
+    key = (_point_key(s), _point_key(e), _force_key(force))
+    time_s, states, hand = policy.reach(s, e, force, n_periods, key=key)
+    return Demonstration(force, s, e, time_s, states, hand, int(object_label))
+
+
+def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None
+                   ) -> LearnedPolicy:
+    """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per process.
+
+    ``quick``: Fig 16's ``--quick`` sizes (a 100-neuron distance liquid, 6 s of distance
+    training, the reduced four-start task); else the paper size (the 200-neuron liquid, 30 s,
+    the eight-point square). ``config`` overrides the reaching config (default the one Fig 16
+    uses for that size). The structure and training draws are Fig 16's for the same seed.
+    """
+    from analysis.figures.fig16 import quick_blocks, quick_config
+
+    if config is None:
+        config = quick_config() if quick else ReachingConfig()
+    key = (int(seed), bool(quick), repr(config))   # a config holds Quantities: unhashable
+    if key not in _POLICY_CACHE:
+        start = time.perf_counter()
+        exp = ReachingExperiment(config, seed=int(seed))
+        exp.train_distance()
+        report = exp.train_policy(quick_blocks() if quick else None)
+        _POLICY_CACHE[key] = LearnedPolicy(exp, time.perf_counter() - start, report)
+    return _POLICY_CACHE[key]

@@ -1,0 +1,34 @@
+"""Bad input to the learned-policy demonstrator: one ConfigError naming the parameter, the value
+and what is accepted (nothing is trained or run)."""
+
+import pytest
+
+from analysis.learned_demonstrations import demonstrate_learned
+from analysis.observation_experiment import Sizes, make_demonstrations, run_set
+from spiking_obs.errors import ConfigError
+from spiking_obs.higher_order import HigherOrderForce
+from spiking_obs.reproduce import run_reproduction
+
+
+def test_an_unknown_demonstrator_is_named_with_what_is_accepted():
+    sizes = Sizes(n_seeds=1, n_demos=1, n_trials=1)
+    with pytest.raises(ConfigError, match=r"run_set.demonstrator: expected one of "
+                                          r"\['learned', 'reference'\], got 'lerned'"):
+        run_set(0, sizes, demonstrator="lerned")
+    with pytest.raises(ConfigError, match=r"make_demonstrations.demonstrator: .*got 'agent'"):
+        make_demonstrations(None, 1, 0, demonstrator="agent")
+
+
+def test_the_figures_setting_refuses_an_unknown_demonstrator(tmp_path):
+    with pytest.raises(ConfigError, match=r"setting demonstrator: expected str in "
+                                          r"\['reference', 'learned'\], got 'robot'"):
+        run_reproduction("fig19", str(tmp_path), quick=True, settings={"demonstrator": "robot"})
+
+
+def test_learned_demonstrations_need_the_trained_policy():
+    with pytest.raises(ConfigError, match=r"make_demonstrations.policy: demonstrator='learned' "
+                                          r"needs the trained reaching policy .*got None"):
+        make_demonstrations(None, 1, 0, demonstrator="learned")
+    with pytest.raises(ConfigError, match=r"demonstrate_learned.policy: expected a "
+                                          r"LearnedPolicy"):
+        demonstrate_learned("policy", (0, 1), (0.2, 1.0), HigherOrderForce(1.0, 1.0, "up"))
