@@ -1,4 +1,4 @@
-"""Demonstrations and executions on the learned reaching policy (Figs 18–20, ``demonstrator="learned"``).
+"""Demonstrations and executions on the learned reaching policy (Figs 18–20, ``"learned"``).
 
 The observation experiment's default demonstrator is the NumPy reference reaching controller of
 :func:`spiking_obs.higher_order.demonstrate`. Here the reach is the **learned** one: the spiking

@@ -34,6 +34,7 @@ import brian2
 import numpy as np
 from brian2 import Network, ms, second
 
+from analysis.learned_demonstrations import LearnedPolicy, demonstrate_learned, trained_policy
 from analysis.observation_metrics import (executed_deviation_cm, label_agreement,
                                           max_displacement_m, perceived_deviation_cm,
                                           sse_per_trial, trials_to_converge)
@@ -113,8 +114,6 @@ def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
 def _learned_policy(who: str, policy):
     """``policy`` if it is a trained :class:`analysis.learned_demonstrations.LearnedPolicy`,
     else a ConfigError naming ``who.policy``."""
-    from analysis.learned_demonstrations import LearnedPolicy
-
     if not isinstance(policy, LearnedPolicy):
         raise ConfigError(f"{who}.policy: demonstrator='learned' needs the trained reaching "
                           f"policy (analysis.learned_demonstrations.trained_policy(seed, quick)),"
@@ -158,8 +157,6 @@ def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_rang
                                  direction)
         label = i % len(DEFAULT_CLASSES)
         if demonstrator == "learned":
-            from analysis.learned_demonstrations import demonstrate_learned
-
             demos.append(demonstrate_learned(policy, start, target, force, label,
                                              n_periods=config.n_steps))
         else:
@@ -471,8 +468,6 @@ class ObservationExperiment:
         alike) and the hand the arm's at the same ``T`` control periods as the demonstration's.
         """
         if self.policy is not None:
-            from analysis.learned_demonstrations import demonstrate_learned
-
             T = self.config.n_steps
             return demonstrate_learned(self.policy, demo.start, demo.target, force,
                                        n_periods=T).hand[:T]
@@ -681,8 +676,6 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
             prims, forward = agent_parts(s, sizes.n_reaches)
             policy = None
             if demonstrator == "learned":   # trained before the experiment seeds Brian2
-                from analysis.learned_demonstrations import trained_policy
-
                 policy = trained_policy(s, sizes.quick_policy)
             ex = ObservationExperiment(s, noise_sd=noise_sd, n_labels=n_labels, config=config,
                                        n_reaches=sizes.n_reaches, prims=prims, forward=forward,

@@ -10,6 +10,10 @@ docs/observation.md.
 Figure: demonstrated (red circles) vs perceived (blue squares) path of the first demonstration;
 its SOM labels over time (perceived, covert at the last trial, covert at the first trial); the
 learned vs demonstrated higher-order force per 100 ms block; the SSE per trial of every run.
+
+Setting ``demonstrator`` (``spiking-obs sweep ... --set demonstrator=learned``): ``"reference"``
+(default) or ``"learned"``, the demonstrations, executions and baselines on the trained spiking
+reaching policy (docs/learned_demonstrations.md); recorded as ``"demonstrator"`` in the json.
 """
 
 from __future__ import annotations
@@ -97,8 +101,9 @@ def plot(results):
 
 
 @reproduction("fig18", "Observational learning: perceived and covert state during observation",
-              order=18, settings=SETTINGS, headline=(("trials_to_converge", "<="), ("sse_ratio", ">="),
-                                  "label_agreement", ("arm_max_displacement_m", "==", 0.0)))
+              order=18, settings=SETTINGS,
+              headline=(("trials_to_converge", "<="), ("sse_ratio", ">="), "label_agreement",
+                        ("arm_max_displacement_m", "==", 0.0)))
 def run(ctx):
     demonstrator = ctx.setting("demonstrator", "reference")
     results = simulate(ctx.seed, ctx.quick, demonstrator)

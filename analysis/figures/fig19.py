@@ -6,6 +6,10 @@ higher-order force; the baseline is the same reach with the force off (straight 
 
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
 (blue squares) and the baseline (the same reach with the force off).
+
+Setting ``demonstrator`` (``spiking-obs sweep ... --set demonstrator=learned``): ``"reference"``
+(default) or ``"learned"``, the demonstrations, executions and baselines on the trained spiking
+reaching policy (docs/learned_demonstrations.md); recorded as ``"demonstrator"`` in the json.
 """
 
 from __future__ import annotations

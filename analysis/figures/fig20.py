@@ -5,6 +5,10 @@ the agent observes and executes the same demonstrations (:func:`run_set`, fewer 
 and trials per condition than Figs 18/19: ``experiment_sizes(quick, sweep=True)``). Figure: the
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
+
+Setting ``demonstrator`` (``spiking-obs sweep ... --set demonstrator=learned``): ``"reference"``
+(default) or ``"learned"``, the demonstrations, executions and baselines on the trained spiking
+reaching policy (docs/learned_demonstrations.md); recorded as ``"demonstrator"`` in the json.
 """
 
 from __future__ import annotations
