@@ -28,7 +28,7 @@ from brian2 import second
 
 from analysis.reaching_experiment import ReachingExperiment
 from circuits.reaching import DemonstratingController, ReachingConfig
-from spiking_obs.config import check_int
+from spiking_obs.config import check_array, check_int
 from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import Demonstration, ForceProfile, HigherOrderForce
 from spiking_obs.runtime import rng_for
@@ -163,11 +163,8 @@ def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_labe
     if not isinstance(force, (HigherOrderForce, ForceProfile)):
         raise ConfigError(f"demonstrate_learned.force: expected a HigherOrderForce or "
                           f"ForceProfile, got {force!r}")
-    s, e = (np.asarray(p, dtype=float).reshape(-1) for p in (start, target))
-    for name, p in (("start", s), ("target", e)):
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise ConfigError(f"demonstrate_learned.{name}: expected two finite coordinates "
-                              f"(m), got {p}")
+    s, e = (check_array("demonstrate_learned", name, p, (2,))
+            for name, p in (("start", start), ("target", target)))
     key = (_point_key(s), _point_key(e), _force_key(force))
     time_s, states, hand = policy.reach(s, e, force, n_periods, key=key)
     return Demonstration(force, s, e, time_s, states, hand, int(object_label))

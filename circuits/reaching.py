@@ -684,7 +684,8 @@ class DemonstratingController(ReachingController):
         if force is not None and not hasattr(force, "activations"):
             raise ConfigError(f"DemonstratingController.force: expected a HigherOrderForce, "
                               f"a ForceProfile or None, got {force!r}")
-        self.begin("follow", start, self.check_points([target], "demonstrate.target"))
+        start, target = self.check_points([start, target], "demonstrate (start, target)")
+        self.begin("follow", start, target[None])
         self.force = force
         self.fixed_length = True
 

@@ -63,7 +63,7 @@ def test_a_force_bends_the_reach_its_way(policy):
         bend = np.linalg.norm(offset, axis=1).mean()
         along = (offset @ d.force.unit_vector).mean()
         # measured seeds 0–2 (24 demonstrations, F0 16–30 N): bend 3.3–29 cm, the part along
-        # the force 0.35–0.94 of it (seed 0: 0.64–0.93)
+        # the force 0.35–0.95 of it (seed 0: 0.64–0.93)
         assert bend > 0.02, (d.force, bend)
         assert along > 0.5 * bend, (d.force, along, bend)
 
@@ -86,6 +86,8 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
                                                       r.learned_force.direction))):
         np.testing.assert_array_equal(
             path, demonstrate_learned(policy, demo.start, demo.target, force).hand[:T])
-    # measured seeds 0–2 (quick): executed / baseline 7.9 / 5.9, ... cm — the covert model's
-    # reference controller does not reach like the policy (docs/learned_demonstrations.md)
-    assert executed_deviation_cm(r.executed, r.demonstrated) < 12.0
+    # measured seeds 0–2 (quick): executed / baseline 7.9 / 5.9, 2.0 / 4.8, 6.6 / 7.4 cm; seed 0
+    # learns `left` for an `up` bend: the covert rehearsals' reference controller does not reach
+    # like the policy (docs/learned_demonstrations.md), so no "beats the baseline" here
+    assert executed_deviation_cm(r.executed, r.demonstrated) < 10.0
+    assert executed_deviation_cm(r.baseline, r.demonstrated) < 10.0

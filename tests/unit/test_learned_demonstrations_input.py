@@ -32,3 +32,23 @@ def test_learned_demonstrations_need_the_trained_policy():
     with pytest.raises(ConfigError, match=r"demonstrate_learned.policy: expected a "
                                           r"LearnedPolicy"):
         demonstrate_learned("policy", (0, 1), (0.2, 1.0), HigherOrderForce(1.0, 1.0, "up"))
+
+
+def test_a_demonstration_outside_the_workspace_is_refused_before_it_runs():
+    from brian2 import ms
+
+    from circuits.distance import DistanceConfig
+    from circuits.reaching import DemonstratingController, ReachingConfig, build_reaching_circuit
+    from spiking_obs.errors import UnreachableTargetError
+    from spiking_obs.liquid import LiquidConfig
+
+    circuit = build_reaching_circuit(ReachingConfig(
+        distance=DistanceConfig(liquid=LiquidConfig(shape=(2, 2, 2))), settle=0 * ms), seed=0)
+    ctl = DemonstratingController(circuit)
+    # point 1 of (start, target): the target
+    with pytest.raises(UnreachableTargetError, match=r"point 1 at \(0.000, 3.000\) m is 3.000 m "
+                                                     r"from the shoulder"):
+        ctl.demonstrate((0.0, 1.0), (0.0, 3.0), HigherOrderForce(1.0, 1.0, "up"))
+    with pytest.raises(ConfigError, match=r"DemonstratingController.force: expected a "
+                                          r"HigherOrderForce, a ForceProfile or None"):
+        ctl.demonstrate((0.0, 1.0), (0.2, 1.1), 5.0)
