@@ -20,6 +20,7 @@ docs/learned_demonstrations.md.
 
 from __future__ import annotations
 
+import hashlib
 import time
 
 import brian2
@@ -140,7 +141,8 @@ def _force_key(force) -> str:
         return "none"
     if isinstance(force, HigherOrderForce):
         return f"{force.direction}:{force.f0:.9g}:{force.decay:.9g}"
-    return f"{force.direction}:{hash(force.magnitudes.tobytes())}"
+    # bytes' hash() changes from process to process: a digest does not
+    return f"{force.direction}:{hashlib.sha256(force.magnitudes.tobytes()).hexdigest()[:16]}"
 
 
 def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_label: int = -1,
