@@ -544,17 +544,19 @@ class Sizes:
 
 
 def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
-    """Paper-size and quick sizes; ``sweep`` (Fig 20's noise and map sweep) runs fewer
-    demonstrations and trials per condition (the SSE reaches its floor by trial 3; the quick
-    size keeps 4 trials).
+    """Paper-size and quick sizes, one agent seed each (``spiking-obs sweep --seeds`` spreads
+    seeds, one task per seed). Paper size: 8 demonstrations × 20 trials (the paper's agent
+    converges within 40; 20 leaves room to see the SSE stay put after it settles). ``sweep``
+    (Fig 20's noise and map sweep) runs fewer demonstrations and trials per condition (the SSE
+    reaches its floor by trial 3; the quick size keeps 4 trials).
     ``n_rehearsals``: the agent's own rehearsals that train the planner, per reach and
     direction (96 quick, 128 at paper size: the readout's held-out error hardly changes
     beyond, docs/observation.md)."""
     if quick:
         return Sizes(n_seeds=1, n_demos=1, n_trials=4, n_reaches=30, n_rehearsals=96)
     if sweep:
-        return Sizes(n_seeds=2, n_demos=4, n_trials=8, n_rehearsals=128)
-    return Sizes(n_seeds=2, n_demos=8, n_trials=15, n_rehearsals=128)
+        return Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128)
+    return Sizes(n_seeds=1, n_demos=8, n_trials=20, n_rehearsals=128)
 
 
 _CACHE: dict = {}

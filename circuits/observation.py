@@ -123,6 +123,17 @@ class ObservationConfig:
         whole difference the readout sees).
     planner_max_step : float
         Largest change of a normalised target in one trial (0.25).
+    planner_anneal : float or None
+        The step size falls as ``η_k = planner_rate / (1 + (k − 1) / planner_anneal)`` over the
+        planner's steps ``k = 1, 2, …`` (trial 2 takes step 1): 2 (trials) — the first step
+        is whole, the tenth a sixth. Why: each step is the difference of two readouts of
+        spiking copies, so it carries their spike noise; a constant rate keeps the parameters
+        wandering about the solution by that noise for ever, a falling one (a Robbins–Monro
+        schedule) averages it out and lets them settle. ``None``: a constant rate.
+    planner_min_step : float
+        A step smaller than this on both normalised targets (0.01: 0.4 N of start force,
+        0.27 N·s of impulse) is not taken: the readouts no longer tell the perceived from the
+        covert labels by more than a label-invisible change.
     planner_alpha : float
         Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
     direction_source : str
@@ -176,6 +187,8 @@ class ObservationConfig:
     planner_decay_range: tuple[float, float] = (1.5, 7.5)
     planner_rate: float = 1.0
     planner_max_step: float = 0.25
+    planner_anneal: float | None = 2.0
+    planner_min_step: float = 0.01
     planner_alpha: float = 100.0
     direction_source: str = "dorsal"
     dorsal_rehearsals: int = 16
@@ -218,6 +231,9 @@ class ObservationConfig:
         check_number(self, "planner_alpha", self.planner_alpha, low=0.0)
         for name in ("planner_rate", "planner_max_step"):
             check_number(self, name, getattr(self, name), low=0.0, low_open=True)
+        if self.planner_anneal is not None:
+            check_number(self, "planner_anneal", self.planner_anneal, low=0.0, low_open=True)
+        check_number(self, "planner_min_step", self.planner_min_step, low=0.0)
         for name in ("planner_f0_range", "planner_decay_range"):
             check_array(self, name, getattr(self, name), shape=(2,))
         if not (0 < self.planner_f0_range[0] < self.planner_f0_range[1]
@@ -700,9 +716,11 @@ class PlannerLearner(HigherOrderLearner):
       it.
     * Observation trials rehearse the current parameters; the same liquid reads the perceived
       and the covert labels, and the parameters move by the difference of the two readouts
-      (:meth:`update_from_planner`): ``u ← u + η (R(perceived) − R(covert))``. Both readouts
+      (:meth:`update_from_planner`): ``u ← u + η_k (R(perceived) − R(covert))``. Both readouts
       carry the same bias of the readout at this point, so the difference cancels it; the step
-      is zero when the liquid cannot tell the two label sequences apart.
+      is zero when the liquid cannot tell the two label sequences apart. The rate ``η_k`` of
+      the ``k``-th step falls (``ObservationConfig.planner_anneal``) and a step below
+      ``planner_min_step`` is not taken, so the parameters settle.
 
     The readout's target ``u`` is ``(F0 / F_max, J / J_max)`` with ``J = F0 / decay`` the
     force's impulse (N·s): the start force fixes how fast the path leaves the straight reach,
@@ -717,6 +735,7 @@ class PlannerLearner(HigherOrderLearner):
         self._scale = np.array([c.planner_f0_range[1],
                                 c.planner_f0_range[1] / c.planner_decay_range[0]])
         self.readout = None
+        self.steps = 0
 
     def candidates(self) -> list[HigherOrderForce]:
         """Trial 1: the current parameters and the probes; later: the current parameters."""
@@ -762,11 +781,20 @@ class PlannerLearner(HigherOrderLearner):
         self.trial += 1
         if sse < self.best[0]:
             self.best = (sse, self.f0, self.decay)
-        c = self.config
-        step = c.planner_rate * (np.asarray(est_perceived) - np.asarray(est_covert))
-        step = np.clip(step, -c.planner_max_step, c.planner_max_step)
+        step = np.clip(self.rate() * (np.asarray(est_perceived) - np.asarray(est_covert)),
+                       -self.config.planner_max_step, self.config.planner_max_step)
+        self.steps += 1
+        if np.all(np.abs(step) < self.config.planner_min_step):
+            return sse                            # too small to show in the labels: keep
         self.f0, self.decay = self.from_target(self.to_target(self.f0, self.decay) + step)
         return sse
+
+    def rate(self) -> float:
+        """η of the next step (``planner_rate``, falling with the steps taken so far)."""
+        c = self.config
+        if c.planner_anneal is None:
+            return float(c.planner_rate)
+        return float(c.planner_rate / (1.0 + self.steps / c.planner_anneal))
 
 
 # --------------------------------------------------------------------------------- pathway

@@ -154,7 +154,8 @@ def test_fig20_quick_writes_its_contract(tmp_path):
                                           ("f0_bounds", (5.0, 1.0)), ("smoothing", 0),
                                           ("learner", "gradient"), ("planner_window", 2.0),
                                           ("planner_copies", 1), ("direction_source", "gaze"),
-                                          ("dorsal_watchers", 0), ("dorsal_from_sample", 80)])
+                                          ("dorsal_watchers", 0), ("dorsal_from_sample", 80),
+                                          ("planner_anneal", 0.0), ("planner_min_step", -0.1)])
 def test_bad_config_names_the_parameter(field, value):
     with pytest.raises(ConfigError, match=field):
         ObservationConfig(**{field: value})

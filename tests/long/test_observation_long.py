@@ -1,11 +1,11 @@
 """Paper-size observational learning through the planning liquid (Figs 18/19: 8 demonstrations ×
-15 covert trials after 128 rehearsals each, seeds 0–1, σ = 0.05 m, 81 labels). Marked ``long``:
-~8 minutes per seed with Cython on 2 shared cores.
+20 covert trials after 128 rehearsals each, seed 0, σ = 0.05 m, 81 labels). Marked ``long``:
+~5 minutes with Cython on 2 shared cores.
 
-Bounds sit near what was measured on seed 0 (docs/observation.md), with margin: SSE 27.5 → 3.7
-(7.4×), every direction found (8 / 8 by the dorsal stream), every object recognised by the
-ventral stream, executed deviation 2.3 cm against 15.1 cm for the baseline, at most 0.25 of it
-on every demonstration. Seed 1 was not measured at this size.
+Bounds sit near what was measured on seeds 0–4 (docs/observation.md), with margin: SSE 27.5 → 4.0
+(6.8×) on seed 0, settled by trial 9 at the latest (falling steps), every direction found, the
+ventral stream's classes, executed deviation 2.2 cm against 15.1 cm for the baseline, at most
+0.26 of it on every demonstration.
 """
 
 import numpy as np
@@ -28,7 +28,7 @@ def results():
 def test_observation_converges_and_never_moves_the_arm(results):
     m = fig18.summarize(results)
     assert m["arm_max_displacement_m"] == 0.0
-    assert m["trials_to_converge_max"] <= 15
+    assert m["trials_to_converge_max"] <= 14
     assert m["sse_ratio"] >= 4.0
     assert m["direction_correct_fraction"] == 1.0
     # the ventral stream's class (measured: 8 / 8 on seed 0, 195 / 200 new images on seeds 0–4)

@@ -71,3 +71,31 @@ def test_planner_sequence_features_are_block_means_in_order():
     np.testing.assert_allclose(f[1], [59, 60, 79, 80])
     with pytest.raises(ConfigError, match="planner_sequence_features"):
         planner_sequence_features(s[:, :5], samples_per_block=10)
+
+
+def test_planner_steps_fall_as_robbins_monro_and_small_steps_are_not_taken():
+    config = ObservationConfig(planner_anneal=2.0, planner_min_step=0.01)
+    learner = PlannerLearner(config, 9)
+    learner.direction, learner.f0, learner.decay = "up", 20.0, 3.5
+    labels = np.zeros((1, config.n_steps), dtype=int)
+    diff = np.array([0.06, -0.03])
+    u = learner.to_target(20.0, 3.5)
+    # hand-computed rates 1, 1/(1 + 1/2), 1/(1 + 2/2), 1/(1 + 3/2) for steps 1..4
+    for k, rate in enumerate([1.0, 2 / 3, 1 / 2, 2 / 5]):
+        learner.update_from_planner(labels, labels, diff, [0.0, 0.0])
+        u = u + rate * diff
+        assert learner.to_target(learner.f0, learner.decay) == pytest.approx(u), k
+    # step 5's rate is 1/3: 0.02 and 0.01 on the two targets, taken; at step 6 (rate 2/7)
+    # the difference below 0.035 on both gives steps below 0.01: not taken
+    learner.update_from_planner(labels, labels, diff, [0.0, 0.0])
+    u = u + diff / 3
+    before = (learner.f0, learner.decay)
+    learner.update_from_planner(labels, labels, [0.03, -0.03], [0.0, 0.0])
+    assert (learner.f0, learner.decay) == before
+    assert learner.to_target(*before) == pytest.approx(u)
+    constant = PlannerLearner(ObservationConfig(planner_anneal=None), 9)
+    constant.direction, constant.f0, constant.decay = "up", 20.0, 3.5
+    for _ in range(3):
+        constant.update_from_planner(labels, labels, diff, [0.0, 0.0])
+    assert constant.to_target(constant.f0, constant.decay) == pytest.approx(
+        constant.to_target(20.0, 3.5) + 3 * diff)
