@@ -156,6 +156,8 @@ class ObservationResult:
     direction_dorsal: str | None = None   # the dorsal stream's (None: ambiguous or not used)
     dorsal_estimate: np.ndarray | None = None   # (2,) N the dorsal readout's F0·d estimate
     object_label_seen: int | None = None   # the class the higher-order pathway received
+    reference_labels: np.ndarray | None = None   # (T,) covert labels of the demonstrated force
+    true_hand_labels: np.ndarray | None = None   # (T,) the map's labels of the true hand path
 
 
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
@@ -417,6 +419,14 @@ class ObservationExperiment:
                    learned_force=learner.learned())
         return out
 
+    def covert_reference(self, demo) -> np.ndarray:
+        """The covert labels (T,) of the demonstrated parameters themselves, rehearsed on the
+        internal model after observation (the real arm still frozen). An analysis reference:
+        the learner never sees it. Its SSE against the perceived labels is the floor that no
+        choice of parameters beats on average (the perceived labels' own error)."""
+        labels, _, _ = self._covert_trial(demo.states[0], demo.target, [demo.force])
+        return labels[0]
+
     def execute(self, demo, force: HigherOrderForce) -> np.ndarray:
         """One execution trial from the demonstration's start; the real hand path (T, 2) m.
 
@@ -442,13 +452,15 @@ class ObservationExperiment:
         else:
             obs = self.observe(demo, n_trials)
         learned = obs.pop("learned_force")
+        reference = self.covert_reference(demo)
+        truth = self.models.som.label(demo.hand[:self.config.n_steps])
         executed = self.execute(demo, learned)
         straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
         baseline = self.execute(demo, straight)
         return ObservationResult(executed=executed, baseline=baseline,
                                  demonstrated_force=demo.force, learned_force=learned,
                                  object_label=int(demo.object_label), object_label_seen=seen,
-                                 **obs)
+                                 reference_labels=reference, true_hand_labels=truth, **obs)
 
 
 def demonstration_metrics(result: ObservationResult, side: int,
@@ -483,7 +495,21 @@ def demonstration_metrics(result: ObservationResult, side: int,
                                     else [float(v) for v in result.dorsal_estimate]),
         "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
                                          samples_per_block)),
+        **_floor_metrics(result, side, samples_per_block),
     }
+
+
+def _floor_metrics(result: ObservationResult, side: int, samples_per_block: int) -> dict:
+    """The SSE of the demonstrated parameters' own covert labels against the perceived labels
+    (``sse_floor``) and against the map's labels of the true hand (``sse_floor_true_hand``: a
+    perfect perceiver's floor); ``None`` where the result has no reference."""
+    if result.reference_labels is None:
+        return {"sse_floor": None, "sse_floor_true_hand": None}
+    ref = result.reference_labels
+    return {"sse_floor": float(sse_per_trial(ref, result.perceived_labels, side,
+                                             samples_per_block)),
+            "sse_floor_true_hand": float(sse_per_trial(ref, result.true_hand_labels, side,
+                                                       samples_per_block))}
 
 
 def object_metrics(results) -> dict:

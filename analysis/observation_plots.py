@@ -53,14 +53,18 @@ def plot_force_blocks(desired, output, ax=None, block_s: float = 0.1):
     return ax
 
 
-def plot_sse(sse, ax=None):
-    """SSE per trial (node spacings²), one thin line per run and their mean (thick), log y."""
+def plot_sse(sse, ax=None, floor=None):
+    """SSE per trial (node spacings²), one thin line per run and their mean (thick), log y;
+    ``floor``: the mean SSE of the demonstrated parameters themselves, dashed."""
     ax = get_axes(ax)
     s = np.atleast_2d(np.asarray(sse, dtype=float))
     trials = np.arange(1, s.shape[1] + 1)
     for row in s:
         ax.plot(trials, row, color="0.7", lw=0.8)
     ax.plot(trials, s.mean(axis=0), color="k", lw=2, label="mean")
+    if floor is not None:
+        ax.axhline(floor, color="tab:red", ls="--", lw=1,
+                   label="demonstrated parameters' own SSE")
     ax.set_yscale("log")
     ax.set_xlabel("observation trial")
     ax.set_ylabel("SSE (node spacings²)")

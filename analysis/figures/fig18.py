@@ -43,7 +43,7 @@ def summarize(results) -> dict:
     sse = np.array([r.sse for r in flat])
     out = {}
     for k in ("perceived_deviation_cm", "label_agreement", "sse_first", "sse_last",
-              "trials_to_converge"):
+              "trials_to_converge", "sse_floor", "sse_floor_true_hand"):
         v = np.array([m[k] for m in per], dtype=float)
         out[k] = float(v.mean())
         out[f"{k}_sd"] = float(v.std(ddof=1)) if len(v) > 1 else 0.0
@@ -51,6 +51,10 @@ def summarize(results) -> dict:
     out["trials_to_converge_max"] = int(max(m["trials_to_converge"] for m in per))
     out["sse_per_trial"] = sse.mean(axis=0).tolist()
     out["sse_ratio"] = float(sse[:, 0].mean() / sse[:, -1].mean())
+    # the ratio the perceived labels allow at best (the demonstrated parameters' own SSE), and
+    # the one a perfect perceiver would allow (the true hand's labels)
+    out["sse_ratio_floor"] = float(sse[:, 0].mean() / out["sse_floor"])
+    out["sse_ratio_true_hand"] = float(sse[:, 0].mean() / out["sse_floor_true_hand"])
     out["arm_max_displacement_m"] = float(max(m["arm_max_displacement_m"] for m in per))
     out["direction_correct_fraction"] = float(np.mean(
         [m["direction_learned"] == m["direction_demonstrated"] for m in per]))
@@ -81,7 +85,10 @@ def plot(results):
                       r.learned_force.magnitude(block_t), ax=axes[1, 1])
     axes[1, 1].set_title(f"Higher-order force: demonstrated {r.demonstrated_force.direction}, "
                          f"learned {r.learned_force.direction}")
-    plot_sse([x.sse for runs in results for x in runs], ax=axes[1, 0])
+    flat = [x for runs in results for x in runs]
+    floor = [demonstration_metrics(x, 9, n)["sse_floor"] for x in flat]
+    plot_sse([x.sse for x in flat], ax=axes[1, 0],
+             floor=None if None in floor else float(np.mean(floor)))
     axes[1, 0].set_title("SSE per observation trial")
     fig.tight_layout()
     return fig
@@ -89,6 +96,7 @@ def plot(results):
 
 @reproduction("fig18", "Observational learning: perceived and covert state during observation",
               order=18, headline=(("trials_to_converge", "<="), ("sse_ratio", ">="),
+                                  "sse_floor", "sse_ratio_floor", "sse_ratio_true_hand",
                                   "label_agreement", ("arm_max_displacement_m", "==", 0.0)))
 def run(ctx):
     results = simulate(ctx.seed, ctx.quick)

@@ -159,3 +159,31 @@ def test_fig20_quick_writes_its_contract(tmp_path):
 def test_bad_config_names_the_parameter(field, value):
     with pytest.raises(ConfigError, match=field):
         ObservationConfig(**{field: value})
+
+
+def test_the_floor_reference_is_the_internal_model_rehearsing_the_demonstrated_force(quick_run):
+    """The reference labels against a NumPy re-simulation of the internal model written here
+    (forward model on the mean rates → map label → reaching + demonstrated force → arm step),
+    and the floor below the straight reach's SSE."""
+    from circuits.observation import motor_torque, train_state_estimation
+    from spiking_obs.runtime import rng_for
+
+    r, config = quick_run, ObservationConfig()
+    prims, forward = agent_parts(0, QUICK.n_reaches)
+    models = train_state_estimation(rng_for(0, "observation", 0.05, 81), noise_sd=0.05,
+                                    n_labels=81, n_reaches=QUICK.n_reaches, forward=forward,
+                                    arm=prims.arm, map_rng=rng_for(0, "observation", "map", 81))
+    demo = make_demonstrations(prims, 1, 0)[0]
+    y, labels = demo.states[0].copy(), []
+    for k in range(config.n_steps):
+        hand = models.forward.predict(y[None, :2], noise=False)[0]
+        labels.append(int(models.som.label(hand[None])[0]))
+        tau = motor_torque(prims, y[:2], hand, demo.target, demo.force, k * config.period,
+                           config.reach)
+        y = prims.arm.step(y, tau, config.period)
+    np.testing.assert_array_equal(r.reference_labels, labels)
+    m = demonstration_metrics(r, 9)
+    # measured quick seeds 0–2: floor 2.7, 6.1, 3.5 against the straight reach's 17.0, 39.2,
+    # 25.0; with the true hand's labels 0.4, 0.7, 0.3 (perception is most of the floor)
+    assert m["sse_floor"] < 0.4 * m["sse_first"]
+    assert m["sse_floor_true_hand"] < 0.5 * m["sse_floor"]
