@@ -189,6 +189,8 @@ class ObservationResult:
     direction_dorsal: str | None = None   # the dorsal stream's (None: ambiguous or not used)
     dorsal_estimate: np.ndarray | None = None   # (2,) N the dorsal readout's F0·d estimate
     object_label_seen: int | None = None   # the class the higher-order pathway received
+    reference_labels: np.ndarray | None = None   # (T,) covert labels of the demonstrated force
+    true_hand_labels: np.ndarray | None = None   # (T,) the map's labels of the true hand path
 
 
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
@@ -458,6 +460,14 @@ class ObservationExperiment:
                    learned_force=learner.learned())
         return out
 
+    def covert_reference(self, demo) -> np.ndarray:
+        """The covert labels (T,) of the demonstrated parameters themselves, rehearsed on the
+        internal model after observation (the real arm still frozen). An analysis reference:
+        the learner never sees it. Its SSE against the perceived labels is the floor that no
+        choice of parameters beats on average (the perceived labels' own error)."""
+        labels, _, _ = self._covert_trial(demo.states[0], demo.target, [demo.force])
+        return labels[0]
+
     def execute(self, demo, force: HigherOrderForce) -> np.ndarray:
         """One execution trial from the demonstration's start; the real hand path (T, 2) m.
 
@@ -490,13 +500,15 @@ class ObservationExperiment:
         else:
             obs = self.observe(demo, n_trials)
         learned = obs.pop("learned_force")
+        reference = self.covert_reference(demo)
+        truth = self.models.som.label(demo.hand[:self.config.n_steps])
         executed = self.execute(demo, learned)
         straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
         baseline = self.execute(demo, straight)
         return ObservationResult(executed=executed, baseline=baseline,
                                  demonstrated_force=demo.force, learned_force=learned,
                                  object_label=int(demo.object_label), object_label_seen=seen,
-                                 **obs)
+                                 reference_labels=reference, true_hand_labels=truth, **obs)
 
 
 def demonstration_metrics(result: ObservationResult, side: int,
@@ -531,7 +543,21 @@ def demonstration_metrics(result: ObservationResult, side: int,
                                     else [float(v) for v in result.dorsal_estimate]),
         "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
                                          samples_per_block)),
+        **_floor_metrics(result, side, samples_per_block),
     }
+
+
+def _floor_metrics(result: ObservationResult, side: int, samples_per_block: int) -> dict:
+    """The SSE of the demonstrated parameters' own covert labels against the perceived labels
+    (``sse_floor``) and against the map's labels of the true hand (``sse_floor_true_hand``: a
+    perfect perceiver's floor); ``None`` where the result has no reference."""
+    if result.reference_labels is None:
+        return {"sse_floor": None, "sse_floor_true_hand": None}
+    ref = result.reference_labels
+    return {"sse_floor": float(sse_per_trial(ref, result.perceived_labels, side,
+                                             samples_per_block)),
+            "sse_floor_true_hand": float(sse_per_trial(ref, result.true_hand_labels, side,
+                                                       samples_per_block))}
 
 
 def object_metrics(results) -> dict:
@@ -593,9 +619,11 @@ class Sizes:
 
 
 def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
-    """Paper-size and quick sizes; ``sweep`` (Fig 20's noise and map sweep) runs fewer
-    demonstrations and trials per condition (the SSE reaches its floor by trial 3; the quick
-    size keeps 4 trials).
+    """Paper-size and quick sizes, one agent seed each (``spiking-obs sweep --seeds`` spreads
+    seeds, one task per seed). Paper size: 8 demonstrations × 20 trials (the paper's agent
+    converges within 40; 20 leaves room to see the SSE stay put after it settles). ``sweep``
+    (Fig 20's noise and map sweep) runs fewer demonstrations and trials per condition (the SSE
+    reaches its floor by trial 3; the quick size keeps 4 trials).
     ``n_rehearsals``: the agent's own rehearsals that train the planner, per reach and
     direction (96 quick, 128 at paper size: the readout's held-out error hardly changes
     beyond, docs/observation.md)."""
@@ -603,8 +631,8 @@ def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
         return Sizes(n_seeds=1, n_demos=1, n_trials=4, n_reaches=30, n_rehearsals=96,
                      quick_policy=True)
     if sweep:
-        return Sizes(n_seeds=2, n_demos=4, n_trials=8, n_rehearsals=128)
-    return Sizes(n_seeds=2, n_demos=8, n_trials=15, n_rehearsals=128)
+        return Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128)
+    return Sizes(n_seeds=1, n_demos=8, n_trials=20, n_rehearsals=128)
 
 
 _CACHE: dict = {}
