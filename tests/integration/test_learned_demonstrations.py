@@ -86,7 +86,7 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
                                                       r.learned_force.direction))):
         np.testing.assert_array_equal(
             path, demonstrate_learned(policy, demo.start, demo.target, force).hand[:T])
-    # measured seeds 0–2 (quick): executed / baseline 7.9 / 5.9, 2.0 / 4.8, 6.6 / 7.4 cm; seed 0
+    # measured seeds 0–2 (quick): executed / baseline 8.0 / 5.9, 1.9 / 4.8, 6.4 / 7.4 cm; seed 0
     # learns `left` for an `up` bend: the covert rehearsals' reference controller does not reach
     # like the policy (docs/learned_demonstrations.md), so no "beats the baseline" here
     assert executed_deviation_cm(r.executed, r.demonstrated) < 10.0
