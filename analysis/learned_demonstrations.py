@@ -34,7 +34,8 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import Demonstration, ForceProfile, HigherOrderForce
 from spiking_obs.runtime import rng_for
 
-__all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "DURATION_PERIODS"]
+__all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key",
+           "DURATION_PERIODS"]
 
 #: Control periods of one record (1.5 s of 10 ms from movement onset: an observation trial).
 DURATION_PERIODS = 150
@@ -145,6 +146,12 @@ def _force_key(force) -> str:
     return f"{force.direction}:{hashlib.sha256(force.magnitudes.tobytes()).hexdigest()[:16]}"
 
 
+def reach_key(start, target, force) -> tuple:
+    """The key of a reach (start, target, force) that seeds its spike draws: the same reach
+    draws the same spikes in every figure and condition."""
+    return (_point_key(start), _point_key(target), _force_key(force))
+
+
 def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_label: int = -1,
                         n_periods: int = DURATION_PERIODS) -> Demonstration:
     """One demonstration on the learned policy: a 1.5 s reach from rest (``n_periods`` control
@@ -167,8 +174,7 @@ def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_labe
                           f"ForceProfile, got {force!r}")
     s, e = (check_array("demonstrate_learned", name, p, (2,))
             for name, p in (("start", start), ("target", target)))
-    key = (_point_key(s), _point_key(e), _force_key(force))
-    time_s, states, hand = policy.reach(s, e, force, n_periods, key=key)
+    time_s, states, hand = policy.reach(s, e, force, n_periods, key=reach_key(s, e, force))
     return Demonstration(force, s, e, time_s, states, hand, int(object_label))
 
 

@@ -34,7 +34,8 @@ import brian2
 import numpy as np
 from brian2 import Network, ms, second
 
-from analysis.learned_demonstrations import LearnedPolicy, demonstrate_learned, trained_policy
+from analysis.learned_demonstrations import (LearnedPolicy, demonstrate_learned, reach_key,
+                                             trained_policy)
 from analysis.observation_metrics import (executed_deviation_cm, label_agreement,
                                           max_displacement_m, perceived_deviation_cm,
                                           sse_per_trial, trials_to_converge)
@@ -51,17 +52,38 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.higher_order import HigherOrderForce, ReferenceReachConfig, demonstrate
 from spiking_obs.objects import DEFAULT_CLASSES, make_object_images
 from spiking_obs.primitives import fit_primitives
+from spiking_obs.settings import Setting
 from spiking_obs.runtime import rng_for
 
 __all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperiment",
            "ObservationResult", "demonstration_metrics", "direction_metrics", "Sizes",
            "experiment_sizes", "agent_parts", "run_set", "rehearsal_sets",
            "planner_circuit_config", "DORSAL", "VENTRAL", "recognise_objects",
-           "object_metrics", "DEMONSTRATORS"]
+           "object_metrics", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
+           "setting_options"]
 
 #: Who makes the demonstrations (and, for ``"learned"``, executes them): the NumPy reference
 #: reaching controller, or the trained spiking reaching policy (docs/learned_demonstrations.md).
 DEMONSTRATORS = ("reference", "learned")
+#: What the covert rehearsals reach with: the internal model's reference controller, or the
+#: trained spiking reaching policy (``"policy"``, with the planner learner only).
+INTERNAL_MODELS = ("reference", "policy")
+
+#: The settings Figs 18–20 accept (``spiking-obs sweep … --set demonstrator=learned --set
+#: internal_model=policy``; :func:`run_set`, docs/learned_demonstrations.md).
+SETTINGS = {
+    "demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
+                            "controller or the trained reaching policy", choices=DEMONSTRATORS),
+    "internal_model": Setting(str, "what the covert rehearsals reach with: the reference "
+                              "controller or the trained reaching policy",
+                              choices=INTERNAL_MODELS),
+}
+
+
+def setting_options(ctx) -> dict:
+    """The :data:`SETTINGS` of a figure's context as :func:`run_set` keywords (defaults
+    ``"reference"``)."""
+    return {name: ctx.setting(name, "reference") for name in SETTINGS}
 
 #: Start, target (m) and the perpendicular force directions that bend them: the reaches of the
 #: demonstration set (across the front, in and out on either side, diagonals), inside the task
@@ -111,11 +133,12 @@ def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
     return clf.predict(states[len(views):]).astype(int)
 
 
-def _learned_policy(who: str, policy):
+def _learned_policy(who: str, policy, name: str = "policy",
+                    why: str = "demonstrator='learned'"):
     """``policy`` if it is a trained :class:`analysis.learned_demonstrations.LearnedPolicy`,
-    else a ConfigError naming ``who.policy``."""
+    else a ConfigError naming ``who.name``."""
     if not isinstance(policy, LearnedPolicy):
-        raise ConfigError(f"{who}.policy: demonstrator='learned' needs the trained reaching "
+        raise ConfigError(f"{who}.{name}: {why} needs the trained reaching "
                           f"policy (analysis.learned_demonstrations.trained_policy(seed, quick)),"
                           f" got {policy!r}")
     return policy
@@ -218,17 +241,30 @@ class ObservationExperiment:
         Execute on this trained reaching policy (``demonstrator="learned"``): the execution
         and the straight baseline are its reaches plus the learned force, as its demonstrations
         are. Default ``None``: the reference controller on the estimated hand
-        (:meth:`circuits.observation.ObservationPathway.execute`). The covert rehearsals stay on
-        the internal model's reference controller either way.
+        (:meth:`circuits.observation.ObservationPathway.execute`).
+    internal_policy : analysis.learned_demonstrations.LearnedPolicy, optional
+        Rehearse covertly on this trained reaching policy (``internal_model="policy"``; the
+        planner learner only): every candidate of a covert trial is the policy's reach from the
+        start under the candidate force (its own spike draws, keyed ``"covert"``), made on the
+        policy's plant between runs, and the internal copies follow it
+        (:attr:`circuits.observation.InternalArmModel.rehearse`). Default ``None``: the
+        internal model's reference controller.
     """
 
     def __init__(self, seed: int, *, noise_sd: float = 0.05, n_labels: int = 81,
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
-                 forward=None, policy=None):
+                 forward=None, policy=None, internal_policy=None):
         self.seed = int(seed)
         self.policy = None if policy is None else _learned_policy("ObservationExperiment",
                                                                   policy)
+        self.internal_policy = None if internal_policy is None else _learned_policy(
+            "ObservationExperiment", internal_policy, "internal_policy",
+            "internal_model='policy'")
         self.config = ObservationConfig() if config is None else config
+        if self.internal_policy is not None and self.config.learner != "planner":
+            raise ConfigError("ObservationExperiment.internal_policy: covert rehearsals on the "
+                              "policy need learner='planner' (the 'lm' learner rehearses inside "
+                              "a run), got learner=" + repr(self.config.learner))
         brian2.seed(self.seed)
         self.prims = prims if prims is not None else fit_primitives(
             rng=rng_for(self.seed, "observation", "primitives"), n_samples=1000, n_test=200)
@@ -263,6 +299,16 @@ class ObservationExperiment:
             objects += [*dbank.objects, self.dorsal.operation]
             self._dorsal_active(False)
         self.network = Network(objects, name="observation_network")
+        if self.internal_policy is not None:
+            self.pathway.internal.rehearse = self._policy_rehearsal
+
+    def _policy_rehearsal(self, start_state, target, force) -> np.ndarray:
+        """The trained policy's covert reach under ``force``: states (n_steps + 1, 4)."""
+        start = self.prims.arm.forward_kinematics(np.asarray(start_state)[:2])
+        _, states, _ = self.internal_policy.reach(
+            start, target, force, self.config.n_steps,
+            key=("covert", *reach_key(start, target, force)))
+        return states
 
     def _trial(self) -> None:
         self.network.run(self.config.trial_duration * second, namespace={})
@@ -681,8 +727,8 @@ def _agent(seed: int, n_reaches: int) -> ObservationExperiment:
 
 
 def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 81,
-            config: ObservationConfig | None = None, demonstrator: str = "reference"
-            ) -> list[list[ObservationResult]]:
+            config: ObservationConfig | None = None, demonstrator: str = "reference",
+            internal_model: str = "reference") -> list[list[ObservationResult]]:
     """Observe and execute ``sizes.n_demos`` demonstrations for seeds ``seed … seed+n_seeds−1``.
 
     ``demonstrator`` (:data:`DEMONSTRATORS`): ``"reference"`` (default) demonstrates with the
@@ -690,24 +736,29 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     demonstrates and executes (the learned force and the straight baseline) on seed ``s``'s
     trained reaching policy (:func:`analysis.learned_demonstrations.trained_policy`, Fig 16's
     ``--quick`` policy if ``sizes.quick_policy``, trained once per process). The parameter
-    draws are the same for both.
+    draws are the same for both. ``internal_model`` (:data:`INTERNAL_MODELS`): the covert
+    rehearsals on the internal model's reference controller (default) or on the same trained
+    policy (``"policy"``; :class:`ObservationExperiment` ``internal_policy``).
 
     Returns ``results[s][i]``. Results are kept for the process (Figs 18 and 19 share one run);
     primitives and the forward model are fitted once per seed and shared by every condition.
     """
     config = ObservationConfig() if config is None else config
     check_choice("run_set", "demonstrator", demonstrator, DEMONSTRATORS)
-    key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator)
+    check_choice("run_set", "internal_model", internal_model, INTERNAL_MODELS)
+    key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator, internal_model)
     if key not in _CACHE:
         out = []
         for s in range(seed, seed + sizes.n_seeds):
             prims, forward = agent_parts(s, sizes.n_reaches)
-            policy = None
-            if demonstrator == "learned":   # trained before the experiment seeds Brian2
+            policy = None   # trained before the experiment seeds Brian2
+            if demonstrator == "learned" or internal_model == "policy":
                 policy = trained_policy(s, sizes.quick_policy)
-            ex = ObservationExperiment(s, noise_sd=noise_sd, n_labels=n_labels, config=config,
-                                       n_reaches=sizes.n_reaches, prims=prims, forward=forward,
-                                       policy=policy)
+            ex = ObservationExperiment(
+                s, noise_sd=noise_sd, n_labels=n_labels, config=config,
+                n_reaches=sizes.n_reaches, prims=prims, forward=forward,
+                policy=policy if demonstrator == "learned" else None,
+                internal_policy=policy if internal_model == "policy" else None)
             demos = make_demonstrations(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
                                         config=config, demonstrator=demonstrator,
                                         policy=policy)

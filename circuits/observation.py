@@ -393,6 +393,11 @@ class InternalArmModel:
         self._hands: list[np.ndarray] = []
         self._torque0 = np.zeros(2)
         self._on_trial_end = None
+        #: Optional ``rehearse(start_state, target, force) -> states (n_steps + 1, 4)``: the
+        #: copies follow these precomputed states (e.g. the trained reaching policy's covert
+        #: reach, made between runs) instead of the reference controller's.
+        self.rehearse = None
+        self._plan: np.ndarray | None = None
         # order −1: the copies advance before the real arm's bridge reads the command
         self.operation = NetworkOperation(self._tick, clock=clock, when="start", order=-1,
                                           name=name)
@@ -414,6 +419,14 @@ class InternalArmModel:
         self._states = np.tile(self._start, (len(self.forces), 1))
         self._labels.clear()
         self._hands.clear()
+        self._plan = None
+        if self.rehearse is not None and self.forces:
+            self._plan = np.stack([np.asarray(self.rehearse(self._start, self.target, f), float)
+                                   for f in self.forces])
+            if self._plan.shape[1:] != (self.config.n_steps + 1, 4):
+                raise ConfigError(f"InternalArmModel.rehearse: expected states of shape "
+                                  f"({self.config.n_steps + 1}, 4) per force, got "
+                                  f"{self._plan.shape[1:]}")
 
     def finish(self) -> None:
         """End the current trial (call after the last ``run()``): hands it to the callback."""
@@ -429,6 +442,9 @@ class InternalArmModel:
         hands = self.models.forward.predict(self._states[:, :2], noise=False)
         self._hands.append(hands)
         self._labels.append(self.models.som.label(hands))
+        if self._plan is not None:            # the precomputed covert reach's next states
+            self._states = self._plan[:, len(self._labels)].copy()
+            return
         for k, force in enumerate(self.forces):
             y = self._states[k]
             tau = motor_torque(self.prims, y[:2], hands[k], self.target, force, t_s,

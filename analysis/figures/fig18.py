@@ -11,9 +11,11 @@ Figure: demonstrated (red circles) vs perceived (blue squares) path of the first
 its SOM labels over time (perceived, covert at the last trial, covert at the first trial); the
 learned vs demonstrated higher-order force per 100 ms block; the SSE per trial of every run.
 
-Setting ``demonstrator`` (``spiking-obs sweep ... --set demonstrator=learned``): ``"reference"``
-(default) or ``"learned"``, the demonstrations, executions and baselines on the trained spiking
-reaching policy (docs/learned_demonstrations.md); recorded as ``"demonstrator"`` in the json.
+Settings ``demonstrator`` and ``internal_model`` (``spiking-obs sweep ... --set
+demonstrator=learned --set internal_model=policy``): ``"reference"`` (default) or the trained
+spiking reaching policy for the demonstrations, executions and baselines (``demonstrator``) and
+for the covert rehearsals (``internal_model``; docs/learned_demonstrations.md); recorded in the
+json.
 """
 
 from __future__ import annotations
@@ -22,12 +24,11 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import (DEMONSTRATORS, demonstration_metrics,
-                                             experiment_sizes, object_metrics, run_set)
+from analysis.observation_experiment import (SETTINGS, demonstration_metrics, experiment_sizes,
+                                             object_metrics, run_set, setting_options)
 from analysis.observation_plots import plot_force_blocks, plot_labels, plot_paths, plot_sse
 from circuits.observation import ObservationConfig
 from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.settings import Setting
 
 __all__ = ["PAPER", "SETTINGS", "simulate", "summarize", "plot", "run"]
 
@@ -35,17 +36,13 @@ PAPER = {"figure": "Fig 18", "trials_to_converge": 40, "sse_first": 9.0, "sse_la
          "sse_ratio": 45.0, "noise_sd": 0.05, "n_labels": 81}
 
 
-#: ``--set demonstrator=learned``: demonstrations and executions on the trained reaching policy
-#: (:func:`analysis.observation_experiment.run_set`, docs/learned_demonstrations.md).
-SETTINGS = {"demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
-                                    "controller or the trained reaching policy",
-                                    choices=DEMONSTRATORS)}
 
 
-def simulate(seed: int, quick: bool, demonstrator: str = "reference") -> list:
+def simulate(seed: int, quick: bool, **options) -> list:
     """``results[s][i]`` for seeds ``seed…`` and demonstrations ``i`` (σ = 0.05, 81 labels);
-    ``demonstrator``: see :func:`analysis.observation_experiment.run_set`."""
-    return run_set(seed, experiment_sizes(quick), demonstrator=demonstrator)
+    ``options``: :func:`analysis.observation_experiment.run_set`'s ``demonstrator`` and
+    ``internal_model``."""
+    return run_set(seed, experiment_sizes(quick), **options)
 
 
 def summarize(results) -> dict:
@@ -113,9 +110,9 @@ def plot(results):
                         "sse_ratio_floor", "sse_ratio_true_hand", "label_agreement",
                         ("arm_max_displacement_m", "==", 0.0)))
 def run(ctx):
-    demonstrator = ctx.setting("demonstrator", "reference")
-    results = simulate(ctx.seed, ctx.quick, demonstrator)
-    metrics = {**summarize(results), "demonstrator": demonstrator}
+    options = setting_options(ctx)
+    results = simulate(ctx.seed, ctx.quick, **options)
+    metrics = {**summarize(results), **options}
     sizes = experiment_sizes(ctx.quick)
     arrays = {
         "arm_state_observation": np.array([[r.arm_states for r in runs] for runs in results]),
@@ -129,7 +126,7 @@ def run(ctx):
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
                            "n_trials": sizes.n_trials, "n_rehearsals": sizes.n_rehearsals,
                            "learner": ObservationConfig().learner,
-                           "demonstrator": demonstrator,
+                           **options,
                            "noise_sd": 0.05, "n_labels": 81,
                            "target": ctx.target,
                            "arm_state_observation_axes":

@@ -7,9 +7,11 @@ higher-order force; the baseline is the same reach with the force off (straight 
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
 (blue squares) and the baseline (the same reach with the force off).
 
-Setting ``demonstrator`` (``spiking-obs sweep ... --set demonstrator=learned``): ``"reference"``
-(default) or ``"learned"``, the demonstrations, executions and baselines on the trained spiking
-reaching policy (docs/learned_demonstrations.md); recorded as ``"demonstrator"`` in the json.
+Settings ``demonstrator`` and ``internal_model`` (``spiking-obs sweep ... --set
+demonstrator=learned --set internal_model=policy``): ``"reference"`` (default) or the trained
+spiking reaching policy for the demonstrations, executions and baselines (``demonstrator``) and
+for the covert rehearsals (``internal_model``; docs/learned_demonstrations.md); recorded in the
+json.
 """
 
 from __future__ import annotations
@@ -18,13 +20,12 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import (DEMONSTRATORS, direction_metrics,
-                                             experiment_sizes, object_metrics, run_set)
+from analysis.observation_experiment import (SETTINGS, direction_metrics, experiment_sizes,
+                                             object_metrics, run_set, setting_options)
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
 from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.settings import Setting
 
 __all__ = ["PAPER", "SETTINGS", "simulate", "summarize", "plot", "run"]
 
@@ -32,16 +33,11 @@ PAPER = {"figure": "Fig 19", "claim": "the executed trajectory reproduces the de
          "target": "executed_deviation_cm <= baseline_deviation_cm / 2 on every demonstration"}
 
 
-#: ``--set demonstrator=learned``: demonstrations and executions on the trained reaching policy
-#: (:func:`analysis.observation_experiment.run_set`, docs/learned_demonstrations.md).
-SETTINGS = {"demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
-                                    "controller or the trained reaching policy",
-                                    choices=DEMONSTRATORS)}
 
 
-def simulate(seed: int, quick: bool, demonstrator: str = "reference") -> list:
+def simulate(seed: int, quick: bool, **options) -> list:
     """The Fig 18 runs (cached within the process)."""
-    return run_set(seed, experiment_sizes(quick), demonstrator=demonstrator)
+    return run_set(seed, experiment_sizes(quick), **options)
 
 
 def summarize(results) -> dict:
@@ -92,8 +88,8 @@ def plot(results):
               settings=SETTINGS,
               headline=("executed_deviation_cm", "baseline_deviation_cm"))
 def run(ctx):
-    demonstrator = ctx.setting("demonstrator", "reference")
-    results = simulate(ctx.seed, ctx.quick, demonstrator)
+    options = setting_options(ctx)
+    results = simulate(ctx.seed, ctx.quick, **options)
     arrays = {"time_s": ObservationConfig().time}
     for i, r in enumerate(results[0]):
         arrays[f"demonstrated_{i}"] = r.demonstrated
@@ -101,10 +97,10 @@ def run(ctx):
         arrays[f"baseline_{i}"] = r.baseline
     sizes = experiment_sizes(ctx.quick)
     return Outcome(figure=plot(results),
-                   metrics={**summarize(results), "demonstrator": demonstrator}, paper=PAPER,
+                   metrics={**summarize(results), **options}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
                            "n_trials": sizes.n_trials, "noise_sd": 0.05, "n_labels": 81,
-                           "demonstrator": demonstrator,
+                           **options,
                            "arrays_seed": ctx.seed, "target": ctx.target},
                    arrays=arrays)
 

@@ -6,9 +6,11 @@ and trials per condition than Figs 18/19: ``experiment_sizes(quick, sweep=True)`
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
 
-Setting ``demonstrator`` (``spiking-obs sweep ... --set demonstrator=learned``): ``"reference"``
-(default) or ``"learned"``, the demonstrations, executions and baselines on the trained spiking
-reaching policy (docs/learned_demonstrations.md); recorded as ``"demonstrator"`` in the json.
+Settings ``demonstrator`` and ``internal_model`` (``spiking-obs sweep ... --set
+demonstrator=learned --set internal_model=policy``): ``"reference"`` (default) or the trained
+spiking reaching policy for the demonstrations, executions and baselines (``demonstrator``) and
+for the covert rehearsals (``internal_model``; docs/learned_demonstrations.md); recorded in the
+json.
 """
 
 from __future__ import annotations
@@ -17,12 +19,12 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import DEMONSTRATORS, experiment_sizes, run_set
+from analysis.observation_experiment import (SETTINGS, experiment_sizes, run_set,
+                                             setting_options)
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
 from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.settings import Setting
 
 __all__ = ["PAPER", "SETTINGS", "NOISES", "MAP_SIZES", "simulate", "summarize", "plot", "run"]
 
@@ -32,20 +34,15 @@ NOISES = (0.01, 0.05, 0.1, 0.3)
 MAP_SIZES = (25, 81, 144)
 
 
-#: ``--set demonstrator=learned``: demonstrations and executions on the trained reaching policy
-#: (:func:`analysis.observation_experiment.run_set`, docs/learned_demonstrations.md).
-SETTINGS = {"demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
-                                    "controller or the trained reaching policy",
-                                    choices=DEMONSTRATORS)}
 
 
-def simulate(seed: int, quick: bool, demonstrator: str = "reference") -> dict:
-    """``{("noise", σ): results, ("map", n): results}`` for every condition (``demonstrator``:
-    see :func:`analysis.observation_experiment.run_set`)."""
+def simulate(seed: int, quick: bool, **options) -> dict:
+    """``{("noise", σ): results, ("map", n): results}`` for every condition (``options``:
+    :func:`analysis.observation_experiment.run_set`'s ``demonstrator`` and ``internal_model``)."""
     sizes = experiment_sizes(quick, sweep=True)
-    out = {("noise", s): run_set(seed, sizes, noise_sd=s, demonstrator=demonstrator)
+    out = {("noise", s): run_set(seed, sizes, noise_sd=s, **options)
            for s in NOISES}
-    out.update({("map", n): run_set(seed, sizes, n_labels=n, demonstrator=demonstrator)
+    out.update({("map", n): run_set(seed, sizes, n_labels=n, **options)
                 for n in MAP_SIZES})
     return out
 
@@ -101,18 +98,18 @@ def plot(conditions):
               headline=tuple(f"executed_deviation_cm_by_noise.{s}" for s in NOISES)
               + tuple(f"executed_deviation_cm_by_map.{n}" for n in MAP_SIZES))
 def run(ctx):
-    demonstrator = ctx.setting("demonstrator", "reference")
-    conditions = simulate(ctx.seed, ctx.quick, demonstrator)
+    options = setting_options(ctx)
+    conditions = simulate(ctx.seed, ctx.quick, **options)
     sizes = experiment_sizes(ctx.quick, sweep=True)
     arrays = {"time_s": ObservationConfig().time,
               "demonstrated_0": conditions[("noise", NOISES[0])][0][0].demonstrated}
     for (kind, v), res in conditions.items():
         arrays[f"executed_0_{kind}_{v}"] = res[0][0].executed
     return Outcome(figure=plot(conditions),
-                   metrics={**summarize(conditions), "demonstrator": demonstrator}, paper=PAPER,
+                   metrics={**summarize(conditions), **options}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
                            "n_trials": sizes.n_trials, "target": ctx.target,
-                           "demonstrator": demonstrator},
+                           **options},
                    arrays=arrays)
 
 

@@ -1,18 +1,19 @@
 """Demonstrations on the learned reaching policy (``demonstrator="learned"``): with no force the
 demonstrator is the trained policy's own reach, period by period; a force bends the reach its way;
-the observation experiment runs on it end to end, its execution and baseline on the same policy
-(Cython: the quick policy of Fig 16 trains in ~12 s, the quick observation run ~25 s more)."""
+the observation experiment runs on it end to end, its covert rehearsals, execution and baseline on
+the same policy (Cython: the quick policy of Fig 16 trains in ~12 s, the quick observation run
+~60 s more)."""
 
 import numpy as np
 import pytest
 
-from analysis.learned_demonstrations import (DURATION_PERIODS, demonstrate_learned,
+from analysis.learned_demonstrations import (DURATION_PERIODS, demonstrate_learned, reach_key,
                                              trained_policy)
 from analysis.observation_experiment import (DEMONSTRATION_REACHES, agent_parts,
                                              demonstration_metrics, experiment_sizes,
                                              make_demonstrations, run_set)
 from analysis.observation_metrics import executed_deviation_cm
-from circuits.observation import ObservationConfig
+from circuits.observation import ObservationConfig, train_state_estimation
 from spiking_obs.higher_order import HigherOrderForce
 from spiking_obs.runtime import rng_for
 
@@ -69,16 +70,27 @@ def test_a_force_bends_the_reach_its_way(policy):
 
 
 def test_observation_runs_on_the_learned_policy_end_to_end(policy):
-    r = run_set(0, QUICK, demonstrator="learned")[0][0]
-    demo = make_demonstrations(agent_parts(0, QUICK.n_reaches)[0], 1,
-                               rng_for(0, "demonstrations"), demonstrator="learned",
+    """Demonstrations, covert rehearsals and execution all on the trained policy."""
+    r = run_set(0, QUICK, demonstrator="learned", internal_model="policy")[0][0]
+    prims = agent_parts(0, QUICK.n_reaches)[0]
+    demo = make_demonstrations(prims, 1, rng_for(0, "demonstrations"), demonstrator="learned",
                                policy=policy)[0]
     T = r.demonstrated.shape[0]
     # the demonstration watched is the learned policy's, the draws are the reference's
     np.testing.assert_array_equal(r.demonstrated, demo.hand[:T])
     assert r.demonstrated_force == make_demonstrations(
-        agent_parts(0, QUICK.n_reaches)[0], 1, rng_for(0, "demonstrations"))[0].force
+        prims, 1, rng_for(0, "demonstrations"))[0].force
     assert demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
+    # the covert rehearsal of the demonstrated force is the policy's own reach (its "covert"
+    # spike draws), labelled here from the forward model and the map of the same agent
+    _, states, _ = policy.reach(demo.start, demo.target, demo.force, T,
+                                key=("covert", *reach_key(demo.start, demo.target, demo.force)))
+    models = train_state_estimation(rng_for(0, "observation", 0.05, 81), noise_sd=0.05,
+                                    n_labels=81, n_reaches=QUICK.n_reaches,
+                                    forward=agent_parts(0, QUICK.n_reaches)[1], arm=prims.arm,
+                                    map_rng=rng_for(0, "observation", "map", 81))
+    labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
+    np.testing.assert_array_equal(r.reference_labels, labels)
     # the execution and the baseline are the learned policy's reaches with the learned force
     # and with none (recomputed here from the same stored network state)
     for path, force in ((r.executed, r.learned_force),
@@ -86,8 +98,10 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
                                                       r.learned_force.direction))):
         np.testing.assert_array_equal(
             path, demonstrate_learned(policy, demo.start, demo.target, force).hand[:T])
-    # measured seeds 0–2 (quick): executed / baseline 8.0 / 5.9, 1.9 / 4.8, 6.4 / 7.4 cm; seed 0
-    # learns `left` for an `up` bend: the covert rehearsals' reference controller does not reach
-    # like the policy (docs/learned_demonstrations.md), so no "beats the baseline" here
-    assert executed_deviation_cm(r.executed, r.demonstrated) < 10.0
-    assert executed_deviation_cm(r.baseline, r.demonstrated) < 10.0
+    # measured quick seeds 0–2: executed / baseline 1.26 / 5.87, 1.23 / 4.80, 1.57 / 7.44 cm
+    # (with the covert rehearsals on the reference controller instead: 8.0 / 5.9, 1.9 / 4.8,
+    # 6.4 / 7.4 cm, docs/learned_demonstrations.md)
+    assert r.learned_force.direction == r.demonstrated_force.direction
+    m = demonstration_metrics(r, 9)
+    assert m["executed_deviation_cm"] < 0.5 * m["baseline_deviation_cm"]
+    assert m["sse_floor_true_hand"] < 1.0

@@ -52,3 +52,19 @@ def test_a_demonstration_outside_the_workspace_is_refused_before_it_runs():
     with pytest.raises(ConfigError, match=r"DemonstratingController.force: expected a "
                                           r"HigherOrderForce, a ForceProfile or None"):
         ctl.demonstrate((0.0, 1.0), (0.2, 1.1), 5.0)
+
+
+def test_an_unknown_internal_model_and_the_lm_learner_on_the_policy_are_refused(tmp_path):
+    from analysis.observation_experiment import ObservationExperiment
+    from circuits.observation import ObservationConfig
+
+    sizes = Sizes(n_seeds=1, n_demos=1, n_trials=1)
+    with pytest.raises(ConfigError, match=r"run_set.internal_model: expected one of "
+                                          r"\['policy', 'reference'\], got 'mirror'"):
+        run_set(0, sizes, internal_model="mirror")
+    with pytest.raises(ConfigError, match=r"setting internal_model: expected str in "
+                                          r"\['reference', 'policy'\], got 'copy'"):
+        run_reproduction("fig18", str(tmp_path), quick=True, settings={"internal_model": "copy"})
+    with pytest.raises(ConfigError, match=r"ObservationExperiment.internal_policy: "
+                                          r"internal_model='policy' needs .*got 'p'"):
+        ObservationExperiment(0, internal_policy="p", config=ObservationConfig(learner="lm"))
