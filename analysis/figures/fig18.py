@@ -11,11 +11,7 @@ Figure: demonstrated (red circles) vs perceived (blue squares) path of the first
 its SOM labels over time (perceived, covert at the last trial, covert at the first trial); the
 learned vs demonstrated higher-order force per 100 ms block; the SSE per trial of every run.
 
-Settings ``demonstrator`` and ``internal_model`` (``spiking-obs sweep ... --set
-demonstrator=learned --set internal_model=policy``): ``"reference"`` (default) or the trained
-spiking reaching policy for the demonstrations, executions and baselines (``demonstrator``) and
-for the covert rehearsals (``internal_model``; docs/learned_demonstrations.md); recorded in the
-json.
+Settings: :data:`analysis.observation_experiment.SETTINGS` (recorded in the json).
 """
 
 from __future__ import annotations

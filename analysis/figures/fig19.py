@@ -7,11 +7,7 @@ higher-order force; the baseline is the same reach with the force off (straight 
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
 (blue squares) and the baseline (the same reach with the force off).
 
-Settings ``demonstrator`` and ``internal_model`` (``spiking-obs sweep ... --set
-demonstrator=learned --set internal_model=policy``): ``"reference"`` (default) or the trained
-spiking reaching policy for the demonstrations, executions and baselines (``demonstrator``) and
-for the covert rehearsals (``internal_model``; docs/learned_demonstrations.md); recorded in the
-json.
+Settings: :data:`analysis.observation_experiment.SETTINGS` (recorded in the json).
 """
 
 from __future__ import annotations

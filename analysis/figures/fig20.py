@@ -6,11 +6,7 @@ and trials per condition than Figs 18/19: ``experiment_sizes(quick, sweep=True)`
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
 
-Settings ``demonstrator`` and ``internal_model`` (``spiking-obs sweep ... --set
-demonstrator=learned --set internal_model=policy``): ``"reference"`` (default) or the trained
-spiking reaching policy for the demonstrations, executions and baselines (``demonstrator``) and
-for the covert rehearsals (``internal_model``; docs/learned_demonstrations.md); recorded in the
-json.
+Settings: :data:`analysis.observation_experiment.SETTINGS` (recorded in the json).
 """
 
 from __future__ import annotations
