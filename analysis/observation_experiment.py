@@ -661,7 +661,7 @@ class Sizes:
     n_reaches: int = 60
     n_rehearsals: int = 96
     n_views: int = 10
-    quick_policy: bool = False    # demonstrator="learned": train Fig 16's --quick policy
+    quick_policy: bool = False    # a learned demonstrator or internal model: Fig 16's --quick policy
 
 
 def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
