@@ -59,7 +59,7 @@ __all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperimen
            "ObservationResult", "demonstration_metrics", "direction_metrics", "Sizes",
            "experiment_sizes", "agent_parts", "run_set", "rehearsal_sets",
            "planner_circuit_config", "DORSAL", "VENTRAL", "recognise_objects",
-           "object_metrics", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
+           "object_metrics", "agent_state_estimation", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
            "setting_options"]
 
 #: Who makes the demonstrations (and, for ``"learned"``, executes them): the NumPy reference
@@ -216,6 +216,17 @@ class ObservationResult:
     true_hand_labels: np.ndarray | None = None   # (T,) the map's labels of the true hand path
 
 
+def agent_state_estimation(seed: int, noise_sd: float, n_labels: int, n_reaches: int, arm,
+                           forward=None):
+    """Agent ``seed``'s state-estimation pathway at perception noise ``noise_sd`` (m) and map
+    size ``n_labels`` (:func:`circuits.observation.train_state_estimation`; the map from a
+    generator of its own, so it does not depend on the noise), reusing ``forward`` if given."""
+    return train_state_estimation(rng_for(seed, "observation", noise_sd, n_labels),
+                                  noise_sd=noise_sd, n_labels=n_labels, n_reaches=n_reaches,
+                                  forward=forward, arm=arm,
+                                  map_rng=rng_for(seed, "observation", "map", n_labels))
+
+
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
     """The higher-order circuit whose planning liquid the experiment copies: start forces up to
     the rehearsals' largest, the map's side."""
@@ -268,14 +279,13 @@ class ObservationExperiment:
         brian2.seed(self.seed)
         self.prims = prims if prims is not None else fit_primitives(
             rng=rng_for(self.seed, "observation", "primitives"), n_samples=1000, n_test=200)
-        self.models = train_state_estimation(rng_for(self.seed, "observation", noise_sd,
-                                                     n_labels),
-                                             noise_sd=noise_sd, n_labels=n_labels,
-                                             n_reaches=n_reaches, forward=forward,
-                                             arm=self.prims.arm,
-                                             map_rng=rng_for(self.seed, "observation", "map",
-                                                             n_labels))
-        self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config)
+        self.models = agent_state_estimation(self.seed, noise_sd, n_labels, n_reaches,
+                                             self.prims.arm, forward)
+        # what the agent learns from its own covert rehearsals depends on what it rehearses
+        # with: readouts are cached per internal model (the policy object is one per process)
+        internal = "reference" if self.internal_policy is None else (
+            "policy", id(self.internal_policy))
+        self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config, internal)
         self.pathway = build_observation_pathway(self.prims, self.models, self.config)
         objects = list(self.pathway.objects)
         self.planner = None
@@ -354,8 +364,8 @@ class ObservationExperiment:
         labels, hands, states = self._dorsal_trial(start, target, own, perceived, (tag,))
         sse = learner.update(labels[:len(forces)], perceived_labels)
         info["direction_probes"] = learner.direction
-        key = (self.seed, self._readout_key[2], self.config, tuple(np.round(start, 9)),
-               tuple(np.round(target, 9)))
+        key = (self.seed, self._readout_key[2], self.config, self._readout_key[4],
+               tuple(np.round(start, 9)), tuple(np.round(target, 9)))
         if key not in _DORSAL_CACHE:
             _DORSAL_CACHE[key] = fit_dorsal_direction_readout(
                 states[:len(own)], own, self.config, DORSAL.force_scale, seed=self.seed)

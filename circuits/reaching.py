@@ -624,11 +624,7 @@ class ReachingController:
         last = reached and m.k == len(m.targets) - 1
         terminal = last or failed
         self.circuit.actor_critic.end_block(1.0 if last else 0.0, last=terminal)
-        if not first:
-            m.block_lengths.append(m.block_periods)
-        m.block_periods = 0
-        if reached:
-            m.move_times.append(m.move_periods * self.config.control_period_s)
+        self._close_block(reached, first)
         if terminal:
             m.success = last
             if self.on_done is not None:
@@ -639,6 +635,16 @@ class ReachingController:
             m.move_periods = 0
             m.hold = 0
             m.d0 = float(np.hypot(*(m.targets[m.k] - m.path[-1])))
+
+    def _close_block(self, reached: bool, first: bool) -> None:
+        """The block clock's bookkeeping at a block's end: its length, the movement time of a
+        reached target."""
+        m = self.movement
+        if not first:
+            m.block_lengths.append(m.block_periods)
+        m.block_periods = 0
+        if reached:
+            m.move_times.append(m.move_periods * self.config.control_period_s)
 
     def _distance_step(self) -> None:
         hand, target = self.signal
@@ -719,9 +725,6 @@ class DemonstratingController(ReachingController):
             super()._end_block(reached, failed, first)
             return
         self.circuit.actor_critic.end_block(0.0, last=False)
-        if not first:
-            m.block_lengths.append(m.block_periods)
-        m.block_periods = 0
-        m.move_times.append(m.move_periods * self.config.control_period_s)
+        self._close_block(True, first)
         m.move_periods = 0
         m.hold = 0

@@ -9,11 +9,12 @@ import pytest
 
 from analysis.learned_demonstrations import (DURATION_PERIODS, demonstrate_learned, reach_key,
                                              trained_policy)
-from analysis.observation_experiment import (DEMONSTRATION_REACHES, agent_parts,
+from analysis.observation_experiment import (DEMONSTRATION_REACHES, ObservationExperiment,
+                                             agent_parts, agent_state_estimation,
                                              demonstration_metrics, experiment_sizes,
                                              make_demonstrations, run_set)
 from analysis.observation_metrics import executed_deviation_cm
-from circuits.observation import ObservationConfig, train_state_estimation
+from circuits.observation import ObservationConfig
 from spiking_obs.higher_order import HigherOrderForce
 from spiking_obs.runtime import rng_for
 
@@ -43,8 +44,7 @@ def test_without_force_the_demonstration_is_the_policy_following_the_target(poli
     assert np.all(demo.states[0, 2:] == 0.0)
     # follow() from the same network state and seed, whose run ends at the target: the same path
     # over every period it ran (its first `settle` periods are before onset)
-    key = (f"{start[0]:.9g},{start[1]:.9g}", f"{target[0]:.9g},{target[1]:.9g}",
-           f"{dirs[0]}:0:3")
+    key = reach_key(start, target, HigherOrderForce(0.0, 3.0, dirs[0]))
     followed = policy.follow(target, start, key=key)["hand"][policy.controller.onset_period():]
     n = min(len(followed), T + 1)
     assert n > 50      # it ran for at least half a second after onset
@@ -85,10 +85,8 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
     # spike draws), labelled here from the forward model and the map of the same agent
     _, states, _ = policy.reach(demo.start, demo.target, demo.force, T,
                                 key=("covert", *reach_key(demo.start, demo.target, demo.force)))
-    models = train_state_estimation(rng_for(0, "observation", 0.05, 81), noise_sd=0.05,
-                                    n_labels=81, n_reaches=QUICK.n_reaches,
-                                    forward=agent_parts(0, QUICK.n_reaches)[1], arm=prims.arm,
-                                    map_rng=rng_for(0, "observation", "map", 81))
+    models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm,
+                                    agent_parts(0, QUICK.n_reaches)[1])
     labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
     np.testing.assert_array_equal(r.reference_labels, labels)
     # the execution and the baseline are the learned policy's reaches with the learned force
@@ -105,3 +103,13 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
     m = demonstration_metrics(r, 9)
     assert m["executed_deviation_cm"] < 0.5 * m["baseline_deviation_cm"]
     assert m["sse_floor_true_hand"] < 1.0
+
+
+def test_readouts_learned_from_covert_rehearsals_are_kept_per_internal_model(policy):
+    """An agent that rehearses on the policy must not reuse the readouts it learned from
+    reference rehearsals of the same reach in the same process (nor the other way round)."""
+    prims, forward = agent_parts(0, QUICK.n_reaches)
+    kw = dict(n_reaches=QUICK.n_reaches, prims=prims, forward=forward)
+    reference = ObservationExperiment(0, **kw)
+    on_policy = ObservationExperiment(0, internal_policy=policy, **kw)
+    assert reference._readout_key != on_policy._readout_key

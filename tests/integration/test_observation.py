@@ -8,12 +8,13 @@ import json
 import numpy as np
 import pytest
 
-from analysis.observation_experiment import (agent_parts, demonstration_metrics,
+from analysis.observation_experiment import (agent_parts, agent_state_estimation,
+                                             demonstration_metrics,
                                              experiment_sizes, make_demonstrations,
                                              rehearsal_sets, run_set)
 from analysis.observation_metrics import executed_deviation_cm, sse_per_trial
 from circuits.higher_order import fit_planner_sequence_readout
-from circuits.observation import ObservationConfig
+from circuits.observation import ObservationConfig, motor_torque
 from spiking_obs.errors import ConfigError
 from spiking_obs.reproduce import run_reproduction
 
@@ -165,14 +166,9 @@ def test_the_floor_reference_is_the_internal_model_rehearsing_the_demonstrated_f
     """The reference labels against a NumPy re-simulation of the internal model written here
     (forward model on the mean rates → map label → reaching + demonstrated force → arm step),
     and the floor below the straight reach's SSE."""
-    from circuits.observation import motor_torque, train_state_estimation
-    from spiking_obs.runtime import rng_for
-
     r, config = quick_run, ObservationConfig()
     prims, forward = agent_parts(0, QUICK.n_reaches)
-    models = train_state_estimation(rng_for(0, "observation", 0.05, 81), noise_sd=0.05,
-                                    n_labels=81, n_reaches=QUICK.n_reaches, forward=forward,
-                                    arm=prims.arm, map_rng=rng_for(0, "observation", "map", 81))
+    models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm, forward)
     demo = make_demonstrations(prims, 1, 0)[0]
     y, labels = demo.states[0].copy(), []
     for k in range(config.n_steps):
