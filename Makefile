@@ -49,7 +49,7 @@ lab: $(VENV)/.notebooks  ## JupyterLab on notebooks/, this environment registere
 	$(LAB) --notebook-dir=notebooks $(ARGS)
 
 notebooks: $(VENV)/.notebooks  ## execute every notebook (QUICK=0: paper size); HTML gallery in results/notebooks/
-	$(PY) -m spiking_obs.gallery --notebooks notebooks --out $(OUT)/notebooks \
+	$(PY) -m spiking_obs.runner.gallery --notebooks notebooks --out $(OUT)/notebooks \
 		$(if $(filter 0,$(QUICK)),--paper) $(if $(TARGET),--target $(TARGET)) $(ARGS)
 
 clean:

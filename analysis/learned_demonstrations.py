@@ -1,15 +1,15 @@
 """Demonstrations and executions on the learned reaching policy (Figs 18–20, ``"learned"``).
 
 The observation experiment's default demonstrator is the NumPy reference reaching controller of
-:func:`spiking_obs.higher_order.demonstrate`. Here the reach is the **learned** one: the spiking
+:func:`spiking_obs.motor.force.demonstrate`. Here the reach is the **learned** one: the spiking
 actor-critic of :mod:`circuits.reaching`, trained as Fig 16 trains it
 (:class:`analysis.reaching_experiment.ReachingExperiment`: the distance readout, then the actors;
 ``quick``: :func:`analysis.figures.fig16.quick_config` and ``quick_blocks``), run with
 exploration and learning off, plus the analytic higher-order force
-``F0 · exp(−decay · t) · d`` (:class:`spiking_obs.higher_order.HigherOrderForce`) from movement
+``F0 · exp(−decay · t) · d`` (:class:`spiking_obs.motor.force.HigherOrderForce`) from movement
 onset, through the reaching circuit's own fitted primitives
 (:class:`circuits.reaching.DemonstratingController`). The arm is the reaching circuit's; its
-state at rest at the start is the one :func:`spiking_obs.higher_order.demonstrate` starts from
+state at rest at the start is the one :func:`spiking_obs.motor.force.demonstrate` starts from
 (the same arm, the elbow-up inverse kinematics).
 
 :class:`LearnedPolicy` wraps a trained experiment; :func:`trained_policy` trains one per
@@ -31,7 +31,7 @@ from analysis.reaching_experiment import ReachingExperiment
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_int
 from spiking_obs.errors import ConfigError
-from spiking_obs.higher_order import Demonstration, ForceProfile, HigherOrderForce
+from spiking_obs.motor.force import Demonstration, ForceProfile, HigherOrderForce
 from spiking_obs.runtime import rng_for
 
 __all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key",
@@ -157,8 +157,8 @@ def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_labe
     """One demonstration on the learned policy: a 1.5 s reach from rest (``n_periods`` control
     periods from movement onset) with the trained actors plus ``force``.
 
-    Returns a :class:`spiking_obs.higher_order.Demonstration` shaped as
-    :func:`spiking_obs.higher_order.demonstrate`'s (``states`` (n + 1, 4), ``hand`` (n + 1, 2),
+    Returns a :class:`spiking_obs.motor.force.Demonstration` shaped as
+    :func:`spiking_obs.motor.force.demonstrate`'s (``states`` (n + 1, 4), ``hand`` (n + 1, 2),
     ``time`` (n + 1,) s).
 
     Raises

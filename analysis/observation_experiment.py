@@ -18,7 +18,7 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
    model for state estimation, and one with the force off (the straight-reach baseline).
 
 Demonstrations (:func:`make_demonstrations`) are made by the model itself with known parameters
-``(F0, decay, direction)``: :func:`spiking_obs.higher_order.demonstrate` (the reference reaching
+``(F0, decay, direction)``: :func:`spiking_obs.motor.force.demonstrate` (the reference reaching
 controller plus the force, on the same arm and primitives; ``demonstrator="reference"``, the
 default) or :func:`analysis.learned_demonstrations.demonstrate_learned` (the trained spiking
 reaching policy plus the force; ``demonstrator="learned"``, which also executes on it), toward an
@@ -49,10 +49,10 @@ from circuits.observation import (PERCEIVED, CovertDorsal, CovertPlanner, Higher
                                   fit_dorsal_direction_readout, train_state_estimation)
 from spiking_obs.config import check_choice, check_int
 from spiking_obs.errors import ConfigError
-from spiking_obs.higher_order import HigherOrderForce, ReferenceReachConfig, demonstrate
-from spiking_obs.objects import DEFAULT_CLASSES, make_object_images
-from spiking_obs.primitives import fit_primitives
-from spiking_obs.settings import Setting
+from spiking_obs.motor.force import HigherOrderForce, ReferenceReachConfig, demonstrate
+from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
+from spiking_obs.motor.primitives import fit_primitives
+from spiking_obs.runner.settings import Setting
 from spiking_obs.runtime import rng_for
 
 __all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperiment",
@@ -110,7 +110,7 @@ def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
 
     The stream (:func:`circuits.visual.build_ventral_stream`, the seed's structure) is shown, in
     one ``run()`` of a Network of its own, the agent's own views of the objects — ``n_views``
-    images per class of :data:`spiking_obs.objects.DEFAULT_CLASSES` — then one new image of
+    images per class of :data:`spiking_obs.substrate.images.DEFAULT_CLASSES` — then one new image of
     each demonstration's object (class ``classes[i]``; images from a generator of their own,
     none of them a training view). Its readout (:class:`circuits.visual.VentralClassifier`) is
     fitted on the agent's views only. Returns the seen class per demonstration.
@@ -155,13 +155,13 @@ def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_rang
     controller; the learned policy is stiffer and bends less (docs/learned_demonstrations.md).
 
     ``demonstrator``: ``"reference"`` (default) makes each reach with
-    :func:`spiking_obs.higher_order.demonstrate` on ``prims``; ``"learned"`` with
+    :func:`spiking_obs.motor.force.demonstrate` on ``prims``; ``"learned"`` with
     :func:`analysis.learned_demonstrations.demonstrate_learned` on ``policy`` (a trained
     :class:`~analysis.learned_demonstrations.LearnedPolicy`; its own arm and primitives). The
     parameter draws are the same for both, demonstration by demonstration.
 
-    Returns :class:`spiking_obs.higher_order.Demonstration` objects (``object_label`` is the
-    class index in :data:`spiking_obs.objects.DEFAULT_CLASSES`).
+    Returns :class:`spiking_obs.motor.force.Demonstration` objects (``object_label`` is the
+    class index in :data:`spiking_obs.substrate.images.DEFAULT_CLASSES`).
     """
     n = check_int("make_demonstrations", "n", n, minimum=1)
     check_choice("make_demonstrations", "demonstrator", demonstrator, DEMONSTRATORS)

@@ -25,7 +25,7 @@ from matplotlib.lines import Line2D
 
 from spiking_obs.config import check_int, check_quantity
 from spiking_obs.errors import ConfigError
-from spiking_obs.readouts import SAMPLES_PER_BLOCK, block_average
+from spiking_obs.substrate.readouts import SAMPLES_PER_BLOCK, block_average
 
 from .plots import get_axes, merged, time_label, to_unit
 
@@ -209,7 +209,7 @@ def plot_states(sample_times, states=None, ax=None, time_unit=ms, variable: str 
     Parameters
     ----------
     sample_times : Quantity (time), shape (n_samples,), or brian2.StateMonitor
-        Regularly spaced sample times (e.g. from :func:`spiking_obs.readouts.liquid_states`), or a
+        Regularly spaced sample times (e.g. from :func:`spiking_obs.substrate.readouts.liquid_states`), or a
         monitor recording ``variable`` (then ``states`` is omitted).
     states : array_like, shape (n_samples, n_neurons)
         One row per sample time.
@@ -315,7 +315,7 @@ def _split_layer(name: str) -> tuple[str, int | None]:
 
 
 def _handle(substrate, name: str):
-    """The :class:`spiking_obs.liquid.LiquidHandle` of ``name`` (``"col[k]"``: layer k of a
+    """The :class:`spiking_obs.substrate.liquid.LiquidHandle` of ``name`` (``"col[k]"``: layer k of a
     column), or None when ``substrate`` has no ``liquid(name)`` method."""
     if not callable(getattr(substrate, "liquid", None)):
         return None
@@ -338,7 +338,7 @@ def _as_range(value, name: str) -> tuple[int, int]:
 def liquid_index_range(substrate, name: str) -> tuple[int, int]:
     """``(start, stop)`` of the liquid ``name`` inside its merged NeuronGroup.
 
-    ``substrate`` is a :class:`spiking_obs.liquid.Substrate` (``name`` a liquid or column, or
+    ``substrate`` is a :class:`spiking_obs.substrate.liquid.Substrate` (``name`` a liquid or column, or
     ``"column[k]"`` for layer k of a column), or a mapping ``name → range/slice/(start, stop)``.
 
     Raises
@@ -366,7 +366,7 @@ def plot_liquid_raster(monitor, substrate, name: str, ax=None, time_unit=ms, **k
     monitor : brian2.SpikeMonitor
         Records the merged group (``substrate.spike_monitor()``), or — with a Substrate — the
         liquid's own subgroup.
-    substrate : spiking_obs.liquid.Substrate or mapping
+    substrate : spiking_obs.substrate.liquid.Substrate or mapping
         Gives the liquid's index range, see :func:`liquid_index_range`.
     name : str
         The liquid's name (``"column[k]"`` for a layer); it becomes the title.

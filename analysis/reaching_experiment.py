@@ -20,7 +20,7 @@ from circuits.reaching import (ReachingCircuit, ReachingConfig, ReachingControll
                                build_reaching_circuit)
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import frozen_gc, rng_for
-from spiking_obs.trajectories import TrainingBlock, square_trajectory, training_blocks
+from spiking_obs.motor.trajectories import TrainingBlock, square_trajectory, training_blocks
 
 __all__ = ["ReachingExperiment", "HELD_OUT_S"]
 

@@ -50,8 +50,8 @@ def compare_bridge(seconds: float = 3.0, repeats: int = 3) -> None:
     from brian2 import Clock, Network, defaultclock, ms, second
 
     from circuits.distance import DistanceConfig, build_distance_circuit
-    from spiking_obs.coupling import ArmBridge
-    from spiking_obs.plant import TwoLinkArm
+    from spiking_obs.motor.coupling import ArmBridge
+    from spiking_obs.motor.arm import TwoLinkArm
 
     circuit = build_distance_circuit(DistanceConfig(), rng=0)
     write = [lambda t, y: circuit.set_positions((0.0, 1.0), (0.2, 1.2))]
@@ -132,7 +132,7 @@ def main(argv=None) -> None:
     from analysis.reaching_experiment import ReachingExperiment
     from circuits.reaching import ReachingConfig
     from spiking_obs.runtime import set_target
-    from spiking_obs.trajectories import random_test_trajectories
+    from spiking_obs.motor.trajectories import random_test_trajectories
 
     set_target(args.target)
     brian2.defaultclock.dt = 0.1 * brian2.ms

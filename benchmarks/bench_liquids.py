@@ -9,7 +9,7 @@ Cases
     inputs (events, two population codes, a 5×5 grid, drive), nine linear readout units reading
     every liquid neuron's ``trace`` through one summed-variable ``Synapses``, and a network
     operation every 10 ms (on the default clock, with a step counter) writing the population
-    codes — all built with one :class:`~spiking_obs.liquid.SubstrateBuilder`.
+    codes — all built with one :class:`~spiking_obs.substrate.liquid.SubstrateBuilder`.
 ``agent_separate``
     The same neurons, synapses and inputs, but every liquid and column built as its own substrate
     (own neuron group, synapses, input group, input synapses, readout synapses): what the merge saves.
@@ -40,9 +40,9 @@ from brian2 import Hz, Network, NeuronGroup, Synapses, defaultclock, ms, nA, net
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from spiking_obs.encoders import (GridInputConfig, PoissonEventConfig,  # noqa: E402
+from spiking_obs.substrate.encoders import (GridInputConfig, PoissonEventConfig,  # noqa: E402
                                   PopulationCodeConfig)
-from spiking_obs.liquid import ColumnConfig, LiquidConfig, SubstrateBuilder  # noqa: E402
+from spiking_obs.substrate.liquid import ColumnConfig, LiquidConfig, SubstrateBuilder  # noqa: E402
 
 SHAPES = [(5, 5, 5), (5, 5, 5), (5, 5, 6), (5, 5, 7), (5, 5, 8), (5, 5, 8)]  # 125 … 200
 N_READOUT = 9

@@ -27,10 +27,10 @@ from collections import deque
 
 import numpy as np
 
-from spiking_obs.plant import TwoLinkArm
-from spiking_obs.primitives import TORUS, WIDTH_LITERAL, BasisFields, fit_primitives
+from spiking_obs.motor.arm import TwoLinkArm
+from spiking_obs.motor.primitives import TORUS, WIDTH_LITERAL, BasisFields, fit_primitives
 from spiking_obs.runtime import rng_for
-from spiking_obs.trajectories import random_test_trajectories
+from spiking_obs.motor.trajectories import random_test_trajectories
 
 #: each primitive's axis in (dx, dy) and the sign of the distance that turns it on
 AXIS = np.array([1, 1, 0, 0])

@@ -14,7 +14,7 @@ docs/model.md §0 (the architecture), §2–§8 (the pathways). :func:`build_age
   (:mod:`circuits.dorsal`, the demonstrator's hand → force).
 
 Everything is coupled to the arm through the reaching controller's one
-:class:`~spiking_obs.coupling.ArmBridge` (``reaching_arm``, on ``reaching_control_clock``, 10 ms).
+:class:`~spiking_obs.motor.coupling.ArmBridge` (``reaching_arm``, on ``reaching_control_clock``, 10 ms).
 
 Modes (:meth:`Agent.execute`, :meth:`Agent.observe`)
 ----------------------------------------------------
@@ -28,7 +28,7 @@ its posture into the covert labels (:meth:`Agent.covert_labels`).
 Ports (Brian2 objects; fixed names, so a second build compiles nothing new)
 ---------------------------------------------------------------------------
 ``{prefix}_neurons``, ``{prefix}_inputs``, ``{prefix}_dynamic``, ``{prefix}_input``
-    the one merged substrate (:class:`~spiking_obs.liquid.MergedSubstrateBuilder`, in
+    the one merged substrate (:class:`~spiking_obs.substrate.liquid.MergedSubstrateBuilder`, in
     :attr:`Agent.substrate`): every pathway's liquid neurons in one ``NeuronGroup``, every Poisson
     row (the pathways' inputs and the proprioceptive code) in one input group, all dynamic and
     all input synapses in one ``Synapses`` each. Each pathway's liquids and inputs are drawn as
@@ -62,9 +62,9 @@ import numpy as np
 from brian2 import SpikeMonitor, StateMonitor, Subgroup, prefs
 
 from spiking_obs.errors import ConfigError, PlantError
-from spiking_obs.higher_order import DIRECTIONS
-from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder
-from spiking_obs.plant import TwoLinkArm
+from spiking_obs.motor.force import DIRECTIONS
+from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder
+from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.runtime import rng_for
 
 from .distance import DistanceConfig
@@ -256,10 +256,10 @@ class Agent:
     state_estimation : circuits.observation.StateEstimation
     proprioception : circuits.state_estimation.ProprioceptionCode
     controller : AgentController
-    bridge : spiking_obs.coupling.ArmBridge
+    bridge : spiking_obs.motor.coupling.ArmBridge
         The one bridge (``reaching_arm``).
     internal : InternalArm
-    substrate : spiking_obs.liquid.Substrate
+    substrate : spiking_obs.substrate.liquid.Substrate
         The merged substrate of every pathway's liquids and inputs (``.part(name)`` per pathway).
     """
 

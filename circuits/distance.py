@@ -28,7 +28,7 @@ and ``feature = clip(out / feature_scale, 0, 1)``.
 Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"distance"``)
 -----------------------------------------------------------------------------------
 ``substrate.neurons`` (``distance_neurons``)
-    the liquid (LIF, :mod:`spiking_obs.models`): monitor ``v``, ``trace``, ``I_ext``.
+    the liquid (LIF, :mod:`spiking_obs.substrate.equations`): monitor ``v``, ``trace``, ``I_ext``.
 ``substrate.dynamic_synapses`` (``distance_dynamic``)
     recurrent Tsodyks–Markram synapses.
 ``readout`` (``distance_readout``)
@@ -57,9 +57,9 @@ from brian2 import NeuronGroup, Synapses, ms, nA, second
 
 from spiking_obs.config import check_number, check_probability, check_quantity, quantity_field
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
-from spiking_obs.models import DynamicSynapseConfig
-from spiking_obs.readouts import LinearReadout
+from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
+from spiking_obs.substrate.equations import DynamicSynapseConfig
+from spiking_obs.substrate.readouts import LinearReadout
 from spiking_obs.runtime import rng_for
 
 __all__ = [
@@ -116,7 +116,7 @@ class DistanceConfig:
     bounds : ((float, float), (float, float))
         ``((x_min, x_max), (y_min, y_max))`` in metres mapped onto [0, 1]: the region positions
         are expected in (default ``((-1.2, 1.2), (0.3, 1.8))``, which holds every trajectory of
-        :mod:`spiking_obs.trajectories`). Positions outside are clipped.
+        :mod:`spiking_obs.motor.trajectories`). Positions outside are clipped.
     feature_scale : float
         Distance (m) at which a rectified readout feature saturates at 1 (0.5 m).
     ridge_alpha : float
@@ -184,12 +184,12 @@ class DistanceCircuit:
     Attributes
     ----------
     config : DistanceConfig
-    substrate : spiking_obs.liquid.Substrate
+    substrate : spiking_obs.substrate.liquid.Substrate
     readout : brian2.NeuronGroup
         The five readout units.
     readout_synapses : brian2.Synapses
         Liquid → readout weights (``w_ro``).
-    liquid : spiking_obs.liquid.LiquidHandle
+    liquid : spiking_obs.substrate.liquid.LiquidHandle
         The liquid's index range in ``substrate.neurons``.
     fitted : bool
         Whether readout weights have been set.
@@ -324,7 +324,7 @@ def build_distance_circuit(config: DistanceConfig | None = None, *, rng=None,
         each period, ``out_k = a out_{k−1} + (1 − a)(W · trace_k + b)`` with
         ``a = exp(−period / tau_readout)``, and costs nothing between samples. Default: every
         simulation step.
-    substrate : spiking_obs.liquid.Substrate, optional
+    substrate : spiking_obs.substrate.liquid.Substrate, optional
         A merged substrate holding the part ``prefix`` that :func:`declare_distance_circuit`
         declared: the readout binds to it instead of a substrate of its own.
 

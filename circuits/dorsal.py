@@ -1,17 +1,17 @@
 """Dorsal visual stream: where the demonstrator's hand is → the extra force it exerts (paper §4.3).
 
-A 5 × 5 grid of Poisson neurons tiles the workspace (:class:`spiking_obs.encoders.GridInput`): the
+A 5 × 5 grid of Poisson neurons tiles the workspace (:class:`spiking_obs.substrate.encoders.GridInput`): the
 cell holding the demonstrator's end effector fires at ``rate_in`` (100 Hz), the others at
 ``rate_out`` (2 Hz). The grid drives a recurrent liquid (125 LIF neurons, the substrate of
-:mod:`spiking_obs.liquid`) whose state — spikes filtered by exp(−t/30 ms), sampled every 10 ms —
-feeds a feed-forward readout (:class:`spiking_obs.readouts.NNReadout`) trained to output the
+:mod:`spiking_obs.substrate.liquid`) whose state — spikes filtered by exp(−t/30 ms), sampled every 10 ms —
+feeds a feed-forward readout (:class:`spiking_obs.substrate.readouts.NNReadout`) trained to output the
 higher-order force ``F_h(t)`` (both components, normalised by ``force_scale``) of the demonstrated
 movement. The liquid's fading memory carries the recent sequence of cells — the direction and
 speed of the hand — which the instantaneous grid rates do not.
 
 The hand position is written by a bridge or encoder every control period
 (:meth:`DorsalStream.set_hand`, or :meth:`DorsalStream.output` as an
-:class:`spiking_obs.coupling.ArmBridge` output callback ``(t, y)``).
+:class:`spiking_obs.motor.coupling.ArmBridge` output callback ``(t, y)``).
 
 Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"dorsal"``)
 -------------------------------------------------------------------------------
@@ -32,11 +32,11 @@ from brian2 import nA
 
 from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
                                 quantity_field)
-from spiking_obs.encoders import GridInputConfig, grid_rates
+from spiking_obs.substrate.encoders import GridInputConfig, grid_rates
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
-from spiking_obs.models import DynamicSynapseConfig
-from spiking_obs.readouts import NNReadout
+from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
+from spiking_obs.substrate.equations import DynamicSynapseConfig
+from spiking_obs.substrate.readouts import NNReadout
 from spiking_obs.runtime import rng_for
 
 __all__ = ["DorsalConfig", "DorsalStream", "build_dorsal_stream", "declare_dorsal_stream",
@@ -92,9 +92,9 @@ class DorsalStream:
     Attributes
     ----------
     config : DorsalConfig
-    substrate : spiking_obs.liquid.Substrate
-    liquid : spiking_obs.liquid.LiquidHandle
-    grid : spiking_obs.encoders.GridInput
+    substrate : spiking_obs.substrate.liquid.Substrate
+    liquid : spiking_obs.substrate.liquid.LiquidHandle
+    grid : spiking_obs.substrate.encoders.GridInput
     """
 
     def __init__(self, config: DorsalConfig, substrate):
@@ -163,13 +163,13 @@ def build_dorsal_stream(config: DorsalConfig | None = None, *, rng=None, prefix:
         Prefix of every Brian2 object name.
     declare : callable, optional
         ``declare(builder)`` adds further inputs or liquids to the same
-        :class:`~spiking_obs.liquid.SubstrateBuilder` before it is built, after the stream's own
+        :class:`~spiking_obs.substrate.liquid.SubstrateBuilder` before it is built, after the stream's own
         declarations: another pathway's objects then merge into the stream's Brian2 groups
         (default: nothing). The liquid does not depend on it; the grid's input synapses do (each
         input draws its generator's seed before the connections are drawn). A
-        :class:`~spiking_obs.liquid.MergedSubstrateBuilder` part of its own keeps the stream
+        :class:`~spiking_obs.substrate.liquid.MergedSubstrateBuilder` part of its own keeps the stream
         exactly as built alone.
-    substrate : spiking_obs.liquid.Substrate, optional
+    substrate : spiking_obs.substrate.liquid.Substrate, optional
         A merged substrate holding the part ``prefix`` that :func:`declare_dorsal_stream`
         declared: the stream binds to it instead of building its own substrate.
     """
@@ -208,7 +208,7 @@ class DorsalBank:
 
     Attributes
     ----------
-    substrate : spiking_obs.liquid.Substrate
+    substrate : spiking_obs.substrate.liquid.Substrate
         The merged substrate (parts ``f"{prefix}_c<k>"``).
     streams : list of DorsalStream
         One view per copy (its grid and liquid).

@@ -1,6 +1,6 @@
 """Higher-order control circuit: the attractor liquid and the planning liquid (paper §4.6, Fig 9).
 
-Two liquids of 125 LIF neurons (5 × 5 × 5, the substrate of :mod:`spiking_obs.liquid`: dynamic
+Two liquids of 125 LIF neurons (5 × 5 × 5, the substrate of :mod:`spiking_obs.substrate.liquid`: dynamic
 Tsodyks–Markram synapses, λ-connectivity, delays) in one substrate, so the whole circuit is a few
 merged Brian2 objects.
 
@@ -19,7 +19,7 @@ merged Brian2 objects.
 * the ventral stream's **object label**: ``n_per_class`` Poisson neurons per class, the present
   class at ``label_rate``, the others at the baseline (object ↔ behaviour).
 
-Its ridge readout (:class:`spiking_obs.readouts.LinearReadout` on the 30 ms-filtered spikes,
+Its ridge readout (:class:`spiking_obs.substrate.readouts.LinearReadout` on the 30 ms-filtered spikes,
 10 ms samples) learns the decaying force ``F0 exp(−k t) / force_scale``. The trained weights sit in
 ``Synapses`` from the liquid to a linear readout unit (``out``, low-passed with ``tau_readout``),
 and the drive is computed **in Brian2** by that unit::
@@ -38,7 +38,7 @@ primitive the circuit belongs to (:attr:`HigherOrderConfig.direction`).
 ``out`` (analog, push-pull), the start-force train, an eq-12 population code of the
 state-estimation SOM label (the label's node row and column on the map, each normalised to
 [0, 1], ``n_per_dim`` neurons each) and the object label. Its states are sampled every 100 ms; a
-feed-forward readout (:class:`spiking_obs.readouts.NNReadout`) learns the demonstrator's start
+feed-forward readout (:class:`spiking_obs.substrate.readouts.NNReadout`) learns the demonstrator's start
 force and decay rate from them (:func:`planner_features`, :func:`fit_planner_readout`).
 
 Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"higher_order"``)
@@ -62,7 +62,7 @@ Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"higher_or
     drive (attractor) or ``clip(out, 0, 1.5)`` (planner).
 
 The analog synapses own ``I_ext`` of the circuit's substrate (a summed variable sets it every
-step), so do not add :class:`~spiking_obs.encoders.AnalogInput` s to it. As a part of a merged
+step), so do not add :class:`~spiking_obs.substrate.encoders.AnalogInput` s to it. As a part of a merged
 substrate (:func:`declare_higher_order_circuit`) they own only its part's rows: other parts'
 analog inputs are untouched.
 """
@@ -77,15 +77,15 @@ from brian2 import Hz, NeuronGroup, Synapses, amp, mV, ms, nA, second
 
 from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
                                 quantity_field)
-from spiking_obs.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, PoissonEventConfig,
+from spiking_obs.substrate.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, PoissonEventConfig,
                                   PopulationCodeConfig, population_rates)
 from spiking_obs.errors import ConfigError
-from spiking_obs.higher_order import DIRECTIONS, HigherOrderForce, check_rate_range
-from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
-from spiking_obs.models import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
+from spiking_obs.motor.force import DIRECTIONS, HigherOrderForce, check_rate_range
+from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
+from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
                                 LIF_RESET, LIF_THRESHOLD, STATIC_SYNAPSE_MODEL,
                                 STATIC_SYNAPSE_ON_PRE)
-from spiking_obs.readouts import LinearReadout, NNReadout, block_average
+from spiking_obs.substrate.readouts import LinearReadout, NNReadout, block_average
 from spiking_obs.runtime import rng_for
 
 __all__ = [
@@ -261,13 +261,13 @@ class HigherOrderCircuit:
     Attributes
     ----------
     config : HigherOrderConfig
-    substrate : spiking_obs.liquid.Substrate
+    substrate : spiking_obs.substrate.liquid.Substrate
     unit : brian2.NeuronGroup
         The attractor's readout unit (one row).
     readout_synapses, analog_synapses : brian2.Synapses
-    attractor, planner : spiking_obs.liquid.LiquidHandle
-    start_input, decay_input, object_input : spiking_obs.encoders.PoissonEventInput
-    som_input : spiking_obs.encoders.PopulationCodeInput
+    attractor, planner : spiking_obs.substrate.liquid.LiquidHandle
+    start_input, decay_input, object_input : spiking_obs.substrate.encoders.PoissonEventInput
+    som_input : spiking_obs.substrate.encoders.PopulationCodeInput
     fitted : bool
         Whether attractor readout weights are installed.
     """
@@ -404,7 +404,7 @@ def declare_higher_order_circuit(merged: MergedSubstrateBuilder,
 
     Returns
     -------
-    spiking_obs.liquid.SubstrateBuilder
+    spiking_obs.substrate.liquid.SubstrateBuilder
         The part (declare nothing more into it: the circuit's analog synapses own its ``I_ext``).
     """
     config = _check_config(config, "declare_higher_order_circuit")
@@ -425,7 +425,7 @@ def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng=N
         Required unless ``substrate`` is given.
     prefix : str
         Prefix of every Brian2 object name (fixed: rebuilding does not recompile).
-    substrate : spiking_obs.liquid.Substrate, optional
+    substrate : spiking_obs.substrate.liquid.Substrate, optional
         A merged substrate holding the part ``prefix`` that
         :func:`declare_higher_order_circuit` declared: the circuit binds to it (its structure
         was drawn there, from that call's ``rng``) instead of building its own substrate.

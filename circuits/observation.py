@@ -7,7 +7,7 @@ commands drive an *internal model* of its arm, whose joint angles the forward mo
 hand estimate and the SOM into labels. The real arm's bridge is frozen (it reads and records the
 rehearsed motor command but never moves). Comparing covert with perceived labels, the agent adjusts
 only the higher-order parameters ``(F0, decay)`` of the force ``F_h(t) = F0·exp(−decay·t)·d``
-(:class:`spiking_obs.higher_order.HigherOrderForce`).
+(:class:`spiking_obs.motor.force.HigherOrderForce`).
 
 Parts
 -----
@@ -17,7 +17,7 @@ Parts
 :func:`motor_torque`
     The motor command: the reaching controller on the *estimated* hand plus the higher-order
     force, through the fitted primitives. The reaching part is the reference controller of
-    :mod:`spiking_obs.higher_order` (a Cartesian spring split onto the four primitives), standing
+    :mod:`spiking_obs.motor.force` (a Cartesian spring split onto the four primitives), standing
     in for the learned reaching policy until the agent wires it in.
 :class:`InternalArmModel`
     A Brian2 ``NetworkOperation`` (fixed name) that steps ``K`` copies of the agent's arm, one per
@@ -54,12 +54,12 @@ from circuits.state_estimation import (ForwardModel, ForwardModelConfig, JointCo
 from circuits.dorsal import fit_dorsal_readout
 from circuits.higher_order import fit_planner_sequence_readout, planner_sequence_features
 from spiking_obs.config import check_array, check_int, check_number
-from spiking_obs.coupling import ArmBridge
+from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError
-from spiking_obs.higher_order import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
+from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       reference_activations)
-from spiking_obs.plant import TwoLinkArm
-from spiking_obs.primitives import PRIMITIVE_DIRECTIONS
+from spiking_obs.motor.arm import TwoLinkArm
+from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS
 from spiking_obs.runtime import rng_for
 
 __all__ = ["ObservationConfig", "StateEstimation", "train_state_estimation", "motor_torque",
@@ -320,7 +320,7 @@ def train_state_estimation(rng, *, noise_sd: float = 0.05, n_labels: int = 81,
 
     ``forward`` reuses a trained forward model (the one the agent has; only the observation model
     depends on the noise and only the map on its size); ``arm`` gives the postures (default
-    :class:`~spiking_obs.plant.TwoLinkArm`). ``n_reaches`` point-to-point reaches train
+    :class:`~spiking_obs.motor.arm.TwoLinkArm`). ``n_reaches`` point-to-point reaches train
     each model. ``map_rng`` trains the map (default: the generator of the other two, after
     them): a map of its own generator does not depend on the perception noise, so every noise
     condition of one agent labels its own movements alike.
@@ -369,7 +369,7 @@ class InternalArmModel:
 
     Parameters
     ----------
-    prims : spiking_obs.primitives.PrimitiveSet
+    prims : spiking_obs.motor.primitives.PrimitiveSet
         The motor primitives (and their arm, the internal model's plant).
     models : StateEstimation
     config : ObservationConfig

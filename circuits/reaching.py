@@ -1,12 +1,12 @@
 """Closed-loop reaching: actors gate the motor primitives, the distance readout scales them.
 
 The motor-control component of docs/model.md §2, §4, §7 as Brian2 objects coupled to the arm
-through :class:`spiking_obs.coupling.ArmBridge` every control period (10 ms):
+through :class:`spiking_obs.motor.coupling.ArmBridge` every control period (10 ms):
 
 * the hand/object distance LSM (:mod:`circuits.distance`) receives the hand position (the arm's true
   end point) and the current target as analog currents; its rectified readout units give the
   features ``f = (+dx, -dx, +dy, -dy, 1)`` (each clipped to [0, 1] at 0.5 m);
-* the actor-critic of :mod:`spiking_obs.actor_critic` reads those features: four binary
+* the actor-critic of :mod:`spiking_obs.learning.actor_critic` reads those features: four binary
   **actors** (up, down, left, right) and one **critic** ``P``, all computed by Brian2;
 * the joint torque is the linear sum of the active primitives, each scaled by the distance readout
   along its own axis (docs/model.md §4), plus an end-point viscosity::
@@ -14,7 +14,7 @@ through :class:`spiking_obs.coupling.ArmBridge` every control period (10 ms):
       τ(q, q̇) = Σ_k  A_k · gain · min(|d_axis(k)|, feature_scale) · τ_k(q)  −  Jᵀ D J q̇
 
   where ``A_k ∈ {0, 1}`` is actor ``k``'s output, ``d`` the readout's (dx, dy), ``τ_k`` the
-  fitted primitive's torque field (:class:`spiking_obs.primitives.PrimitiveSet`) and ``D`` the
+  fitted primitive's torque field (:class:`spiking_obs.motor.primitives.PrimitiveSet`) and ``D`` the
   hand-space damping (``endpoint_damping``). The policy is learned: nothing maps a direction to a
   primitive except the actor weights.
 
@@ -26,9 +26,9 @@ interpreted) with the eligibility ``e`` the λ-decaying sum over blocks of the b
 block; within the block its output follows the readout every control period,
 ``A = [ξ < σ(Wᵀ f / T)]`` (exploration off: ``A = [Wᵀ f > 0]``).
 
-Training (paper §4.5): the eight-point square of :func:`spiking_obs.trajectories.square_trajectory`,
+Training (paper §4.5): the eight-point square of :func:`spiking_obs.motor.trajectories.square_trajectory`,
 trained backwards from the final point in four nested blocks
-(:func:`~spiking_obs.trajectories.training_blocks`); the **binary reward** arrives only when every
+(:func:`~spiking_obs.motor.trajectories.training_blocks`); the **binary reward** arrives only when every
 movement of a block succeeded (the hand came within ``train_tolerance`` of each target before
 ``movement_timeout``); a block is passed by three successes in a row and one more with
 exploration and learning off (``pass_greedy``). Online reaching (paper §5.5) presents a
@@ -43,7 +43,7 @@ Brian2 objects (fixed names)
     ``distance_readout_weights``), see :mod:`circuits.distance`.
 ``actor_critic.*`` (``reaching_critic``, ``reaching_actor``, ``reaching_critic_weights``,
 ``reaching_actor_weights``, ``reaching_dopamine``, with ``actor_inhibition`` ``reaching_opponents``)
-    see :mod:`spiking_obs.actor_critic`; on the control clock ``reaching_control_clock``.
+    see :mod:`spiking_obs.learning.actor_critic`; on the control clock ``reaching_control_clock``.
 ``bridge.operation`` (``reaching_arm``)
     the arm bridge on the control clock; the :class:`ReachingController` runs in it.
 """
@@ -57,15 +57,15 @@ from typing import Any
 import numpy as np
 from brian2 import Clock, defaultclock, ms, second
 
-from spiking_obs.actor_critic import ActorCritic, ActorCriticConfig, build_actor_critic
+from spiking_obs.learning.actor_critic import ActorCritic, ActorCriticConfig, build_actor_critic
 from spiking_obs.config import (check_array, check_choice, check_int, check_number, check_quantity,
                                 quantity_field)
-from spiking_obs.coupling import ArmBridge
+from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, UnreachableTargetError
-from spiking_obs.plant import TwoLinkArm
-from spiking_obs.primitives import PRIMITIVES, PrimitiveSet, fit_primitives
+from spiking_obs.motor.arm import TwoLinkArm
+from spiking_obs.motor.primitives import PRIMITIVES, PrimitiveSet, fit_primitives
 from spiking_obs.runtime import rng_for
-from spiking_obs.trajectories import DEFAULT_WORKSPACE, check_reachable
+from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, check_reachable
 
 from .distance import (READOUT_UNITS, DistanceCircuit, DistanceConfig, build_distance_circuit,
                        declare_distance_circuit)
@@ -325,7 +325,7 @@ class ReachingCircuit:
     ----------
     config : ReachingConfig
     distance : DistanceCircuit
-    actor_critic : spiking_obs.actor_critic.ActorCritic
+    actor_critic : spiking_obs.learning.actor_critic.ActorCritic
     clock : brian2.Clock
         The control clock (``reaching_control_clock``).
     arm : TwoLinkArm
@@ -384,7 +384,7 @@ def _check_config(config, who: str) -> ReachingConfig:
 
 def declare_reaching_circuit(merged, config: ReachingConfig | None = None, *, seed: int = 0):
     """Declare the circuit's distance liquid as part ``"distance"`` of a merged substrate
-    (:class:`~spiking_obs.liquid.MergedSubstrateBuilder`), drawn from the generator
+    (:class:`~spiking_obs.substrate.liquid.MergedSubstrateBuilder`), drawn from the generator
     :func:`build_reaching_circuit` gives it for ``seed``; then
     ``build_reaching_circuit(config, seed=seed, substrate=merged.build())``. Returns the part."""
     config = _check_config(config, "declare_reaching_circuit")
@@ -406,8 +406,8 @@ def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 
     arm : TwoLinkArm, optional
         Default ``TwoLinkArm(damping=config.joint_damping)``.
     primitives : PrimitiveSet, optional
-        Default :func:`~spiking_obs.primitives.fit_primitives` on ``arm``.
-    substrate : spiking_obs.liquid.Substrate, optional
+        Default :func:`~spiking_obs.motor.primitives.fit_primitives` on ``arm``.
+    substrate : spiking_obs.substrate.liquid.Substrate, optional
         A merged substrate holding the distance liquid :func:`declare_reaching_circuit` declared
         (same ``seed``): the distance readout binds to it. Default: a substrate of its own.
     """
@@ -484,7 +484,7 @@ class ReachingController:
 
     It decides which target is shown, when a movement is reached or failed, when a block ends
     and with what reward; the actor-critic's Brian2 code does the rest. Its ``bridge`` is the one
-    :class:`~spiking_obs.coupling.ArmBridge` of the circuit (on the control clock, the torque
+    :class:`~spiking_obs.motor.coupling.ArmBridge` of the circuit (on the control clock, the torque
     read after the network's code of the period).
 
     Parameters
@@ -662,7 +662,7 @@ class DemonstratingController(ReachingController):
     end point) and adds, from movement onset (the end of ``settle``, when the actors first
     act), the torque ``primitives.torque(q, a_h(t))`` of ``force`` (eq 8: the linear sum of the
     policy's and the force's primitive fields; ``a_h`` is the force's magnitude on its
-    direction's primitive, :meth:`spiking_obs.higher_order.HigherOrderForce.activations`) at
+    direction's primitive, :meth:`spiking_obs.motor.force.HigherOrderForce.activations`) at
     ``t = k · control_period`` in control period ``k`` after onset, held over the period like
     the policy's torque. The run does not end when the hand reaches the target or after
     ``follow_timeout``: the target stays shown and the policy keeps acting, so a run of any
@@ -685,7 +685,7 @@ class DemonstratingController(ReachingController):
 
     def demonstrate(self, start, target, force) -> None:
         """Start a fixed-length reach from rest at ``start`` to ``target`` (m) with ``force``
-        (a :class:`~spiking_obs.higher_order.HigherOrderForce` or ``ForceProfile``; ``None``:
+        (a :class:`~spiking_obs.motor.force.HigherOrderForce` or ``ForceProfile``; ``None``:
         no force). Then ``run()`` the Network for as long as the record should be."""
         if force is not None and not hasattr(force, "activations"):
             raise ConfigError(f"DemonstratingController.force: expected a HigherOrderForce, "

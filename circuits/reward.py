@@ -1,14 +1,14 @@
 """Reward-assignment pathway: an LSM actor-critic with dopamine-like critic neurons (docs/model.md §4).
 
 Event inputs (Poisson, ``event_rate`` > 80 Hz while an event is on) drive one liquid column each
-(ten feedforward layers, 5 ms per layer, :mod:`spiking_obs.liquid`). A linear **readout unit** per
+(ten feedforward layers, 5 ms per layer, :mod:`spiking_obs.substrate.liquid`). A linear **readout unit** per
 column computes the column's average firing rate (ridge regression on the column's liquid state,
 see :func:`fit_rate_readouts`). The readout units feed linear **critic** neurons ``P1 … Pn``
 and linear **actor** neurons (one per primitive: up, down, left, right) through Brian2
 ``Synapses`` whose weights are learned, inside the simulation, once per 100 ms time block by
-Brian2 code (:mod:`spiking_obs.actor_critic`); Python keeps only the trial logic.
+Brian2 code (:mod:`spiking_obs.learning.actor_critic`); Python keeps only the trial logic.
 
-What is computed (per time block ``t``; Brian2 code of :mod:`spiking_obs.actor_critic`)
+What is computed (per time block ``t``; Brian2 code of :mod:`spiking_obs.learning.actor_critic`)
 -----------------------------------------------------------------------------------
 - ``x_t``: block average of the readout units (sampled every 10 ms control period);
 - critic prediction ``P_t = v^T x_t``: block average of the critic's ``drive``, the summed
@@ -31,7 +31,7 @@ Ports (Brian2 objects, fixed names with the builder's ``prefix``, default ``"rew
 -------------------------------------------------------------------------------------
 ``substrate.neurons`` (``reward_neurons``)
     every column neuron (LIF); monitor ``v``, ``trace``; column ``k`` is ``columns[k]`` (a
-    :class:`~spiking_obs.liquid.LiquidHandle`, ``.slice``, ``.layer(l)``).
+    :class:`~spiking_obs.substrate.liquid.LiquidHandle`, ``.slice``, ``.layer(l)``).
 ``substrate.inputs`` (``reward_inputs``)
     the Poisson event neurons (``rate_base`` is written by the network operation).
 ``readout`` (``reward_readout``)
@@ -39,7 +39,7 @@ Ports (Brian2 objects, fixed names with the builder's ``prefix``, default ``"rew
     column is driven), ``rate_in`` (summed liquid input), ``rate_bias``.
 ``critic`` (``reward_critic``), ``actor`` (``reward_actor``), ``critic_weights``,
 ``actor_weights``, ``dopamine`` (``reward_critic_weights``, ...)
-    the actor-critic of :mod:`spiking_obs.actor_critic` on the readout's ``rate``: the critics'
+    the actor-critic of :mod:`spiking_obs.learning.actor_critic` on the readout's ``rate``: the critics'
     ``value`` (``P_t``), ``delta``, ``reward``, ``output`` (``r_t + P_t``); the actors' ``value``
     (``ū``), ``probability``, ``output``, ``dopamine``; the learned ``w``. Everything runs on
     the control clock ``reward_control_clock`` (``sample_interval``, 10 ms).
@@ -67,13 +67,13 @@ import numpy as np
 from brian2 import Clock, Hz, NetworkOperation, NeuronGroup, Synapses, defaultclock, ms, nA, second
 from brian2 import amp
 
-from spiking_obs.actor_critic import ActorCriticConfig, build_actor_critic, synapses_to_matrix
+from spiking_obs.learning.actor_critic import ActorCriticConfig, build_actor_critic, synapses_to_matrix
 from spiking_obs.config import check_int, check_number, check_quantity, quantity_field
-from spiking_obs.encoders import PoissonEventConfig
+from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import ColumnConfig, Substrate, SubstrateBuilder
-from spiking_obs.primitives import PRIMITIVES
-from spiking_obs.readouts import LinearReadout, liquid_states
+from spiking_obs.substrate.liquid import ColumnConfig, Substrate, SubstrateBuilder
+from spiking_obs.motor.primitives import PRIMITIVES
+from spiking_obs.substrate.readouts import LinearReadout, liquid_states
 from spiking_obs.runtime import rng_for
 
 __all__ = [
@@ -213,7 +213,7 @@ class RewardConfig:
         return (self.gamma,) * self.n_critics
 
     def actor_critic_config(self) -> ActorCriticConfig:
-        """The pathway's actor-critic (:mod:`spiking_obs.actor_critic`): block-averaged features,
+        """The pathway's actor-critic (:mod:`spiking_obs.learning.actor_critic`): block-averaged features,
         no trace across blocks (the decision's eligibility is the one block's)."""
         return ActorCriticConfig(
             n_critics=self.n_critics, n_actors=self.n_actors, gamma=self.gammas,

@@ -5,7 +5,7 @@ Paper §4.4 and §5.3, docs/model.md §5. Four parts, each usable on its own:
 :class:`ProprioceptionCode`
     The SI population code (eq 12, 10 neurons per joint) as rows of the substrate's merged Poisson
     input group (:func:`add_proprioception`) whose rates follow the arm's joint angles; plug
-    :meth:`ProprioceptionCode.output` into :class:`spiking_obs.coupling.ArmBridge` ``outputs``.
+    :meth:`ProprioceptionCode.output` into :class:`spiking_obs.motor.coupling.ArmBridge` ``outputs``.
 :class:`ForwardModel`
     SI → SPL: population-code rates of the joint angles → hand ``(x, y)`` (m), a feed-forward
     network with **two sigmoid (logistic) hidden layers** and a linear output unit per coordinate
@@ -32,7 +32,7 @@ demonstrator hand at ``p`` in the demonstrator's own body frame is seen at
 Movements
 ---------
 The agent's (and the demonstrator's) own movements are point-to-point reaches between random
-targets of :data:`spiking_obs.trajectories.DEFAULT_WORKSPACE`, hand paths straight in Cartesian
+targets of :data:`spiking_obs.motor.trajectories.DEFAULT_WORKSPACE`, hand paths straight in Cartesian
 space with a minimum-jerk time course, converted to joint angles by
 :meth:`TwoLinkArm.inverse_kinematics` (one elbow branch, ``q2 ≥ 0``), sampled every control period
 (10 ms). They stand for the reaches of the execution phase, whose hand paths are close to straight.
@@ -45,14 +45,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spiking_obs.config import check_array, check_int, check_number, check_sequence
-from spiking_obs.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
+from spiking_obs.substrate.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
                                   population_rates)
 from spiking_obs.errors import ConfigError
-from spiking_obs.plant import TwoLinkArm
-from spiking_obs.progress import progress
-from spiking_obs.readouts import NotFittedError  # one 'not fitted' error for every model
+from spiking_obs.motor.arm import TwoLinkArm
+from spiking_obs.runner.progress import progress
+from spiking_obs.substrate.readouts import NotFittedError  # one 'not fitted' error for every model
 from spiking_obs.runtime import rng_for
-from spiking_obs.trajectories import DEFAULT_WORKSPACE, Workspace
+from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, Workspace
 
 __all__ = [
     "JOINT_RANGE",
@@ -243,7 +243,7 @@ class JointCodeConfig:
         Neurons per joint (paper: 10).
     dev : float
         Selectivity ``dev`` of eq 12 (Hz per unit of normalised distance), default the encoders'
-        :data:`~spiking_obs.encoders.DEFAULT_DEV` (200 Hz).
+        :data:`~spiking_obs.substrate.encoders.DEFAULT_DEV` (200 Hz).
     noise_sd : float
         Standard deviation of the rate noise (Hz); eq 12 gives a variance of 2.
     joint_range : ((float, float), (float, float))
@@ -271,7 +271,7 @@ class JointCodeConfig:
         return 2 * self.n_per_dim
 
     def encoder_config(self) -> PopulationCodeConfig:
-        """The matching :class:`spiking_obs.encoders.PopulationCodeConfig` (a Brian2 input)."""
+        """The matching :class:`spiking_obs.substrate.encoders.PopulationCodeConfig` (a Brian2 input)."""
         return PopulationCodeConfig(n_dims=2, n_per_dim=self.n_per_dim, dev=self.dev,
                                     noise_sd=self.noise_sd)
 
@@ -706,7 +706,7 @@ def add_proprioception(builder, name: str = "proprioception",
                        config: JointCodeConfig = JointCodeConfig()) -> None:
     """Declare the SI joint-angle population code (2 × n_per_dim Poisson rows) on a substrate.
 
-    It joins the substrate's one merged input group (:class:`spiking_obs.liquid.SubstrateBuilder`);
+    It joins the substrate's one merged input group (:class:`spiking_obs.substrate.liquid.SubstrateBuilder`);
     wrap the built handle with :class:`ProprioceptionCode` to drive it from the arm.
     """
     if not isinstance(config, JointCodeConfig):
@@ -719,7 +719,7 @@ class ProprioceptionCode:
 
     Parameters
     ----------
-    handle : spiking_obs.encoders.PopulationCodeInput
+    handle : spiking_obs.substrate.encoders.PopulationCodeInput
         ``substrate.input(name)`` after :func:`add_proprioception`.
     config : JointCodeConfig
         The same config that declared it (joint ranges for the normalisation).

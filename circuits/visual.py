@@ -19,7 +19,7 @@ indexed by presentation slot, so the cost is one ``run()`` for the whole set.
 
 Brian2 objects built by :func:`build_ventral_stream` (prefix ``"ventral"`` by default; all named)
 ---------------------------------------------------------------------------------------------
-``ventral_neurons``   the liquid (merged LIF group of :mod:`spiking_obs.liquid`); its subgroup
+``ventral_neurons``   the liquid (merged LIF group of :mod:`spiking_obs.substrate.liquid`); its subgroup
                       ``ventral_liquid`` is ``stream.liquid.group``. Monitor ``v``, ``trace``,
                       spikes.
 ``ventral_inputs``    the 100 Poisson grid neurons (``stream.gabor``; row = orientation · 25 +
@@ -47,10 +47,10 @@ from scipy import ndimage, signal
 
 from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
                                 check_sequence, quantity_field)
-from spiking_obs.encoders import PoissonEventConfig
+from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
-from spiking_obs.readouts import ClassifierReadout, liquid_states
+from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
+from spiking_obs.substrate.readouts import ClassifierReadout, liquid_states
 from spiking_obs.runtime import rng_for
 
 __all__ = [
@@ -72,7 +72,7 @@ __all__ = [
     "confusion_matrix",
 ]
 
-#: Sampling period of the liquid state (:func:`spiking_obs.readouts.liquid_states`).
+#: Sampling period of the liquid state (:func:`spiking_obs.substrate.readouts.liquid_states`).
 SAMPLE_PERIOD = 10 * ms
 
 #: Gabor orientations in radians (docs/model.md §6 interpretation of the paper's garbled list).
@@ -474,7 +474,7 @@ def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), 
         ``substrate`` is given.
     prefix : str
         Name prefix of every Brian2 object (fixed names keep the compile cache valid).
-    substrate : spiking_obs.liquid.Substrate, optional
+    substrate : spiking_obs.substrate.liquid.Substrate, optional
         A merged substrate holding the part ``prefix`` that :func:`declare_ventral_stream`
         declared: the stream binds to it instead of building its own substrate.
     clock : brian2.Clock, optional
@@ -502,7 +502,7 @@ def presentation_states(spike_indices, spike_times, n_neurons: int, n_images: in
     """One state per presented image, shape (n_images, n_neurons).
 
     The mean of the 10-ms state samples (exp(-t/30 ms)-filtered spikes, see
-    :func:`spiking_obs.readouts.liquid_states`) over a window of each image's period, the images
+    :func:`spiking_obs.substrate.readouts.liquid_states`) over a window of each image's period, the images
     shown every ``config.period`` from ``t_start``. The spikes may be the liquid's or, for a
     control readout, the input neurons'.
 
@@ -549,7 +549,7 @@ def _window_samples(window, period) -> tuple[int, int]:
 class VentralClassifier:
     """The linear-regression readout giving the object's class (one-vs-rest ridge, argmax).
 
-    A thin wrapper of :class:`spiking_obs.readouts.ClassifierReadout` (``kind="ridge"``) on the
+    A thin wrapper of :class:`spiking_obs.substrate.readouts.ClassifierReadout` (``kind="ridge"``) on the
     per-image liquid states of :func:`presentation_states`.
     """
 

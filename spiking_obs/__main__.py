@@ -2,6 +2,6 @@
 
 import sys
 
-from .cli import main
+from spiking_obs.runner.cli import main
 
 sys.exit(main())

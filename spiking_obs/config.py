@@ -16,7 +16,7 @@ import numpy as np
 from brian2 import Quantity, get_dimensions, second
 from brian2.units.fundamentalunits import DIMENSIONLESS
 
-from .errors import ConfigError
+from spiking_obs.errors import ConfigError
 
 __all__ = [
     "check_quantity",

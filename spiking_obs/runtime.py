@@ -16,7 +16,7 @@ from contextlib import contextmanager
 import brian2
 import numpy as np
 
-from .errors import ConfigError
+from spiking_obs.errors import ConfigError
 
 __all__ = ["TARGETS", "default_target", "set_target", "current_target", "seed_everything", "rng_for",
            "frozen_gc"]

@@ -1,1 +1,1 @@
-"""One module per reproduced figure; each registers itself with ``spiking_obs.reproduce``."""
+"""One module per reproduced figure; each registers itself with ``spiking_obs.runner.reproduce``."""

@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from analysis.fields import joint_grid, plot_joint_box, plot_torque_field
-from spiking_obs.primitives import BasisFields, wrap_angle
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.motor.primitives import BasisFields, wrap_angle
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 
 @reproduction("fig05", "Basis torque fields: 9 discrete and 9 rotational (eqs 5-6)", order=5,

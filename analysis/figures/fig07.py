@@ -21,10 +21,10 @@ import numpy as np
 from brian2 import Hz, Network, ms, nA
 
 from analysis.rasters import plot_raster
-from spiking_obs.encoders import PoissonEventConfig
-from spiking_obs.liquid import ColumnConfig, SubstrateBuilder
-from spiking_obs.progress import progress
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.substrate.encoders import PoissonEventConfig
+from spiking_obs.substrate.liquid import ColumnConfig, SubstrateBuilder
+from spiking_obs.runner.progress import progress
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 N_COLUMNS = 4
 N_LAYERS = 10

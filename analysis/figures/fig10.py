@@ -1,9 +1,9 @@
 """Fig. 10: the "up" primitive as fitted by least squares (eq 8), and the arm moving under it.
 
 Experiment (:func:`simulate_fig10`): the cross-validated search of the basis' interpretations
-(:func:`spiking_obs.primitives.search_basis`: field width, equilibrium grid, fit domain), the fit of
+(:func:`spiking_obs.motor.primitives.search_basis`: field width, equilibrium grid, fit domain), the fit of
 the default basis (the search's choice) beside the basis read literally (equilibria on the whole
-torus, ``W`` = :data:`~spiking_obs.primitives.WIDTH_LITERAL`, the defaults before the search), a
+torus, ``W`` = :data:`~spiking_obs.motor.primitives.WIDTH_LITERAL`, the defaults before the search), a
 denser 5×5 grid and the literal joint-space domain; then the hand driven by one primitive at a time
 from rest, on the default arm and on an arm with end-point viscosity.
 
@@ -28,10 +28,10 @@ import numpy as np
 
 from analysis.fields import (joint_grid, plot_arm_snapshots, plot_force_field, plot_joint_box,
                              plot_torque_field)
-from spiking_obs.plant import TwoLinkArm
-from spiking_obs.primitives import (TORUS, WIDTH_LITERAL, BasisFields, SamplingDomain, drive_arm,
+from spiking_obs.motor.arm import TwoLinkArm
+from spiking_obs.motor.primitives import (TORUS, WIDTH_LITERAL, BasisFields, SamplingDomain, drive_arm,
                                     fit_primitives, movement_direction_errors, search_basis)
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 __all__ = ["PAPER", "START_HAND", "ENDPOINT_DAMPING", "experiment_sizes", "simulate_fig10",
            "summarize", "plot_fig10", "run"]

@@ -27,7 +27,7 @@ from analysis.dopamine import (plot_critic_snapshots, plot_delta_at_reward, plot
 from analysis.rasters import plot_raster
 from circuits.reward import (RewardConfig, Trial, TrialConfig, build_reward_pathway,
                              fit_rate_readouts)
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runtime import rng_for
 
 __all__ = ["PAPER", "experiment_sizes", "simulate_fig11", "summarize", "plot_fig11", "run"]
@@ -255,6 +255,6 @@ def run(ctx) -> Outcome:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    from spiking_obs.reproduce import run_reproduction
+    from spiking_obs.runner.reproduce import run_reproduction
 
     print(run_reproduction("fig11", os.environ.get("OUT", "results"), quick=True))

@@ -13,8 +13,8 @@ import numpy as np
 
 from analysis.state_plots import plot_positions
 from circuits.state_estimation import ForwardModel, ForwardModelConfig, reach_movements
-from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.settings import Setting
+from spiking_obs.runner.reproduce import Outcome, reproduction
+from spiking_obs.runner.settings import Setting
 
 SETTINGS = {"hidden": Setting(int, "sizes of the sigmoid hidden layers", low=1, high=1000,
                               many=True),

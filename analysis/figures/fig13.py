@@ -15,8 +15,8 @@ import numpy as np
 from analysis.state_plots import plot_trajectory_pair
 from circuits.state_estimation import (ObservationModel, ObservationModelConfig, curved_reach,
                                        reach_movements)
-from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.settings import Setting
+from spiking_obs.runner.reproduce import Outcome, reproduction
+from spiking_obs.runner.settings import Setting
 
 NOISE_LEVELS = (0.001, 0.005, 0.01)
 SETTINGS = {"noise_levels": Setting(float, "observation noise σ of each panel, m", low=0.0,

@@ -18,8 +18,8 @@ from analysis.state_plots import plot_som_labels
 from circuits.state_estimation import (ForwardModel, ObservationModel, ObservationModelConfig,
                                        SymbolicMap, SymbolicMapConfig, label_agreement,
                                        reach_movements)
-from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.settings import Setting
+from spiking_obs.runner.reproduce import Outcome, reproduction
+from spiking_obs.runner.settings import Setting
 
 MAP_SIZES = (25, 81, 144)
 NOISE_LEVELS = (0.001, 0.005, 0.01, 0.05)

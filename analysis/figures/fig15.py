@@ -25,8 +25,8 @@ from brian2 import ms
 from analysis.reaching_experiment import HELD_OUT_S, ReachingExperiment
 from circuits.distance import DistanceConfig
 from circuits.reaching import ReachingConfig
-from spiking_obs.readouts import block_average, nrmse
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.substrate.readouts import block_average, nrmse
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 
 

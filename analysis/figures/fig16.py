@@ -16,7 +16,7 @@ one target reached from its four sides, each side twice) instead of the square.
 
 Metrics (:func:`summarize`): the paper's error of a trajectory is the mean distance from each of its
 points to the hand's path, divided by the 2 m reach, in %
-(:func:`spiking_obs.trajectories.trajectory_error`; the paper reports 2 %). ``error_mean_pct`` and
+(:func:`spiking_obs.motor.trajectories.trajectory_error`; the paper reports 2 %). ``error_mean_pct`` and
 its median / percentiles leave out the start point, where the arm is placed (it would count 0);
 ``error_mean_with_start_pct`` is the paper's form. Because a hand that wanders widely passes near
 many points, stricter numbers are reported too: ``polyline_deviation_cm_mean`` (mean distance of
@@ -35,12 +35,12 @@ from analysis.reaching_experiment import ReachingExperiment
 from analysis.reaching_plots import plot_error_histogram, plot_trajectory, plot_training_curve
 from circuits.distance import DistanceConfig
 from circuits.reaching import ReachingConfig
-from spiking_obs.liquid import LiquidConfig
-from spiking_obs.models import DynamicSynapseConfig
-from spiking_obs.progress import progress
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.substrate.liquid import LiquidConfig
+from spiking_obs.substrate.equations import DynamicSynapseConfig
+from spiking_obs.runner.progress import progress
+from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runtime import rng_for
-from spiking_obs.trajectories import (TrainingBlock, Workspace, circular_trajectory, line_template,
+from spiking_obs.motor.trajectories import (TrainingBlock, Workspace, circular_trajectory, line_template,
                                       point_to_path_distances, random_points_trajectory,
                                       random_test_trajectories, trajectory_error)
 

@@ -10,7 +10,7 @@ circuit (:mod:`circuits.higher_order`) and the dorsal stream (:mod:`circuits.dor
 2. **Held-out start values**, each run twice: teacher-forced (``readout_nrmse``) and free running,
    the readout fed back as the analog input (``free_running_nrmse``, ``final_fraction``).
 3. **Demonstrations**: curved reaches = a straight reach by the NumPy reference controller plus a
-   higher-order force ``(F0, k, d)`` (:func:`spiking_obs.higher_order.demonstrate`; the learned
+   higher-order force ``(F0, k, d)`` (:func:`spiking_obs.motor.force.demonstrate`; the learned
    policy replaces it when the agent is wired), toward one of four objects. Each demonstration is
    watched in one trial: the SOM label of the demonstrator's hand (81 labels) enters the planning
    liquid, its hand enters the dorsal grid, the attractor runs free with a random guess of the
@@ -31,11 +31,11 @@ from circuits.dorsal import DorsalConfig, build_dorsal_stream, fit_dorsal_readou
 from circuits.higher_order import (TRACE_SCALE, HigherOrderConfig, build_higher_order_circuit,
                                    fit_attractor_readout, fit_planner_readout, planner_features)
 from circuits.state_estimation import SymbolicMap, SymbolicMapConfig
-from spiking_obs.higher_order import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
+from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       demonstrate, sample_forces)
-from spiking_obs.primitives import fit_primitives
-from spiking_obs.readouts import block_average, liquid_states_from_monitor, nrmse
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.motor.primitives import fit_primitives
+from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor, nrmse
+from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runtime import rng_for
 
 __all__ = ["PAPER", "START", "OBJECT_TARGETS", "Rig", "experiment_sizes", "make_demonstrations",
@@ -462,6 +462,6 @@ def run(ctx) -> Outcome:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    from spiking_obs.reproduce import run_reproduction
+    from spiking_obs.runner.reproduce import run_reproduction
 
     print(run_reproduction("fig17", os.environ.get("OUT", "results"), quick=True))

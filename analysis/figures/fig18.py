@@ -24,7 +24,7 @@ from analysis.observation_experiment import (SETTINGS, demonstration_metrics, ex
                                              object_metrics, run_set, setting_options)
 from analysis.observation_plots import plot_force_blocks, plot_labels, plot_paths, plot_sse
 from circuits.observation import ObservationConfig
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 __all__ = ["PAPER", "SETTINGS", "simulate", "summarize", "plot", "run"]
 
@@ -131,6 +131,6 @@ def run(ctx):
 
 
 if __name__ == "__main__":
-    from spiking_obs.reproduce import run_reproduction
+    from spiking_obs.runner.reproduce import run_reproduction
 
     print(run_reproduction("fig18", os.environ.get("OUT", "results"), quick=True))

@@ -21,7 +21,7 @@ from analysis.observation_experiment import (SETTINGS, direction_metrics, experi
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 __all__ = ["PAPER", "SETTINGS", "simulate", "summarize", "plot", "run"]
 
@@ -102,6 +102,6 @@ def run(ctx):
 
 
 if __name__ == "__main__":
-    from spiking_obs.reproduce import run_reproduction
+    from spiking_obs.runner.reproduce import run_reproduction
 
     print(run_reproduction("fig19", os.environ.get("OUT", "results"), quick=True))

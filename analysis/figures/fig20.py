@@ -20,7 +20,7 @@ from analysis.observation_experiment import (SETTINGS, experiment_sizes, run_set
 from analysis.observation_metrics import executed_deviation_cm
 from analysis.observation_plots import plot_paths
 from circuits.observation import ObservationConfig
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 __all__ = ["PAPER", "SETTINGS", "NOISES", "MAP_SIZES", "simulate", "summarize", "plot", "run"]
 
@@ -110,6 +110,6 @@ def run(ctx):
 
 
 if __name__ == "__main__":
-    from spiking_obs.reproduce import run_reproduction
+    from spiking_obs.runner.reproduce import run_reproduction
 
     print(run_reproduction("fig20", os.environ.get("OUT", "results"), quick=True))

@@ -1,6 +1,6 @@
 """Ventral visual stream: object class from images through Gabor grids and a liquid (paper §4.3).
 
-Synthetic object images (:mod:`spiking_obs.objects`) are sharpened with a Laplacian, filtered by
+Synthetic object images (:mod:`spiking_obs.substrate.images`) are sharpened with a Laplacian, filtered by
 four Gabor quadrature pairs (0, π/4, π/2, 3π/4), pooled on four 5×5 grids of Poisson neurons
 (rates by Gabor energy) that drive a 125-neuron liquid. Every image is shown for one presentation
 window followed by a blank gap (every input at the same baseline rate), all inside **one**
@@ -30,9 +30,9 @@ from analysis.rasters import plot_raster
 from analysis.state_plots import plot_confusion, plot_energy_grids
 from circuits.visual import (VentralClassifier, VentralNetworkConfig, build_ventral_stream,
                              confusion_matrix, gabor_grids, grid_rates, presentation_states)
-from spiking_obs.objects import make_object_images
-from spiking_obs.progress import progress
-from spiking_obs.reproduce import Outcome, reproduction
+from spiking_obs.substrate.images import make_object_images
+from spiking_obs.runner.progress import progress
+from spiking_obs.runner.reproduce import Outcome, reproduction
 
 #: The blank after each image (ms).
 GAP_MS = 150

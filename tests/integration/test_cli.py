@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from spiking_obs.cli import main
+from spiking_obs.runner.cli import main
 
 
 def run_cli(*args, cwd=None):
@@ -16,7 +16,7 @@ def run_cli(*args, cwd=None):
 
 
 def test_list_names_every_registered_reproduction():
-    from spiking_obs.reproduce import registry
+    from spiking_obs.runner.reproduce import registry
 
     out = run_cli("list")
     assert out.returncode == 0
@@ -50,7 +50,7 @@ def test_out_path_that_cannot_be_a_directory_is_rejected(tmp_path, capsys, under
 @pytest.fixture
 def fake_runs(monkeypatch):
     """Replace the reproduction runner: record the ids asked for, raise for ids in ``fail``."""
-    from spiking_obs import reproduce
+    from spiking_obs.runner import reproduce
 
     calls, fail = [], {}
 
@@ -65,7 +65,7 @@ def fake_runs(monkeypatch):
 
 
 def test_all_plus_ids_runs_each_once_in_order(fake_runs, tmp_path):
-    from spiking_obs.reproduce import registry
+    from spiking_obs.runner.reproduce import registry
 
     calls, _ = fake_runs
     assert main(["reproduce", "fig07", "all", "fig05", "--out", str(tmp_path), "--quiet"]) == 0
@@ -112,7 +112,7 @@ def test_package_error_in_a_run_is_one_line(fake_runs, tmp_path, capsys):
 
 
 def test_quiet_sets_the_progress_switch(fake_runs, tmp_path, monkeypatch):
-    from spiking_obs.progress import QUIET_ENV
+    from spiking_obs.runner.progress import QUIET_ENV
 
     monkeypatch.delenv(QUIET_ENV, raising=False)
     assert main(["reproduce", "fig05", "--out", str(tmp_path)]) == 0
@@ -122,7 +122,7 @@ def test_quiet_sets_the_progress_switch(fake_runs, tmp_path, monkeypatch):
 
 
 def test_a_registered_subcommand_is_parsed_and_run(monkeypatch, capsys):
-    from spiking_obs import cli
+    from spiking_obs.runner import cli
 
     def add(subparsers):
         p = subparsers.add_parser("hello")

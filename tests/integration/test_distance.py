@@ -13,9 +13,9 @@ from brian2 import Network, NetworkOperation, StateMonitor, ms, second
 from circuits.distance import (DistanceConfig, build_distance_circuit, distance_training_signals,
                                fit_distance_readout)
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig
-from spiking_obs.models import DynamicSynapseConfig
-from spiking_obs.readouts import LinearReadout, block_average, nrmse
+from spiking_obs.substrate.liquid import LiquidConfig
+from spiking_obs.substrate.equations import DynamicSynapseConfig
+from spiking_obs.substrate.readouts import LinearReadout, block_average, nrmse
 
 SMALL = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
                                            synapses=DynamicSynapseConfig(weight_scale=0.25)))

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from analysis.figures import fig07
-from spiking_obs.reproduce import run_reproduction
+from spiking_obs.runner.reproduce import run_reproduction
 
 
 def _first_spikes(spike_i, spike_t_ms, column_start, n_trials):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from analysis.figures import fig17
-from spiking_obs.higher_order import HigherOrderForce, demonstrate
-from spiking_obs.primitives import fit_primitives
+from spiking_obs.motor.force import HigherOrderForce, demonstrate
+from spiking_obs.motor.primitives import fit_primitives
 
 CONTRACT = ("readout_nrmse", "free_running_nrmse", "final_fraction",
             "planner_f0_error_N", "planner_decay_error_per_s",
@@ -53,7 +53,7 @@ def test_summarize_contract_and_values():
 
 @pytest.mark.long
 def test_fig17_quick_reproduction(tmp_path):
-    from spiking_obs.reproduce import run_reproduction
+    from spiking_obs.runner.reproduce import run_reproduction
 
     run_reproduction("fig17", tmp_path, seed=0, quick=True)
     m = json.loads((tmp_path / "fig17.json").read_text())

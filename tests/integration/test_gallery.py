@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from spiking_obs.gallery import NotebookError, figures, main, make_gallery
+from spiking_obs.runner.gallery import NotebookError, figures, main, make_gallery
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -75,11 +75,11 @@ def test_gallery_command_line(tmp_path, capsys, monkeypatch):
         seen.update(quick=quick, target=target)
         return Path(out_dir) / "index.html", [type("E", (), {"error": "boom"})()]
 
-    monkeypatch.setattr("spiking_obs.gallery.make_gallery", fake)
+    monkeypatch.setattr("spiking_obs.runner.gallery.make_gallery", fake)
     assert main(["--paper", "--target", "numpy", "--out", str(tmp_path)]) == 1
     assert seen == {"quick": False, "target": "numpy"}
     with pytest.raises(NotebookError, match="target"):
-        from spiking_obs.gallery import notebook_env
+        from spiking_obs.runner.gallery import notebook_env
         notebook_env(target="cpp_standalone")
 
 
@@ -96,7 +96,7 @@ def test_make_lab_and_notebooks_dry_run():
     assert "-m jupyter lab --notebook-dir=notebooks" in lab
     quick = _make("-n", "notebooks", "VENV=/nonexistent/venv").stdout
     paper = _make("-n", "notebooks", "VENV=/nonexistent/venv", "QUICK=0", "TARGET=numpy").stdout
-    assert "-m spiking_obs.gallery --notebooks notebooks --out results/notebooks" in quick
+    assert "-m spiking_obs.runner.gallery --notebooks notebooks --out results/notebooks" in quick
     assert "--paper" not in quick and "--paper --target numpy" in paper
     extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
         "optional-dependencies"]["notebooks"]

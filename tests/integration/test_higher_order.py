@@ -7,9 +7,9 @@ import pytest
 from analysis.figures.fig17 import (OBJECT_TARGETS, START, Rig, probe_attractor, score_dorsal,
                                     train_attractor, watch_demonstrations)
 from circuits.higher_order import build_higher_order_circuit
-from spiking_obs.higher_order import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
+from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       demonstrate)
-from spiking_obs.primitives import fit_primitives
+from spiking_obs.motor.primitives import fit_primitives
 
 
 def test_fixed_names_and_ports():
@@ -101,7 +101,7 @@ def test_analog_input_is_the_teacher_then_the_fed_back_readout():
     from brian2 import Network, StateMonitor, ms
 
     from circuits.higher_order import DRIVE_CLIP, HigherOrderConfig
-    from spiking_obs.liquid import LiquidConfig
+    from spiking_obs.substrate.liquid import LiquidConfig
 
     brian2.prefs.codegen.target = "numpy"
     small = LiquidConfig(shape=(3, 3, 3))

@@ -15,7 +15,7 @@ from analysis.observation_experiment import (DEMONSTRATION_REACHES, ObservationE
                                              make_demonstrations, run_set)
 from analysis.observation_metrics import executed_deviation_cm
 from circuits.observation import ObservationConfig
-from spiking_obs.higher_order import HigherOrderForce
+from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runtime import rng_for
 
 QUICK = experiment_sizes(True)

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from spiking_obs.reproduce import run_reproduction
+from spiking_obs.runner.reproduce import run_reproduction
 
 
 def _run(id, tmp_path):

@@ -1,7 +1,7 @@
 """Every notebook in notebooks/ runs top to bottom at its quick size with the numpy target, and the
 gallery of ``make notebooks`` is built from those executions (each notebook is executed once).
 
-Notebooks are stored without outputs. Each one is executed with :func:`spiking_obs.gallery.
+Notebooks are stored without outputs. Each one is executed with :func:`spiking_obs.runner.gallery.
 execute_notebook` (the code path of ``make notebooks``) plus one probe cell appended at the end that
 reports what the notebook's own variables and Brian2 say: the quick size and the numpy target
 must be in force there, not only in the environment the test set.
@@ -35,7 +35,7 @@ def _code(nb) -> list[str]:
 def test_notebook_runs_at_quick_size(path, tmp_path):
     nbformat = pytest.importorskip("nbformat")
     pytest.importorskip("nbclient")
-    from spiking_obs.gallery import execute_notebook, figures
+    from spiking_obs.runner.gallery import execute_notebook, figures
 
     nb = nbformat.read(path, as_version=4)
     assert not any(c.get("outputs") for c in nb.cells if c.cell_type == "code"), \
@@ -63,7 +63,7 @@ def test_gallery_of_the_executed_notebooks(tmp_path):
     pytest.importorskip("nbconvert")
     if not _EXECUTED:
         pytest.skip("no notebook was executed in this session")
-    from spiking_obs.gallery import Executed, build_gallery, figures
+    from spiking_obs.runner.gallery import Executed, build_gallery, figures
 
     index = build_gallery([Executed(name, nb, 0.0) for name, nb in sorted(_EXECUTED.items())],
                           tmp_path, quick=True, target="numpy")

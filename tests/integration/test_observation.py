@@ -16,7 +16,7 @@ from analysis.observation_metrics import executed_deviation_cm, sse_per_trial
 from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig, motor_torque
 from spiking_obs.errors import ConfigError
-from spiking_obs.reproduce import run_reproduction
+from spiking_obs.runner.reproduce import run_reproduction
 
 QUICK = experiment_sizes(True)
 

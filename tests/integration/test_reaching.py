@@ -14,9 +14,9 @@ from circuits.distance import DistanceConfig
 from analysis.reaching_experiment import ReachingExperiment
 from circuits.reaching import CONTROL_PERIOD, ReachingConfig
 from spiking_obs.errors import ConfigError, UnreachableTargetError
-from spiking_obs.liquid import LiquidConfig
-from spiking_obs.models import DynamicSynapseConfig
-from spiking_obs.trajectories import TrainingBlock
+from spiking_obs.substrate.liquid import LiquidConfig
+from spiking_obs.substrate.equations import DynamicSynapseConfig
+from spiking_obs.motor.trajectories import TrainingBlock
 
 SMALL = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
                                            synapses=DynamicSynapseConfig(weight_scale=0.25)),

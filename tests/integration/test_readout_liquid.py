@@ -16,8 +16,8 @@ Numbers measured with these seeds (numpy target): difference NRMSE 0.23 per 10 m
 import numpy as np
 from brian2 import Network, StateMonitor, ms, nA, network_operation, second
 
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
-from spiking_obs.readouts import (LinearReadout, block_average, liquid_states_from_monitor,
+from spiking_obs.substrate.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.substrate.readouts import (LinearReadout, block_average, liquid_states_from_monitor,
                                   nrmse)
 
 DURATION = 8.0  # s

@@ -8,7 +8,7 @@ from brian2 import Network, StateMonitor, defaultclock, ms
 
 from circuits.reward import (RewardConfig, Trial, TrialConfig, build_reward_pathway)
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import ColumnConfig
+from spiking_obs.substrate.liquid import ColumnConfig
 
 SMALL_COLUMN = ColumnConfig(n_layers=3, width=5)
 

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from spiking_obs.reproduce import run_reproduction
+from spiking_obs.runner.reproduce import run_reproduction
 
 
 @pytest.mark.parametrize("fig_id", ["fig12", "fig13", "fig14", "visual"])

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from spiking_obs.sweep import plan, run_sweep
+from spiking_obs.runner.sweep import plan, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 IDS, SEEDS = ["fig05", "fig12"], [0]

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from spiking_obs.reproduce import run_reproduction
+from spiking_obs.runner.reproduce import run_reproduction
 
 
 @pytest.mark.long

@@ -8,7 +8,7 @@ import pytest
 
 from analysis.reaching_experiment import ReachingExperiment
 from circuits.reaching import ReachingConfig
-from spiking_obs.trajectories import random_test_trajectories, trajectory_error
+from spiking_obs.motor.trajectories import random_test_trajectories, trajectory_error
 
 pytestmark = [pytest.mark.long, pytest.mark.cython]
 

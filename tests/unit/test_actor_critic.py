@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from brian2 import Clock, Network, NetworkOperation, NeuronGroup, StateMonitor, ms
 
-from spiking_obs.actor_critic import (ActorCriticConfig, build_actor_critic, matrix_to_synapses,
+from spiking_obs.learning.actor_critic import (ActorCriticConfig, build_actor_critic, matrix_to_synapses,
                                       synapses_to_matrix)
 from spiking_obs.errors import ConfigError
 

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from spiking_obs.errors import ConfigError, PlantError, UnreachableTargetError
-from spiking_obs.plant import TwoLinkArm
+from spiking_obs.motor.arm import TwoLinkArm
 
 angles = st.floats(-2 * math.pi, 2 * math.pi, allow_nan=False)
 speeds = st.floats(-5.0, 5.0, allow_nan=False)

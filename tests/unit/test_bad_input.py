@@ -22,7 +22,7 @@ from spiking_obs.errors import ConfigError, SpikingObsError
 
 
 def test_td_critic_refuses_a_feature_vector_of_the_wrong_length():
-    from spiking_obs.learning import TDCritic
+    from spiking_obs.learning.reference import TDCritic
 
     critic = TDCritic(gamma=0.9, learning_rate=0.1)
     with pytest.raises(ConfigError, match=r"TDCritic.features: expected shape \(3,\), got .*\(2,\)"):
@@ -32,11 +32,11 @@ def test_td_critic_refuses_a_feature_vector_of_the_wrong_length():
 
 
 @pytest.mark.parametrize("make, message", [
-    (lambda: __import__("spiking_obs.learning").learning.TDCritic("0.9", 0.1),
+    (lambda: __import__("spiking_obs.learning.reference").learning.reference.TDCritic("0.9", 0.1),
      r"TDCritic.gamma: expected a number in \[0.0, 1.0\], got '0.9' \(str\)"),
     (lambda: __import__("circuits.reward").reward.RewardConfig(gamma=True),
      r"RewardConfig.gamma: expected a number in \[0.0, 1.0\], got True \(bool\)"),
-    (lambda: __import__("spiking_obs.liquid").liquid.SubstrateBuilder(rng="abc"),
+    (lambda: __import__("spiking_obs.substrate.liquid").substrate.liquid.SubstrateBuilder(rng="abc"),
      r"SubstrateBuilder.rng: expected a non-negative integer seed.*got 'abc'"),
 ])
 def test_wrong_types_are_named_with_what_is_accepted(make, message):
@@ -46,14 +46,14 @@ def test_wrong_types_are_named_with_what_is_accepted(make, message):
 
 def test_inverse_kinematics_of_a_nan_target_says_it_is_not_finite():
     from spiking_obs.errors import PlantError
-    from spiking_obs.plant import TwoLinkArm
+    from spiking_obs.motor.arm import TwoLinkArm
 
     with pytest.raises(PlantError, match=r"xy must be finite, got \[nan, 1.0\].*r_min=0 m <= r"):
         TwoLinkArm().inverse_kinematics([np.nan, 1.0])
 
 
 def test_decoding_silence_is_an_error_not_a_value():
-    from spiking_obs.encoders import decode_population
+    from spiking_obs.substrate.encoders import decode_population
 
     with pytest.raises(ConfigError, match="dimension 1 of sample 0 is silent"):
         decode_population(np.r_[np.full(10, 20.0), np.zeros(10)], 10)
@@ -68,10 +68,10 @@ def _config_classes():
     not_configs = {"Movements", "ObjectImageSet", "LiquidHandle", "Reproduction", "BasisFields",
                    "PrimitiveSet", "Outcome", "TrainingBlock", "BasisSearch",
                    "ForceProfile", "Demonstration"}   # results, not configurations
-    modules = ["spiking_obs.encoders", "spiking_obs.liquid", "spiking_obs.models",
-               "spiking_obs.primitives", "spiking_obs.trajectories", "circuits.reward",
+    modules = ["spiking_obs.substrate.encoders", "spiking_obs.substrate.liquid", "spiking_obs.substrate.equations",
+               "spiking_obs.motor.primitives", "spiking_obs.motor.trajectories", "circuits.reward",
                "circuits.reaching", "circuits.distance", "circuits.visual",
-               "circuits.state_estimation", "spiking_obs.actor_critic", "spiking_obs.higher_order",
+               "circuits.state_estimation", "spiking_obs.learning.actor_critic", "spiking_obs.motor.force",
                "circuits.higher_order", "circuits.dorsal", "circuits.observation", "circuits.agent"]
     found = {}
     for name in modules:
@@ -81,7 +81,7 @@ def _config_classes():
                     and not cname.startswith("_") and cname not in not_configs
                     and cls.__dataclass_params__.frozen):
                 found[cname] = cls
-    from spiking_obs.learning import TDCritic
+    from spiking_obs.learning.reference import TDCritic
     found["TDCritic"] = TDCritic
     return found
 
@@ -139,7 +139,8 @@ TOKENS = ["list", "reproduce", "all", "fig05", "fig07", "nope", "--seed", "-1", 
 @settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(argv=st.lists(st.one_of(st.sampled_from(TOKENS), st.text(max_size=6)), max_size=6))
 def test_random_argv_gives_a_status_and_never_a_traceback(argv, tmp_path, monkeypatch, capsys):
-    from spiking_obs import cli, reproduce
+    from spiking_obs.runner import cli
+    from spiking_obs.runner import reproduce
 
     outcomes = iter([{}, ValueError("boom"), ConfigError("bad")] * 100)
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from brian2 import NeuronGroup, Network, StateMonitor, Synapses, ms, mV, nA, Mohm
 
-from spiking_obs.coupling import ArmBridge
+from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, PlantError
-from spiking_obs.plant import TwoLinkArm
+from spiking_obs.motor.arm import TwoLinkArm
 
 Y0 = np.array([0.3, 1.2, 0.0, 0.0])
 

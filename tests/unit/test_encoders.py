@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from spiking_obs.encoders import (DEFAULT_DEV, decode_population, default_tunings, grid_rates,
+from spiking_obs.substrate.encoders import (DEFAULT_DEV, decode_population, default_tunings, grid_rates,
                                   population_rates)
 from spiking_obs.errors import ConfigError
 
@@ -83,8 +83,8 @@ def test_grid_rates_raise_the_occupied_cell():
 
 from brian2 import Hz, Network, ms, second  # noqa: E402
 
-from spiking_obs.encoders import GridInputConfig, PoissonEventConfig, PopulationCodeConfig  # noqa: E402,E501
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder  # noqa: E402
+from spiking_obs.substrate.encoders import GridInputConfig, PoissonEventConfig, PopulationCodeConfig  # noqa: E402,E501
+from spiking_obs.substrate.liquid import LiquidConfig, SubstrateBuilder  # noqa: E402
 
 
 def _inputs_substrate():

@@ -10,10 +10,10 @@ pynwb = pytest.importorskip("pynwb")
 from brian2 import (Hz, Network, NeuronGroup, PoissonGroup, SpikeMonitor, StateMonitor,  # noqa: E402
                     ms, mV)
 
-from spiking_obs import reproduce  # noqa: E402
+from spiking_obs.runner import reproduce  # noqa: E402
 from spiking_obs.errors import ConfigError  # noqa: E402
-from spiking_obs.export import read_spikes, write_nwb  # noqa: E402
-from spiking_obs.reproduce import Outcome, reproduction, run_reproduction  # noqa: E402
+from spiking_obs.runner.export import read_spikes, write_nwb  # noqa: E402
+from spiking_obs.runner.reproduce import Outcome, reproduction, run_reproduction  # noqa: E402
 
 
 @pytest.fixture

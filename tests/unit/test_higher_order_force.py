@@ -7,10 +7,10 @@ from brian2 import ms
 from circuits.dorsal import DorsalConfig, raw_grid_features
 from circuits.higher_order import HigherOrderConfig, planner_features
 from spiking_obs.errors import ConfigError
-from spiking_obs.higher_order import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
+from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       demonstrate, path_deviation, reference_activations,
                                       sample_forces)
-from spiking_obs.primitives import fit_primitives
+from spiking_obs.motor.primitives import fit_primitives
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ import pytest
 from analysis.learned_demonstrations import demonstrate_learned
 from analysis.observation_experiment import Sizes, make_demonstrations, run_set
 from spiking_obs.errors import ConfigError
-from spiking_obs.higher_order import HigherOrderForce
-from spiking_obs.reproduce import run_reproduction
+from spiking_obs.motor.force import HigherOrderForce
+from spiking_obs.runner.reproduce import run_reproduction
 
 
 def test_an_unknown_demonstrator_is_named_with_what_is_accepted():
@@ -40,7 +40,7 @@ def test_a_demonstration_outside_the_workspace_is_refused_before_it_runs():
     from circuits.distance import DistanceConfig
     from circuits.reaching import DemonstratingController, ReachingConfig, build_reaching_circuit
     from spiking_obs.errors import UnreachableTargetError
-    from spiking_obs.liquid import LiquidConfig
+    from spiking_obs.substrate.liquid import LiquidConfig
 
     circuit = build_reaching_circuit(ReachingConfig(
         distance=DistanceConfig(liquid=LiquidConfig(shape=(2, 2, 2))), settle=0 * ms), seed=0)

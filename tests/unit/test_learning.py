@@ -1,4 +1,4 @@
-"""TD critic (eq 10) and actor (eq 11, interpreted) rules of spiking_obs.learning, on plain arrays.
+"""TD critic (eq 10) and actor (eq 11, interpreted) rules of spiking_obs.learning.reference, on plain arrays.
 
 Expectations are independent of the code under test: hand-computed updates, the analytic
 discounted return of a deterministic chain, and a bandit whose correct answer is known.
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from spiking_obs.errors import ConfigError
-from spiking_obs.learning import (BlockCounter, TDCritic, actor_eligibility, actor_probabilities,
+from spiking_obs.learning.reference import (BlockCounter, TDCritic, actor_eligibility, actor_probabilities,
                                   actor_update, critic_update, sample_actions, td_error)
 
 

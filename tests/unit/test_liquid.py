@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from brian2 import Hz, Network, mV, ms, nA, second
 
-from spiking_obs.encoders import PoissonEventConfig, PopulationCodeConfig
+from spiking_obs.substrate.encoders import PoissonEventConfig, PopulationCodeConfig
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import (ColumnConfig, LiquidConfig, MergedSubstrateBuilder,
+from spiking_obs.substrate.liquid import (ColumnConfig, LiquidConfig, MergedSubstrateBuilder,
                                 SubstrateBuilder, grid_positions,
                                 lambda_connectivity)
-from spiking_obs.models import DynamicSynapseConfig
+from spiking_obs.substrate.equations import DynamicSynapseConfig
 
 
 def full_agent(prefix="agent", seed=0):

@@ -8,8 +8,8 @@ from brian2 import (Hz, Network, NeuronGroup, SpikeGeneratorGroup, StateMonitor,
                     ms, nA, second, volt)
 
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
-from spiking_obs.models import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
+from spiking_obs.substrate.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
                                 LIF_RESET, LIF_THRESHOLD, DynamicSynapseConfig, LIFConfig,
                                 SynapseTypeConfig, draw_amplitudes, draw_positive, lif_rate,
                                 tm_steady_state)

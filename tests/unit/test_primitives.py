@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from spiking_obs.errors import ConfigError
-from spiking_obs.plant import TwoLinkArm
-from spiking_obs.primitives import (TORUS, WIDTH, WIDTH_LITERAL, WORKSPACE_BOX, BasisFields,
+from spiking_obs.motor.arm import TwoLinkArm
+from spiking_obs.motor.primitives import (TORUS, WIDTH, WIDTH_LITERAL, WORKSPACE_BOX, BasisFields,
                                     PrimitiveSet, SamplingDomain, angular_deviation_deg,
                                     drive_arm, fit_primitives, grown_domain, joint_box,
                                     movement_direction_errors, search_basis, torque_to_force,

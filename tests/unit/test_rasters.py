@@ -10,7 +10,7 @@ from analysis.rasters import (liquid_index_range, plot_block_outputs, plot_liqui
                               plot_raster, plot_rates, plot_states, population_rate,
                               shade_windows)
 from spiking_obs.errors import ConfigError
-from spiking_obs.readouts import liquid_states
+from spiking_obs.substrate.readouts import liquid_states
 
 
 @pytest.fixture
@@ -140,7 +140,7 @@ def test_liquid_raster_selects_one_liquid(recorded):
 
 
 def test_liquid_raster_from_a_substrate():
-    from spiking_obs.liquid import ColumnConfig, LiquidConfig, SubstrateBuilder
+    from spiking_obs.substrate.liquid import ColumnConfig, LiquidConfig, SubstrateBuilder
 
     b = SubstrateBuilder("raster_sub", rng=1)
     b.add_liquid("liq", LiquidConfig(shape=(2, 2, 3)))

@@ -4,7 +4,7 @@ summaries, not numbers typed by hand."""
 import re
 from pathlib import Path
 
-from spiking_obs.summary import load_summary, markdown_table
+from spiking_obs.runner.summary import load_summary, markdown_table
 
 ROOT = Path(__file__).resolve().parents[2]
 BLOCK = re.compile(r"<!-- summary: (\S+) -->\n(.*?)<!-- /summary -->", re.S)

@@ -1,11 +1,11 @@
-"""Liquid states, block averages, metrics and readouts (spiking_obs.readouts)."""
+"""Liquid states, block averages, metrics and readouts (spiking_obs.substrate.readouts)."""
 
 import numpy as np
 import pytest
 from brian2 import (Hz, NeuronGroup, Network, SpikeMonitor, StateMonitor, mV, ms, second)
 
 from spiking_obs.errors import ConfigError, SpikingObsError
-from spiking_obs.readouts import (ClassifierReadout, LinearReadout, NNReadout, NotFittedError,
+from spiking_obs.substrate.readouts import (ClassifierReadout, LinearReadout, NNReadout, NotFittedError,
                                   ReadoutError, block_average, liquid_states,
                                   liquid_states_from_monitor, nrmse, rmse, sample_times)
 

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from spiking_obs import reproduce
+from spiking_obs.runner import reproduce
 from spiking_obs.errors import ReproductionError
-from spiking_obs.reproduce import Outcome, reproduction, run_reproduction
-from spiking_obs.results import atomic_path, write_json
+from spiking_obs.runner.reproduce import Outcome, reproduction, run_reproduction
+from spiking_obs.runner.results import atomic_path, write_json
 
 
 @pytest.fixture

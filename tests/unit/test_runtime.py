@@ -1,4 +1,4 @@
-"""Seeds (``rng_for``) and progress bars (``spiking_obs.progress``)."""
+"""Seeds (``rng_for``) and progress bars (``spiking_obs.runner.progress``)."""
 
 import io
 import os
@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from spiking_obs import progress as progress_mod
+from spiking_obs.runner import progress as progress_mod
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import frozen_gc, rng_for, seed_everything
-from spiking_obs.progress import progress
+from spiking_obs.runner.progress import progress
 
 
 class _TTY(io.StringIO):

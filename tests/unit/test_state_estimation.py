@@ -11,7 +11,7 @@ from circuits.state_estimation import (JointCodeConfig, ForwardModel, ForwardMod
                                        SymbolicMapConfig, add_proprioception, curved_reach,
                                        encode_joint_angles, label_agreement, reach_movements)
 from spiking_obs.errors import ConfigError
-from spiking_obs.liquid import LiquidConfig, SubstrateBuilder
+from spiking_obs.substrate.liquid import LiquidConfig, SubstrateBuilder
 
 
 @pytest.fixture(scope="module")

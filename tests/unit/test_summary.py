@@ -5,9 +5,9 @@ import statistics
 
 import pytest
 
-from spiking_obs.cli import main
+from spiking_obs.runner.cli import main
 from spiking_obs.errors import ConfigError
-from spiking_obs.summary import (Headline, collect, headline_record, markdown_table, summarize,
+from spiking_obs.runner.summary import (Headline, collect, headline_record, markdown_table, summarize,
                                  write_summary)
 
 

@@ -5,12 +5,13 @@ import json
 import numpy as np
 import pytest
 
-from spiking_obs import __version__, reproduce
-from spiking_obs.cli import main
+from spiking_obs import __version__
+from spiking_obs.runner import reproduce
+from spiking_obs.runner.cli import main
 from spiking_obs.errors import ConfigError
-from spiking_obs.reproduce import Outcome, reproduction
-from spiking_obs.settings import Setting, validate_settings
-from spiking_obs.sweep import (Task, is_complete, parse_seeds, plan, run_sweep, setting_dir,
+from spiking_obs.runner.reproduce import Outcome, reproduction
+from spiking_obs.runner.settings import Setting, validate_settings
+from spiking_obs.runner.sweep import (Task, is_complete, parse_seeds, plan, run_sweep, setting_dir,
                                store)
 
 
@@ -121,7 +122,7 @@ def test_store_writes_json_last_and_a_crash_leaves_no_json(tmp_path, monkeypatch
     out = task.out_dir(tmp_path)
     out.mkdir(parents=True)
     (out / ".t_x.abc123.tmp.json").write_text("{")  # a temporary file of a killed writer
-    import spiking_obs.sweep as sweep
+    import spiking_obs.runner.sweep as sweep
 
     written = []
     real = sweep.atomic_path

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from spiking_obs.errors import ConfigError, UnreachableTargetError
-from spiking_obs.trajectories import (
+from spiking_obs.motor.trajectories import (
     DEFAULT_WORKSPACE,
     Workspace,
     check_reachable,

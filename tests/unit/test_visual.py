@@ -12,7 +12,7 @@ from circuits.visual import (ORIENTATIONS, VentralClassifier, VentralConfig, Ven
                              gabor_grids, gabor_kernel, grid_rates, pool_grid,
                              presentation_states, sharpen)
 from spiking_obs.errors import ConfigError
-from spiking_obs.objects import ObjectImageSet, draw_shape, make_object_images
+from spiking_obs.substrate.images import ObjectImageSet, draw_shape, make_object_images
 
 
 def test_object_set_is_reproducible_and_labelled():

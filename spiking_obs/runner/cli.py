@@ -14,7 +14,7 @@ Every failure is one line on stderr, ``spiking-obs: error: ...``:
   reproductions that completed before it stay. ``--debug`` prints the full traceback instead.
 
 ``--quiet`` hides the progress bars (it sets ``$SPIKING_OBS_QUIET=1``, see
-:mod:`spiking_obs.progress`); ``--debug`` and ``--quiet`` are accepted before or after the
+:mod:`spiking_obs.runner.progress`); ``--debug`` and ``--quiet`` are accepted before or after the
 sub-command.
 
 Adding a sub-command
@@ -25,7 +25,7 @@ Adding a sub-command
 runs them and returns the exit status. Register a new one in this module, below
 :data:`SUBCOMMANDS`::
 
-    from .sweep import add_sweep_parser, run_sweep_command
+    from spiking_obs.runner.sweep import add_sweep_parser, run_sweep_command
     SUBCOMMANDS.append((add_sweep_parser, run_sweep_command))
 
 The sub-parsers object of a built parser is also reachable as ``parser.subcommands``. A
@@ -44,10 +44,10 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
-from .errors import SpikingObsError
-from .progress import QUIET_ENV
-from .runtime import TARGETS
-from .sweep import EXPORTS, add_sweep_parser, run_sweep_command
+from spiking_obs.errors import SpikingObsError
+from spiking_obs.runner.progress import QUIET_ENV
+from spiking_obs.runtime import TARGETS
+from spiking_obs.runner.sweep import EXPORTS, add_sweep_parser, run_sweep_command
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS", "PROG"]
 
@@ -103,7 +103,7 @@ def _fail(message: str, status: int = 2) -> int:
 
 
 def _run_list(args) -> int:
-    from .reproduce import registry
+    from spiking_obs.runner.reproduce import registry
 
     entries = registry()
     width = max((len(k) for k in entries), default=0)
@@ -133,7 +133,7 @@ def _check_out(out: str) -> str | None:
 
 
 def _run_reproduce(args) -> int:
-    from . import reproduce
+    from spiking_obs.runner import reproduce
 
     entries = reproduce.registry()
     ids = _expand_ids(args.ids, list(entries))

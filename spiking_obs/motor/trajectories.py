@@ -28,8 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import check_int, check_number
-from .errors import ConfigError, UnreachableTargetError
+from spiking_obs.config import check_int, check_number
+from spiking_obs.errors import ConfigError, UnreachableTargetError
 
 __all__ = [
     "REACH",

@@ -47,10 +47,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import check_choice, check_int, check_number
-from .errors import ConfigError
-from .plant import TwoLinkArm
-from .trajectories import DEFAULT_WORKSPACE, Workspace
+from spiking_obs.config import check_choice, check_int, check_number
+from spiking_obs.errors import ConfigError
+from spiking_obs.motor.arm import TwoLinkArm
+from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, Workspace
 
 __all__ = [
     "K_DISCRETE",
@@ -90,7 +90,7 @@ TORUS = ((-math.pi, math.pi), (-math.pi, math.pi))
 """The whole joint space as a :class:`BasisFields` box (rad): equilibria evenly on the torus."""
 WORKSPACE_BOX = ((0.734, 3.917), (-2.532, -1.110))
 """The joint-space box (rad) of the task workspace's configurations, :func:`joint_box` of
-:data:`~spiking_obs.trajectories.DEFAULT_WORKSPACE` on the elbow-up branch (rounded to mrad):
+:data:`~spiking_obs.motor.trajectories.DEFAULT_WORKSPACE` on the elbow-up branch (rounded to mrad):
 the default :class:`BasisFields` box, chosen by cross-validation."""
 PRIMITIVE_DIRECTIONS = {"up": (0.0, 1.0), "down": (0.0, -1.0), "left": (-1.0, 0.0),
                         "right": (1.0, 0.0)}
@@ -300,7 +300,7 @@ class SamplingDomain:
         turned into joint angles on one elbow branch; ``"joint"``: ``q`` uniform in [-π, π]².
     workspace : Workspace
         The annulus sector of hand positions (m); default the task's
-        :data:`spiking_obs.trajectories.DEFAULT_WORKSPACE` (0.6 ≤ r ≤ 1.7 m, y ≥ 0.3 m).
+        :data:`spiking_obs.motor.trajectories.DEFAULT_WORKSPACE` (0.6 ≤ r ≤ 1.7 m, y ≥ 0.3 m).
     elbow_up : bool
         Elbow branch for ``"workspace"`` (``True``: ``q2 ≤ 0``, the default of
         :meth:`TwoLinkArm.inverse_kinematics`); ``None`` mixes both branches at random.

@@ -6,7 +6,7 @@ Two layers live here:
   :func:`decode_population` (the population code of eq 12), :func:`grid_rates` (a 2-D position
   grid with a raised rate in the cell holding a point).
 * **Handles** on the rows of the substrate's one merged input ``NeuronGroup`` (built by
-  :class:`spiking_obs.liquid.SubstrateBuilder`): :class:`PoissonEventInput` (events scheduled
+  :class:`spiking_obs.substrate.liquid.SubstrateBuilder`): :class:`PoissonEventInput` (events scheduled
   inside a run), :class:`PopulationCodeInput` (rates following a value that a bridge writes every
   control period), :class:`GridInput` and :class:`AnalogInput` (a value injected as current into a
   liquid's neurons).
@@ -39,10 +39,10 @@ from dataclasses import dataclass
 import numpy as np
 from brian2 import Hz, second
 
-from .config import (check_array, check_int, check_number, check_quantity, check_sequence,
+from spiking_obs.config import (check_array, check_int, check_number, check_quantity, check_sequence,
                      quantity_field)
-from .errors import ConfigError
-from .ranges import IndexRange
+from spiking_obs.errors import ConfigError
+from spiking_obs.ranges import IndexRange
 
 __all__ = [
     "DEFAULT_DEV",

@@ -16,10 +16,10 @@ A rerun skips every task whose ``ID.json`` parses and names the same id, seed, s
 (``--quick``) and package version (and lists every ``--export`` asked for), and runs the rest.
 A failed task is reported with its error and does not stop the others; the exit status is 1 if
 any failed. After every sweep ``DIR/summary.{md,json}`` is regenerated from the files
-(:mod:`spiking_obs.summary`).
+(:mod:`spiking_obs.runner.summary`).
 
 ``--set name=value`` overrides a parameter that the selected figures declare
-(:class:`spiking_obs.settings.Setting`); repeating a name sweeps its values (every combination of
+(:class:`spiking_obs.runner.settings.Setting`); repeating a name sweeps its values (every combination of
 the names a figure declares is its own setting). A figure that declares none of the names runs
 once, in ``default``.
 
@@ -46,10 +46,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, SpikingObsError
-from .results import atomic_path, to_jsonable
-from .settings import format_value
-from .summary import DEFAULT_SETTING, collect, load_summary, markdown_table, write_summary
+from spiking_obs.errors import ConfigError, SpikingObsError
+from spiking_obs.runner.results import atomic_path, to_jsonable
+from spiking_obs.runner.settings import format_value
+from spiking_obs.runner.summary import DEFAULT_SETTING, collect, load_summary, markdown_table, write_summary
 
 __all__ = ["Task", "parse_seeds", "setting_dir", "plan", "is_complete", "execute", "store",
            "run_sweep", "SweepReport", "add_sweep_parser", "run_sweep_command", "EXPORTS"]
@@ -148,7 +148,7 @@ def plan(ids: Sequence[str], seeds: Sequence[int], pairs: Sequence[str] = (), *,
          quick: bool = False, target: str | None = None,
          export: Sequence[str] = ()) -> list[Task]:
     """Every task of a sweep, by setting, then seed, then figure (registry order)."""
-    from .reproduce import registry
+    from spiking_obs.runner.reproduce import registry
 
     entries = registry()
     grid = setting_grid(entries, ids, pairs)
@@ -166,7 +166,7 @@ def plan(ids: Sequence[str], seeds: Sequence[int], pairs: Sequence[str] = (), *,
 
 def is_complete(task: Task, root: str | os.PathLike) -> bool:
     """Whether ``task`` already has a valid result under ``root`` (so a rerun skips it)."""
-    from . import __version__
+    from spiking_obs import __version__
 
     out = task.out_dir(root)
     try:
@@ -227,14 +227,14 @@ def _worker_cache(cache_root: str | None) -> str | None:
 def _prepare_worker() -> str:
     """Import Brian2 and the figures in a worker's main thread (Brian2 installs a signal handler
     when imported, which only the main thread may do; Dask runs tasks in other threads)."""
-    from .reproduce import registry
+    from spiking_obs.runner.reproduce import registry
 
     registry()
     return "ready"
 
 
 def dask_setup(worker) -> None:
-    """``dask worker ADDRESS --nthreads 1 --preload spiking_obs.sweep`` calls this at start."""
+    """``dask worker ADDRESS --nthreads 1 --preload spiking_obs.runner.sweep`` calls this at start."""
     _prepare_worker()
 
 
@@ -253,7 +253,7 @@ def execute(task: Task, cache_root: str | None = None) -> dict[str, Any]:
     ``{"error": message, "wall_s": s}``: a failure is data, not an exception, so one failed task
     never stops a sweep.
     """
-    from .reproduce import run_reproduction
+    from spiking_obs.runner.reproduce import run_reproduction
 
     start = time.perf_counter()
     with _LOCK:
@@ -403,7 +403,7 @@ def run_sweep(tasks: Sequence[Task], root: str | os.PathLike, *, jobs: int = 1,
     ``quiet``: report failures only (default: ``$SPIKING_OBS_QUIET``). ``on_done(task, result)``
     is called as each task finishes (``result``: see :func:`execute`).
     """
-    from .progress import QUIET_ENV, is_quiet
+    from spiking_obs.runner.progress import QUIET_ENV, is_quiet
 
     start = time.perf_counter()
     report = SweepReport()
@@ -435,7 +435,7 @@ def run_sweep(tasks: Sequence[Task], root: str | os.PathLike, *, jobs: int = 1,
 
 def add_sweep_parser(subparsers) -> None:
     """Register the ``sweep`` and ``summary`` commands on the CLI's subparsers."""
-    from .runtime import TARGETS
+    from spiking_obs.runtime import TARGETS
 
     sw = subparsers.add_parser("sweep", help="run figures over seeds and settings (resumable)")
     sw.add_argument("ids", nargs="+", metavar="ID", help="reproduction ids, or 'all'")
@@ -475,13 +475,13 @@ def _check_sweep_args(args) -> None:
             raise ConfigError("--dask/--scheduler need dask.distributed: "
                               "pip install 'spiking-obs[dask]'") from None
     if "nwb" in args.export:
-        from .export import require_pynwb
+        from spiking_obs.runner.export import require_pynwb
 
         require_pynwb()
 
 
 def _sweep(args) -> int:
-    from .reproduce import registry
+    from spiking_obs.runner.reproduce import registry
 
     entries = registry()
     ids = list(entries) if args.ids == ["all"] else list(dict.fromkeys(args.ids))

@@ -30,10 +30,10 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from brian2 import Clock, NetworkOperation, Quantity, defaultclock, ms, second
+from brian2 import Clock, NetworkOperation, Quantity, ms, second
 
-from .config import check_quantity
-from .errors import ConfigError, PlantError
+from spiking_obs.config import check_quantity
+from spiking_obs.errors import ConfigError, PlantError
 
 __all__ = ["ArmBridge"]
 
@@ -53,7 +53,7 @@ def _accepts_two_args(fn: Callable) -> bool:
 
 
 class ArmBridge:
-    """Couple a :class:`~spiking_obs.plant.TwoLinkArm` to a Brian2 network.
+    """Couple a :class:`~spiking_obs.motor.arm.TwoLinkArm` to a Brian2 network.
 
     Parameters
     ----------
@@ -91,7 +91,7 @@ class ArmBridge:
     Examples
     --------
     >>> from brian2 import NeuronGroup, Network, ms
-    >>> from spiking_obs.plant import TwoLinkArm
+    >>> from spiking_obs.motor.arm import TwoLinkArm
     >>> motor = NeuronGroup(1, "tau1 : 1\\ntau2 : 1", name="motor")
     >>> motor.tau1 = 0.5
     >>> bridge = ArmBridge(TwoLinkArm(), torque=(motor, ("tau1", "tau2")))

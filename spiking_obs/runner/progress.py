@@ -2,7 +2,7 @@
 
 One context manager, :func:`progress`, wraps :mod:`tqdm`::
 
-    from spiking_obs.progress import progress
+    from spiking_obs.runner.progress import progress
     with progress(total=n, desc="fig11 trials", unit="trial") as bar:
         for trial in range(n):
             net.run(1.5 * second)

@@ -2,7 +2,7 @@
 
 A figure module (``analysis/figures/figXX.py``) registers itself::
 
-    from spiking_obs.reproduce import Outcome, reproduction
+    from spiking_obs.runner.reproduce import Outcome, reproduction
 
     @reproduction("fig05", "Basis torque fields of the motor primitives", order=5,
                   headline=(("n_fields", "=="),))
@@ -12,9 +12,9 @@ A figure module (``analysis/figures/figXX.py``) registers itself::
 
 and :func:`run_reproduction` writes ``ID.png``, ``ID.json`` and ``ID.npz`` atomically, with
 provenance (``ID.nwb`` too when asked to export and the outcome has ``recordings``). ``headline``
-marks the metrics the sweep summary shows against the paper (:class:`spiking_obs.summary.Headline`);
+marks the metrics the sweep summary shows against the paper (:class:`spiking_obs.runner.summary.Headline`);
 ``settings`` declares the parameters ``spiking-obs sweep --set`` may override
-(:class:`spiking_obs.settings.Setting`), which the run reads with ``ctx.setting(name, default)``.
+(:class:`spiking_obs.runner.settings.Setting`), which the run reads with ``ctx.setting(name, default)``.
 Modules are discovered by importing every module of the ``analysis.figures`` package (the engine
 never imports them by name, so ``spiking_obs`` stays independent of ``analysis``).
 """
@@ -32,11 +32,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ReproductionError
-from .results import provenance, write_figure, write_json, write_npz
-from .runtime import rng_for, seed_everything, set_target
-from .settings import Setting, validate_settings
-from .summary import Headline, headline_record
+from spiking_obs.errors import ReproductionError
+from spiking_obs.runner.results import provenance, write_figure, write_json, write_npz
+from spiking_obs.runtime import rng_for, seed_everything, set_target
+from spiking_obs.runner.settings import Setting, validate_settings
+from spiking_obs.runner.summary import Headline, headline_record
 
 __all__ = ["Outcome", "RunContext", "Reproduction", "reproduction", "registry",
            "run_reproduction", "FIGURE_PACKAGE"]
@@ -80,7 +80,7 @@ class Outcome:
     """What a reproduction returns: the figure, its metrics, the paper's values and raw arrays.
 
     ``recordings`` (optional) is what ``--export nwb`` writes: ``{"spikes": {group: (i, t)},
-    "traces": {name: (t, values)}}`` (see :func:`spiking_obs.export.write_nwb`).
+    "traces": {name: (t, values)}}`` (see :func:`spiking_obs.runner.export.write_nwb`).
     """
 
     figure: Any
@@ -110,8 +110,8 @@ def reproduction(id: str, title: str, order: int = 100, headline=(),
                  settings: Mapping[str, Setting] | None = None):
     """Decorator registering ``run(ctx) -> Outcome`` under ``id``.
 
-    ``headline``: the metrics the sweep summary shows (see :class:`~spiking_obs.summary.Headline`);
-    ``settings``: name → :class:`~spiking_obs.settings.Setting` the run accepts.
+    ``headline``: the metrics the sweep summary shows (see :class:`~spiking_obs.runner.summary.Headline`);
+    ``settings``: name → :class:`~spiking_obs.runner.settings.Setting` the run accepts.
     """
     marks = tuple(Headline.of(h) for h in headline)
 
@@ -170,7 +170,7 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     if unknown:
         raise ReproductionError(f"export: unknown format(s) {unknown}; known: ['nwb']")
     if export:
-        from .export import require_pynwb
+        from spiking_obs.runner.export import require_pynwb
 
         require_pynwb()  # before the run, not after it
     out = _check_out_dir(out_dir)
@@ -206,7 +206,7 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     if "nwb" in export:  # the json says what was exported, so a resumed sweep can tell
         record["export"] = {"nwb": "written" if outcome.recordings else "no recordings"}
         if outcome.recordings:
-            from .export import write_nwb
+            from spiking_obs.runner.export import write_nwb
 
             paths["nwb"] = write_nwb(out / f"{id}.nwb", outcome.recordings, record=record)
     paths["json"] = write_json(out / f"{id}.json", record)  # last: its presence means "complete"

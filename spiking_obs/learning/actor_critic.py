@@ -39,7 +39,7 @@ A block ends when the trial logic (Python: which target, when a reward arrives) 
 therefore have any number of control periods (a reaching block ends early when a target is
 reached); every average (block value, eligibility) is over the periods the block really had.
 
-Learning rules (:mod:`spiking_obs.learning` holds the independent NumPy reference):
+Learning rules (:mod:`spiking_obs.learning.reference` holds the independent NumPy reference):
 
 - critic, eq 10: ``w += η_c δ_t x_{t−1}`` per synapse (also with ``rectified_critic``: where
   ``P_{t−1}`` is clipped at 0, ``δ = r + γ P_t ≥ 0`` for rewards ``≥ 0``, so the weights can only
@@ -60,8 +60,8 @@ from dataclasses import dataclass
 import numpy as np
 from brian2 import Clock, NeuronGroup, Synapses
 
-from .config import check_choice, check_int, check_number
-from .errors import ConfigError
+from spiking_obs.config import check_choice, check_int, check_number
+from spiking_obs.errors import ConfigError
 
 __all__ = ["ActorCriticConfig", "ActorCritic", "build_actor_critic", "matrix_to_synapses",
            "synapses_to_matrix"]

@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError, ReproductionError
-from .results import atomic_path, to_jsonable
+from spiking_obs.errors import ConfigError, ReproductionError
+from spiking_obs.runner.results import atomic_path, to_jsonable
 
 __all__ = ["write_nwb", "read_spikes", "require_pynwb"]
 

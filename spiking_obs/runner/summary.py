@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
-from .results import atomic_path, write_json
-from .settings import format_value
+from spiking_obs.errors import ConfigError
+from spiking_obs.runner.results import atomic_path, write_json
+from spiking_obs.runner.settings import format_value
 
 __all__ = ["Headline", "headline_record", "collect", "summarize", "write_summary", "load_summary",
            "markdown_table", "DEFAULT_SETTING"]

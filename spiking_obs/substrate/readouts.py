@@ -18,7 +18,7 @@ at exactly a sample time counts, with weight 1**; spikes before ``t_start`` cont
 decayed tail. This equals, to rounding, a per-neuron variable ``dx/dt = -x/tau`` (integrated
 exactly), incremented by 1 in the neuron's reset, as recorded by ``StateMonitor(group, "x",
 dt=sample_every, when="end")``, i.e. after the resets of the same time step. (The model's
-``trace`` in :mod:`spiking_obs.models` is such a variable.) Brian2's default ``when="start"``
+``trace`` in :mod:`spiking_obs.substrate.equations` is such a variable.) Brian2's default ``when="start"``
 records before that step's decay and spikes: its sample at ``t`` equals ours at ``t - dt``
 (pass ``t_start=-dt`` to reproduce it).
 
@@ -43,8 +43,8 @@ from sklearn.metrics import r2_score
 from sklearn.neural_network import MLPRegressor
 from sklearn.preprocessing import StandardScaler
 
-from .config import check_int, check_number, check_quantity
-from .errors import ConfigError, SpikingObsError
+from spiking_obs.config import check_int, check_number, check_quantity
+from spiking_obs.errors import ConfigError, SpikingObsError
 
 __all__ = [
     "TAU_STATE",
@@ -263,7 +263,7 @@ def liquid_states_from_monitor(monitor, t_stop=None, neurons=None, tau=TAU_STATE
     t_stop : Quantity (time), optional
         End of the sampled window; the monitor's current time (end of the last run) by default.
     neurons : LiquidHandle, slice, range, (start, stop) or object with ``start``/``stop``, optional
-        One liquid: a :class:`spiking_obs.liquid.LiquidHandle` (``substrate["name"]``; its
+        One liquid: a :class:`spiking_obs.substrate.liquid.LiquidHandle` (``substrate["name"]``; its
         ``spikes(monitor)`` handles monitors on the merged group or on a subgroup), or a contiguous
         index range in the monitored group's own indices. Column 0 of the state is the range's
         first neuron. All neurons of the monitored group by default.

@@ -26,8 +26,8 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..config import check_number
-from ..errors import ConfigError, PlantError, UnreachableTargetError
+from spiking_obs.config import check_number
+from spiking_obs.errors import ConfigError, PlantError, UnreachableTargetError
 
 __all__ = ["TwoLinkArm", "DEFAULT_DAMPING"]
 

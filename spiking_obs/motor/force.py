@@ -11,7 +11,7 @@ of the primitives ``up, down, left, right``. Interpretation: the paper says only
 "is reduced progressively with time" and converges to zero; an exponential is the simplest
 profile with one rate parameter, and it is what the attractor liquid's readout learns.
 
-The force enters the arm through the **fitted primitive fields** of :mod:`spiking_obs.primitives`:
+The force enters the arm through the **fitted primitive fields** of :mod:`spiking_obs.motor.primitives`:
 a primitive at activation ``a`` exerts ≈ ``a`` newtons along its direction inside the fitted
 workspace, so ``F_h`` is the activation ``F0·exp(−k t)`` of primitive ``d`` added to the reaching
 activations, and the joint torque is ``PrimitiveSet.torque(q, a_reach + a_h)`` (eq 8's linear sum
@@ -34,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import check_choice, check_int, check_number
-from .errors import ConfigError
-from .primitives import PRIMITIVE_DIRECTIONS, PrimitiveSet
+from spiking_obs.config import check_choice, check_int, check_number
+from spiking_obs.errors import ConfigError
+from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS, PrimitiveSet
 
 __all__ = [
     "DIRECTIONS",
@@ -178,7 +178,7 @@ class ReferenceReachConfig:
     stiffness : float
         Cartesian spring constant ``K`` (N/m), default 40: the gain range (40–80 N/m) for which
         the arm's default damping settles a 0.5–0.9 m reach within ~1 s
-        (:class:`spiking_obs.plant.TwoLinkArm`).
+        (:class:`spiking_obs.motor.arm.TwoLinkArm`).
     max_force : float
         Each primitive's activation is capped at this (N), default 30: keeps the torques inside
         what the fitted fields were fitted for on long reaches.

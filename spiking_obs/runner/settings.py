@@ -10,7 +10,7 @@ A figure module declares what may be overridden, with its type and range::
         levels = ctx.setting("noise_levels", NOISE_LEVELS)
 
 Values arrive as text from the command line (:meth:`Setting.parse`) or as Python values from
-:func:`~spiking_obs.reproduce.run_reproduction` (:meth:`Setting.validate`); either way a bad value
+:func:`~spiking_obs.runner.reproduce.run_reproduction` (:meth:`Setting.validate`); either way a bad value
 is one :class:`~spiking_obs.errors.ConfigError` naming the parameter, the value and what is
 accepted.
 """
@@ -22,7 +22,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import ConfigError
+from spiking_obs.errors import ConfigError
 
 __all__ = ["Setting", "validate_settings", "format_value"]
 

@@ -12,7 +12,7 @@ Neuron: leaky integrate-and-fire with current-based exponential PSCs
 
 The refractory period, threshold, reset, input resistance and background current are
 **per-neuron variables**, so excitatory (3 ms refractory) and inhibitory (2 ms) neurons of every
-liquid and column live in *one* ``NeuronGroup`` (see :mod:`spiking_obs.liquid`). The synaptic time
+liquid and column live in *one* ``NeuronGroup`` (see :mod:`spiking_obs.substrate.liquid`). The synaptic time
 constant belongs to the *current* (``I_exc`` decays with 3 ms, ``I_inh`` with 6 ms, whatever the
 postsynaptic type), so ``tau_exc``, ``tau_inh``, ``tau_m`` and ``tau_state`` are variables *shared*
 by the group: Brian2 then computes each ``exp(-dt/tau)`` once per step instead of once per neuron,
@@ -76,8 +76,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from brian2 import Hz, Mohm, amp, mV, ms, nA, ohm, second, volt
 
-from .config import check_delay, check_number, check_probability, check_quantity, quantity_field
-from .errors import ConfigError
+from spiking_obs.config import check_delay, check_number, check_probability, check_quantity, quantity_field
+from spiking_obs.errors import ConfigError
 
 __all__ = [
     "LIFConfig",

@@ -8,7 +8,7 @@ machine, and no image file is stored.
 
 Examples
 --------
->>> from spiking_obs.objects import make_object_images
+>>> from spiking_obs.substrate.images import make_object_images
 >>> data = make_object_images(n_per_class=3, rng=0)
 >>> data.images.shape, data.class_names
 ((12, 40, 40), ('circle', 'square', 'triangle', 'cross'))
@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import check_int, check_number
-from .errors import ConfigError
-from .runtime import rng_for
+from spiking_obs.config import check_int, check_number
+from spiking_obs.errors import ConfigError
+from spiking_obs.runtime import rng_for
 
 __all__ = ["SHAPES", "ObjectImageSet", "draw_shape", "make_object_images"]
 

@@ -1,7 +1,7 @@
 """Reward-driven learning rules over time blocks: the TD(0) critic (eq 10) and the actor (eq 11).
 
 These are engine-level rules on plain arrays: the independent NumPy reference of the Brian2
-actor-critic (:mod:`spiking_obs.actor_critic`, which the circuits use), for tests and offline
+actor-critic (:mod:`spiking_obs.learning.actor_critic`, which the circuits use), for tests and offline
 analysis. They know nothing of circuits.
 
 Notation (one learning step = one 100 ms time block ``t``)
@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import check_number
-from .errors import ConfigError
+from spiking_obs.config import check_number
+from spiking_obs.errors import ConfigError
 
 __all__ = [
     "td_error",

@@ -1,7 +1,7 @@
 """Execute the notebooks and render them as an HTML gallery (``make notebooks``).
 
-    python -m spiking_obs.gallery                    # notebooks/ -> results/notebooks/, quick size
-    python -m spiking_obs.gallery --paper --target cython
+    python -m spiking_obs.runner.gallery                    # notebooks/ -> results/notebooks/, quick size
+    python -m spiking_obs.runner.gallery --paper --target cython
 
 Every ``*.ipynb`` of a folder is executed top to bottom in a fresh kernel of *this* interpreter,
 with ``$SPIKING_OBS_QUICK`` and ``$SPIKING_OBS_TARGET`` set for it (the notebooks' first cell reads
@@ -31,9 +31,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import SpikingObsError
-from .results import atomic_path, provenance, write_json
-from .runtime import TARGETS
+from spiking_obs.errors import SpikingObsError
+from spiking_obs.runner.results import atomic_path, provenance, write_json
+from spiking_obs.runtime import TARGETS
 
 __all__ = ["NotebookError", "Executed", "notebook_env", "execute_notebook", "figures",
            "render_html", "build_gallery", "make_gallery", "main"]
@@ -257,8 +257,8 @@ def make_gallery(notebook_dir: str | os.PathLike = "notebooks",
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m spiking_obs.gallery``: exit 0 when every notebook ran, 1 otherwise."""
-    parser = argparse.ArgumentParser(prog="python -m spiking_obs.gallery",
+    """``python -m spiking_obs.runner.gallery``: exit 0 when every notebook ran, 1 otherwise."""
+    parser = argparse.ArgumentParser(prog="python -m spiking_obs.runner.gallery",
                                      description="Execute the notebooks; write an HTML gallery.")
     parser.add_argument("--notebooks", default="notebooks", help="folder of *.ipynb (notebooks)")
     parser.add_argument("--out", default="results/notebooks",
@@ -272,7 +272,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         index, executed = make_gallery(args.notebooks, args.out, quick=not args.paper,
                                        target=args.target, log=lambda s: print(s, flush=True))
     except (NotebookError, OSError) as err:
-        print(f"spiking_obs.gallery: {err}", file=sys.stderr)
+        print(f"spiking_obs.runner.gallery: {err}", file=sys.stderr)
         return 1
     print(f"gallery: {index}")
     return 1 if any(item.error for item in executed) else 0

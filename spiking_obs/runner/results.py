@@ -98,7 +98,7 @@ def provenance(seed: int, target: str, wall_time_s: float, **extra: Any) -> dict
     """What produced a result: seed, package/brian2/numpy versions, codegen target, python."""
     import brian2
 
-    from . import __version__
+    from spiking_obs import __version__
 
     info = {
         "seed": seed,

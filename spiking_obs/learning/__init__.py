@@ -1,0 +1,1 @@
+"""Learning: the Brian2 actor-critic and its NumPy reference (`reference`), written separately."""

@@ -1,0 +1,1 @@
+"""The spiking substrate: neuron and synapse equations, liquids, input encoders, readouts, images."""
