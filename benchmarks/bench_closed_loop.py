@@ -129,7 +129,7 @@ def main(argv=None) -> None:
 
     import brian2
 
-    from analysis.reaching_experiment import ReachingExperiment
+    from analysis.experiments.reaching import ReachingExperiment
     from circuits.reaching import ReachingConfig
     from spiking_obs.runtime import set_target
     from spiking_obs.motor.trajectories import random_test_trajectories

@@ -488,8 +488,8 @@ class HigherOrderLearner:
 
     :meth:`update` takes the covert labels of every candidate and the perceived labels. The
     residual of a candidate is ``r = (g(c_t) − g(p_t)) / √n`` over all control periods (grid
-    coordinates, :func:`analysis.observation_metrics.label_grid`; ``n`` periods per block), so
-    ``‖r‖²`` is the SSE of :func:`analysis.observation_metrics.sse_per_trial`. A
+    coordinates, :func:`analysis.metrics.observation.label_grid`; ``n`` periods per block), so
+    ``‖r‖²`` is the SSE of :func:`analysis.metrics.observation.sse_per_trial`. A
     Levenberg–Marquardt step ``Δ = −(JᵀJ + λ diag(JᵀJ) + ε I)⁻¹ Jᵀ r`` (clipped to ``max_step``)
     from the best parameters seen follows, with ``J`` from the central differences of the trial
     that found them. If the current SSE is not below the best, ``λ`` grows ×4 and a shorter step

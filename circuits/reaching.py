@@ -33,7 +33,7 @@ movement of a block succeeded (the hand came within ``train_tolerance`` of each 
 ``movement_timeout``); a block is passed by three successes in a row and one more with
 exploration and learning off (``pass_greedy``). Online reaching (paper §5.5) presents a
 trajectory's points one by one with exploration and learning off. The experiment (distance
-training, policy training, following) is :mod:`analysis.reaching_experiment`; docs/reaching.md
+training, policy training, following) is :mod:`analysis.experiments.reaching`; docs/reaching.md
 records what was measured.
 
 Brian2 objects (fixed names)

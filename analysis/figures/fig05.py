@@ -13,7 +13,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from analysis.fields import joint_grid, plot_joint_box, plot_torque_field
+from analysis.plots.fields import joint_grid, plot_joint_box, plot_torque_field
 from spiking_obs.motor.primitives import BasisFields, wrap_angle
 from spiking_obs.runner.reproduce import Outcome, reproduction
 

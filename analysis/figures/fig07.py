@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from brian2 import Hz, Network, ms, nA
 
-from analysis.rasters import plot_raster
+from analysis.plots.rasters import plot_raster
 from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.substrate.liquid import ColumnConfig, SubstrateBuilder
 from spiking_obs.runner.progress import progress

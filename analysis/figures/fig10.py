@@ -26,7 +26,7 @@ import dataclasses
 import matplotlib.pyplot as plt
 import numpy as np
 
-from analysis.fields import (joint_grid, plot_arm_snapshots, plot_force_field, plot_joint_box,
+from analysis.plots.fields import (joint_grid, plot_arm_snapshots, plot_force_field, plot_joint_box,
                              plot_torque_field)
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.primitives import (TORUS, WIDTH_LITERAL, BasisFields, SamplingDomain, drive_arm,

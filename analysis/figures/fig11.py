@@ -22,9 +22,9 @@ import brian2
 import numpy as np
 from brian2 import Network, SpikeMonitor, ms, second
 
-from analysis.dopamine import (plot_critic_snapshots, plot_delta_at_reward, plot_delta_by_block,
+from analysis.plots.reward import (plot_critic_snapshots, plot_delta_at_reward, plot_delta_by_block,
                                plot_delta_map, plot_reward_and_prediction)
-from analysis.rasters import plot_raster
+from analysis.plots.rasters import plot_raster
 from circuits.reward import (RewardConfig, Trial, TrialConfig, build_reward_pathway,
                              fit_rate_readouts)
 from spiking_obs.runner.reproduce import Outcome, reproduction

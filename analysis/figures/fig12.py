@@ -11,7 +11,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from analysis.state_plots import plot_positions
+from analysis.plots.state import plot_positions
 from circuits.state_estimation import ForwardModel, ForwardModelConfig, reach_movements
 from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runner.settings import Setting

@@ -12,7 +12,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from analysis.state_plots import plot_trajectory_pair
+from analysis.plots.state import plot_trajectory_pair
 from circuits.state_estimation import (ObservationModel, ObservationModelConfig, curved_reach,
                                        reach_movements)
 from spiking_obs.runner.reproduce import Outcome, reproduction

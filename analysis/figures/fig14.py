@@ -14,7 +14,7 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 
-from analysis.state_plots import plot_som_labels
+from analysis.plots.state import plot_som_labels
 from circuits.state_estimation import (ForwardModel, ObservationModel, ObservationModelConfig,
                                        SymbolicMap, SymbolicMapConfig, label_agreement,
                                        reach_movements)

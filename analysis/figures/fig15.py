@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from brian2 import ms
 
-from analysis.reaching_experiment import HELD_OUT_S, ReachingExperiment
+from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment
 from circuits.distance import DistanceConfig
 from circuits.reaching import ReachingConfig
 from spiking_obs.substrate.readouts import block_average, nrmse

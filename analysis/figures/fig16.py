@@ -2,7 +2,7 @@
 
 Experiment (:func:`simulate`, one seed): the reaching network of :mod:`circuits.reaching` (the
 distance LSM, four binary actors and a critic on its rectified readout units, the arm coupled every
-control period), run by :class:`analysis.reaching_experiment.ReachingExperiment`: distance readout
+control period), run by :class:`analysis.experiments.reaching.ReachingExperiment`: distance readout
 first, then the actors on the eight-point square, backwards in four blocks with a binary block
 reward. The trained agent then follows, with exploration and learning off:
 
@@ -31,8 +31,8 @@ import time
 
 import numpy as np
 
-from analysis.reaching_experiment import ReachingExperiment
-from analysis.reaching_plots import plot_error_histogram, plot_trajectory, plot_training_curve
+from analysis.experiments.reaching import ReachingExperiment
+from analysis.plots.reaching import plot_error_histogram, plot_trajectory, plot_training_curve
 from circuits.distance import DistanceConfig
 from circuits.reaching import ReachingConfig
 from spiking_obs.substrate.liquid import LiquidConfig

@@ -383,9 +383,9 @@ def plot_fig17(result: dict, metrics: dict, straight=None):
     the free-running attractor, demonstrations, planner estimates, dorsal readout, raster."""
     import matplotlib.pyplot as plt
 
-    from analysis.higher_order_plots import (plot_attractor_blocks, plot_demonstrations,
+    from analysis.plots.higher_order import (plot_attractor_blocks, plot_demonstrations,
                                              plot_dorsal, plot_planner)
-    from analysis.rasters import plot_raster
+    from analysis.plots.rasters import plot_raster
 
     fig = plt.figure(figsize=(15, 10), layout="constrained")
     grid = fig.add_gridspec(3, 3)

@@ -1,6 +1,6 @@
 """Fig 18: the observed state of the hand during covert observational learning (paper §5.7).
 
-Experiment (:func:`analysis.observation_experiment.run_set`, shared with Fig 19): per seed, the
+Experiment (:func:`analysis.experiments.observation.run_set`, shared with Fig 19): per seed, the
 agent watches each of ``n_demos`` demonstrations (curved reaches made with known higher-order
 parameters) over ``n_trials`` covert trials of 1500 ms with its real arm frozen, at perception
 noise σ = 0.05 m and an 81-label map, and learns ``(F0, decay, direction)`` through the planning
@@ -11,7 +11,7 @@ Figure: demonstrated (red circles) vs perceived (blue squares) path of the first
 its SOM labels over time (perceived, covert at the last trial, covert at the first trial); the
 learned vs demonstrated higher-order force per 100 ms block; the SSE per trial of every run.
 
-Settings: :data:`analysis.observation_experiment.SETTINGS` (recorded in the json).
+Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import (SETTINGS, demonstration_metrics, experiment_sizes,
+from analysis.experiments.observation import (SETTINGS, demonstration_metrics, experiment_sizes,
                                              object_metrics, run_set, setting_options)
-from analysis.observation_plots import plot_force_blocks, plot_labels, plot_paths, plot_sse
+from analysis.plots.observation import plot_force_blocks, plot_labels, plot_paths, plot_sse
 from circuits.observation import ObservationConfig
 from spiking_obs.runner.reproduce import Outcome, reproduction
 
@@ -36,7 +36,7 @@ PAPER = {"figure": "Fig 18", "trials_to_converge": 40, "sse_first": 9.0, "sse_la
 
 def simulate(seed: int, quick: bool, **options) -> list:
     """``results[s][i]`` for seeds ``seed…`` and demonstrations ``i`` (σ = 0.05, 81 labels);
-    ``options``: :func:`analysis.observation_experiment.run_set`'s ``demonstrator`` and
+    ``options``: :func:`analysis.experiments.observation.run_set`'s ``demonstrator`` and
     ``internal_model``."""
     return run_set(seed, experiment_sizes(quick), **options)
 

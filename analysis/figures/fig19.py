@@ -1,13 +1,13 @@
 """Fig 19: the trajectory executed after observational learning (paper §5.7).
 
-The same runs as Fig 18 (:func:`analysis.observation_experiment.run_set`): after observation, one
+The same runs as Fig 18 (:func:`analysis.experiments.observation.run_set`): after observation, one
 1500 ms execution trial with the real arm, the forward model for state estimation and the learned
 higher-order force; the baseline is the same reach with the force off (straight reach).
 
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
 (blue squares) and the baseline (the same reach with the force off).
 
-Settings: :data:`analysis.observation_experiment.SETTINGS` (recorded in the json).
+Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
 
 from __future__ import annotations
@@ -16,10 +16,10 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import (SETTINGS, direction_metrics, experiment_sizes,
+from analysis.experiments.observation import (SETTINGS, direction_metrics, experiment_sizes,
                                              object_metrics, run_set, setting_options)
-from analysis.observation_metrics import executed_deviation_cm
-from analysis.observation_plots import plot_paths
+from analysis.metrics.observation import executed_deviation_cm
+from analysis.plots.observation import plot_paths
 from circuits.observation import ObservationConfig
 from spiking_obs.runner.reproduce import Outcome, reproduction
 
@@ -38,7 +38,7 @@ def simulate(seed: int, quick: bool, **options) -> list:
 
 def summarize(results) -> dict:
     """``executed_deviation_cm`` and ``baseline_deviation_cm`` per demonstration and mean; where
-    the direction came from (:func:`analysis.observation_experiment.direction_metrics`)."""
+    the direction came from (:func:`analysis.experiments.observation.direction_metrics`)."""
     ex = np.array([[executed_deviation_cm(r.executed, r.demonstrated) for r in runs]
                    for runs in results])
     base = np.array([[executed_deviation_cm(r.baseline, r.demonstrated) for r in runs]

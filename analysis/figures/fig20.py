@@ -6,7 +6,7 @@ and trials per condition than Figs 18/19: ``experiment_sizes(quick, sweep=True)`
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
 
-Settings: :data:`analysis.observation_experiment.SETTINGS` (recorded in the json).
+Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import os
 
 import numpy as np
 
-from analysis.observation_experiment import (SETTINGS, experiment_sizes, run_set,
+from analysis.experiments.observation import (SETTINGS, experiment_sizes, run_set,
                                              setting_options)
-from analysis.observation_metrics import executed_deviation_cm
-from analysis.observation_plots import plot_paths
+from analysis.metrics.observation import executed_deviation_cm
+from analysis.plots.observation import plot_paths
 from circuits.observation import ObservationConfig
 from spiking_obs.runner.reproduce import Outcome, reproduction
 
@@ -34,7 +34,7 @@ MAP_SIZES = (25, 81, 144)
 
 def simulate(seed: int, quick: bool, **options) -> dict:
     """``{("noise", σ): results, ("map", n): results}`` for every condition (``options``:
-    :func:`analysis.observation_experiment.run_set`'s ``demonstrator`` and ``internal_model``)."""
+    :func:`analysis.experiments.observation.run_set`'s ``demonstrator`` and ``internal_model``)."""
     sizes = experiment_sizes(quick, sweep=True)
     out = {("noise", s): run_set(seed, sizes, noise_sd=s, **options)
            for s in NOISES}

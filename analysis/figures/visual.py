@@ -26,8 +26,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from brian2 import Network, ms, second
 
-from analysis.rasters import plot_raster
-from analysis.state_plots import plot_confusion, plot_energy_grids
+from analysis.plots.rasters import plot_raster
+from analysis.plots.state import plot_confusion, plot_energy_grids
 from circuits.visual import (VentralClassifier, VentralNetworkConfig, build_ventral_stream,
                              confusion_matrix, gabor_grids, grid_rates, presentation_states)
 from spiking_obs.substrate.images import make_object_images

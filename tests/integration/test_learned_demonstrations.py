@@ -7,13 +7,13 @@ the same policy (Cython: the quick policy of Fig 16 trains in ~12 s, the quick o
 import numpy as np
 import pytest
 
-from analysis.learned_demonstrations import (DURATION_PERIODS, demonstrate_learned, reach_key,
+from analysis.experiments.demonstrations import (DURATION_PERIODS, demonstrate_learned, reach_key,
                                              trained_policy)
-from analysis.observation_experiment import (DEMONSTRATION_REACHES, ObservationExperiment,
+from analysis.experiments.observation import (DEMONSTRATION_REACHES, ObservationExperiment,
                                              agent_parts, agent_state_estimation,
                                              demonstration_metrics, experiment_sizes,
                                              make_demonstrations, run_set)
-from analysis.observation_metrics import executed_deviation_cm
+from analysis.metrics.observation import executed_deviation_cm
 from circuits.observation import ObservationConfig
 from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runtime import rng_for

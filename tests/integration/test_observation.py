@@ -8,11 +8,11 @@ import json
 import numpy as np
 import pytest
 
-from analysis.observation_experiment import (agent_parts, agent_state_estimation,
+from analysis.experiments.observation import (agent_parts, agent_state_estimation,
                                              demonstration_metrics,
                                              experiment_sizes, make_demonstrations,
                                              rehearsal_sets, run_set)
-from analysis.observation_metrics import executed_deviation_cm, sse_per_trial
+from analysis.metrics.observation import executed_deviation_cm, sse_per_trial
 from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig, motor_torque
 from spiking_obs.errors import ConfigError

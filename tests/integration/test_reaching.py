@@ -11,7 +11,7 @@ import pytest
 from brian2 import NeuronGroup, StateMonitor, Synapses, defaultclock, ms, prefs
 
 from circuits.distance import DistanceConfig
-from analysis.reaching_experiment import ReachingExperiment
+from analysis.experiments.reaching import ReachingExperiment
 from circuits.reaching import CONTROL_PERIOD, ReachingConfig
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.substrate.liquid import LiquidConfig

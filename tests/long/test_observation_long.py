@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from analysis.figures import fig18, fig19
-from analysis.observation_experiment import experiment_sizes, run_set
+from analysis.experiments.observation import experiment_sizes, run_set
 
 pytestmark = [pytest.mark.long, pytest.mark.cython]
 

@@ -6,7 +6,7 @@ Marked ``long`` (deselected by default; run with ``pytest -m long``): ~3–5 min
 import numpy as np
 import pytest
 
-from analysis.reaching_experiment import ReachingExperiment
+from analysis.experiments.reaching import ReachingExperiment
 from circuits.reaching import ReachingConfig
 from spiking_obs.motor.trajectories import random_test_trajectories, trajectory_error
 

@@ -3,8 +3,8 @@ and what is accepted (nothing is trained or run)."""
 
 import pytest
 
-from analysis.learned_demonstrations import demonstrate_learned
-from analysis.observation_experiment import Sizes, make_demonstrations, run_set
+from analysis.experiments.demonstrations import demonstrate_learned
+from analysis.experiments.observation import Sizes, make_demonstrations, run_set
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runner.reproduce import run_reproduction
@@ -55,7 +55,7 @@ def test_a_demonstration_outside_the_workspace_is_refused_before_it_runs():
 
 
 def test_an_unknown_internal_model_and_the_lm_learner_on_the_policy_are_refused(tmp_path):
-    from analysis.observation_experiment import ObservationExperiment
+    from analysis.experiments.observation import ObservationExperiment
     from circuits.observation import ObservationConfig
 
     sizes = Sizes(n_seeds=1, n_demos=1, n_trials=1)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from analysis.observation_metrics import (executed_deviation_cm, label_grid, max_displacement_m,
+from analysis.metrics.observation import (executed_deviation_cm, label_grid, max_displacement_m,
                                           perceived_deviation_cm, sse_per_trial,
                                           trials_to_converge)
 from spiking_obs.errors import ConfigError

@@ -1,4 +1,4 @@
-"""Raster, rate, state and block-output plots (analysis.rasters)."""
+"""Raster, rate, state and block-output plots (analysis.plots.rasters)."""
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 from brian2 import (Hz, NeuronGroup, nA, Network, PoissonGroup, PopulationRateMonitor, SpikeMonitor,
                     StateMonitor, ms, second)
 
-from analysis.rasters import (liquid_index_range, plot_block_outputs, plot_liquid_raster,
+from analysis.plots.rasters import (liquid_index_range, plot_block_outputs, plot_liquid_raster,
                               plot_raster, plot_rates, plot_states, population_rate,
                               shade_windows)
 from spiking_obs.errors import ConfigError

@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .plots import get_axes
+from analysis.plots.common import get_axes
 
 __all__ = [
     "BLOCK_LABEL",

@@ -20,7 +20,7 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
 Demonstrations (:func:`make_demonstrations`) are made by the model itself with known parameters
 ``(F0, decay, direction)``: :func:`spiking_obs.motor.force.demonstrate` (the reference reaching
 controller plus the force, on the same arm and primitives; ``demonstrator="reference"``, the
-default) or :func:`analysis.learned_demonstrations.demonstrate_learned` (the trained spiking
+default) or :func:`analysis.experiments.demonstrations.demonstrate_learned` (the trained spiking
 reaching policy plus the force; ``demonstrator="learned"``, which also executes on it), toward an
 object of a known class, seen from the demonstrator's side (the observation model's allocentric
 frame, Gaussian noise σ).
@@ -34,9 +34,9 @@ import brian2
 import numpy as np
 from brian2 import Network, ms, second
 
-from analysis.learned_demonstrations import (LearnedPolicy, demonstrate_learned, reach_key,
+from analysis.experiments.demonstrations import (LearnedPolicy, demonstrate_learned, reach_key,
                                              trained_policy)
-from analysis.observation_metrics import (executed_deviation_cm, label_agreement,
+from analysis.metrics.observation import (executed_deviation_cm, label_agreement,
                                           max_displacement_m, perceived_deviation_cm,
                                           sse_per_trial, trials_to_converge)
 from circuits.higher_order import HigherOrderConfig, build_planner_bank
@@ -135,11 +135,11 @@ def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
 
 def _learned_policy(who: str, policy, name: str = "policy",
                     why: str = "demonstrator='learned'"):
-    """``policy`` if it is a trained :class:`analysis.learned_demonstrations.LearnedPolicy`,
+    """``policy`` if it is a trained :class:`analysis.experiments.demonstrations.LearnedPolicy`,
     else a ConfigError naming ``who.name``."""
     if not isinstance(policy, LearnedPolicy):
         raise ConfigError(f"{who}.{name}: {why} needs the trained reaching "
-                          f"policy (analysis.learned_demonstrations.trained_policy(seed, quick)),"
+                          f"policy (analysis.experiments.demonstrations.trained_policy(seed, quick)),"
                           f" got {policy!r}")
     return policy
 
@@ -156,8 +156,8 @@ def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_rang
 
     ``demonstrator``: ``"reference"`` (default) makes each reach with
     :func:`spiking_obs.motor.force.demonstrate` on ``prims``; ``"learned"`` with
-    :func:`analysis.learned_demonstrations.demonstrate_learned` on ``policy`` (a trained
-    :class:`~analysis.learned_demonstrations.LearnedPolicy`; its own arm and primitives). The
+    :func:`analysis.experiments.demonstrations.demonstrate_learned` on ``policy`` (a trained
+    :class:`~analysis.experiments.demonstrations.LearnedPolicy`; its own arm and primitives). The
     parameter draws are the same for both, demonstration by demonstration.
 
     Returns :class:`spiking_obs.motor.force.Demonstration` objects (``object_label`` is the
@@ -248,12 +248,12 @@ class ObservationExperiment:
         Reaches that train each state-estimation model.
     prims, forward : optional
         Reuse fitted primitives / a trained forward model (they depend on the seed only).
-    policy : analysis.learned_demonstrations.LearnedPolicy, optional
+    policy : analysis.experiments.demonstrations.LearnedPolicy, optional
         Execute on this trained reaching policy (``demonstrator="learned"``): the execution
         and the straight baseline are its reaches plus the learned force, as its demonstrations
         are. Default ``None``: the reference controller on the estimated hand
         (:meth:`circuits.observation.ObservationPathway.execute`).
-    internal_policy : analysis.learned_demonstrations.LearnedPolicy, optional
+    internal_policy : analysis.experiments.demonstrations.LearnedPolicy, optional
         Rehearse covertly on this trained reaching policy (``internal_model="policy"``; the
         planner learner only): every candidate of a covert trial is the policy's reach from the
         start under the candidate force (its own spike draws, keyed ``"covert"``), made on the
@@ -530,7 +530,7 @@ class ObservationExperiment:
         The rate noise of the proprioceptive code comes from a generator keyed by the seed, the
         demonstration and the force, so a trial does not depend on what ran before it. With a
         :attr:`policy`, the trial is that policy's reach under ``force``
-        (:func:`analysis.learned_demonstrations.demonstrate_learned`; its Brian2 seed keyed
+        (:func:`analysis.experiments.demonstrations.demonstrate_learned`; its Brian2 seed keyed
         alike) and the hand the arm's at the same ``T`` control periods as the demonstration's.
         """
         if self.policy is not None:
@@ -744,7 +744,7 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     ``demonstrator`` (:data:`DEMONSTRATORS`): ``"reference"`` (default) demonstrates with the
     reference reaching controller and executes with it on the estimated hand; ``"learned"``
     demonstrates and executes (the learned force and the straight baseline) on seed ``s``'s
-    trained reaching policy (:func:`analysis.learned_demonstrations.trained_policy`, Fig 16's
+    trained reaching policy (:func:`analysis.experiments.demonstrations.trained_policy`, Fig 16's
     ``--quick`` policy if ``sizes.quick_policy``, trained once per process). The parameter
     draws are the same for both. ``internal_model`` (:data:`INTERNAL_MODELS`): the covert
     rehearsals on the internal model's reference controller (default) or on the same trained

@@ -27,7 +27,7 @@ from spiking_obs.config import check_int, check_quantity
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.readouts import SAMPLES_PER_BLOCK, block_average
 
-from .plots import get_axes, merged, time_label, to_unit
+from analysis.plots.common import get_axes, merged, time_label, to_unit
 
 __all__ = [
     "population_rate",

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots import get_axes
+from analysis.plots.common import get_axes
 
 __all__ = ["plot_positions", "plot_trajectory_pair", "plot_som_labels", "plot_energy_grids",
            "plot_confusion"]

@@ -6,7 +6,7 @@ import numpy as np
 
 from spiking_obs.errors import ConfigError
 
-from .plots import get_axes, merged
+from analysis.plots.common import get_axes, merged
 
 __all__ = ["plot_trajectory", "plot_error_histogram", "plot_training_curve"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots import get_axes, merged
+from analysis.plots.common import get_axes, merged
 
 __all__ = ["joint_grid", "plot_torque_field", "plot_force_field", "plot_joint_box", "plot_arm",
            "plot_arm_snapshots", "JOINT_LABELS"]

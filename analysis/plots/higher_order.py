@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.plots import get_axes
+from analysis.plots.common import get_axes
 
 __all__ = ["plot_attractor_blocks", "plot_demonstrations", "plot_planner", "plot_dorsal"]
 

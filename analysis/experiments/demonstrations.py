@@ -3,7 +3,7 @@
 The observation experiment's default demonstrator is the NumPy reference reaching controller of
 :func:`spiking_obs.motor.force.demonstrate`. Here the reach is the **learned** one: the spiking
 actor-critic of :mod:`circuits.reaching`, trained as Fig 16 trains it
-(:class:`analysis.reaching_experiment.ReachingExperiment`: the distance readout, then the actors;
+(:class:`analysis.experiments.reaching.ReachingExperiment`: the distance readout, then the actors;
 ``quick``: :func:`analysis.figures.fig16.quick_config` and ``quick_blocks``), run with
 exploration and learning off, plus the analytic higher-order force
 ``F0 · exp(−decay · t) · d`` (:class:`spiking_obs.motor.force.HigherOrderForce`) from movement
@@ -27,7 +27,7 @@ import brian2
 import numpy as np
 from brian2 import second
 
-from analysis.reaching_experiment import ReachingExperiment
+from analysis.experiments.reaching import ReachingExperiment
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_int
 from spiking_obs.errors import ConfigError

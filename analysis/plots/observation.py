@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots import get_axes
+from analysis.plots.common import get_axes
 
 __all__ = ["plot_paths", "plot_labels", "plot_force_blocks", "plot_sse"]
 

@@ -1,0 +1,139 @@
+"""The one store for what experiments compute once and reuse: trained agents, readouts, runs.
+
+Every value is filed under a *kind* (``"observation.run_set"``, ``"reaching.policy"``…) and a
+key built by :func:`key_of` from **everything the value depends on**: dataclasses with all their
+fields (so a config field cannot be forgotten), Brian2 quantities with their units, arrays by
+content, and objects that name their own key (a ``store_key()`` method). An object the function
+cannot take apart is refused with a :class:`~spiking_obs.errors.ConfigError` rather than keyed by
+its identity, so a key never silently ignores a dependency.
+
+Values live for the process (:data:`STORE`). A trained artefact can also persist on disk
+(:meth:`Store.persistent`) under a key that includes :func:`code_digest`, the digest of the
+package sources, so a code change never reuses an old artefact.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+from brian2 import Quantity
+
+from spiking_obs.errors import ConfigError
+
+__all__ = ["Store", "STORE", "key_of", "code_digest"]
+
+T = TypeVar("T")
+
+#: The packages whose sources make up the code version of a persisted artefact.
+_SOURCES = ("spiking_obs", "circuits", "analysis")
+
+
+def _canonical(value: Any) -> Any:
+    """A nested tuple of plain values that determines ``value`` (see the module docstring)."""
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    if isinstance(value, float):
+        return ("float", value.hex())
+    if isinstance(value, Quantity):
+        return ("quantity", _canonical(np.asarray(value)), str(value.dim))
+    if isinstance(value, np.generic):
+        return _canonical(value.item())
+    if isinstance(value, np.ndarray):
+        data = np.ascontiguousarray(value)
+        return ("array", str(data.dtype), data.shape, hashlib.sha256(data.tobytes()).hexdigest())
+    if hasattr(value, "store_key"):
+        return (type(value).__qualname__, _canonical(value.store_key()))
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return (type(value).__qualname__,
+                tuple((f.name, _canonical(getattr(value, f.name)))
+                      for f in dataclasses.fields(value)))
+    if isinstance(value, (tuple, list)):
+        return (type(value).__name__, tuple(_canonical(v) for v in value))
+    if isinstance(value, Mapping):
+        return ("mapping", tuple(sorted((repr(k), _canonical(v)) for k, v in value.items())))
+    raise ConfigError(f"store key: cannot key a value of type {type(value).__qualname__} "
+                      f"({value!r:.80}); give it a store_key() method or pass what it depends on")
+
+
+def key_of(*parts: Any) -> str:
+    """The sha256 digest of ``parts`` taken apart canonically: equal for equal inputs, different
+    when any field, unit or array element differs."""
+    return hashlib.sha256(repr(_canonical(parts)).encode()).hexdigest()
+
+
+def code_digest() -> str:
+    """The sha256 of every ``.py`` file of the packages (paths and contents): the code version of
+    a persisted artefact."""
+    top = Path(__file__).resolve().parents[2]
+    h = hashlib.sha256()
+    for package in _SOURCES:
+        for path in sorted((top / package).rglob("*.py")):
+            h.update(str(path.relative_to(top)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+class Store:
+    """Values computed once per key: in memory for the process, optionally on disk.
+
+    Parameters
+    ----------
+    directory : path, optional
+        Where :meth:`persistent` artefacts live. Default ``$SPIKING_OBS_STORE``, else none (a
+        persistent artefact is then kept for the process only).
+    """
+
+    def __init__(self, directory: str | os.PathLike | None = None):
+        env = os.environ.get("SPIKING_OBS_STORE")
+        self.directory = Path(directory) if directory is not None else (
+            Path(env) if env else None)
+        self._values: dict[tuple[str, str], Any] = {}
+
+    def get(self, kind: str, key: tuple, make: Callable[[], T]) -> T:
+        """The value of ``kind`` under ``key`` (a tuple of what it depends on), made by
+        ``make()`` the first time."""
+        slot = (kind, key_of(*key))
+        if slot not in self._values:
+            self._values[slot] = make()
+        return self._values[slot]
+
+    def persistent(self, kind: str, key: tuple, make: Callable[[], T],
+                   save: Callable[[T, Path], None], load: Callable[[Path], T]) -> T:
+        """Like :meth:`get`, and on disk under :attr:`directory` too: ``save(value, path)``
+        writes a new artefact (into a temporary path, then renamed into place), ``load(path)``
+        reads one made by the same code (the key includes :func:`code_digest`)."""
+        digest = key_of(*key, code_digest())
+        slot = (kind, digest)
+        if slot in self._values:
+            return self._values[slot]
+        path = None if self.directory is None else self.directory / kind / digest
+        if path is not None and path.exists():
+            value = load(path)
+        else:
+            value = make()
+            if path is not None:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                partial = path.with_name(path.name + f".partial-{os.getpid()}")
+                save(value, partial)
+                os.replace(partial, path)
+        self._values[slot] = value
+        return value
+
+    def values(self, kind: str) -> list:
+        """Every value of ``kind`` made so far, in the order they were made."""
+        return [v for (k, _), v in self._values.items() if k == kind]
+
+    def clear(self, kind: str | None = None) -> None:
+        """Forget the values of ``kind`` (every kind if ``None``); files on disk stay."""
+        for slot in [s for s in self._values if kind is None or s[0] == kind]:
+            del self._values[slot]
+
+
+#: The store of this process.
+STORE = Store()
