@@ -218,6 +218,13 @@ class DistanceCircuit:
     def n_neurons(self) -> int:
         return self.liquid.size
 
+    @property
+    def input_gains(self) -> tuple[list, np.ndarray]:
+        """The eight analog inputs' names (each coordinate of :data:`INPUT_NAMES` as ``u`` and
+        ``1 − u``, ``"_inv"``) and their gains per neuron (A per unit value), ``(n_neurons, 8)``:
+        :meth:`set_positions` writes ``I_ext = gains @ values``."""
+        return list(self._names), self._gains.copy()
+
     def set_positions(self, hand, target) -> None:
         """Write the hand and target positions (m) into the analog inputs (any time in a run)."""
         # DistanceConfig.normalise in float math (called every control period)
@@ -244,6 +251,14 @@ class DistanceCircuit:
 
         The rectified pairs get ``±weights``; the bias unit is set to the constant feature 1.
         """
+        w_ro, out_bias = self.readout_values(weights, bias)
+        self.readout_synapses.w_ro = w_ro
+        self.readout.out_bias = out_bias
+        self.fitted = True
+
+    def readout_values(self, weights, bias) -> tuple[np.ndarray, np.ndarray]:
+        """What :meth:`set_weights` writes: ``w_ro`` of every synapse (all-to-all, source-major)
+        and the units' ``out_bias``, for ``weights (n_neurons, 2)`` and ``bias (2,)``."""
         w = np.asarray(weights, dtype=float)
         b = np.asarray(bias, dtype=float).reshape(-1)
         n = self.n_neurons
@@ -252,9 +267,7 @@ class DistanceCircuit:
             raise ConfigError(f"DistanceCircuit.set_weights: expected finite weights ({n}, 2) and "
                               f"bias (2,), got {w.shape} and {b.shape}")
         full = np.column_stack([w[:, 0], -w[:, 0], w[:, 1], -w[:, 1], np.zeros(n)])
-        self.readout_synapses.w_ro = full.ravel()  # all-to-all, source-major
-        self.readout.out_bias = [b[0], -b[0], b[1], -b[1], self.config.feature_scale]
-        self.fitted = True
+        return full.ravel(), np.array([b[0], -b[0], b[1], -b[1], self.config.feature_scale])
 
     def weights(self) -> tuple[np.ndarray, np.ndarray]:
         """The installed readout ``(weights (n_neurons, 2), bias (2,))`` onto (dx, dy)."""

@@ -434,6 +434,25 @@ def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 
     return ReachingCircuit(config, distance, ac, clock, arm, primitives)
 
 
+def start_state(circuit: ReachingCircuit, xy) -> np.ndarray:
+    """The arm state at rest with the hand at ``xy`` (the fitted elbow branch)."""
+    q = circuit.arm.inverse_kinematics(np.asarray(xy, dtype=float))
+    return np.r_[q, 0.0, 0.0]
+
+
+def check_points(circuit: ReachingCircuit, points, what: str) -> np.ndarray:
+    """``points`` (N, 2) as an array, or UnreachableTargetError naming the first bad one."""
+    p = check_reachable(points, *circuit.arm.reachable_radii)
+    outside = ~DEFAULT_WORKSPACE.contains(p)
+    if np.any(outside):
+        i = int(np.flatnonzero(outside)[0])
+        ws = DEFAULT_WORKSPACE
+        raise UnreachableTargetError(
+            f"{what}: point {i} at ({p[i, 0]:.3f}, {p[i, 1]:.3f}) m is outside the workspace "
+            f"the primitives were fitted on ({ws.r_min} <= r <= {ws.r_max} m, y >= {ws.y_min} m)")
+    return p
+
+
 @dataclass
 class Movement:
     """The per-trial state of the controller (one place, reset by :meth:`ReachingController.begin`).
@@ -512,21 +531,12 @@ class ReachingController:
                                 name="reaching_arm")
 
     def start_state(self, xy) -> np.ndarray:
-        """The arm state at rest with the hand at ``xy`` (the fitted elbow branch)."""
-        q = self.circuit.arm.inverse_kinematics(np.asarray(xy, dtype=float))
-        return np.r_[q, 0.0, 0.0]
+        """The arm state at rest with the hand at ``xy`` (:func:`start_state`)."""
+        return start_state(self.circuit, xy)
 
     def check_points(self, points, what: str) -> np.ndarray:
-        """``points`` (N, 2) as an array, or UnreachableTargetError naming the first bad one."""
-        p = check_reachable(points, *self.circuit.arm.reachable_radii)
-        outside = ~DEFAULT_WORKSPACE.contains(p)
-        if np.any(outside):
-            i = int(np.flatnonzero(outside)[0])
-            ws = DEFAULT_WORKSPACE
-            raise UnreachableTargetError(
-                f"{what}: point {i} at ({p[i, 0]:.3f}, {p[i, 1]:.3f}) m is outside the workspace "
-                f"the primitives were fitted on ({ws.r_min} <= r <= {ws.r_max} m, y >= {ws.y_min} m)")
-        return p
+        """``points`` (N, 2) as an array (:func:`check_points`)."""
+        return check_points(self.circuit, points, what)
 
     # -- trials ------------------------------------------------------------------------------
     def begin(self, mode: str, start=None, targets=None, greedy: bool = False) -> None:

@@ -24,5 +24,10 @@ class UnreachableTargetError(PlantError):
     """A Cartesian target lies outside the arm's reachable annulus."""
 
 
+class EngineError(SpikingObsError, RuntimeError):
+    """An engine cannot run what it was given (a network operation under ``cpp_standalone``, a
+    figure or circuit without a coupling for the engine)."""
+
+
 class ReproductionError(SpikingObsError, RuntimeError):
     """A figure/experiment reproduction could not be run (unknown id, unwritable output, ...)."""

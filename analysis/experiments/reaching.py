@@ -17,19 +17,30 @@ from brian2 import Network, StateMonitor, second
 
 from circuits.distance import distance_training_signals, fit_distance_readout
 from circuits.reaching import (ReachingCircuit, ReachingConfig, ReachingController, TrainingReport,
-                               build_reaching_circuit)
+                               build_reaching_circuit, check_points)
+from spiking_obs.engine import coupling, register
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.motor.trajectories import TrainingBlock, square_trajectory, training_blocks
 
-__all__ = ["ReachingExperiment", "HELD_OUT_S"]
+__all__ = ["ReachingExperiment", "HELD_OUT_S", "reaching_experiment"]
 
 #: Seconds of distance-training signals kept out of the fit (fig15's test window).
 HELD_OUT_S = 5.5
 
 
+def reaching_experiment(config: ReachingConfig | None = None, *, seed: int = 0,
+                        engine: str | None = None, **kwds):
+    """The reaching experiment on ``engine`` (:mod:`spiking_obs.engine`: ``"runtime"``, the
+    default, or ``"standalone"``); use it as a context manager."""
+    import analysis.experiments.reaching_standalone  # noqa: F401  (registers "standalone")
+
+    return coupling("reaching", engine)(config, seed=seed, **kwds)
+
+
+@register("reaching", "runtime")
 class ReachingExperiment:
-    """The reaching circuit, its controller and the ``Network`` they run in.
+    """The reaching circuit, its controller and the ``Network`` they run in (the runtime engine).
 
     Parameters
     ----------
@@ -64,6 +75,21 @@ class ReachingExperiment:
         self.simulated_s = 0.0
         self.wall_s = 0.0
 
+    engine = "runtime"
+
+    def close(self) -> None:
+        """Nothing to give back on the runtime engine (the standalone one holds a build)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def set_actor_weights(self, weights) -> None:
+        """Actor weights ``(4 distance features x 4 actors)`` (the constant feature's stay)."""
+        self.circuit.set_actor_weights(weights)
+
     @property
     def distance(self):
         return self.circuit.distance
@@ -95,23 +121,44 @@ class ReachingExperiment:
         """
         duration = self.config.distance_training if duration is None else duration
         total = duration + HELD_OUT_S
-        ctl = self.controller
-        ctl.signal = distance_training_signals(total, rng_for(self.seed, "reaching", "signals"),
-                                               period=self.config.control_period_s)
-        hand, target = ctl.signal
-        ctl.begin("distance")
-        self._run(total)
+        hand, target = distance_training_signals(total, rng_for(self.seed, "reaching", "signals"),
+                                                 period=self.config.control_period_s)
         states = np.zeros((len(hand), self.distance.n_neurons))
-        states[:len(ctl.states)] = np.array(ctl.states)
+        sampled = self._distance_states(hand, target)
+        states[:len(sampled)] = sampled
         n_train = int(round(duration / self.config.control_period_s))
         ro = fit_distance_readout(states[:n_train], hand[:n_train], target[:n_train],
                                   alpha=self.config.distance.ridge_alpha,
                                   near_weight=self.config.distance.near_weight)
-        self.distance.set_weights(ro.weights, ro.bias)
+        self._install_readout(ro.weights, ro.bias)
         pred = np.full((len(hand), 2), np.nan)
         pred[1:] = ro.predict(states[1:])
         return {"hand": hand, "target": target, "states": states, "prediction": pred,
                 "n_train": n_train, "readout": ro}
+
+    # -- what the engine does (the standalone experiment overrides these) ----------------------
+    def _distance_states(self, hand, target) -> np.ndarray:
+        """Run the distance mode on the signals (arm frozen); the liquid states, one a period."""
+        ctl = self.controller
+        ctl.signal = (hand, target)
+        ctl.begin("distance")
+        self._run(len(hand) * self.config.control_period_s)
+        return np.array(ctl.states).reshape(-1, self.distance.n_neurons)
+
+    def _install_readout(self, weights, bias) -> None:
+        self.distance.set_weights(weights, bias)
+
+    def _movement(self, mode: str, start, targets, duration_s: float, *, greedy: bool = False,
+                  profile: bool = False):
+        """Run one trial (``"train"``) or one trajectory (``"follow"``); its Movement."""
+        self.controller.begin(mode, start, targets, greedy=greedy)
+        self._run(duration_s, profile=profile)
+        return self.controller.movement
+
+    @property
+    def movement(self):
+        """The Movement of the last trial or trajectory."""
+        return self.controller.movement
 
     def replay_distance(self, hand, target) -> np.ndarray:
         """Drive the (fitted) distance LSM with ``hand``/``target`` signals, arm frozen, and return
@@ -132,16 +179,17 @@ class ReachingExperiment:
     def run_trial(self, block: TrainingBlock, greedy: bool = False) -> bool:
         """One training trial of ``block`` (exploring, learning; ``greedy``: neither): did every
         movement succeed?"""
-        targets = self.controller.check_points(block.targets, "run_trial")
-        self.controller.begin("train", block.start, targets, greedy=greedy)
+        targets = check_points(self.circuit, block.targets, "run_trial")
         cfg = self.config
-        self._run(float(cfg.settle / second) + len(targets) * cfg.movement_timeout + 0.2)
-        return bool(self.controller.movement.success)
+        return bool(self._movement(
+            "train", block.start, targets,
+            float(cfg.settle / second) + len(targets) * cfg.movement_timeout + 0.2,
+            greedy=greedy).success)
 
     def trial_passes(self, ok: bool) -> bool:
         """Does the trial just run count towards its block's streak (``pass_movement_time``)?"""
         limit = self.config.pass_movement_time
-        times = self.controller.movement.move_times
+        times = self.movement.move_times
         return ok and (limit is None or max(times, default=0.0) <= limit)
 
     def train_policy(self, blocks=None, progress=None) -> TrainingReport:
@@ -211,20 +259,19 @@ class ReachingExperiment:
             ``timeouts`` (points shown after ``follow_timeout`` rather than reached),
             ``block_lengths`` (control periods of each block).
         """
-        ctl = self.controller
-        pts = ctl.check_points(points, "follow")
+        pts = check_points(self.circuit, points, "follow")
         if start is None:
             start, targets = pts[0], pts[1:]
         else:
-            start = ctl.check_points([start], "follow.start")[0]
+            start = check_points(self.circuit, [start], "follow.start")[0]
             targets = pts
         if len(targets) == 0:
             raise ConfigError("follow: need at least two points (a start and a target)")
-        ctl.begin("follow", start, targets)
         cfg = self.config
-        self._run(float(cfg.settle / second) + len(targets) * (cfg.follow_timeout + 0.05) + 0.1,
-                  profile=profile)
-        m = ctl.movement
+        m = self._movement(
+            "follow", start, targets,
+            float(cfg.settle / second) + len(targets) * (cfg.follow_timeout + 0.05) + 0.1,
+            profile=profile)
         return {"hand": np.array(m.path), "t": np.array(m.times), "points": pts,
                 "target": targets[np.array(m.shown, dtype=int)].reshape(-1, 2),
                 "timeouts": m.timeouts, "block_lengths": list(m.block_lengths),

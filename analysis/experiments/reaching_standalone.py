@@ -1,0 +1,192 @@
+"""The reaching experiment on the standalone engine: one ``cpp_standalone`` build, a run per trial.
+
+:class:`StandaloneReachingExperiment` runs the protocol of
+:class:`~analysis.experiments.reaching.ReachingExperiment` (distance training, policy training,
+following; the same methods and results) on the Brian2 coupling of :mod:`circuits.reaching_loop`:
+the circuit and the loop are built once under ``cpp_standalone`` and compiled
+(:class:`spiking_obs.engine.StandaloneBuild`); each trial is one ``device.run(run_args=...)``
+carrying the mode, the targets, the start state, a seed for the exploration draws and the
+weights the previous run learned. Use it as a context manager (or call :meth:`close`): the build
+holds Brian2's device until then.
+"""
+
+from __future__ import annotations
+
+import time
+
+import brian2
+import numpy as np
+from brian2 import Network, second
+
+from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment
+from circuits.reaching import ReachingConfig, build_reaching_circuit, start_state
+from circuits.reaching_loop import build_reaching_loop
+from spiking_obs.engine import StandaloneBuild, register
+from spiking_obs.errors import ConfigError
+from spiking_obs.runtime import rng_for
+
+__all__ = ["StandaloneReachingExperiment", "LONGEST_TRIAL_S"]
+
+#: Simulated seconds the build's run lasts at least (every trial ends early, when decided): the
+#: longest followed trajectory of fig16 (17 points) takes ~25 s.
+LONGEST_TRIAL_S = 40.0
+
+
+@register("reaching", "standalone")
+class StandaloneReachingExperiment(ReachingExperiment):
+    """The reaching circuit and its Brian2 coupling, built once under ``cpp_standalone``.
+
+    Parameters
+    ----------
+    config : ReachingConfig, optional
+    seed : int
+        As :class:`~analysis.experiments.reaching.ReachingExperiment`; each run's ``rand()`` is
+        seeded from it and the run's index.
+    monitors : sequence of Brian2 objects
+        Extra monitors (build them after this object's device is active: pass a callable
+        ``monitors(circuit) -> list``).
+    directory : str, optional
+        The project directory (default: a slot of :func:`spiking_obs.engine.standalone_directory`).
+
+    Attributes
+    ----------
+    build : spiking_obs.engine.StandaloneBuild
+        Its ``timings`` hold the build's and the last run's seconds.
+    loop : circuits.reaching_loop.ReachingLoop
+    run_overhead_s : list of float
+        Per run, the wall seconds of ``device.run`` minus the simulation loop's own time.
+    """
+
+    engine = "standalone"
+
+    def __init__(self, config: ReachingConfig | None = None, *, seed: int = 0, circuit=None,
+                 monitors=(), directory: str | None = None):
+        if circuit is not None:
+            raise ConfigError("StandaloneReachingExperiment.circuit: the circuit is built under "
+                              "the standalone device; pass a config instead")
+        self.seed = int(seed)
+        config = ReachingConfig() if config is None else config
+        n = int(np.prod(config.distance.liquid.shape))
+        self.build = StandaloneBuild(f"reaching-{n}", directory=directory)
+        try:
+            self._build(config, monitors)
+        except BaseException:
+            self.build.close()
+            raise
+
+    def _build(self, config, monitors) -> None:
+        brian2.seed(int(rng_for(self.seed, "reaching", "brian2").integers(2**31)))
+        self.circuit = build_reaching_circuit(config, seed=self.seed)
+        self.config = self.circuit.config
+        period = self.config.control_period_s
+        distance_s = self.config.distance_training + HELD_OUT_S
+        longest = max(distance_s, LONGEST_TRIAL_S) + 0.1
+        self.loop = build_reaching_loop(self.circuit, slots=int(np.ceil(longest / period)) + 2)
+        extra = monitors(self.circuit) if callable(monitors) else list(monitors)
+        self.network = Network(*self.circuit.objects, *self.loop.objects, *extra,
+                               name="reaching_network")
+        ac = self.circuit.actor_critic
+        ac.begin_episode(learn=False, explore=False)       # every run starts from this state
+        self._seeds = rng_for(self.seed, "reaching", "brian2", "runs")
+        ac_w, cr_w = ac.actor_weights, ac.critic_weights
+        ro = self.circuit.distance
+        self._keys = {"actor_w": ac_w.w, "critic_w": cr_w.w, "w_ro": ro.readout_synapses.w_ro,
+                      "out_bias": ro.readout.out_bias, "critic_learn": ac.critic.learn,
+                      "actor_learn": ac.actor.learn, "explore": ac.actor.explore,
+                      "reevaluate": ac.actor.reevaluate}
+        self._ij = {k: (np.asarray(s.i[:]), np.asarray(s.j[:])) for k, s in
+                    (("actor_w", ac_w), ("critic_w", cr_w))}
+        self._carried: dict = {}
+        self._last = None
+        self.simulated_s = 0.0
+        self.wall_s = 0.0
+        self.run_overhead_s: list[float] = []
+        self.build.build(self.network, longest * second)
+
+    # -- the context -----------------------------------------------------------------------
+    def close(self) -> None:
+        """Give Brian2's device back (read what you need from the circuit first)."""
+        self.build.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    @property
+    def bridge(self):
+        raise ConfigError("StandaloneReachingExperiment: the standalone engine has no ArmBridge "
+                          "(the arm is the Brian2 group loop.group)")
+
+    # -- weights -----------------------------------------------------------------------------
+    def set_actor_weights(self, weights) -> None:
+        """Actor weights ``(4 distance features x 4 actors)`` for the following runs (the
+        constant feature's stay 0)."""
+        full = np.zeros((self.circuit.actor_critic.n_features, 4))
+        full[:4] = np.asarray(weights, dtype=float).reshape(4, 4)
+        i, j = self._ij["actor_w"]
+        self._carried[self._keys["actor_w"]] = full[i, j]
+
+    def _install_readout(self, weights, bias) -> None:
+        w_ro, out_bias = self.circuit.distance.readout_values(weights, bias)
+        self._carried[self._keys["w_ro"]] = w_ro
+        self._carried[self._keys["out_bias"]] = out_bias
+        self.circuit.distance.fitted = True
+
+    def _carry(self) -> None:
+        """Carry what the run learned into the next run."""
+        for name in ("actor_w", "critic_w"):
+            self._carried[self._keys[name]] = np.asarray(self._keys[name][:]).copy()
+
+    # -- runs ----------------------------------------------------------------------------------
+    def _execute(self, args: dict) -> int:
+        start = time.perf_counter()
+        self.build.run({**self._carried, **args})
+        wall = time.perf_counter() - start
+        ticks = len(self.loop.monitor.t)
+        sim = ticks * self.config.control_period_s
+        self.simulated_s += sim
+        self.wall_s += wall
+        self.run_overhead_s.append(wall - float(brian2.device._last_run_time))
+        self._carry()
+        return ticks
+
+    def _distance_states(self, hand, target) -> np.ndarray:
+        args = self.loop.trial_args("distance", start_state=start_state(
+            self.circuit, self.config.square_center), targets=target, signal=hand,
+            seed=int(self._seeds.integers(2**31)))
+        args.update(self._mode(learn=False, explore=False, reevaluate=False))
+        self._execute(args)
+        return np.asarray(self.loop.states.trace).T[:len(hand)].copy()
+
+    def _mode(self, *, learn: bool, explore: bool, reevaluate: bool) -> dict:
+        k = self._keys
+        return {k["critic_learn"]: float(learn), k["actor_learn"]: float(learn),
+                k["explore"]: float(explore), k["reevaluate"]: float(reevaluate)}
+
+    def _movement(self, mode: str, start, targets, duration_s: float, *, greedy: bool = False,
+                  profile: bool = False):
+        cfg = self.config
+        train = mode == "train"
+        reeval = cfg.reevaluate == "always" or (cfg.reevaluate == "online" and not train)
+        targets = np.asarray(targets, dtype=float).reshape(-1, 2)
+        start = np.asarray(start, dtype=float)
+        args = self.loop.trial_args(mode, start_state=start_state(self.circuit, start),
+                                    targets=targets, seed=int(self._seeds.integers(2**31)),
+                                    d0=float(np.hypot(*(targets[0] - start))))
+        args[self.loop.group.max_ticks] = float(int(np.ceil(duration_s / cfg.control_period_s
+                                                            - 1e-9)))
+        args.update(self._mode(learn=train and not greedy, explore=train and not greedy,
+                               reevaluate=reeval))
+        self._execute(args)
+        self._last = self.loop.movement(mode, targets)
+        return self._last
+
+    @property
+    def movement(self):
+        return self._last
+
+    def replay_distance(self, hand, target) -> np.ndarray:
+        raise ConfigError("StandaloneReachingExperiment.replay_distance: not on the standalone "
+                          "engine (fig15 runs on engine='runtime')")

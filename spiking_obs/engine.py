@@ -1,0 +1,251 @@
+"""The engine seam: which coupling of network and plant runs an experiment.
+
+Two engines run the same circuits (built by the same builders, so it is one model):
+
+``"runtime"`` (the default)
+    Brian2's runtime mode (Cython or numpy target, :mod:`spiking_obs.runtime`); the arm is a
+    Python :class:`~spiking_obs.motor.arm.TwoLinkArm` stepped by ``solve_ivp`` from a network
+    operation (:class:`~spiking_obs.motor.coupling.ArmBridge`), the trial logic is Python.
+``"standalone"``
+    Brian2's ``cpp_standalone`` device; the arm is Brian2 equations
+    (:mod:`spiking_obs.motor.brian2_plant`), the trial logic Brian2 code, the whole loop one C++
+    program, built once (:class:`StandaloneBuild`) and run once per trial with
+    ``device.run(run_args=...)``. Single-threaded (OpenMP with 2 threads was 4× slower on a
+    2-core machine, docs/performance.md).
+
+A circuit registers the coupling of each engine it supports under a kind (``"reaching"``), with
+:func:`register`; an experiment asks :func:`coupling` for the one of its engine and does not
+branch on the engine itself. A kind that has no coupling for an engine refuses with one line.
+
+Standalone mode never calls a Python ``network_operation`` (Brian2 drops it without a word), so
+:class:`StandaloneBuild` refuses a network that holds one (:func:`refuse_network_operations`).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import tempfile
+import time
+from collections.abc import Callable, Iterable
+
+import brian2
+from brian2 import Function, NetworkOperation
+
+from spiking_obs.errors import ConfigError, EngineError
+
+__all__ = ["ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling", "supported",
+           "network_operations", "refuse_network_operations", "StandaloneBuild",
+           "standalone_directory", "stop_function", "reseed_function"]
+
+ENGINES = ("runtime", "standalone")
+DEFAULT_ENGINE = "runtime"
+_ENV_DIR = "SPIKING_OBS_STANDALONE_DIR"
+
+_COUPLINGS: dict[tuple[str, str], Callable] = {}
+
+
+def check_engine(engine) -> str:
+    """``engine`` if it is one of :data:`ENGINES` (None: :data:`DEFAULT_ENGINE`), else
+    ConfigError."""
+    engine = DEFAULT_ENGINE if engine is None else engine
+    if engine not in ENGINES:
+        raise ConfigError(f"engine: expected one of {list(ENGINES)}, got {engine!r}")
+    return engine
+
+
+def register(kind: str, engine: str):
+    """Decorator: the factory of ``kind``'s coupling on ``engine``."""
+    check_engine(engine)
+
+    def decorate(factory):
+        _COUPLINGS[(kind, engine)] = factory
+        return factory
+    return decorate
+
+
+def supported(kind: str) -> tuple[str, ...]:
+    """The engines that have a coupling for ``kind``."""
+    return tuple(e for e in ENGINES if (kind, e) in _COUPLINGS)
+
+
+def coupling(kind: str, engine: str | None = None) -> Callable:
+    """The registered factory of ``kind`` on ``engine``.
+
+    Raises
+    ------
+    EngineError
+        ``kind`` has no coupling on ``engine`` (the message lists those it has).
+    """
+    engine = check_engine(engine)
+    try:
+        return _COUPLINGS[(kind, engine)]
+    except KeyError:
+        raise EngineError(f"{kind}: no coupling for engine {engine!r} (supported: "
+                          f"{list(supported(kind)) or 'none'})") from None
+
+
+def network_operations(objects: Iterable) -> list[str]:
+    """Names of the Python network operations among ``objects`` and everything they contain."""
+    found, stack, seen = [], list(objects), set()
+    while stack:
+        obj = stack.pop()
+        if id(obj) in seen:
+            continue
+        seen.add(id(obj))
+        if isinstance(obj, NetworkOperation):
+            found.append(obj.name)
+        stack.extend(getattr(obj, "contained_objects", ()))
+    return sorted(found)
+
+
+def refuse_network_operations(objects: Iterable, what: str = "the network") -> None:
+    """EngineError if ``objects`` hold a network operation (standalone mode would drop it)."""
+    names = network_operations(objects)
+    if names:
+        raise EngineError(f"{what}: cpp_standalone cannot run Python network operations "
+                          f"({', '.join(names)}); Brian2 would drop them silently. Use "
+                          f"engine='runtime', or express them as Brian2 code")
+
+
+def stop_function() -> Function:
+    """``stop_run(flag)``: under ``cpp_standalone``, end the run after this time step when
+    ``flag > 0.5`` (what ``Network.stop()`` does in runtime mode); returns 0."""
+    fn = Function(lambda flag: 0.0 * flag, arg_units=[1], return_unit=1, auto_vectorise=False,
+                  stateless=False)
+    fn.implementations.add_implementation(
+        "cpp", "double stop_run(double flag)\n{\n"
+               "    if (flag > 0.5) Network::_globally_stopped = true;\n"
+               "    return 0.0;\n}\n",
+        compiler_kwds={"headers": ['"network.h"']}, name="stop_run")
+    return fn
+
+
+def reseed_function() -> Function:
+    """``reseed_random(seed, flag)``: under ``cpp_standalone``, when ``flag > 0.5`` reseed the
+    generators of ``rand()`` with ``seed`` (a per-run seed passed in ``run_args``: the compiled
+    ``brian2.seed`` is the same in every run); returns 0."""
+    fn = Function(lambda s, flag: 0.0 * flag, arg_units=[1, 1], return_unit=1,
+                  auto_vectorise=False, stateless=False)
+    fn.implementations.add_implementation(
+        "cpp", "double reseed_random(double seed, double flag)\n{\n"
+               "    if (flag > 0.5)\n"
+               "        for (size_t _g = 0; _g < brian::_random_generators.size(); _g++)\n"
+               "            brian::_random_generators[_g].seed((unsigned long)seed + _g);\n"
+               "    return 0.0;\n}\n",
+        name="reseed_random")
+    return fn
+
+
+def standalone_directory(name: str) -> str:
+    """The project directory root of standalone builds named ``name``:
+    ``$SPIKING_OBS_STANDALONE_DIR/<name>``, else ``$XDG_CACHE_HOME/spiking_obs/standalone/<name>``
+    (``~/.cache`` by default; the system temp dir where there is no home)."""
+    root = os.environ.get(_ENV_DIR)
+    if not root:
+        cache = os.environ.get("XDG_CACHE_HOME") or (
+            os.path.join(os.path.expanduser("~"), ".cache") if os.path.expanduser("~") != "~"
+            else tempfile.gettempdir())
+        root = os.path.join(cache, "spiking_obs", "standalone")
+    return os.path.join(root, name)
+
+
+class StandaloneBuild:
+    """One ``cpp_standalone`` build: activate the device, build the network once, run it per trial.
+
+    The project directory is kept between processes (a warm one recompiles only what changed);
+    each process locks its own slot (``<name>/0``, ``<name>/1``, ...) so that two processes (a
+    sweep on two cores) never build into the same one.
+
+    Parameters
+    ----------
+    name : str
+        Names the build (e.g. ``"reaching-200"``: what its code depends on).
+    directory : str, optional
+        The project directory (default: a locked slot under :func:`standalone_directory`).
+
+    Attributes
+    ----------
+    timings : dict
+        ``build_s`` (code generation and compilation), ``run_s`` (the last ``device.run``),
+        ``runs`` (how many).
+
+    Examples
+    --------
+    >>> build = StandaloneBuild("example")        # doctest: +SKIP
+    >>> group = NeuronGroup(1, "v : 1")           # doctest: +SKIP
+    >>> build.build(Network(group), 1 * second)   # doctest: +SKIP
+    >>> build.run({group.v: 1.0}); build.close()  # doctest: +SKIP
+    """
+
+    _active: StandaloneBuild | None = None
+
+    def __init__(self, name: str, directory: str | None = None):
+        if StandaloneBuild._active is not None:
+            raise EngineError(f"StandaloneBuild({name!r}): the build "
+                              f"{StandaloneBuild._active.name!r} is still open; close() it first")
+        self.name = name
+        self._lock = None
+        self.directory = self._slot(name) if directory is None else directory
+        self.timings = {"build_s": 0.0, "run_s": 0.0, "runs": 0}
+        self.built = False
+        brian2.set_device("cpp_standalone", build_on_run=False, directory=self.directory)
+        brian2.device.reinit()
+        brian2.device.activate(build_on_run=False, directory=self.directory)
+        brian2.prefs.devices.cpp_standalone.openmp_threads = 0
+        StandaloneBuild._active = self
+
+    def _slot(self, name: str) -> str:
+        root = standalone_directory(name)
+        os.makedirs(root, exist_ok=True)
+        for k in range(64):
+            path = os.path.join(root, str(k))
+            os.makedirs(path, exist_ok=True)
+            fh = open(os.path.join(path, ".lock"), "w")
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                fh.close()
+                continue
+            self._lock = fh
+            return path
+        raise EngineError(f"StandaloneBuild({name!r}): every project slot under {root} is locked")
+
+    def build(self, network, duration) -> float:
+        """Refuse network operations, record ``network.run(duration)`` and compile; returns
+        the seconds spent (code generation and compilation)."""
+        refuse_network_operations(network.objects, f"network {network.name!r}")
+        start = time.perf_counter()
+        network.run(duration, namespace={})
+        brian2.device.build(run=False, directory=self.directory, with_output=False)
+        self.timings["build_s"] = time.perf_counter() - start
+        self.built = True
+        return self.timings["build_s"]
+
+    def run(self, run_args: dict | None = None) -> float:
+        """One run of the compiled program with ``run_args`` (group variables, TimedArrays);
+        returns its wall seconds (start, simulation, writing the results)."""
+        if not self.built:
+            raise EngineError(f"StandaloneBuild({self.name!r}).run: build() first")
+        start = time.perf_counter()
+        brian2.device.run(run_args=run_args or {}, with_output=False)
+        self.timings["run_s"] = time.perf_counter() - start
+        self.timings["runs"] += 1
+        return self.timings["run_s"]
+
+    def close(self) -> None:
+        """Back to Brian2's runtime device (objects of this build are unusable afterwards)."""
+        if StandaloneBuild._active is self:
+            brian2.device.reinit()
+            brian2.devices.device.reset_device("runtime")
+            StandaloneBuild._active = None
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
