@@ -31,6 +31,8 @@ from collections.abc import Callable, Iterable
 
 import brian2
 from brian2 import Function, NetworkOperation
+from brian2.core.variables import DynamicArrayVariable
+from brian2.devices.device import reset_device
 
 from spiking_obs.errors import ConfigError, EngineError
 
@@ -85,18 +87,22 @@ def coupling(kind: str, engine: str | None = None) -> Callable:
                           f"{list(supported(kind)) or 'none'})") from None
 
 
-def network_operations(objects: Iterable) -> list[str]:
-    """Names of the Python network operations among ``objects`` and everything they contain."""
+def _all_objects(objects: Iterable) -> list:
+    """``objects`` and everything they contain, each once."""
     found, stack, seen = [], list(objects), set()
     while stack:
         obj = stack.pop()
         if id(obj) in seen:
             continue
         seen.add(id(obj))
-        if isinstance(obj, NetworkOperation):
-            found.append(obj.name)
+        found.append(obj)
         stack.extend(getattr(obj, "contained_objects", ()))
-    return sorted(found)
+    return found
+
+
+def network_operations(objects: Iterable) -> list[str]:
+    """Names of the Python network operations among ``objects`` and everything they contain."""
+    return sorted(o.name for o in _all_objects(objects) if isinstance(o, NetworkOperation))
 
 
 def refuse_network_operations(objects: Iterable, what: str = "the network") -> None:
@@ -189,6 +195,7 @@ class StandaloneBuild:
         self.directory = self._slot(name) if directory is None else directory
         self.timings = {"build_s": 0.0, "run_s": 0.0, "runs": 0}
         self.built = False
+        self._recorded: list = []
         brian2.set_device("cpp_standalone", build_on_run=False, directory=self.directory)
         brian2.device.reinit()
         brian2.device.activate(build_on_run=False, directory=self.directory)
@@ -215,6 +222,9 @@ class StandaloneBuild:
         """Refuse network operations, record ``network.run(duration)`` and compile; returns
         the seconds spent (code generation and compilation)."""
         refuse_network_operations(network.objects, f"network {network.name!r}")
+        self._recorded = [var for obj in _all_objects(network.objects)
+                          for var in getattr(obj, "variables", {}).values()
+                          if isinstance(var, DynamicArrayVariable) and var.ndim == 2]
         start = time.perf_counter()
         network.run(duration, namespace={})
         brian2.device.build(run=False, directory=self.directory, with_output=False)
@@ -229,6 +239,13 @@ class StandaloneBuild:
             raise EngineError(f"StandaloneBuild({self.name!r}).run: build() first")
         start = time.perf_counter()
         brian2.device.run(run_args=run_args or {}, with_output=False)
+        # every value is read from this run's results: Brian2 invalidates only the variables in
+        # run_args, and would give a monitor's size of the first run after that
+        cache = brian2.device.array_cache
+        for var in cache:
+            cache[var] = None
+        for var in self._recorded:      # a monitor's 2-d arrays: sized from this run's file
+            var.size = (0, var.size[1])
         self.timings["run_s"] = time.perf_counter() - start
         self.timings["runs"] += 1
         return self.timings["run_s"]
@@ -237,7 +254,7 @@ class StandaloneBuild:
         """Back to Brian2's runtime device (objects of this build are unusable afterwards)."""
         if StandaloneBuild._active is self:
             brian2.device.reinit()
-            brian2.devices.device.reset_device("runtime")
+            reset_device("runtime")
             StandaloneBuild._active = None
         if self._lock is not None:
             self._lock.close()

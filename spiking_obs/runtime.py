@@ -18,7 +18,7 @@ import numpy as np
 
 from spiking_obs.errors import ConfigError
 
-__all__ = ["TARGETS", "default_target", "set_target", "current_target", "seed_everything", "rng_for",
+__all__ = ["TARGETS", "default_target", "set_target", "check_target", "current_target", "seed_everything", "rng_for",
            "frozen_gc"]
 
 TARGETS = ("cython", "numpy")
@@ -36,14 +36,25 @@ def default_target() -> str:
 def set_target(target: str | None = None) -> str:
     """Set Brian2's runtime code-generation target (``"cython"`` or ``"numpy"``) and return it.
 
-    ``cpp_standalone`` is refused: it silently drops the Python ``network_operation`` that couples
-    the network to the arm.
+    ``cpp_standalone`` is refused (:func:`check_target`): it silently drops the Python
+    ``network_operation`` that couples the network to the arm; the standalone engine
+    (:mod:`spiking_obs.engine`) runs it without one.
     """
-    target = default_target() if target is None else target
-    if target not in TARGETS:
-        raise ConfigError(f"codegen target: expected one of {list(TARGETS)}, got {target!r} "
-                          "(cpp_standalone drops the arm's network_operation)")
+    target = check_target(default_target() if target is None else target)
     brian2.prefs.codegen.target = target
+    return target
+
+
+def check_target(target) -> str:
+    """``target`` if it is one of :data:`TARGETS`, else ConfigError; ``cpp_standalone`` is not a
+    target here but an engine (``engine="standalone"``, ``--engine standalone``)."""
+    if target == "cpp_standalone":
+        raise ConfigError("codegen target: cpp_standalone is not a codegen target of the runtime "
+                          "engine (it would drop the arm's network operation); use the "
+                          "standalone engine instead: engine='standalone', CLI --engine "
+                          "standalone")
+    if target not in TARGETS:
+        raise ConfigError(f"codegen target: expected one of {list(TARGETS)}, got {target!r}")
     return target
 
 

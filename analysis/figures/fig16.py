@@ -31,7 +31,7 @@ import time
 
 import numpy as np
 
-from analysis.experiments.reaching import ReachingExperiment
+from analysis.experiments.reaching import reaching_experiment
 from analysis.plots.reaching import plot_error_histogram, plot_trajectory, plot_training_curve
 from circuits.distance import DistanceConfig
 from circuits.reaching import ReachingConfig
@@ -92,46 +92,52 @@ def _complex_trajectories(rng, quick: bool):
     return pts, circle
 
 
-def simulate(seed: int, quick: bool = False, config: ReachingConfig | None = None) -> dict:
+def simulate(seed: int, quick: bool = False, config: ReachingConfig | None = None,
+             engine: str | None = None) -> dict:
     """Train and test one agent; return the raw arrays (every path, every trajectory).
 
-    ``config`` defaults to :func:`quick_config` or ``ReachingConfig()``.
+    ``config`` defaults to :func:`quick_config` or ``ReachingConfig()``; ``engine`` is
+    :mod:`spiking_obs.engine`'s (default ``"runtime"``).
 
     Returns
     -------
     dict
         ``tests`` (list of follow results: ``points``, ``hand``, ``timeouts``, ...),
         ``complex`` (two follow results), ``report`` (TrainingReport), ``distance`` (the
-        distance-training dict), ``experiment`` (the ReachingExperiment), ``follow_simulated_s``,
-        ``follow_wall_s``, ``wall_s``.
+        distance-training dict), ``experiment`` (the ReachingExperiment, closed), ``policy``
+        (``sign_agreement``, ``actor_weights``, ``critic_weights`` after training),
+        ``follow_simulated_s``, ``follow_wall_s``, ``wall_s``.
     """
     start = time.perf_counter()
     if config is None:
         config = quick_config() if quick else ReachingConfig()
-    exp = ReachingExperiment(config, seed=seed)
-    distance = exp.train_distance()
-    with progress(total=config.max_trials, desc=f"fig16 training (seed {seed})",
-                  unit="trial") as bar:
-        report = exp.train_policy(quick_blocks() if quick else None,
-                                  progress=lambda s: bar.advance(simulated_s=s))
-    rng = rng_for(seed, "fig16", "trajectories")
-    tests = random_test_trajectories(4 if quick else 100, rng)
-    complex_pts = _complex_trajectories(rng, quick)
-    sim0, wall0 = exp.simulated_s, exp.wall_s
-    with progress(total=len(tests) + 2, desc=f"fig16 following (seed {seed})",
-                  unit="trajectory") as bar:
-        complex_runs = []
-        for pts in complex_pts:
-            s0 = exp.simulated_s
-            complex_runs.append(exp.follow(pts))
-            bar.advance(simulated_s=exp.simulated_s - s0)
-        runs = []
-        for tr in tests:
-            s0 = exp.simulated_s
-            runs.append(exp.follow(tr))
-            bar.advance(simulated_s=exp.simulated_s - s0)
+    with reaching_experiment(config, seed=seed, engine=engine) as exp:
+        distance = exp.train_distance()
+        with progress(total=config.max_trials, desc=f"fig16 training (seed {seed})",
+                      unit="trial") as bar:
+            report = exp.train_policy(quick_blocks() if quick else None,
+                                      progress=lambda s: bar.advance(simulated_s=s))
+        rng = rng_for(seed, "fig16", "trajectories")
+        tests = random_test_trajectories(4 if quick else 100, rng)
+        complex_pts = _complex_trajectories(rng, quick)
+        sim0, wall0 = exp.simulated_s, exp.wall_s
+        with progress(total=len(tests) + 2, desc=f"fig16 following (seed {seed})",
+                      unit="trajectory") as bar:
+            complex_runs = []
+            for pts in complex_pts:
+                s0 = exp.simulated_s
+                complex_runs.append(exp.follow(pts))
+                bar.advance(simulated_s=exp.simulated_s - s0)
+            runs = []
+            for tr in tests:
+                s0 = exp.simulated_s
+                runs.append(exp.follow(tr))
+                bar.advance(simulated_s=exp.simulated_s - s0)
+        policy = {"sign_agreement": exp.circuit.policy_agreement(),
+                  "actor_weights": exp.circuit.actor_weights,
+                  "critic_weights": exp.circuit.critic_weights}
     return {"tests": runs, "complex": complex_runs, "report": report, "distance": distance,
-            "experiment": exp, "follow_simulated_s": exp.simulated_s - sim0,
+            "experiment": exp, "policy": policy, "follow_simulated_s": exp.simulated_s - sim0,
             "follow_wall_s": exp.wall_s - wall0, "wall_s": time.perf_counter() - start}
 
 
@@ -151,7 +157,7 @@ def summarize(result: dict) -> dict:
     """Metrics of :func:`simulate`'s result (``fig16.json``)."""
     per = [trajectory_metrics(r) for r in result["tests"]]
     errors = np.array([p["error_pct"] for p in per])
-    exp, report = result["experiment"], result["report"]
+    report = result["report"]
     wall = result["follow_wall_s"]
     return {
         "error_mean_pct": float(errors.mean()),
@@ -175,7 +181,7 @@ def summarize(result: dict) -> dict:
         "path_length_ratio_median": float(np.median([p["path_ratio"] for p in per])),
         "polyline_deviation_cm_mean": float(np.concatenate(
             [p["deviation_samples_cm"] for p in per]).mean()),
-        "policy_sign_agreement": exp.circuit.policy_agreement(),
+        "policy_sign_agreement": result["policy"]["sign_agreement"],
         "follow_simulated_s": result["follow_simulated_s"],
         "follow_wall_s": wall,
         "real_time_factor": result["follow_simulated_s"] / wall if wall > 0 else None,
@@ -220,16 +226,17 @@ def plot(result: dict, metrics: dict):
 
 @reproduction("fig16", "Online reaching: complex trajectories and 100 random test trajectories",
               order=16, headline=(("error_mean_pct", "<="), "points_reached_fraction",
-                                  "path_length_ratio_median", "polyline_deviation_cm_mean"))
+                                  "path_length_ratio_median", "polyline_deviation_cm_mean"),
+              engines=("runtime", "standalone"))
 def run(ctx) -> Outcome:
-    """Reproduce Fig 16 (paper size, or ``ctx.quick``)."""
-    result = simulate(ctx.seed, ctx.quick)
+    """Reproduce Fig 16 (paper size, or ``ctx.quick``) on ``ctx.engine``."""
+    result = simulate(ctx.seed, ctx.quick, engine=ctx.engine)
     metrics = summarize(result)
     fig = plot(result, metrics)
-    exp, config = result["experiment"], result["experiment"].config
+    config = result["experiment"].config
     arrays = {"errors": np.array([trajectory_metrics(r)["error_pct"] for r in result["tests"]]),
-              "actor_weights": exp.circuit.actor_weights,
-              "critic_weights": exp.circuit.critic_weights,
+              "actor_weights": result["policy"]["actor_weights"],
+              "critic_weights": result["policy"]["critic_weights"],
               "successes": np.asarray(result["report"].successes, dtype=float),
               "distance_prediction": result["distance"]["prediction"]}
     for k, r in enumerate(result["complex"]):
@@ -246,5 +253,6 @@ def run(ctx) -> Outcome:
                 "follow_tolerance_m": config.follow_tolerance,
                 "follow_timeout_s": config.follow_timeout,
                 "distance_training_s": config.distance_training,
-                "liquid_shape": list(config.distance.liquid.shape), "target": ctx.target},
+                "liquid_shape": list(config.distance.liquid.shape), "target": ctx.target,
+                "engine": ctx.engine},
         arrays=arrays)

@@ -46,8 +46,9 @@ from typing import Any
 
 from spiking_obs.errors import SpikingObsError
 from spiking_obs.runner.progress import QUIET_ENV
+from spiking_obs.engine import DEFAULT_ENGINE, ENGINES
 from spiking_obs.runtime import TARGETS
-from spiking_obs.runner.sweep import EXPORTS, add_sweep_parser, run_sweep_command
+from spiking_obs.runner.sweep import EXPORTS, add_sweep_parser, run_sweep_command, target_argument
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS", "PROG"]
 
@@ -91,8 +92,12 @@ def _add_reproduce(subparsers) -> None:
     rep.add_argument("--seed", type=int, default=0, help="experiment seed, >= 0 (default: 0)")
     rep.add_argument("--quick", action="store_true",
                      help="reduced-size run (CI, smoke tests) instead of the paper's size")
-    rep.add_argument("--target", choices=TARGETS, default=None,
-                     help="Brian2 codegen target (default: $SPIKING_OBS_TARGET or cython)")
+    rep.add_argument("--target", type=target_argument, default=None,
+                     help="Brian2 codegen target of the runtime engine, one of "
+                          f"{', '.join(TARGETS)} (default: $SPIKING_OBS_TARGET or cython)")
+    rep.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
+                     help="runtime (Python bridge, default) or standalone (the whole loop as "
+                          "C++, figures that declare it; needs a C++ compiler)")
     rep.add_argument("--export", action="append", choices=EXPORTS, default=[],
                      help="also write the run's recordings (nwb: spikes and traces)")
 
@@ -108,7 +113,9 @@ def _run_list(args) -> int:
     entries = registry()
     width = max((len(k) for k in entries), default=0)
     for key, entry in entries.items():
-        print(f"{key:<{width}}  {entry.title}")
+        engines = ", ".join(entry.engines)
+        print(f"{key:<{width}}  {entry.title}  [engine: {engines}"
+              f"{' only' if len(entry.engines) == 1 else ''}]")
     return 0
 
 
@@ -143,6 +150,10 @@ def _run_reproduce(args) -> int:
                      f"known: {', '.join(entries)} (or 'all')")
     if args.seed < 0:
         return _fail(f"--seed must be a non-negative integer, got {args.seed}")
+    refused = [i for i in ids if args.engine not in entries[i].engines]
+    if refused:
+        return _fail(f"--engine {args.engine}: {', '.join(refused)} do(es) not run on it (see "
+                     f"'{PROG} list')")
     problem = _check_out(args.out)
     if problem:
         return _fail(problem)
@@ -151,7 +162,8 @@ def _run_reproduce(args) -> int:
         print(f"[{rid}] {entries[rid].title} ...", flush=True)
         try:
             paths = reproduce.run_reproduction(rid, args.out, seed=args.seed, quick=args.quick,
-                                               target=args.target, export=tuple(args.export))
+                                               target=args.target, export=tuple(args.export),
+                                               engine=args.engine)
         except SpikingObsError as exc:
             if getattr(args, "debug", False):
                 traceback.print_exc()

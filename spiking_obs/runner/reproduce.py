@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from spiking_obs.engine import DEFAULT_ENGINE, check_engine
 from spiking_obs.errors import ReproductionError
 from spiking_obs.runner.results import provenance, write_figure, write_json, write_npz
 from spiking_obs.runtime import rng_for, seed_everything, set_target
@@ -39,7 +40,7 @@ from spiking_obs.runner.settings import Setting, validate_settings
 from spiking_obs.runner.summary import Headline, headline_record
 
 __all__ = ["Outcome", "RunContext", "Reproduction", "reproduction", "registry",
-           "run_reproduction", "FIGURE_PACKAGE"]
+           "run_reproduction", "refuse_engine", "FIGURE_PACKAGE"]
 
 FIGURE_PACKAGE = "analysis.figures"
 
@@ -58,6 +59,9 @@ class RunContext:
         Brian2 codegen target in force.
     settings : dict
         Overridden parameters (validated against the reproduction's declared ``settings``).
+    engine : str
+        The engine (:mod:`spiking_obs.engine`) the run uses: ``"runtime"`` or ``"standalone"``
+        (only for a reproduction that declares it).
     """
 
     seed: int
@@ -65,6 +69,7 @@ class RunContext:
     target: str
     seed_sequence: np.random.SeedSequence = field(repr=False, default=None)
     settings: Mapping[str, Any] = field(default_factory=dict)
+    engine: str = DEFAULT_ENGINE
 
     def rng(self, *key: int | str) -> np.random.Generator:
         """A generator for one component of the experiment, derived from the seed and ``key``."""
@@ -101,19 +106,23 @@ class Reproduction:
     order: int = 100
     headline: tuple[Headline, ...] = ()
     settings: Mapping[str, Setting] = field(default_factory=dict)
+    engines: tuple[str, ...] = (DEFAULT_ENGINE,)
 
 
 _REGISTRY: dict[str, Reproduction] = {}
 
 
 def reproduction(id: str, title: str, order: int = 100, headline=(),
-                 settings: Mapping[str, Setting] | None = None):
+                 settings: Mapping[str, Setting] | None = None,
+                 engines: tuple[str, ...] = (DEFAULT_ENGINE,)):
     """Decorator registering ``run(ctx) -> Outcome`` under ``id``.
 
     ``headline``: the metrics the sweep summary shows (see :class:`~spiking_obs.runner.summary.Headline`);
-    ``settings``: name → :class:`~spiking_obs.runner.settings.Setting` the run accepts.
+    ``settings``: name → :class:`~spiking_obs.runner.settings.Setting` the run accepts;
+    ``engines``: the engines it runs on (``ctx.engine``; default the runtime engine only).
     """
     marks = tuple(Headline.of(h) for h in headline)
+    engines = tuple(check_engine(e) for e in engines)
 
     def register(fn: Callable[[RunContext], Outcome]):
         existing = _REGISTRY.get(id)
@@ -121,7 +130,7 @@ def reproduction(id: str, title: str, order: int = 100, headline=(),
             raise ReproductionError(f"reproduction id {id!r} registered twice "
                                     f"({existing.run.__module__} and {fn.__module__})")
         _REGISTRY[id] = Reproduction(id=id, title=title, run=fn, order=order, headline=marks,
-                                     settings=dict(settings or {}))
+                                     settings=dict(settings or {}), engines=engines)
         return fn
 
     return register
@@ -140,6 +149,13 @@ def registry() -> dict[str, Reproduction]:
     return dict(sorted(_REGISTRY.items(), key=lambda kv: (kv[1].order, kv[0])))
 
 
+def refuse_engine(entry: Reproduction, engine: str) -> None:
+    """ReproductionError (one line) if ``entry`` does not run on ``engine``."""
+    if engine not in entry.engines:
+        raise ReproductionError(f"{entry.id} does not run on the {engine} engine (it runs on: "
+                                f"{', '.join(entry.engines)})")
+
+
 def _check_out_dir(out_dir: str | os.PathLike) -> Path:
     out = Path(out_dir)
     try:
@@ -154,8 +170,11 @@ def _check_out_dir(out_dir: str | os.PathLike) -> Path:
 def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: int = 0,
                      quick: bool = False, target: str | None = None,
                      settings: Mapping[str, Any] | None = None,
-                     export: tuple[str, ...] = ()) -> dict[str, Path]:
+                     export: tuple[str, ...] = (), engine: str | None = None) -> dict[str, Path]:
     """Run one reproduction and write ``ID.png``, ``ID.json``, ``ID.npz`` into ``out_dir``.
+
+    ``engine`` (default ``"runtime"``) must be one the reproduction declares (else
+    ReproductionError, before anything runs); the provenance records it.
 
     ``settings`` overrides the parameters the reproduction declares (unknown names: ConfigError);
     ``export=("nwb",)`` also writes ``ID.nwb`` when the outcome has recordings. Returns the paths
@@ -165,6 +184,8 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     if id not in entries:
         raise ReproductionError(f"unknown reproduction {id!r}; known: {', '.join(entries) or 'none'}")
     entry = entries[id]
+    engine = check_engine(engine)
+    refuse_engine(entry, engine)
     settings = validate_settings(id, entry.settings, settings)
     unknown = [e for e in export if e != "nwb"]
     if unknown:
@@ -183,7 +204,8 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     target = set_target(target)
     brian2.defaultclock.dt = 0.1 * brian2.ms
     seq = seed_everything(seed)
-    ctx = RunContext(seed=seed, quick=quick, target=target, seed_sequence=seq, settings=settings)
+    ctx = RunContext(seed=seed, quick=quick, target=target, seed_sequence=seq, settings=settings,
+                     engine=engine)
     start = time.perf_counter()
     outcome = entry.run(ctx)
     wall = time.perf_counter() - start
@@ -197,7 +219,7 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
         "paper": dict(outcome.paper),
         "headline": headline_record(entry.headline, outcome.metrics, outcome.paper),
         "params": dict(outcome.params),
-        "provenance": provenance(seed=seed, target=target, wall_time_s=wall),
+        "provenance": provenance(seed=seed, target=target, wall_time_s=wall, engine=engine),
     }
     paths = {
         "png": write_figure(out / f"{id}.png", outcome.figure),

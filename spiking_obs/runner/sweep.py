@@ -46,10 +46,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from spiking_obs.engine import DEFAULT_ENGINE, ENGINES, check_engine
 from spiking_obs.errors import ConfigError, SpikingObsError
 from spiking_obs.runner.results import atomic_path, to_jsonable
 from spiking_obs.runner.settings import format_value
 from spiking_obs.runner.summary import DEFAULT_SETTING, collect, load_summary, markdown_table, write_summary
+from spiking_obs.runtime import check_target
 
 __all__ = ["Task", "parse_seeds", "setting_dir", "plan", "is_complete", "execute", "store",
            "run_sweep", "SweepReport", "add_sweep_parser", "run_sweep_command", "EXPORTS"]
@@ -91,6 +93,7 @@ class Task:
     quick: bool = False
     target: str | None = None
     export: tuple[str, ...] = ()
+    engine: str = DEFAULT_ENGINE
 
     @property
     def setting(self) -> str:
@@ -146,18 +149,24 @@ def setting_grid(entries: Mapping, ids: Sequence[str], pairs: Sequence[str]) -> 
 
 def plan(ids: Sequence[str], seeds: Sequence[int], pairs: Sequence[str] = (), *,
          quick: bool = False, target: str | None = None,
-         export: Sequence[str] = ()) -> list[Task]:
-    """Every task of a sweep, by setting, then seed, then figure (registry order)."""
-    from spiking_obs.runner.reproduce import registry
+         export: Sequence[str] = (), engine: str | None = None) -> list[Task]:
+    """Every task of a sweep, by setting, then seed, then figure (registry order).
+
+    ``engine``: every figure must run on it (ReproductionError naming the first that does not).
+    """
+    from spiking_obs.runner.reproduce import refuse_engine, registry
 
     entries = registry()
+    engine = check_engine(engine)
+    for rid in ids:
+        refuse_engine(entries[rid], engine)
     grid = setting_grid(entries, ids, pairs)
     tasks = {}
     for rid in ids:
         for settings in grid[rid]:
             for seed in seeds:
                 task = Task(rid, int(seed), tuple(sorted(settings.items())), quick, target,
-                            tuple(export))
+                            tuple(export), engine)
                 tasks[(task.setting, task.seed, rid)] = task
     order = {rid: k for k, rid in enumerate(entries)}
     return [tasks[k] for k in sorted(tasks, key=lambda k: (k[0] != DEFAULT_SETTING, k[0], k[1],
@@ -179,6 +188,7 @@ def is_complete(task: Task, root: str | os.PathLike) -> bool:
     exported = record.get("export") or {}
     return (record.get("id") == task.id and record.get("quick") == task.quick
             and prov.get("seed") == task.seed and prov.get("package_version") == __version__
+            and prov.get("engine", DEFAULT_ENGINE) == task.engine
             and record.get("settings", {}) == to_jsonable(dict(task.settings))
             and all(fmt in exported for fmt in task.export)
             and all((out / f"{task.id}.{ext}").is_file() for ext in ("png", "npz")))
@@ -262,7 +272,7 @@ def execute(task: Task, cache_root: str | None = None) -> dict[str, Any]:
             with tempfile.TemporaryDirectory(prefix=f"spiking-obs-{task.id}-") as tmp:
                 paths = run_reproduction(task.id, tmp, seed=task.seed, quick=task.quick,
                                          target=task.target, settings=dict(task.settings),
-                                         export=task.export)
+                                         export=task.export, engine=task.engine)
                 files = {ext: Path(p).read_bytes() for ext, p in paths.items()}
         except Exception as exc:  # noqa: BLE001 - reported as the task's error
             return {"error": _error_text(exc), "wall_s": time.perf_counter() - start}
@@ -451,8 +461,12 @@ def add_sweep_parser(subparsers) -> None:
                     help="run on the Dask cluster whose scheduler is at ADDRESS")
     sw.add_argument("--cache-dir", default=None,
                     help="root of the per-worker Cython caches (default: beside Brian2's cache)")
-    sw.add_argument("--target", choices=TARGETS, default=None,
-                    help="Brian2 codegen target (default: $SPIKING_OBS_TARGET or cython)")
+    sw.add_argument("--target", type=target_argument, default=None,
+                    help="Brian2 codegen target of the runtime engine, one of "
+                         f"{', '.join(TARGETS)} (default: $SPIKING_OBS_TARGET or cython)")
+    sw.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
+                    help="runtime (Python bridge, default) or standalone (the whole loop as "
+                         "C++, figures that declare it; needs a C++ compiler)")
     sw.add_argument("--export", action="append", choices=EXPORTS, default=[],
                     help="also write the runs' recordings (nwb: spikes and traces, pynwb)")
     su = subparsers.add_parser("summary", help="regenerate DIR/summary.{md,json} from result files")
@@ -491,7 +505,7 @@ def _sweep(args) -> int:
                           f"known: {', '.join(entries)} (or 'all')")
     _check_sweep_args(args)
     tasks = plan(ids, parse_seeds(args.seeds), args.set, quick=args.quick, target=args.target,
-                 export=tuple(dict.fromkeys(args.export)))
+                 export=tuple(dict.fromkeys(args.export)), engine=args.engine)
     try:
         Path(args.out).mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -504,6 +518,15 @@ def _sweep(args) -> int:
     for task, error in report.failed:
         print(f"spiking-obs: error: {task.label}: {error}", file=sys.stderr)
     return 1 if report.failed else 0
+
+
+def target_argument(text: str) -> str:
+    """argparse type of ``--target``: a codegen target (:func:`spiking_obs.runtime.check_target`;
+    ``cpp_standalone`` is refused with a pointer to ``--engine``)."""
+    try:
+        return check_target(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def run_sweep_command(args: argparse.Namespace) -> int:

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from brian2 import Clock, NeuronGroup, Network, StateMonitor, TimedArray, ms
 
+from spiking_obs.engine import StandaloneBuild
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.brian2_plant import (PLANT_EQUATIONS, build_plant, plant_values,
@@ -22,8 +23,9 @@ def _torques(n, rng):
             + rng.uniform(-0.5, 0.5, (n, 2)))
 
 
-def _drive_brian2(arm, y0, torques):
-    """The Brian2 plant under ``torques`` held per 10 ms period; the state at each period start."""
+def _plant_network(arm, y0, torques):
+    """The Brian2 plant under ``torques`` held per 10 ms period, and a monitor of each period's
+    start."""
     ta1 = TimedArray(torques[:, 0], dt=PERIOD, name="test_tau1")
     ta2 = TimedArray(torques[:, 1], dt=PERIOD, name="test_tau2")
     clock = Clock(dt=PERIOD, name="test_control_clock")
@@ -33,9 +35,32 @@ def _drive_brian2(arm, y0, torques):
                         name="test_plant_torque")
     mon = StateMonitor(plant, ["q1", "q2", "w1", "w2", "hand_x", "hand_y"], record=0,
                        clock=clock, when="start", order=1, name="test_plant_monitor")
-    Network(plant, mon).run(len(torques) * PERIOD, namespace={})
+    return Network(plant, mon), mon, plant
+
+
+def _recorded(mon):
     states = np.stack([mon.q1[0], mon.q2[0], mon.w1[0], mon.w2[0]], 1)
-    return states, np.stack([mon.hand_x[0], mon.hand_y[0]], 1), plant
+    return states, np.stack([mon.hand_x[0], mon.hand_y[0]], 1)
+
+
+def _reference(arm, y0, torques):
+    """TwoLinkArm.step (solve_ivp) under the same torques: the states at each period start."""
+    ref = [y0]
+    for tau in torques[:-1]:
+        ref.append(arm.step(ref[-1], tau, 0.01))
+    return np.array(ref)
+
+
+def _check_against_reference(arm, y0, torques, mon, plant):
+    states, hand = _recorded(mon)
+    ref = _reference(arm, y0, torques)
+    ref_hand = arm.forward_kinematics(ref[:, :2])
+    travelled = np.hypot(*np.diff(ref_hand, axis=0).T).sum()
+    assert travelled > 0.5                     # the arm really moved
+    assert np.max(np.hypot(*(hand - ref_hand).T)) <= 1e-6
+    assert np.max(np.abs(states - ref)) <= 1e-5
+    final = arm.step(ref[-1], torques[-1], 0.01)
+    assert np.allclose(state_of(plant), final, atol=1e-5)
 
 
 def test_plant_matches_solve_ivp():
@@ -44,18 +69,21 @@ def test_plant_matches_solve_ivp():
     arm = TwoLinkArm(endpoint_damping=2.0)
     y0 = np.array([1.2, -1.6, 0.0, 0.0])
     torques = _torques(150, np.random.default_rng(3))
-    states, hand, plant = _drive_brian2(arm, y0, torques)
-    ref = [y0]
-    for tau in torques[:-1]:
-        ref.append(arm.step(ref[-1], tau, 0.01))
-    ref = np.array(ref)
-    ref_hand = arm.forward_kinematics(ref[:, :2])
-    travelled = np.hypot(*np.diff(ref_hand, axis=0).T).sum()
-    assert travelled > 0.5                     # the arm really moved
-    assert np.max(np.hypot(*(hand - ref_hand).T)) <= 1e-6
-    assert np.max(np.abs(states - ref)) <= 1e-5
-    final = arm.step(ref[-1], torques[-1], 0.01)
-    assert np.allclose(state_of(plant), final, atol=1e-5)
+    net, mon, plant = _plant_network(arm, y0, torques)
+    net.run(len(torques) * PERIOD, namespace={})
+    _check_against_reference(arm, y0, torques, mon, plant)
+
+
+def test_plant_under_standalone_matches_solve_ivp():
+    """The same under cpp_standalone (a build of its own: needs a C++ compiler)."""
+    arm = TwoLinkArm(endpoint_damping=2.0)
+    y0 = np.array([1.2, -1.6, 0.0, 0.0])
+    torques = _torques(150, np.random.default_rng(3))
+    with StandaloneBuild("test-plant") as build:
+        net, mon, plant = _plant_network(arm, y0, torques)
+        build.build(net, len(torques) * PERIOD)
+        build.run()
+        _check_against_reference(arm, y0, torques, mon, plant)
 
 
 def test_torque_code_matches_primitive_set():

@@ -1,0 +1,96 @@
+"""The standalone engine: the seam's refusals, and a reaching trial against the runtime engine.
+
+Each build runs under ``cpp_standalone`` (a C++ compiler is needed; a warm project directory
+recompiles nothing) and gives the device back at its end. The runtime side of a comparison runs
+first (its objects must be created on the runtime device), on the Cython target, whose floating
+point is the standalone build's: with exploration off the liquid is deterministic, so the two
+engines' trials agree spike for spike; the arm differs only by its integrator (rk4 every step
+against solve_ivp every period).
+"""
+
+import dataclasses
+
+import brian2
+import numpy as np
+import pytest
+from brian2 import Network, NetworkOperation, NeuronGroup, StateMonitor, ms
+
+from analysis.experiments.reaching import ReachingExperiment, reaching_experiment
+from analysis.figures.fig16 import quick_config
+from circuits.reaching import build_reaching_circuit
+from spiking_obs.engine import StandaloneBuild, check_engine, coupling, network_operations
+from spiking_obs.errors import ConfigError, EngineError
+from spiking_obs.motor.trajectories import TrainingBlock
+from spiking_obs.runtime import set_target
+
+IDEAL = np.zeros((4, 4))          # the gating of a trained policy: the arm really moves
+for _feature, _actor in ((0, 3), (1, 2), (2, 0), (3, 1)):
+    IDEAL[_feature, _actor] = 2.0
+    IDEAL[_feature ^ 1, _actor] = -2.0
+POINTS = np.array([(0.0, 1.0), (0.3, 1.2), (-0.1, 1.3)])
+
+
+def _config():
+    return dataclasses.replace(quick_config(), follow_timeout=0.6)
+
+
+def _readout(n):
+    """A fixed (random, unfitted) distance readout: the trial needs no distance training."""
+    rng = np.random.default_rng(4)
+    return rng.normal(0.0, 0.03, (n, 2)), np.array([0.1, -0.05])
+
+
+def test_seam_and_refusals():
+    assert check_engine(None) == "runtime"
+    with pytest.raises(ConfigError, match="engine"):
+        check_engine("gpu")
+    with pytest.raises(EngineError, match="no coupling for engine 'standalone'"):
+        coupling("no-such-circuit", "standalone")
+    with pytest.raises(ConfigError, match="--engine standalone"):
+        set_target("cpp_standalone")
+    with StandaloneBuild("test-refusal") as build:
+        group = NeuronGroup(1, "v : 1", name="test_refusal_group")
+        op = NetworkOperation(lambda: None, dt=1 * ms, name="test_refusal_op")
+        assert network_operations([group, op]) == ["test_refusal_op"]
+        with pytest.raises(EngineError, match="test_refusal_op.*drop them silently"):
+            build.build(Network(group, op), 10 * ms)
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+@pytest.mark.cython
+def test_one_trial_agrees_with_the_runtime_engine():
+    """Fixed readout and policy, exploration off: the hand path, the actors' outputs, the torque
+    and the trial's bookkeeping of the two engines agree; then training trials run and learn."""
+    config = _config()
+    circuit = build_reaching_circuit(config, seed=0)
+    actors = StateMonitor(circuit.actor_critic.actor, "output", record=True,
+                          clock=circuit.clock, when="start", order=1, name="test_actor_monitor")
+    runtime = ReachingExperiment(circuit=circuit, monitors=[actors])
+    weights, bias = _readout(runtime.distance.n_neurons)
+    runtime._install_readout(weights, bias)
+    runtime.set_actor_weights(IDEAL)
+    ref = runtime.follow(POINTS)
+    ref_out = np.asarray(actors.output).T
+    ref_tau = runtime.bridge.history()["tau"]
+    with reaching_experiment(config, seed=0, engine="standalone") as exp:
+        assert exp.build.timings["build_s"] > 0
+        exp._install_readout(weights, bias)
+        exp.set_actor_weights(IDEAL)
+        got = exp.follow(POINTS)
+        out, tau = exp.loop.actor_outputs(), exp.loop.torques()
+        assert len(got["hand"]) == len(ref["hand"]) > 50
+        assert np.max(np.hypot(*(got["hand"] - ref["hand"]).T)) <= 1e-6
+        assert np.array_equal(out, ref_out)
+        assert ref_out.any()                               # the actors acted
+        assert np.max(np.abs(tau[:len(ref_tau)] - ref_tau)) <= 1e-5
+        assert np.array_equal(got["target"], ref["target"])
+        assert got["timeouts"] == ref["timeouts"]
+        assert got["block_lengths"] == ref["block_lengths"]
+        # training trials: exploration draws differ between engines (statistics, not spikes)
+        block = TrainingBlock(index=1, start=np.array(POINTS[0]), targets=POINTS[1:2])
+        before = exp.circuit.critic_weights
+        results = [exp.run_trial(block) for _ in range(3)]
+        assert len(exp.movement.path) >= exp.config.settle_periods
+        assert not np.array_equal(exp.circuit.critic_weights, before)   # TD learned, carried
+        assert isinstance(results[0], bool)
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
