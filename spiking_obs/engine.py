@@ -24,7 +24,9 @@ Standalone mode never calls a Python ``network_operation`` (Brian2 drops it with
 from __future__ import annotations
 
 import fcntl
+import gc
 import os
+import resource
 import tempfile
 import time
 from collections.abc import Callable, Iterable
@@ -85,6 +87,12 @@ def coupling(kind: str, engine: str | None = None) -> Callable:
     except KeyError:
         raise EngineError(f"{kind}: no coupling for engine {engine!r} (supported: "
                           f"{list(supported(kind)) or 'none'})") from None
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process and its finished children (the compiler, the program)."""
+    own, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def _all_objects(objects: Iterable) -> list:
@@ -173,8 +181,9 @@ class StandaloneBuild:
     Attributes
     ----------
     timings : dict
-        ``build_s`` (code generation and compilation), ``run_s`` (the last ``device.run``),
-        ``runs`` (how many).
+        ``build_s`` (code generation and compilation, wall), ``build_cpu_s`` (the same in CPU
+        time, this process and the compiler's), ``run_s`` (the last ``device.run``), ``runs``
+        (how many).
 
     Examples
     --------
@@ -193,9 +202,12 @@ class StandaloneBuild:
         self.name = name
         self._lock = None
         self.directory = self._slot(name) if directory is None else directory
-        self.timings = {"build_s": 0.0, "run_s": 0.0, "runs": 0}
+        self.timings = {"build_s": 0.0, "build_cpu_s": 0.0, "run_s": 0.0, "runs": 0}
         self.built = False
         self._recorded: list = []
+        # objects of an earlier build that are still alive would rename this build's code
+        # objects (``..._codeobject_1``): different code, a full recompile
+        gc.collect()
         brian2.set_device("cpp_standalone", build_on_run=False, directory=self.directory)
         brian2.device.reinit()
         brian2.device.activate(build_on_run=False, directory=self.directory)
@@ -225,10 +237,11 @@ class StandaloneBuild:
         self._recorded = [var for obj in _all_objects(network.objects)
                           for var in getattr(obj, "variables", {}).values()
                           if isinstance(var, DynamicArrayVariable) and var.ndim == 2]
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), _cpu_s()
         network.run(duration, namespace={})
         brian2.device.build(run=False, directory=self.directory, with_output=False)
         self.timings["build_s"] = time.perf_counter() - start
+        self.timings["build_cpu_s"] = _cpu_s() - cpu
         self.built = True
         return self.timings["build_s"]
 

@@ -12,6 +12,7 @@ holds Brian2's device until then.
 
 from __future__ import annotations
 
+import resource
 import time
 
 import brian2
@@ -55,6 +56,10 @@ class StandaloneReachingExperiment(ReachingExperiment):
     loop : circuits.reaching_loop.ReachingLoop
     run_overhead_s : list of float
         Per run, the wall seconds of ``device.run`` minus the simulation loop's own time.
+    run_cpu_s : list of float
+        Per run, the CPU seconds of the compiled program (start, loop, results).
+    run_loop_s : list of float
+        Per run, the CPU seconds of its simulation loop alone (Brian2's ``_last_run_time``).
     """
 
     engine = "standalone"
@@ -101,12 +106,18 @@ class StandaloneReachingExperiment(ReachingExperiment):
         self.simulated_s = 0.0
         self.wall_s = 0.0
         self.run_overhead_s: list[float] = []
+        self.run_cpu_s: list[float] = []
+        self.run_loop_s: list[float] = []
         self.build.build(self.network, longest * second)
 
     # -- the context -----------------------------------------------------------------------
     def close(self) -> None:
-        """Give Brian2's device back (read what you need from the circuit first)."""
+        """Give Brian2's device back and let go of the Brian2 objects (read what you need from
+        the circuit first: a later build in this process then generates the same code and
+        recompiles nothing)."""
         self.build.close()
+        self.network = self.loop = self.circuit = None
+        self._keys, self._carried = {}, {}
 
     def __enter__(self):
         return self
@@ -142,13 +153,18 @@ class StandaloneReachingExperiment(ReachingExperiment):
     # -- runs ----------------------------------------------------------------------------------
     def _execute(self, args: dict) -> int:
         start = time.perf_counter()
+        cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         self.build.run({**self._carried, **args})
         wall = time.perf_counter() - start
+        cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        self.run_cpu_s.append(cpu1.ru_utime + cpu1.ru_stime - cpu0.ru_utime - cpu0.ru_stime)
         ticks = len(self.loop.monitor.t)
         sim = ticks * self.config.control_period_s
         self.simulated_s += sim
         self.wall_s += wall
-        self.run_overhead_s.append(wall - float(brian2.device._last_run_time))
+        loop = float(brian2.device._last_run_time)     # the simulation loop's CPU seconds
+        self.run_loop_s.append(loop)
+        self.run_overhead_s.append(wall - loop)
         self._carry()
         return ticks
 
