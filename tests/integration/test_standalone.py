@@ -72,6 +72,7 @@ def test_one_trial_agrees_with_the_runtime_engine():
     ref = runtime.follow(POINTS)
     ref_out = np.asarray(actors.output).T
     ref_tau = runtime.bridge.history()["tau"]
+    del runtime, circuit, actors    # alive, they would rename the build's code objects
     with reaching_experiment(config, seed=0, engine="standalone") as exp:
         assert exp.build.timings["build_s"] > 0
         exp._install_readout(weights, bias)
@@ -94,3 +95,40 @@ def test_one_trial_agrees_with_the_runtime_engine():
         assert not np.array_equal(exp.circuit.critic_weights, before)   # TD learned, carried
         assert isinstance(results[0], bool)
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+def test_quick_fig16_on_the_standalone_engine():
+    """fig16's simulate → summarize → plot on the standalone engine, at a reduced size (2 s of
+    distance training, at most 6 training trials): every stage runs as Brian2 code."""
+    from analysis.figures import fig16
+
+    config = dataclasses.replace(quick_config(), distance_training=2.0, max_trials=6)
+    result = fig16.simulate(0, quick=True, config=config, engine="standalone")
+    metrics = fig16.summarize(result)
+    assert result["experiment"].engine == "standalone"
+    assert result["report"].trials == 6
+    assert metrics["n_trajectories"] == 4
+    assert np.isfinite(metrics["error_mean_pct"])
+    assert result["policy"]["actor_weights"].shape == (4, 4)
+    assert metrics["follow_simulated_s"] > 0
+    fig16.plot(result, metrics)
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+def test_cli_engine_options(tmp_path, capsys):
+    """Unsupported engines and cpp_standalone as a target are refused in one line (exit 2)."""
+    from spiking_obs.runner.cli import main
+
+    for argv in (["reproduce", "fig11", "--engine", "standalone", "--out", str(tmp_path)],
+                 ["sweep", "fig11", "--engine", "standalone", "--out", str(tmp_path)]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "fig11" in err[0] and "standalone" in err[0]
+    assert main(["reproduce", "fig16", "--target", "cpp_standalone", "--quick"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--engine standalone" in err[0]
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "[engine: runtime, standalone]" in next(l for l in out.splitlines()
+                                                  if l.startswith("fig16"))
+    assert "[engine: runtime only]" in next(l for l in out.splitlines() if l.startswith("fig11"))
