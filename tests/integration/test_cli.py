@@ -77,7 +77,8 @@ def test_all_plus_ids_runs_each_once_in_order(fake_runs, tmp_path):
     (["reproduce", "fig05", "--seed", "x"], "reproduce: argument --seed: invalid int value"),
     (["reproduce"], "reproduce: the following arguments are required: ID"),
     (["frobnicate"], "argument COMMAND: invalid choice: 'frobnicate'"),
-    (["reproduce", "fig05", "--target", "cpp_standalone"], "argument --target: invalid choice"),
+    (["reproduce", "fig05", "--target", "cpp_standalone"],
+     "argument --target: codegen target: cpp_standalone is not a codegen target"),
     ([], "the following arguments are required: COMMAND"),
 ])
 def test_usage_errors_are_one_line_with_status_2(argv, where, capsys):
