@@ -163,8 +163,8 @@ def torque_code(primitives: PrimitiveSet, activations: Sequence[str], *,
         lines += [
             f"prim_d1 = (q1 - prim_c1_{c} + pi) % (2*pi) - pi",
             f"prim_d2 = (q2 - prim_c2_{c} + pi) % (2*pi) - pi",
-            f"prim_g = exp(-(prim_w11*prim_d1*prim_d1 + prim_w12*prim_d1*prim_d2"
-            f" + prim_w22*prim_d2*prim_d2))",
+            "prim_g = exp(-(prim_w11*prim_d1*prim_d1 + prim_w12*prim_d1*prim_d2"
+            " + prim_w22*prim_d2*prim_d2))",
             f"prim_gd1_{c} = prim_g*prim_d1",
             f"prim_gd2_{c} = prim_g*prim_d2",
             "prim_sd_{c} = {s}".format(c=c, s=" + ".join(

@@ -46,9 +46,7 @@ from typing import Any
 
 from spiking_obs.errors import SpikingObsError
 from spiking_obs.runner.progress import QUIET_ENV
-from spiking_obs.engine import DEFAULT_ENGINE, ENGINES
-from spiking_obs.runtime import TARGETS
-from spiking_obs.runner.sweep import EXPORTS, add_sweep_parser, run_sweep_command, target_argument
+from spiking_obs.runner.sweep import EXPORTS, add_engine_options, add_sweep_parser, run_sweep_command
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS", "PROG"]
 
@@ -92,12 +90,7 @@ def _add_reproduce(subparsers) -> None:
     rep.add_argument("--seed", type=int, default=0, help="experiment seed, >= 0 (default: 0)")
     rep.add_argument("--quick", action="store_true",
                      help="reduced-size run (CI, smoke tests) instead of the paper's size")
-    rep.add_argument("--target", type=target_argument, default=None,
-                     help="Brian2 codegen target of the runtime engine, one of "
-                          f"{', '.join(TARGETS)} (default: $SPIKING_OBS_TARGET or cython)")
-    rep.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
-                     help="runtime (Python bridge, default) or standalone (the whole loop as "
-                          "C++, figures that declare it; needs a C++ compiler)")
+    add_engine_options(rep)
     rep.add_argument("--export", action="append", choices=EXPORTS, default=[],
                      help="also write the run's recordings (nwb: spikes and traces)")
 

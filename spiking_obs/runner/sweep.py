@@ -51,7 +51,7 @@ from spiking_obs.errors import ConfigError, SpikingObsError
 from spiking_obs.runner.results import atomic_path, to_jsonable
 from spiking_obs.runner.settings import format_value
 from spiking_obs.runner.summary import DEFAULT_SETTING, collect, load_summary, markdown_table, write_summary
-from spiking_obs.runtime import check_target
+from spiking_obs.runtime import TARGETS, check_target
 
 __all__ = ["Task", "parse_seeds", "setting_dir", "plan", "is_complete", "execute", "store",
            "run_sweep", "SweepReport", "add_sweep_parser", "run_sweep_command", "EXPORTS"]
@@ -445,8 +445,6 @@ def run_sweep(tasks: Sequence[Task], root: str | os.PathLike, *, jobs: int = 1,
 
 def add_sweep_parser(subparsers) -> None:
     """Register the ``sweep`` and ``summary`` commands on the CLI's subparsers."""
-    from spiking_obs.runtime import TARGETS
-
     sw = subparsers.add_parser("sweep", help="run figures over seeds and settings (resumable)")
     sw.add_argument("ids", nargs="+", metavar="ID", help="reproduction ids, or 'all'")
     sw.add_argument("--seeds", default="0", help="seeds: '0-4', '0,2,5' (default: 0)")
@@ -461,12 +459,7 @@ def add_sweep_parser(subparsers) -> None:
                     help="run on the Dask cluster whose scheduler is at ADDRESS")
     sw.add_argument("--cache-dir", default=None,
                     help="root of the per-worker Cython caches (default: beside Brian2's cache)")
-    sw.add_argument("--target", type=target_argument, default=None,
-                    help="Brian2 codegen target of the runtime engine, one of "
-                         f"{', '.join(TARGETS)} (default: $SPIKING_OBS_TARGET or cython)")
-    sw.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
-                    help="runtime (Python bridge, default) or standalone (the whole loop as "
-                         "C++, figures that declare it; needs a C++ compiler)")
+    add_engine_options(sw)
     sw.add_argument("--export", action="append", choices=EXPORTS, default=[],
                     help="also write the runs' recordings (nwb: spikes and traces, pynwb)")
     su = subparsers.add_parser("summary", help="regenerate DIR/summary.{md,json} from result files")
@@ -518,6 +511,17 @@ def _sweep(args) -> int:
     for task, error in report.failed:
         print(f"spiking-obs: error: {task.label}: {error}", file=sys.stderr)
     return 1 if report.failed else 0
+
+
+def add_engine_options(parser: argparse.ArgumentParser) -> None:
+    """``--target`` (the runtime engine's codegen target) and ``--engine`` of ``reproduce`` and
+    ``sweep``."""
+    parser.add_argument("--target", type=target_argument, default=None,
+                        help="Brian2 codegen target of the runtime engine, one of "
+                             f"{', '.join(TARGETS)} (default: $SPIKING_OBS_TARGET or cython)")
+    parser.add_argument("--engine", choices=ENGINES, default=DEFAULT_ENGINE,
+                        help="runtime (Python bridge, default) or standalone (the whole loop as "
+                             "C++, figures that declare it; needs a C++ compiler)")
 
 
 def target_argument(text: str) -> str:
