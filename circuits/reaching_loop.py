@@ -31,7 +31,7 @@ state (the readout settles within ``settle``).
 from __future__ import annotations
 
 import numpy as np
-from brian2 import StateMonitor, Synapses, TimedArray, amp, second
+from brian2 import StateMonitor, Synapses, TimedArray, amp, linked_var, second
 
 from spiking_obs.engine import reseed_function, stop_function
 from spiking_obs.errors import ConfigError
@@ -313,8 +313,6 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int) -> ReachingLoop
     for key, value in _constants(circuit).items():
         setattr(group, key, value)
     group.max_ticks = 1e12               # a run's own limit (run_args); distance: its signal
-    from brian2 import linked_var
-
     for k in range(4):
         setattr(group, f"act{k}", linked_var(ac.actor, "output", index=np.array([k])))
     group.ro_x = linked_var(distance.readout, "out", index=np.array([0]))

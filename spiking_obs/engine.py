@@ -157,9 +157,9 @@ def standalone_directory(name: str) -> str:
     (``~/.cache`` by default; the system temp dir where there is no home)."""
     root = os.environ.get(_ENV_DIR)
     if not root:
+        home = os.path.expanduser("~")
         cache = os.environ.get("XDG_CACHE_HOME") or (
-            os.path.join(os.path.expanduser("~"), ".cache") if os.path.expanduser("~") != "~"
-            else tempfile.gettempdir())
+            tempfile.gettempdir() if home == "~" else os.path.join(home, ".cache"))
         root = os.path.join(cache, "spiking_obs", "standalone")
     return os.path.join(root, name)
 
