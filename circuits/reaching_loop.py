@@ -40,7 +40,7 @@ from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE
 
 from .reaching import _AXIS, Movement, ReachingCircuit
 
-__all__ = ["MODES", "ReachingLoop", "build_reaching_loop"]
+__all__ = ["MODES", "RULES", "ReachingLoop", "build_reaching_loop", "rule_values"]
 
 #: The loop's ``mode`` values.
 MODES = {"idle": 0, "distance": 1, "train": 2, "follow": 3}
@@ -274,22 +274,36 @@ class ReachingLoop:
         return np.stack([mon.tau1[0], mon.tau2[0]], 1)[1:]
 
 
-def _constants(circuit: ReachingCircuit) -> dict:
+#: The movement rules the trial code reads (attributes of ``rules``).
+RULES = ("train_tolerance", "movement_timeout", "runaway", "follow_tolerance", "follow_hold",
+         "follow_timeout")
+
+
+def rule_values(rules, period_s: float) -> dict:
+    """The loop's constants of the movement rules ``rules`` (anything with :data:`RULES`)."""
+    missing = [n for n in RULES if not hasattr(rules, n)]
+    if missing:
+        raise ConfigError(f"build_reaching_loop.rules: expected the movement rules {RULES}, "
+                          f"{rules!r} lacks {missing}")
+    return {"train_tol": rules.train_tolerance, "follow_tol": rules.follow_tolerance,
+            "hold_periods": max(1, int(round(rules.follow_hold / period_s))),
+            "train_timeout": rules.movement_timeout, "follow_timeout": rules.follow_timeout,
+            "runaway": rules.runaway}
+
+
+def _constants(circuit: ReachingCircuit, rules) -> dict:
     cfg = circuit.config
     ws = DEFAULT_WORKSPACE
     (x0, x1), (y0, y1) = cfg.distance.bounds
     return {"settle_periods": cfg.settle_periods, "per_block": cfg.periods_per_block,
-            "period_s": cfg.control_period_s, "train_tol": cfg.train_tolerance,
-            "follow_tol": cfg.follow_tolerance,
-            "hold_periods": max(1, int(round(cfg.follow_hold / cfg.control_period_s))),
-            "train_timeout": cfg.movement_timeout, "follow_timeout": cfg.follow_timeout,
-            "runaway": cfg.runaway, "ws_rmin": ws.r_min, "ws_rmax": ws.r_max,
+            "period_s": cfg.control_period_s, **rule_values(rules, cfg.control_period_s),
+            "ws_rmin": ws.r_min, "ws_rmax": ws.r_max,
             "ws_ymin": ws.y_min, "bx0": x0, "bx1": x1, "by0": y0, "by1": y1,
             "gain": cfg.gain, "cap": cfg.distance.feature_scale,
             "force_D": cfg.endpoint_damping}
 
 
-def build_reaching_loop(circuit: ReachingCircuit, *, slots: int) -> ReachingLoop:
+def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> ReachingLoop:
     """Build the Brian2 coupling of ``circuit`` (never runs anything).
 
     Parameters
@@ -298,6 +312,10 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int) -> ReachingLoop
     slots : int
         The most targets of a trial and samples of a distance-training signal a run may have
         (the TimedArrays' fixed length).
+    rules : optional
+        The movement rules (:data:`RULES`: tolerances, timeouts, the runaway distance), as the
+        controller reads them; default ``circuit.config``. They are variables of the loop, so
+        another set reuses the build (``run_args`` of :func:`rule_values`).
     """
     if not isinstance(circuit, ReachingCircuit):
         raise ConfigError(f"build_reaching_loop.circuit: expected a ReachingCircuit, got "
@@ -310,7 +328,7 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int) -> ReachingLoop
     namespace.update(stop_run=stop_function(), reseed_random=reseed_function())
     group = build_plant(circuit.arm, circuit.primitives, name="reaching_loop", model=_LOOP_MODEL,
                         namespace=namespace, order=PLANT_ORDER)
-    for key, value in _constants(circuit).items():
+    for key, value in _constants(circuit, circuit.config if rules is None else rules).items():
         setattr(group, key, value)
     group.max_ticks = 1e12               # a run's own limit (run_args); distance: its signal
     for k in range(4):
