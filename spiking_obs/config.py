@@ -3,6 +3,18 @@
 Configurations are frozen dataclasses whose ``__post_init__`` calls these helpers, so a bad value
 fails where it is written, with a message of the form
 ``LiquidConfig.tau_mem: expected a time (second), got 5. mV``.
+
+A field can declare its check once, where it is defined (as nengo's ``NumberParam(low=…)``
+does), and ``__post_init__`` then calls :func:`validate_fields`::
+
+    @dataclass(frozen=True)
+    class PlannerConfig:
+        copies: int = integer(32)                   # >= 1
+        window: float = number(0.8, low=0, low_open=True)
+        rate: float = number(1.0, low=0)
+
+        def __post_init__(self):
+            validate_fields(self)                   # then any check across fields
 """
 
 from __future__ import annotations
@@ -30,6 +42,11 @@ __all__ = [
     "config_from_dict",
     "field_name",
     "quantity_field",
+    "number",
+    "integer",
+    "choice",
+    "declared",
+    "validate_fields",
 ]
 
 T = TypeVar("T")
@@ -229,3 +246,47 @@ def config_from_dict(cls: type[T], mapping: Mapping[str, Any]) -> T:
             val = config_from_dict(target, val)
         kwargs[key] = val
     return cls(**kwargs)
+
+
+# --------------------------------------------------------------------------- declared fields
+def declared(default, check, **kwargs):
+    """A dataclass field with ``default`` whose value :func:`validate_fields` passes through
+    ``check(owner, name, value, **kwargs)`` (one of the ``check_*`` helpers)."""
+    meta = {"check": (check, kwargs)}
+    if isinstance(default, (list, dict, set, Quantity)):
+        return dataclasses.field(default_factory=lambda: default, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def number(default: float | None, *, low: float | None = None, high: float | None = None,
+           low_open: bool = False, high_open: bool = False, optional: bool = False):
+    """A plain-number field in ``[low, high]`` (:func:`check_number`); ``optional``: ``None``
+    is accepted too."""
+    return declared(default, _optional(check_number) if optional else check_number, low=low,
+                    high=high, low_open=low_open, high_open=high_open)
+
+
+def integer(default: int, *, minimum: int | None = 1, maximum: int | None = None):
+    """An integer field in ``[minimum, maximum]`` (:func:`check_int`)."""
+    return declared(default, check_int, minimum=minimum, maximum=maximum)
+
+
+def choice(default, choices):
+    """A field that must be one of ``choices`` (:func:`check_choice`)."""
+    return declared(default, check_choice, choices=tuple(choices))
+
+
+def _optional(check):
+    def optional(owner, name, value, **kwargs):
+        return None if value is None else check(owner, name, value, **kwargs)
+    return optional
+
+
+def validate_fields(config) -> None:
+    """Check (and coerce) every declared field of the frozen dataclass ``config``."""
+    for f in dataclasses.fields(config):
+        spec = f.metadata.get("check")
+        if spec is not None:
+            check, kwargs = spec
+            object.__setattr__(config, f.name, check(config, f.name, getattr(config, f.name),
+                                                     **kwargs))
