@@ -28,21 +28,29 @@ import numpy as np
 from brian2 import second
 
 from analysis.experiments.reaching import ReachingExperiment
+from analysis.experiments.store import STORE
 from circuits.reaching import DemonstratingController, ReachingConfig
-from spiking_obs.config import check_array, check_int
+from spiking_obs.config import check_array, check_choice, check_int
 from spiking_obs.errors import ConfigError
-from spiking_obs.motor.force import Demonstration, ForceProfile, HigherOrderForce
+from spiking_obs.motor.force import (
+    Demonstration,
+    ForceProfile,
+    HigherOrderForce,
+    ReferenceReachConfig,
+    demonstrate,
+)
 from spiking_obs.runtime import rng_for
 
 __all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key",
-           "DURATION_PERIODS"]
+           "DURATION_PERIODS", "DEMONSTRATORS", "make_demonstrations", "check_demonstrator",
+           "learned_policy"]
+
+#: Who makes the demonstrations (and, for ``"learned"``, executes them): the NumPy reference
+#: reaching controller, or the trained spiking reaching policy (docs/learned_demonstrations.md).
+DEMONSTRATORS = ("reference", "learned")
 
 #: Control periods of one record (1.5 s of 10 ms from movement onset: an observation trial).
 DURATION_PERIODS = 150
-
-#: The trained policy of ``(seed, quick)`` for the process.
-_POLICY_CACHE: dict = {}
-
 
 class LearnedPolicy:
     """A trained :class:`ReachingExperiment` that reaches from rest under a known extra force.
@@ -77,6 +85,10 @@ class LearnedPolicy:
         if not isinstance(experiment.controller, DemonstratingController):
             _install_demonstrating_controller(experiment)
         experiment.network.store("learned_policy")
+
+    def store_key(self) -> tuple:
+        """What the policy depends on: its seed and its reaching config (the store's key)."""
+        return (self.seed, self.experiment.config)
 
     @property
     def controller(self) -> DemonstratingController:
@@ -191,11 +203,53 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None
 
     if config is None:
         config = quick_config() if quick else ReachingConfig()
-    key = (int(seed), bool(quick), repr(config))   # a config holds Quantities: unhashable
-    if key not in _POLICY_CACHE:
+    blocks = quick_blocks() if quick else None
+
+    def train() -> LearnedPolicy:
         start = time.perf_counter()
         exp = ReachingExperiment(config, seed=int(seed))
         exp.train_distance()
-        report = exp.train_policy(quick_blocks() if quick else None)
-        _POLICY_CACHE[key] = LearnedPolicy(exp, time.perf_counter() - start, report)
-    return _POLICY_CACHE[key]
+        report = exp.train_policy(blocks)
+        return LearnedPolicy(exp, time.perf_counter() - start, report)
+
+    return STORE.get("reaching.policy", (int(seed), config, blocks), train)
+
+
+def learned_policy(who: str, policy, name: str = "policy", why: str = "demonstrator='learned'"):
+    """``policy`` if it is a trained :class:`LearnedPolicy`, else a ConfigError naming
+    ``who.name``."""
+    if not isinstance(policy, LearnedPolicy):
+        raise ConfigError(f"{who}.{name}: {why} needs the trained reaching "
+                          f"policy (analysis.experiments.demonstrations.trained_policy(seed, "
+                          f"quick)), got {policy!r}")
+    return policy
+
+
+def check_demonstrator(who: str, demonstrator: str, policy) -> None:
+    """``demonstrator`` is one of :data:`DEMONSTRATORS`, with a trained ``policy`` if it is
+    ``"learned"``; a ConfigError naming ``who`` otherwise."""
+    check_choice(who, "demonstrator", demonstrator, DEMONSTRATORS)
+    if demonstrator == "learned":
+        learned_policy(who, policy)
+
+
+def make_demonstrations(prims, forces, reaches, config: ReferenceReachConfig, *,
+                        demonstrator: str = "reference", policy=None,
+                        n_periods: int = DURATION_PERIODS) -> list[Demonstration]:
+    """One demonstration per force: ``forces[i]`` (:class:`~spiking_obs.motor.force.
+    HigherOrderForce`) bends the reach ``reaches[i] = (start, target, object_label)`` (m).
+
+    ``demonstrator``: ``"reference"`` (default) reaches with the NumPy reference controller on
+    ``prims`` (:func:`spiking_obs.motor.force.demonstrate`, spring and duration from ``config``);
+    ``"learned"`` with the trained reaching policy ``policy`` (:func:`demonstrate_learned`,
+    ``n_periods`` control periods). The one maker of demonstrations for every experiment.
+    """
+    check_demonstrator("make_demonstrations", demonstrator, policy)
+    if len(forces) != len(reaches):
+        raise ConfigError(f"make_demonstrations.reaches: expected one reach per force "
+                          f"({len(forces)}), got {len(reaches)}")
+    if demonstrator == "learned":
+        return [demonstrate_learned(policy, start, target, force, label, n_periods=n_periods)
+                for force, (start, target, label) in zip(forces, reaches)]
+    return [demonstrate(prims, start, target, force, config, object_label=label)
+            for force, (start, target, label) in zip(forces, reaches)]

@@ -17,7 +17,7 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
 2. **execution** — one 1500 ms trial with the real arm under the learned force and the forward
    model for state estimation, and one with the force off (the straight-reach baseline).
 
-Demonstrations (:func:`make_demonstrations`) are made by the model itself with known parameters
+Demonstrations (:func:`demonstration_set`) are made by the model itself with known parameters
 ``(F0, decay, direction)``: :func:`spiking_obs.motor.force.demonstrate` (the reference reaching
 controller plus the force, on the same arm and primitives; ``demonstrator="reference"``, the
 default) or :func:`analysis.experiments.demonstrations.demonstrate_learned` (the trained spiking
@@ -34,37 +34,54 @@ import brian2
 import numpy as np
 from brian2 import Network, ms, second
 
-from analysis.experiments.demonstrations import (LearnedPolicy, demonstrate_learned, reach_key,
-                                             trained_policy)
-from analysis.metrics.observation import (executed_deviation_cm, label_agreement,
-                                          max_displacement_m, perceived_deviation_cm,
-                                          sse_per_trial, trials_to_converge)
-from circuits.higher_order import HigherOrderConfig, build_planner_bank
+from analysis.experiments.demonstrations import (
+    DEMONSTRATORS,
+    check_demonstrator,
+    demonstrate_learned,
+    learned_policy,
+    make_demonstrations,
+    reach_key,
+    trained_policy,
+)
+from analysis.experiments.sizes import SizeTable
+from analysis.experiments.store import STORE
 from circuits.dorsal import DorsalConfig, build_dorsal_bank
-from circuits.visual import (VentralClassifier, VentralNetworkConfig, build_ventral_stream,
-                             gabor_grids, grid_rates, presentation_states)
-from circuits.observation import (PERCEIVED, CovertDorsal, CovertPlanner, HigherOrderLearner,
-                                  ObservationConfig, PlannerLearner, build_observation_pathway,
-                                  dorsal_direction, dorsal_rehearsal_forces,
-                                  fit_dorsal_direction_readout, train_state_estimation)
+from circuits.higher_order import HigherOrderConfig, build_planner_bank
+from circuits.observation import (
+    PERCEIVED,
+    CovertDorsal,
+    CovertPlanner,
+    HigherOrderLearner,
+    ObservationConfig,
+    PlannerLearner,
+    build_observation_pathway,
+    dorsal_direction,
+    dorsal_rehearsal_forces,
+    fit_dorsal_direction_readout,
+    train_state_estimation,
+)
+from circuits.visual import (
+    VentralClassifier,
+    VentralNetworkConfig,
+    build_ventral_stream,
+    gabor_grids,
+    grid_rates,
+    presentation_states,
+)
 from spiking_obs.config import check_choice, check_int
 from spiking_obs.errors import ConfigError
-from spiking_obs.motor.force import HigherOrderForce, ReferenceReachConfig, demonstrate
-from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
+from spiking_obs.motor.force import HigherOrderForce, ReferenceReachConfig
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.settings import Setting
 from spiking_obs.runtime import rng_for
+from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
 
-__all__ = ["DEMONSTRATION_REACHES", "make_demonstrations", "ObservationExperiment",
-           "ObservationResult", "demonstration_metrics", "direction_metrics", "Sizes",
-           "experiment_sizes", "agent_parts", "run_set", "rehearsal_sets",
+__all__ = ["DEMONSTRATION_REACHES", "demonstration_set", "ObservationExperiment",
+           "ObservationResult", "Sizes", "SIZES", "agent_parts", "run_set", "rehearsal_sets",
            "planner_circuit_config", "DORSAL", "VENTRAL", "recognise_objects",
-           "object_metrics", "agent_state_estimation", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
+           "agent_state_estimation", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
            "setting_options"]
 
-#: Who makes the demonstrations (and, for ``"learned"``, executes them): the NumPy reference
-#: reaching controller, or the trained spiking reaching policy (docs/learned_demonstrations.md).
-DEMONSTRATORS = ("reference", "learned")
 #: What the covert rehearsals reach with: the internal model's reference controller, or the
 #: trained spiking reaching policy (``"policy"``, with the planner learner only).
 INTERNAL_MODELS = ("reference", "policy")
@@ -133,22 +150,13 @@ def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
     return clf.predict(states[len(views):]).astype(int)
 
 
-def _learned_policy(who: str, policy, name: str = "policy",
-                    why: str = "demonstrator='learned'"):
-    """``policy`` if it is a trained :class:`analysis.experiments.demonstrations.LearnedPolicy`,
-    else a ConfigError naming ``who.name``."""
-    if not isinstance(policy, LearnedPolicy):
-        raise ConfigError(f"{who}.{name}: {why} needs the trained reaching "
-                          f"policy (analysis.experiments.demonstrations.trained_policy(seed, quick)),"
-                          f" got {policy!r}")
-    return policy
-
-
-def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_range=(2.5, 4.5),
-                        config: ObservationConfig | None = None,
-                        demonstrator: str = "reference", policy=None) -> list:
-    """``n`` demonstrations: reaches of :data:`DEMONSTRATION_REACHES` in turn, each direction of a
-    reach in turn, ``F0`` and ``decay`` uniform in their ranges, object classes in turn.
+def demonstration_set(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_range=(2.5, 4.5),
+                      config: ObservationConfig | None = None,
+                      demonstrator: str = "reference", policy=None) -> list:
+    """``n`` demonstrations of the observation experiment: reaches of
+    :data:`DEMONSTRATION_REACHES` in turn, each direction of a reach in turn, ``F0`` and
+    ``decay`` uniform in their ranges, object classes in turn, made by
+    :func:`analysis.experiments.demonstrations.make_demonstrations`.
 
     The default ranges bend the reaches by 10–35 cm (mean distance from the straight reach of the
     same controller) and still end within ~3 cm of the target by 1.5 s with the reference
@@ -157,34 +165,28 @@ def make_demonstrations(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_rang
     ``demonstrator``: ``"reference"`` (default) makes each reach with
     :func:`spiking_obs.motor.force.demonstrate` on ``prims``; ``"learned"`` with
     :func:`analysis.experiments.demonstrations.demonstrate_learned` on ``policy`` (a trained
-    :class:`~analysis.experiments.demonstrations.LearnedPolicy`; its own arm and primitives). The
-    parameter draws are the same for both, demonstration by demonstration.
+    :class:`~analysis.experiments.demonstrations.LearnedPolicy`; its own arm and primitives).
+    The parameter draws are the same for both, demonstration by demonstration.
 
     Returns :class:`spiking_obs.motor.force.Demonstration` objects (``object_label`` is the
     class index in :data:`spiking_obs.substrate.images.DEFAULT_CLASSES`).
     """
-    n = check_int("make_demonstrations", "n", n, minimum=1)
-    check_choice("make_demonstrations", "demonstrator", demonstrator, DEMONSTRATORS)
-    if demonstrator == "learned":
-        _learned_policy("make_demonstrations", policy)
+    n = check_int("demonstration_set", "n", n, minimum=1)
+    check_demonstrator("demonstration_set", demonstrator, policy)
     config = ObservationConfig() if config is None else config
     gen = rng_for(rng, "demonstrations")
     reach = ReferenceReachConfig(stiffness=config.reach.stiffness,
                                  max_force=config.reach.max_force,
                                  duration=config.trial_duration, dt=config.period)
-    demos = []
+    forces, reaches = [], []
     for i in range(n):
         start, target, dirs = DEMONSTRATION_REACHES[i % len(DEMONSTRATION_REACHES)]
         direction = dirs[(i // len(DEMONSTRATION_REACHES)) % len(dirs)]
-        force = HigherOrderForce(float(gen.uniform(*f0_range)), float(gen.uniform(*decay_range)),
-                                 direction)
-        label = i % len(DEFAULT_CLASSES)
-        if demonstrator == "learned":
-            demos.append(demonstrate_learned(policy, start, target, force, label,
-                                             n_periods=config.n_steps))
-        else:
-            demos.append(demonstrate(prims, start, target, force, reach, object_label=label))
-    return demos
+        forces.append(HigherOrderForce(float(gen.uniform(*f0_range)),
+                                       float(gen.uniform(*decay_range)), direction))
+        reaches.append((start, target, i % len(DEFAULT_CLASSES)))
+    return make_demonstrations(prims, forces, reaches, reach, demonstrator=demonstrator,
+                               policy=policy, n_periods=config.n_steps)
 
 
 @dataclass
@@ -266,9 +268,9 @@ class ObservationExperiment:
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
                  forward=None, policy=None, internal_policy=None):
         self.seed = int(seed)
-        self.policy = None if policy is None else _learned_policy("ObservationExperiment",
+        self.policy = None if policy is None else learned_policy("ObservationExperiment",
                                                                   policy)
-        self.internal_policy = None if internal_policy is None else _learned_policy(
+        self.internal_policy = None if internal_policy is None else learned_policy(
             "ObservationExperiment", internal_policy, "internal_policy",
             "internal_model='policy'")
         self.config = ObservationConfig() if config is None else config
@@ -284,7 +286,7 @@ class ObservationExperiment:
         # what the agent learns from its own covert rehearsals depends on what it rehearses
         # with: readouts are cached per internal model (the policy object is one per process)
         internal = "reference" if self.internal_policy is None else (
-            "policy", id(self.internal_policy))
+            "policy", self.internal_policy.store_key())
         self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config, internal)
         self.pathway = build_observation_pathway(self.prims, self.models, self.config)
         objects = list(self.pathway.objects)
@@ -366,10 +368,9 @@ class ObservationExperiment:
         info["direction_probes"] = learner.direction
         key = (self.seed, self._readout_key[2], self.config, self._readout_key[4],
                tuple(np.round(start, 9)), tuple(np.round(target, 9)))
-        if key not in _DORSAL_CACHE:
-            _DORSAL_CACHE[key] = fit_dorsal_direction_readout(
-                states[:len(own)], own, self.config, DORSAL.force_scale, seed=self.seed)
-        direction, est = dorsal_direction(_DORSAL_CACHE[key], states[len(own):], self.config,
+        readout = STORE.get("observation.dorsal_readout", key, lambda: fit_dorsal_direction_readout(
+            states[:len(own)], own, self.config, DORSAL.force_scale, seed=self.seed))
+        direction, est = dorsal_direction(readout, states[len(own):], self.config,
                                           DORSAL.force_scale)
         info.update(direction_dorsal=direction, dorsal_estimate=est)
         if direction is not None:
@@ -403,7 +404,8 @@ class ObservationExperiment:
 
     def _rehearse(self, learner, start, target, n_rehearsals, perceived, object_label, key):
         """The agent's own training rehearsals along the learner's direction (``planner_copies``
-        per run); fits the planner's readout. Returns ``(readout, n_rehearsals)``."""
+        per run); fits the planner's readout. Returns ``(readout, n_rehearsals, (features,
+        targets))``."""
         m = self.config.planner_copies
         gen = rng_for(self.seed, "rehearsals", repr(key))
         feats, used = [], []
@@ -417,9 +419,8 @@ class ObservationExperiment:
             used += forces
         feats = np.concatenate(feats)
         learner.fit(feats, used)
-        _REHEARSALS[key] = (feats, learner.to_target([f.f0 for f in used],
-                                                     [f.decay for f in used]))
-        return learner.readout, len(used)
+        targets = learner.to_target([f.f0 for f in used], [f.decay for f in used])
+        return learner.readout, len(used), (feats, targets)
 
     def observe_planner(self, demo, n_trials: int, n_rehearsals: int,
                         object_label: int | None = None) -> dict:
@@ -453,10 +454,9 @@ class ObservationExperiment:
         n_obs = T
         key = self._readout_key + (tuple(np.round(start, 9)), tuple(np.round(target, 9)),
                                    learner.direction, int(n_rehearsals), seen)
-        if key not in _READOUT_CACHE:
-            _READOUT_CACHE[key] = self._rehearse(learner, start, target, n_rehearsals,
-                                                 perceived_labels, seen, key)
-        learner.readout, n_used = _READOUT_CACHE[key]
+        learner.readout, n_used, _ = STORE.get(
+            "observation.planner_readout", key, lambda: self._rehearse(
+                learner, start, target, n_rehearsals, perceived_labels, seen, key))
         rehearsal_rows = len(self.pathway.bridge.history()["hand"]) - n_obs
         half = np.arange(m) % 2 == 0
         sources = np.where(half, PERCEIVED, 0)
@@ -567,99 +567,6 @@ class ObservationExperiment:
                                  reference_labels=reference, true_hand_labels=truth, **obs)
 
 
-def demonstration_metrics(result: ObservationResult, side: int,
-                          samples_per_block: int = 10) -> dict:
-    """The per-demonstration metrics of Figs 18/19 (names as in the figures' json)."""
-    sse = np.asarray(result.sse, dtype=float)
-    final_covert = result.covert_labels[-1]
-    return {
-        "perceived_deviation_cm": perceived_deviation_cm(result.perceived, result.demonstrated),
-        "label_agreement": label_agreement(final_covert, result.perceived_labels),
-        "sse_first": float(sse[0]),
-        "sse_last": float(sse[-1]),
-        "sse_ratio": float(sse[0] / sse[-1]) if sse[-1] > 0 else float("inf"),
-        "trials_to_converge": trials_to_converge(sse),
-        "arm_max_displacement_m": max_displacement_m(
-            result.arm_hand if result.rehearsal_arm_hand is None else result.rehearsal_arm_hand),
-        "executed_deviation_cm": executed_deviation_cm(result.executed, result.demonstrated),
-        "baseline_deviation_cm": executed_deviation_cm(result.baseline, result.demonstrated),
-        "f0_demonstrated": result.demonstrated_force.f0,
-        "decay_demonstrated": result.demonstrated_force.decay,
-        "direction_demonstrated": result.demonstrated_force.direction,
-        "f0_learned": result.learned_force.f0,
-        "decay_learned": result.learned_force.decay,
-        "direction_learned": result.learned_force.direction,
-        "direction_source": result.direction_source,
-        "direction_probes": result.direction_probes,
-        "direction_dorsal": result.direction_dorsal,
-        "object_label_true": int(result.object_label),
-        "object_label_seen": (None if result.object_label_seen is None
-                              else int(result.object_label_seen)),
-        "dorsal_force_estimate_N": (None if result.dorsal_estimate is None
-                                    else [float(v) for v in result.dorsal_estimate]),
-        "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
-                                         samples_per_block)),
-        **_floor_metrics(result, side, samples_per_block),
-    }
-
-
-def _floor_metrics(result: ObservationResult, side: int, samples_per_block: int) -> dict:
-    """The SSE of the demonstrated parameters' own covert labels against the perceived labels
-    (``sse_floor``) and against the map's labels of the true hand (``sse_floor_true_hand``: a
-    perfect perceiver's floor); ``None`` where the result has no reference."""
-    if result.reference_labels is None:
-        return {"sse_floor": None, "sse_floor_true_hand": None}
-    ref = result.reference_labels
-    return {"sse_floor": float(sse_per_trial(ref, result.perceived_labels, side,
-                                             samples_per_block)),
-            "sse_floor_true_hand": float(sse_per_trial(ref, result.true_hand_labels, side,
-                                                       samples_per_block))}
-
-
-def object_metrics(results) -> dict:
-    """The ventral stream's recognition of the demonstrations' objects over
-    ``results[seed][demo]``: ``object_label_agreement`` (the fraction whose seen class is the
-    true one) and the classes per seed and demonstration."""
-    flat = [r for runs in results for r in runs]
-    seen = [r.object_label if r.object_label_seen is None else r.object_label_seen for r in flat]
-    return {
-        "object_label_agreement": float(np.mean([k == r.object_label
-                                                 for k, r in zip(seen, flat)])),
-        "object_label_true_per_seed_demo": [[int(r.object_label) for r in runs]
-                                            for runs in results],
-        "object_label_seen_per_seed_demo": [[None if r.object_label_seen is None
-                                             else int(r.object_label_seen) for r in runs]
-                                            for runs in results],
-    }
-
-
-def direction_metrics(results) -> dict:
-    """Where the direction came from and how often each source was right, over
-    ``results[seed][demo]`` (fig19.json): per seed and demonstration the demonstrated direction,
-    the dorsal stream's (``None``: ambiguous or not used), the probes' and the one taken
-    (``direction_source``); fractions over all demonstrations (the dorsal one's over those it
-    decided)."""
-    flat = [r for runs in results for r in runs]
-    truth = [r.demonstrated_force.direction for r in flat]
-    dorsal = [r.direction_dorsal for r in flat]
-    decided = [(d, t) for d, t in zip(dorsal, truth) if d is not None]
-    per = (lambda f: [[f(r) for r in runs] for runs in results])
-    return {
-        "direction_demonstrated_per_seed_demo": per(lambda r: r.demonstrated_force.direction),
-        "direction_source_per_seed_demo": per(lambda r: r.direction_source),
-        "direction_dorsal_per_seed_demo": per(lambda r: r.direction_dorsal),
-        "direction_probes_per_seed_demo": per(lambda r: r.direction_probes),
-        "direction_from_dorsal_fraction": float(np.mean(
-            [r.direction_source == "dorsal" for r in flat])),
-        "direction_dorsal_correct_fraction": (float(np.mean([d == t for d, t in decided]))
-                                              if decided else None),
-        "direction_probes_correct_fraction": float(np.mean(
-            [r.direction_probes == t for r, t in zip(flat, truth)])),
-        "direction_correct_fraction": float(np.mean(
-            [r.learned_force.direction == t for r, t in zip(flat, truth)])),
-    }
-
-
 # --------------------------------------------------------------------------------- sets of runs
 @dataclass(frozen=True)
 class Sizes:
@@ -674,50 +581,39 @@ class Sizes:
     quick_policy: bool = False    # a learned demonstrator or internal model: Fig 16's --quick policy
 
 
-def experiment_sizes(quick: bool, *, sweep: bool = False) -> Sizes:
-    """Paper-size and quick sizes, one agent seed each (``spiking-obs sweep --seeds`` spreads
-    seeds, one task per seed). Paper size: 8 demonstrations × 20 trials (the paper's agent
-    converges within 40; 20 leaves room to see the SSE stay put after it settles). ``sweep``
-    (Fig 20's noise and map sweep) runs fewer demonstrations and trials per condition (the SSE
-    reaches its floor by trial 3; the quick size keeps 4 trials).
-    ``n_rehearsals``: the agent's own rehearsals that train the planner, per reach and
-    direction (96 quick, 128 at paper size: the readout's held-out error hardly changes
-    beyond, docs/observation.md)."""
-    if quick:
-        return Sizes(n_seeds=1, n_demos=1, n_trials=4, n_reaches=30, n_rehearsals=96,
-                     quick_policy=True)
-    if sweep:
-        return Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128)
-    return Sizes(n_seeds=1, n_demos=8, n_trials=20, n_rehearsals=128)
+#: Paper-size, quick and per-condition sizes, one agent seed each (``spiking-obs sweep --seeds``
+#: spreads seeds, one task per seed). Paper size: 8 demonstrations × 20 trials (the paper's agent
+#: converges within 40; 20 leaves room to see the SSE stay put after it settles). ``sweep``
+#: (Fig 20's noise and map sweep) runs fewer demonstrations and trials per condition (the SSE
+#: reaches its floor by trial 3; the quick size keeps 4 trials). ``n_rehearsals``: the agent's own
+#: rehearsals that train the planner, per reach and direction (96 quick, 128 at paper size: the
+#: readout's held-out error hardly changes beyond, docs/observation.md).
+SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=20, n_rehearsals=128),
+                  quick=Sizes(n_seeds=1, n_demos=1, n_trials=4, n_reaches=30, n_rehearsals=96,
+                              quick_policy=True),
+                  sweep=Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128))
 
 
-_CACHE: dict = {}
-_AGENT_CACHE: dict = {}
-#: The planner readout an agent (seed, map, forward model, config) learned from its own
-#: rehearsals of one reach and direction: every noise condition of that agent reuses it.
-_READOUT_CACHE: dict = {}
-_REHEARSALS: dict = {}
-#: The dorsal readout an agent (seed, map size, forward model) trained on its own movements of
-#: one reach: every noise condition of that agent reuses it.
-_DORSAL_CACHE: dict = {}
-_OBJECT_CACHE: dict = {}
+# What is made once and reused lives in the one store (analysis.experiments.store.STORE), under
+# these kinds: "observation.agent" (an agent's primitives and forward model), "observation.run_set"
+# (a set of runs, shared by Figs 18 and 19), "observation.planner_readout" (what an agent learned
+# from its own rehearsals of one reach and direction: every noise condition reuses it),
+# "observation.dorsal_readout" (likewise for the dorsal stream) and "observation.objects".
 
 
 def rehearsal_sets() -> list[tuple[np.ndarray, np.ndarray]]:
     """The planner's training sets of this process so far: per agent, reach and direction,
     ``(features (n, n_features), targets (n, 2))`` (:class:`circuits.observation.PlannerLearner`
     targets), to score the readout on held-out rehearsals."""
-    return list(_REHEARSALS.values())
+    return [rehearsals for _, _, rehearsals in STORE.values("observation.planner_readout")]
 
 
 def _seen_objects(seed: int, demos, n_views: int) -> np.ndarray:
     """:func:`recognise_objects` of the demonstrations, once per process (it depends neither on
     the perception noise nor on the map)."""
     classes = tuple(int(d.object_label) for d in demos)
-    key = (int(seed), classes, int(n_views))
-    if key not in _OBJECT_CACHE:
-        _OBJECT_CACHE[key] = recognise_objects(seed, classes, n_views)
-    return _OBJECT_CACHE[key]
+    return STORE.get("observation.objects", (int(seed), classes, int(n_views)),
+                     lambda: recognise_objects(seed, classes, n_views))
 
 
 def agent_parts(seed: int, n_reaches: int = 60) -> tuple:
@@ -730,10 +626,8 @@ def agent_parts(seed: int, n_reaches: int = 60) -> tuple:
 def _agent(seed: int, n_reaches: int) -> ObservationExperiment:
     """The experiment that fitted the seed's primitives and forward model, kept for the process
     (so that its Brian2 objects stay referenced)."""
-    key = (int(seed), int(n_reaches))
-    if key not in _AGENT_CACHE:
-        _AGENT_CACHE[key] = ObservationExperiment(seed, n_reaches=n_reaches)
-    return _AGENT_CACHE[key]
+    return STORE.get("observation.agent", (int(seed), int(n_reaches)),
+                     lambda: ObservationExperiment(seed, n_reaches=n_reaches))
 
 
 def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 81,
@@ -757,23 +651,26 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     check_choice("run_set", "demonstrator", demonstrator, DEMONSTRATORS)
     check_choice("run_set", "internal_model", internal_model, INTERNAL_MODELS)
     key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator, internal_model)
-    if key not in _CACHE:
-        out = []
-        for s in range(seed, seed + sizes.n_seeds):
-            prims, forward = agent_parts(s, sizes.n_reaches)
-            policy = None   # trained before the experiment seeds Brian2
-            if demonstrator == "learned" or internal_model == "policy":
-                policy = trained_policy(s, sizes.quick_policy)
-            ex = ObservationExperiment(
-                s, noise_sd=noise_sd, n_labels=n_labels, config=config,
-                n_reaches=sizes.n_reaches, prims=prims, forward=forward,
-                policy=policy if demonstrator == "learned" else None,
-                internal_policy=policy if internal_model == "policy" else None)
-            demos = make_demonstrations(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
-                                        config=config, demonstrator=demonstrator,
-                                        policy=policy)
-            seen = _seen_objects(s, demos, sizes.n_views)
-            out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals, int(k))
-                        for d, k in zip(demos, seen)])
-        _CACHE[key] = out
-    return _CACHE[key]
+    return STORE.get("observation.run_set", key, lambda: _run_set(
+        seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model))
+
+
+def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model):
+    """:func:`run_set`'s runs, made afresh."""
+    out = []
+    for s in range(seed, seed + sizes.n_seeds):
+        prims, forward = agent_parts(s, sizes.n_reaches)
+        policy = None   # trained before the experiment seeds Brian2
+        if demonstrator == "learned" or internal_model == "policy":
+            policy = trained_policy(s, sizes.quick_policy)
+        ex = ObservationExperiment(
+            s, noise_sd=noise_sd, n_labels=n_labels, config=config,
+            n_reaches=sizes.n_reaches, prims=prims, forward=forward,
+            policy=policy if demonstrator == "learned" else None,
+            internal_policy=policy if internal_model == "policy" else None)
+        demos = demonstration_set(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
+                                  config=config, demonstrator=demonstrator, policy=policy)
+        seen = _seen_objects(s, demos, sizes.n_views)
+        out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals, int(k))
+                    for d, k in zip(demos, seen)])
+    return out

@@ -22,7 +22,8 @@ from circuits.state_estimation import label_agreement
 from spiking_obs.config import check_int, check_number
 from spiking_obs.errors import ConfigError
 
-__all__ = ["label_grid", "sse_per_trial", "trials_to_converge", "label_agreement",
+__all__ = ["learning_summary", "execution_summary", "condition_summary",
+           "demonstration_metrics", "object_metrics", "direction_metrics", "label_grid", "sse_per_trial", "trials_to_converge", "label_agreement",
            "path_distance_cm", "executed_deviation_cm", "perceived_deviation_cm",
            "max_displacement_m"]
 
@@ -133,3 +134,173 @@ def max_displacement_m(hand) -> float:
                           f"(..., T, 2) m, got {h.shape}")
     flat = h.reshape(-1, 2)
     return float(np.max(np.linalg.norm(flat - flat[0], axis=1)))
+
+
+def demonstration_metrics(result, side: int,
+                          samples_per_block: int = 10) -> dict:
+    """The per-demonstration metrics of Figs 18/19 (names as in the figures' json)."""
+    sse = np.asarray(result.sse, dtype=float)
+    final_covert = result.covert_labels[-1]
+    return {
+        "perceived_deviation_cm": perceived_deviation_cm(result.perceived, result.demonstrated),
+        "label_agreement": label_agreement(final_covert, result.perceived_labels),
+        "sse_first": float(sse[0]),
+        "sse_last": float(sse[-1]),
+        "sse_ratio": float(sse[0] / sse[-1]) if sse[-1] > 0 else float("inf"),
+        "trials_to_converge": trials_to_converge(sse),
+        "arm_max_displacement_m": max_displacement_m(
+            result.arm_hand if result.rehearsal_arm_hand is None else result.rehearsal_arm_hand),
+        "executed_deviation_cm": executed_deviation_cm(result.executed, result.demonstrated),
+        "baseline_deviation_cm": executed_deviation_cm(result.baseline, result.demonstrated),
+        "f0_demonstrated": result.demonstrated_force.f0,
+        "decay_demonstrated": result.demonstrated_force.decay,
+        "direction_demonstrated": result.demonstrated_force.direction,
+        "f0_learned": result.learned_force.f0,
+        "decay_learned": result.learned_force.decay,
+        "direction_learned": result.learned_force.direction,
+        "direction_source": result.direction_source,
+        "direction_probes": result.direction_probes,
+        "direction_dorsal": result.direction_dorsal,
+        "object_label_true": int(result.object_label),
+        "object_label_seen": (None if result.object_label_seen is None
+                              else int(result.object_label_seen)),
+        "dorsal_force_estimate_N": (None if result.dorsal_estimate is None
+                                    else [float(v) for v in result.dorsal_estimate]),
+        "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
+                                         samples_per_block)),
+        **_floor_metrics(result, side, samples_per_block),
+    }
+
+
+def _floor_metrics(result, side: int, samples_per_block: int) -> dict:
+    """The SSE of the demonstrated parameters' own covert labels against the perceived labels
+    (``sse_floor``) and against the map's labels of the true hand (``sse_floor_true_hand``: a
+    perfect perceiver's floor); ``None`` where the result has no reference."""
+    if result.reference_labels is None:
+        return {"sse_floor": None, "sse_floor_true_hand": None}
+    ref = result.reference_labels
+    return {"sse_floor": float(sse_per_trial(ref, result.perceived_labels, side,
+                                             samples_per_block)),
+            "sse_floor_true_hand": float(sse_per_trial(ref, result.true_hand_labels, side,
+                                                       samples_per_block))}
+
+
+def object_metrics(results) -> dict:
+    """The ventral stream's recognition of the demonstrations' objects over
+    ``results[seed][demo]``: ``object_label_agreement`` (the fraction whose seen class is the
+    true one) and the classes per seed and demonstration."""
+    flat = [r for runs in results for r in runs]
+    seen = [r.object_label if r.object_label_seen is None else r.object_label_seen for r in flat]
+    return {
+        "object_label_agreement": float(np.mean([k == r.object_label
+                                                 for k, r in zip(seen, flat)])),
+        "object_label_true_per_seed_demo": [[int(r.object_label) for r in runs]
+                                            for runs in results],
+        "object_label_seen_per_seed_demo": [[None if r.object_label_seen is None
+                                             else int(r.object_label_seen) for r in runs]
+                                            for runs in results],
+    }
+
+
+def direction_metrics(results) -> dict:
+    """Where the direction came from and how often each source was right, over
+    ``results[seed][demo]`` (fig19.json): per seed and demonstration the demonstrated direction,
+    the dorsal stream's (``None``: ambiguous or not used), the probes' and the one taken
+    (``direction_source``); fractions over all demonstrations (the dorsal one's over those it
+    decided)."""
+    flat = [r for runs in results for r in runs]
+    truth = [r.demonstrated_force.direction for r in flat]
+    dorsal = [r.direction_dorsal for r in flat]
+    decided = [(d, t) for d, t in zip(dorsal, truth) if d is not None]
+    per = (lambda f: [[f(r) for r in runs] for runs in results])
+    return {
+        "direction_demonstrated_per_seed_demo": per(lambda r: r.demonstrated_force.direction),
+        "direction_source_per_seed_demo": per(lambda r: r.direction_source),
+        "direction_dorsal_per_seed_demo": per(lambda r: r.direction_dorsal),
+        "direction_probes_per_seed_demo": per(lambda r: r.direction_probes),
+        "direction_from_dorsal_fraction": float(np.mean(
+            [r.direction_source == "dorsal" for r in flat])),
+        "direction_dorsal_correct_fraction": (float(np.mean([d == t for d, t in decided]))
+                                              if decided else None),
+        "direction_probes_correct_fraction": float(np.mean(
+            [r.direction_probes == t for r, t in zip(flat, truth)])),
+        "direction_correct_fraction": float(np.mean(
+            [r.learned_force.direction == t for r, t in zip(flat, truth)])),
+    }
+
+
+def learning_summary(results, side: int = 9, samples_per_block: int = 10) -> dict:
+    """Mean (and sd, per-demo lists) over seeds and demonstrations ``results[s][i]`` of the
+    observation metrics (fig18.json), for a map of ``side`` x ``side`` labels."""
+    flat = [r for runs in results for r in runs]
+    per = [demonstration_metrics(r, side, samples_per_block) for r in flat]
+    sse = np.array([r.sse for r in flat])
+    out = {}
+    for k in ("perceived_deviation_cm", "label_agreement", "sse_first", "sse_last",
+              "trials_to_converge", "sse_floor", "sse_floor_true_hand"):
+        v = np.array([m[k] for m in per], dtype=float)
+        out[k] = float(v.mean())
+        out[f"{k}_sd"] = float(v.std(ddof=1)) if len(v) > 1 else 0.0
+        out[f"{k}_per_demo"] = v.tolist()
+    out["trials_to_converge_max"] = int(max(m["trials_to_converge"] for m in per))
+    out["sse_per_trial"] = sse.mean(axis=0).tolist()
+    out["sse_ratio"] = float(sse[:, 0].mean() / sse[:, -1].mean())
+    # the ratio the perceived labels allow at best (the demonstrated parameters' own SSE), and
+    # the one a perfect perceiver would allow (the true hand's labels)
+    out["sse_ratio_floor"] = float(sse[:, 0].mean() / out["sse_floor"])
+    out["sse_ratio_true_hand"] = float(sse[:, 0].mean() / out["sse_floor_true_hand"])
+    out["arm_max_displacement_m"] = float(max(m["arm_max_displacement_m"] for m in per))
+    out["direction_correct_fraction"] = float(np.mean(
+        [m["direction_learned"] == m["direction_demonstrated"] for m in per]))
+    out["f0_error_N"] = float(np.mean([abs(m["f0_learned"] - m["f0_demonstrated"]) for m in per]))
+    out["decay_error_per_s"] = float(np.mean([abs(m["decay_learned"] - m["decay_demonstrated"])
+                                              for m in per]))
+    out["n_rehearsals"] = int(max(r.n_rehearsals for r in flat))
+    out["n_runs"] = len(flat)
+    out.update(object_metrics(results))
+    return out
+
+
+def execution_summary(results) -> dict:
+    """``executed_deviation_cm`` and ``baseline_deviation_cm`` per demonstration and mean; where
+    the direction came from (:func:`direction_metrics`)."""
+    ex = np.array([[executed_deviation_cm(r.executed, r.demonstrated) for r in runs]
+                   for runs in results])
+    base = np.array([[executed_deviation_cm(r.baseline, r.demonstrated) for r in runs]
+                     for runs in results])
+    sd = (lambda v: float(v.std(ddof=1)) if v.size > 1 else 0.0)
+    return {
+        "executed_deviation_cm": float(ex.mean()),
+        "executed_deviation_cm_sd": sd(ex),
+        "baseline_deviation_cm": float(base.mean()),
+        "baseline_deviation_cm_sd": sd(base),
+        "executed_deviation_cm_per_demo": ex.mean(axis=0).tolist(),
+        "baseline_deviation_cm_per_demo": base.mean(axis=0).tolist(),
+        "executed_deviation_cm_per_seed_demo": ex.tolist(),
+        "baseline_deviation_cm_per_seed_demo": base.tolist(),
+        "ratio_executed_to_baseline_max": float((ex / base).max()),
+        "within_half_baseline_fraction": float(np.mean(ex <= 0.5 * base)),
+        **direction_metrics(results),
+        **object_metrics(results),
+    }
+
+
+def _deviations(results, path: str = "executed"):
+    return np.array([[executed_deviation_cm(getattr(r, path), r.demonstrated) for r in runs]
+                     for runs in results])
+
+
+def condition_summary(conditions, noises, map_sizes) -> dict:
+    """The executed deviation (cm) per perception noise ``("noise", s)`` and map size
+    ``("map", n)`` condition of ``conditions``, the baseline's, and whether it grows with s."""
+    by_noise = {s: _deviations(conditions[("noise", s)]) for s in noises}
+    by_map = {n: _deviations(conditions[("map", n)]) for n in map_sizes}
+    base = _deviations(conditions[("noise", noises[0])], "baseline")
+    return {
+        "executed_deviation_cm_by_noise": {str(s): float(v.mean()) for s, v in by_noise.items()},
+        "executed_deviation_cm_by_noise_sd": {str(s): float(v.std()) for s, v in by_noise.items()},
+        "executed_deviation_cm_by_map": {str(n): float(v.mean()) for n, v in by_map.items()},
+        "executed_deviation_cm_by_map_sd": {str(n): float(v.std()) for n, v in by_map.items()},
+        "baseline_deviation_cm": float(base.mean()),
+        "noise_monotone": bool(np.all(np.diff([by_noise[s].mean() for s in noises]) > 0)),
+    }

@@ -6,10 +6,12 @@ Arrays in, ``ax=None`` (a new figure) or the axes to draw on, the axes returned.
 from __future__ import annotations
 
 import numpy as np
+from brian2 import second
 
 from analysis.plots.common import get_axes
 
-__all__ = ["plot_attractor_blocks", "plot_demonstrations", "plot_planner", "plot_dorsal"]
+__all__ = ["plot_attractor_blocks", "plot_demonstrations", "plot_planner", "plot_dorsal",
+           "plot_higher_order"]
 
 
 def plot_attractor_blocks(desired, readout, ax=None, forced=None):
@@ -92,3 +94,50 @@ def plot_dorsal(truth, estimate, raw, shuffled, ax=None):
     ax.set_title("dorsal stream: start-force vector, held out", fontsize="small")
     ax.legend(fontsize="x-small")
     return ax
+
+
+def plot_higher_order(result: dict, metrics: dict, straight=None):
+    """Fig 17 from one seed's arrays: input (top) and readout vs desired per block (bottom) for
+    the free-running attractor, demonstrations, planner estimates, dorsal readout, raster."""
+    import matplotlib.pyplot as plt
+
+    from analysis.plots.rasters import plot_raster
+
+    fig = plt.figure(figsize=(15, 10), layout="constrained")
+    grid = fig.add_gridspec(3, 3)
+    top = fig.add_subplot(grid[0, 0])
+    drive = result["free_drive"][0]
+    top.plot(np.arange(len(drive)) / 10 + 0.05, drive, color="k", lw=1)
+    top.set_ylabel("analog input (loop gain × readout)")
+    top.set_xlabel("time (100 ms blocks)")
+    top.set_title(f"(a) input to the attractor, F0 = {result['test_forces'][0, 0]:g} N, "
+                  f"k = {result['test_forces'][0, 1]:g} /s", fontsize="small")
+    bottom = fig.add_subplot(grid[1, 0], sharex=top)
+    plot_attractor_blocks(result["desired"][0], result["free"][0], ax=bottom,
+                          forced=result["forced"][0])
+    bottom.set_title(f"free-running NRMSE {metrics['free_running_nrmse']:.2f}, final fraction "
+                     f"{metrics['final_fraction']:.2f}", fontsize="small")
+    ax = fig.add_subplot(grid[2, 0])
+    for k in range(len(result["free"])):
+        ax.plot(np.arange(1, result["free"].shape[1] + 1), result["free"][k], "o-", ms=3,
+                label=f"F0={result['test_forces'][k, 0]:g}, k={result['test_forces'][k, 1]:g}")
+        ax.plot(np.arange(1, result["free"].shape[1] + 1), result["desired"][k], "--",
+                color=ax.lines[-1].get_color(), lw=0.8)
+    ax.set_xlabel("time (100 ms blocks)")
+    ax.set_ylabel("force / force_scale")
+    ax.set_title("every held-out start value (free running; dashed: desired)", fontsize="small")
+    ax.legend(fontsize="x-small")
+    plot_demonstrations(result["demos"], ax=fig.add_subplot(grid[0:2, 1]), straight=straight)
+    plot_planner(result["planner_truth"], result["planner_estimate"],
+                 result["planner_estimate_shuffled"], axes=[fig.add_subplot(grid[2, 1]),
+                                                           fig.add_subplot(grid[2, 2])])
+    plot_dorsal(result["dorsal_truth"], result["dorsal_estimate"],
+                result["dorsal_estimate_raw_grid"], result["dorsal_estimate_shuffled"],
+                ax=fig.add_subplot(grid[1, 2]))
+    ax = fig.add_subplot(grid[0, 2])
+    plot_raster(result["raster_i"] - result["attractor_start"], result["raster_t"] * second,
+                ax=ax, ms=1)
+    ax.axhline(result["attractor_size"] - 0.5, color="0.5", lw=0.6)
+    ax.set_ylabel("neuron (attractor | planner)")
+    ax.set_title("both liquids, first free-running trial", fontsize="small")
+    return fig

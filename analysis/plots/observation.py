@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from analysis.metrics.observation import executed_deviation_cm
 from analysis.plots.common import get_axes
 
-__all__ = ["plot_paths", "plot_labels", "plot_force_blocks", "plot_sse"]
+__all__ = ["plot_paths", "plot_labels", "plot_force_blocks", "plot_sse", "plot_observation",
+           "plot_executions", "plot_conditions"]
 
 
 def plot_paths(reference, others=(), ax=None, *, reference_label="demonstrated", every: int = 5):
@@ -70,3 +72,77 @@ def plot_sse(sse, ax=None, floor=None):
     ax.set_ylabel("SSE (node spacings²)")
     ax.legend(fontsize=7)
     return ax
+
+
+def plot_observation(results, time_s, samples_per_block: int, floor=None):
+    """Fig 18's four panels from ``results[s][i]``: the first run's demonstrated vs perceived
+    path, its labels, its forces per block; the SSE per trial of every run with ``floor``
+    (dashed) if given."""
+    import matplotlib.pyplot as plt
+
+    r = results[0][0]
+    t = time_s
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    plot_paths(r.demonstrated, [("perceived", r.perceived, "s-")], ax=axes[0, 0])
+    axes[0, 0].set_title("Demonstrated vs perceived hand")
+    plot_labels(t, r.perceived_labels, r.covert_labels[-1], r.covert_labels[0], ax=axes[0, 1])
+    axes[0, 1].set_title("SOM labels during observation")
+    n = samples_per_block
+    block_t = t[::n]
+    plot_force_blocks(r.demonstrated_force.magnitude(block_t),
+                      r.learned_force.magnitude(block_t), ax=axes[1, 1])
+    axes[1, 1].set_title(f"Higher-order force: demonstrated {r.demonstrated_force.direction}, "
+                         f"learned {r.learned_force.direction}")
+    plot_sse([x.sse for runs in results for x in runs], ax=axes[1, 0], floor=floor)
+    axes[1, 0].set_title("SSE per observation trial")
+    fig.tight_layout()
+    return fig
+
+
+def plot_executions(runs):
+    """One panel per run: demonstrated, executed and baseline (force off) paths."""
+    import matplotlib.pyplot as plt
+
+    cols = min(4, len(runs))
+    rows = int(np.ceil(len(runs) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
+    for ax, r in zip(axes.flat, runs):
+        plot_paths(r.demonstrated, [("executed", r.executed, "s-"),
+                                    ("baseline (force off)", r.baseline, "-")], ax=ax)
+        f = r.demonstrated_force
+        ax.set_title(f"{f.direction} F0={f.f0:.0f} N k={f.decay:.1f}/s: "
+                     f"{executed_deviation_cm(r.executed, r.demonstrated):.1f} vs "
+                     f"{executed_deviation_cm(r.baseline, r.demonstrated):.1f} cm", fontsize=8)
+    for ax in list(axes.flat)[len(runs):]:
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def plot_conditions(conditions, summary: dict, noises, map_sizes):
+    """Fig 20: executed paths of the first run per noise level; the executed deviation
+    (``summary``: :func:`analysis.metrics.observation.condition_summary`) against the noise
+    and the map size."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(13, 8))
+    for ax, s in zip([axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]], noises):
+        r = conditions[("noise", s)][0][0]
+        plot_paths(r.demonstrated, [("executed", r.executed, "s-"),
+                                    ("perceived", r.perceived, ":")], ax=ax)
+        ax.set_title(f"noise {s}: {executed_deviation_cm(r.executed, r.demonstrated):.1f} cm")
+    ax = axes[0, 2]
+    ax.errorbar(noises, list(summary["executed_deviation_cm_by_noise"].values()),
+                yerr=list(summary["executed_deviation_cm_by_noise_sd"].values()), marker="o")
+    ax.axhline(summary["baseline_deviation_cm"], color="0.6", ls="--", label="force off")
+    ax.set_xscale("log")
+    ax.set_xlabel("perception noise σ (m)")
+    ax.set_ylabel("executed deviation (cm)")
+    ax.legend(fontsize=7)
+    ax = axes[1, 2]
+    ax.errorbar(map_sizes, list(summary["executed_deviation_cm_by_map"].values()),
+                yerr=list(summary["executed_deviation_cm_by_map_sd"].values()), marker="s")
+    ax.set_xlabel("map size (labels)")
+    ax.set_ylabel("executed deviation (cm)")
+    fig.tight_layout()
+    return fig

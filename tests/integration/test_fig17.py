@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from analysis.experiments.higher_order import OBJECT_TARGETS, START
 from analysis.figures import fig17
 from spiking_obs.motor.force import HigherOrderForce, demonstrate
 from spiking_obs.motor.primitives import fit_primitives
@@ -16,11 +17,12 @@ CONTRACT = ("readout_nrmse", "free_running_nrmse", "final_fraction",
 
 
 def _fake_result():
-    """Arrays of the shape simulate_fig17 returns, with known errors."""
+    """Arrays of the shape analysis.experiments.higher_order.simulate returns, with known
+    errors."""
     rng = np.random.default_rng(0)
     desired = np.array([0.8 * np.exp(-0.4 * np.arange(10)), 0.5 * np.exp(-0.3 * np.arange(10))])
     prims = fit_primitives(rng=rng, n_samples=400, n_test=50)
-    demos = [demonstrate(prims, fig17.START, fig17.OBJECT_TARGETS[1],
+    demos = [demonstrate(prims, START, OBJECT_TARGETS[1],
                          HigherOrderForce(8.0, 3.0, d)) for d in ("up", "left")]
     truth2 = np.array([[8.0, 3.0], [12.0, 2.0]])
     vec = np.array([[0.0, 8.0], [-8.0, 0.0]])
@@ -33,7 +35,8 @@ def _fake_result():
         planner_truth=truth2, planner_estimate=truth2 + [1.0, -0.5],
         planner_estimate_shuffled=truth2 + [3.0, 1.0],
         dorsal_truth=vec, dorsal_estimate=vec + [1.0, 0.0], dorsal_estimate_raw_grid=vec * 0.5,
-        dorsal_estimate_shuffled=np.zeros((2, 2)), demos=demos)
+        dorsal_estimate_shuffled=np.zeros((2, 2)), demos=demos,
+        straight={-1: demonstrate(prims, START, OBJECT_TARGETS[1], HigherOrderForce(0.0, 1.0, "up"))})
 
 
 def test_summarize_contract_and_values():
@@ -47,7 +50,7 @@ def test_summarize_contract_and_values():
     assert m["planner_decay_error_per_s_shuffled"] == pytest.approx(1.0)
     assert m["dorsal_error_N"] == pytest.approx(1.0)
     assert m["dorsal_error_N_shuffled"] == pytest.approx(8.0)
-    fig = fig17.plot_fig17(r, m)
+    fig = fig17.plot(r)
     assert len(fig.axes) >= 7
 
 

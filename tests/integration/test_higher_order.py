@@ -4,8 +4,9 @@ dorsal stream's readout beats a shuffled control (quick sizes, numpy target)."""
 import numpy as np
 import pytest
 
-from analysis.figures.fig17 import (OBJECT_TARGETS, START, Rig, probe_attractor, score_dorsal,
-                                    train_attractor, watch_demonstrations)
+from analysis.experiments.higher_order import (OBJECT_TARGETS, START, Rig, probe_attractor,
+                                               score_dorsal, train_attractor,
+                                               watch_demonstrations)
 from circuits.higher_order import build_higher_order_circuit
 from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       demonstrate)

@@ -7,18 +7,17 @@ the same policy (Cython: the quick policy of Fig 16 trains in ~12 s, the quick o
 import numpy as np
 import pytest
 
-from analysis.experiments.demonstrations import (DURATION_PERIODS, demonstrate_learned, reach_key,
-                                             trained_policy)
-from analysis.experiments.observation import (DEMONSTRATION_REACHES, ObservationExperiment,
-                                             agent_parts, agent_state_estimation,
-                                             demonstration_metrics, experiment_sizes,
-                                             make_demonstrations, run_set)
-from analysis.metrics.observation import executed_deviation_cm
+from analysis.experiments.demonstrations import (DURATION_PERIODS, demonstrate_learned,
+                                                 reach_key, trained_policy)
+from analysis.experiments.observation import (DEMONSTRATION_REACHES, SIZES,
+                                              ObservationExperiment, agent_parts,
+                                              agent_state_estimation, demonstration_set, run_set)
+from analysis.metrics.observation import demonstration_metrics, executed_deviation_cm
 from circuits.observation import ObservationConfig
 from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runtime import rng_for
 
-QUICK = experiment_sizes(True)
+QUICK = SIZES.quick
 
 pytestmark = pytest.mark.cython
 
@@ -54,7 +53,7 @@ def test_without_force_the_demonstration_is_the_policy_following_the_target(poli
 def test_a_force_bends_the_reach_its_way(policy):
     """Each of seed 0's 8 demonstrations (the default draws) against the same reach without
     force: the mean displacement points along the force's primitive."""
-    demos = make_demonstrations(agent_parts(0, QUICK.n_reaches)[0], 8,
+    demos = demonstration_set(agent_parts(0, QUICK.n_reaches)[0], 8,
                                 rng_for(0, "demonstrations"), demonstrator="learned",
                                 policy=policy)
     for d in demos:
@@ -73,12 +72,12 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
     """Demonstrations, covert rehearsals and execution all on the trained policy."""
     r = run_set(0, QUICK, demonstrator="learned", internal_model="policy")[0][0]
     prims = agent_parts(0, QUICK.n_reaches)[0]
-    demo = make_demonstrations(prims, 1, rng_for(0, "demonstrations"), demonstrator="learned",
+    demo = demonstration_set(prims, 1, rng_for(0, "demonstrations"), demonstrator="learned",
                                policy=policy)[0]
     T = r.demonstrated.shape[0]
     # the demonstration watched is the learned policy's, the draws are the reference's
     np.testing.assert_array_equal(r.demonstrated, demo.hand[:T])
-    assert r.demonstrated_force == make_demonstrations(
+    assert r.demonstrated_force == demonstration_set(
         prims, 1, rng_for(0, "demonstrations"))[0].force
     assert demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
     # the covert rehearsal of the demonstrated force is the policy's own reach (its "covert"

@@ -8,17 +8,16 @@ import json
 import numpy as np
 import pytest
 
-from analysis.experiments.observation import (agent_parts, agent_state_estimation,
-                                             demonstration_metrics,
-                                             experiment_sizes, make_demonstrations,
-                                             rehearsal_sets, run_set)
-from analysis.metrics.observation import executed_deviation_cm, sse_per_trial
+from analysis.experiments.observation import (SIZES, agent_parts, agent_state_estimation,
+                                              demonstration_set, rehearsal_sets, run_set)
+from analysis.metrics.observation import (demonstration_metrics, executed_deviation_cm,
+                                          sse_per_trial)
 from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig, motor_torque
 from spiking_obs.errors import ConfigError
 from spiking_obs.runner.reproduce import run_reproduction
 
-QUICK = experiment_sizes(True)
+QUICK = SIZES.quick
 
 
 pytestmark = pytest.mark.cython
@@ -35,7 +34,7 @@ def quick_run():
 
 def test_observation_never_moves_the_real_arm(quick_run):
     r = quick_run
-    start = make_demonstrations(agent_parts(0, QUICK.n_reaches)[0], 1, 0)[0].states[0]
+    start = demonstration_set(agent_parts(0, QUICK.n_reaches)[0], 1, 0)[0].states[0]
     # every recorded state of every observation trial is the start state, bit for bit
     assert r.arm_states.shape == (QUICK.n_trials, ObservationConfig().n_steps, 4)
     assert np.array_equal(r.arm_states, np.broadcast_to(start, r.arm_states.shape))
@@ -169,7 +168,7 @@ def test_the_floor_reference_is_the_internal_model_rehearsing_the_demonstrated_f
     r, config = quick_run, ObservationConfig()
     prims, forward = agent_parts(0, QUICK.n_reaches)
     models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm, forward)
-    demo = make_demonstrations(prims, 1, 0)[0]
+    demo = demonstration_set(prims, 1, 0)[0]
     y, labels = demo.states[0].copy(), []
     for k in range(config.n_steps):
         hand = models.forward.predict(y[None, :2], noise=False)[0]

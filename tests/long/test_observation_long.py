@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from analysis.figures import fig18, fig19
-from analysis.experiments.observation import experiment_sizes, run_set
+from analysis.experiments.observation import SIZES, run_set
 
 pytestmark = [pytest.mark.long, pytest.mark.cython]
 
@@ -22,7 +22,7 @@ def results():
     import brian2
 
     brian2.prefs.codegen.target = "cython"
-    return run_set(0, experiment_sizes(False))
+    return run_set(0, SIZES.paper)
 
 
 def test_observation_converges_and_never_moves_the_arm(results):

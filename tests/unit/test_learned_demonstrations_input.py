@@ -4,7 +4,7 @@ and what is accepted (nothing is trained or run)."""
 import pytest
 
 from analysis.experiments.demonstrations import demonstrate_learned
-from analysis.experiments.observation import Sizes, make_demonstrations, run_set
+from analysis.experiments.observation import Sizes, demonstration_set, run_set
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runner.reproduce import run_reproduction
@@ -15,8 +15,8 @@ def test_an_unknown_demonstrator_is_named_with_what_is_accepted():
     with pytest.raises(ConfigError, match=r"run_set.demonstrator: expected one of "
                                           r"\['learned', 'reference'\], got 'lerned'"):
         run_set(0, sizes, demonstrator="lerned")
-    with pytest.raises(ConfigError, match=r"make_demonstrations.demonstrator: .*got 'agent'"):
-        make_demonstrations(None, 1, 0, demonstrator="agent")
+    with pytest.raises(ConfigError, match=r"demonstration_set.demonstrator: .*got 'agent'"):
+        demonstration_set(None, 1, 0, demonstrator="agent")
 
 
 def test_the_figures_setting_refuses_an_unknown_demonstrator(tmp_path):
@@ -26,9 +26,9 @@ def test_the_figures_setting_refuses_an_unknown_demonstrator(tmp_path):
 
 
 def test_learned_demonstrations_need_the_trained_policy():
-    with pytest.raises(ConfigError, match=r"make_demonstrations.policy: demonstrator='learned' "
+    with pytest.raises(ConfigError, match=r"demonstration_set.policy: demonstrator='learned' "
                                           r"needs the trained reaching policy .*got None"):
-        make_demonstrations(None, 1, 0, demonstrator="learned")
+        demonstration_set(None, 1, 0, demonstrator="learned")
     with pytest.raises(ConfigError, match=r"demonstrate_learned.policy: expected a "
                                           r"LearnedPolicy"):
         demonstrate_learned("policy", (0, 1), (0.2, 1.0), HigherOrderForce(1.0, 1.0, "up"))

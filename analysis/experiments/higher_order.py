@@ -1,0 +1,388 @@
+"""The higher-order control experiment (paper §4.6, §5.6, Fig 17; protocol in docs/higher_order.md).
+
+One seed, all in one ``Network`` (:class:`Rig`) holding the higher-order circuit
+(:mod:`circuits.higher_order`) and/or the dorsal stream (:mod:`circuits.dorsal`):
+
+1. **Attractor training** (teacher forcing, :func:`train_attractor`): trials with start forces
+   ``F0`` and decay rates ``k`` on a grid; the analog input is the expected force
+   ``F0 exp(−k t)``, the start train fires at a rate ∝ ``F0``. A ridge readout of the attractor
+   liquid learns the force and is installed in Brian2.
+2. **Held-out start values** (:func:`probe_attractor`), each run twice: teacher-forced and free
+   running, the readout fed back as the analog input.
+3. **Demonstrations**: curved reaches = a straight reach by the NumPy reference controller plus a
+   higher-order force ``(F0, k, d)``
+   (:func:`analysis.experiments.demonstrations.make_demonstrations`), toward one of four
+   objects. Each demonstration is watched in one trial (:func:`watch_demonstrations`): the SOM
+   label of the demonstrator's hand (81 labels) enters the planning liquid, its hand enters the
+   dorsal grid, the attractor runs free with a random guess of the parameters. The planning
+   liquid's MLP readout learns the demonstrator's ``(F0, k)`` (:func:`score_planner`); the
+   dorsal stream's MLP readout learns ``F_h(t)`` (:func:`score_dorsal`). Both are scored on
+   held-out demonstrations against a readout trained on shuffled targets (and the dorsal one
+   against a readout of the raw grid).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import brian2
+import numpy as np
+from brian2 import Network, NetworkOperation, SpikeMonitor, StateMonitor, ms, second
+
+from analysis.experiments.demonstrations import make_demonstrations
+from analysis.experiments.sizes import SizeTable
+from circuits.dorsal import (
+    DorsalConfig,
+    build_dorsal_stream,
+    fit_dorsal_readout,
+    raw_grid_features,
+)
+from circuits.higher_order import (
+    TRACE_SCALE,
+    HigherOrderConfig,
+    build_higher_order_circuit,
+    fit_attractor_readout,
+    fit_planner_readout,
+    planner_features,
+)
+from circuits.state_estimation import SymbolicMap, SymbolicMapConfig
+from spiking_obs.motor.force import (
+    DIRECTIONS,
+    HigherOrderForce,
+    ReferenceReachConfig,
+    demonstrate,
+    sample_forces,
+)
+from spiking_obs.motor.primitives import fit_primitives
+from spiking_obs.runtime import rng_for
+from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
+
+__all__ = ["START", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES", "Rig",
+           "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
+           "score_dorsal", "simulate", "straight_reaches"]
+
+#: Hand start (m) of every demonstration, and the object (class k) at each target.
+START = (0.0, 0.9)
+OBJECT_TARGETS = ((-0.6, 1.4), (0.6, 1.4), (-0.7, 0.9), (0.7, 0.9))
+
+#: The control period: the watcher writes the demonstration, monitors sample, every 10 ms.
+CONTROL = 10 * ms
+
+
+@dataclass(frozen=True)
+class HigherOrderSizes:
+    """Sizes of one run: trial length (s), the attractor's training grid and held-out
+    ``(F0, k)`` starts, demonstrations for the planner and the dorsal stream, held-out ones, and
+    random guesses per watched demonstration."""
+
+    trial_s: float
+    train_f0: tuple
+    train_decay: tuple
+    test: tuple
+    n_demos: int
+    n_dorsal_demos: int
+    n_test_demos: int
+    n_guesses: int
+
+
+SIZES = SizeTable(
+    paper=HigherOrderSizes(trial_s=1.5, train_f0=(5.0, 8.5, 12.0, 15.5, 19.0),
+                           train_decay=(1.5, 2.5, 4.0, 6.0),
+                           test=((7.0, 2.0), (10.0, 3.5), (14.0, 5.0), (17.0, 3.0)),
+                           n_demos=24, n_dorsal_demos=32, n_test_demos=6, n_guesses=2),
+    quick=HigherOrderSizes(trial_s=1.0, train_f0=(6.0, 12.0, 18.0), train_decay=(2.0, 4.5),
+                           test=((9.0, 3.0), (15.0, 2.5)), n_demos=12, n_dorsal_demos=16,
+                           n_test_demos=4, n_guesses=1))
+
+
+def _demonstrations(n: int, rng: np.random.Generator, prims, config: ReferenceReachConfig,
+                    f0_range=(5.0, 18.0), decay_range=(1.5, 6.0), objects=(1,),
+                    directions=DIRECTIONS) -> list:
+    """``n`` demonstrations from :data:`START`: forces from :func:`sample_forces` along
+    ``directions``, toward the objects ``objects`` in turn (default the one object of class 1:
+    the readouts learn one object's behaviours; more objects need more demonstrations)."""
+    forces = sample_forces(n, rng, f0_range=f0_range, decay_range=decay_range,
+                           directions=directions)
+    labels = [objects[k % len(objects)] for k in range(n)]
+    return make_demonstrations(prims, forces, [(START, OBJECT_TARGETS[o], o) for o in labels],
+                               config)
+
+
+class _Watcher:
+    """The experiment's input bridge: every 10 ms it writes the demonstration being watched (its
+    SOM label into the planner's population code, its hand into the dorsal grid)."""
+
+    def __init__(self, circuit, dorsal):
+        self.circuit, self.dorsal = circuit, dorsal
+        self.labels = self.hand = None
+        self.t0 = 0.0
+
+    def watch(self, labels, hand, t0) -> None:
+        self.labels, self.hand, self.t0 = labels, hand, float(t0 / second)
+
+    def stop(self) -> None:
+        self.labels = self.hand = None
+        if self.circuit is not None:
+            self.circuit.set_som_label(None)
+        if self.dorsal is not None:
+            self.dorsal.set_hand(None)
+
+    def __call__(self, t):
+        if self.hand is None:
+            return
+        k = min(int(round((float(t / second) - self.t0) / float(CONTROL / second))),
+                len(self.hand) - 1)
+        if self.circuit is not None and self.labels is not None:
+            self.circuit.set_som_label(int(self.labels[k]))
+        if self.dorsal is not None:
+            self.dorsal.set_hand(self.hand[k])
+
+
+class Rig:
+    """The experiment's one ``Network``: the higher-order circuit and/or the dorsal stream, spike
+    monitors on both, the readout unit's monitor and the watcher (a 10 ms network operation).
+
+    Parameters
+    ----------
+    seed : int
+        Seeds Brian2 and every structure.
+    trial_s : float
+        Length of a trial (s).
+    config, dorsal_config : optional
+        ``None`` for the default; pass ``False`` to leave that part out.
+    """
+
+    def __init__(self, seed: int, trial_s: float, config=None, dorsal_config=None):
+        brian2.seed(int(seed))
+        self.seed = int(seed)
+        self.trial = trial_s * second
+        self.n = int(round(trial_s / float(CONTROL / second)))
+        objs = []
+        self.circuit = self.dorsal = None
+        if config is not False:
+            self.config = HigherOrderConfig() if config is None else config
+            self.circuit = build_higher_order_circuit(self.config,
+                                                      rng=rng_for(self.seed, "fig17", "circuit"))
+            self.spikes = SpikeMonitor(self.circuit.substrate.neurons, name="fig17_spikes")
+            self.unit = StateMonitor(self.circuit.unit, ["out", "drive", "teacher"], record=0,
+                                     dt=CONTROL, name="fig17_unit")
+            objs += [*self.circuit.objects, self.spikes, self.unit]
+        if dorsal_config is not False:
+            self.dorsal = build_dorsal_stream(dorsal_config,
+                                              rng=rng_for(self.seed, "fig17", "dorsal"))
+            self.dspikes = SpikeMonitor(self.dorsal.substrate.neurons, name="fig17_dorsal_spikes")
+            objs += [*self.dorsal.objects, self.dspikes]
+        self.watcher = _Watcher(self.circuit, self.dorsal)
+        op = NetworkOperation(lambda t: self.watcher(t), dt=CONTROL, when="start",
+                              name="fig17_watcher")
+        self.net = Network(*objs, op, name="fig17_net")
+        self._reset_rng = rng_for(self.seed, "fig17", "reset")
+
+    def run_trial(self, force=None, closed=False, object_label=None, watch=None, duration=None):
+        """One trial (``duration`` s, default the rig's trial): fresh liquids, the circuit set for
+        ``force`` (teacher forcing or free running), optionally watching ``watch = (labels,
+        hand)``. Returns ``(t0, states, traces)``: liquid states (10 ms samples) per liquid name,
+        the unit's traces."""
+        trial = self.trial if duration is None else duration * second
+        n = int(round(float(trial / CONTROL)))
+        parts = [p for p in (self.circuit, self.dorsal) if p is not None]
+        for p in parts:
+            p.substrate.reset_state(self._reset_rng)
+        t0 = self.net.t
+        if self.circuit is not None:
+            self.circuit.start_trial(force, t0, closed=closed, object_label=object_label)
+        if watch is not None:
+            self.watcher.watch(*watch, t0)
+        self.net.run(trial, namespace={})
+        self.watcher.stop()
+        states, traces = {}, {}
+        if self.circuit is not None:
+            for name in ("attractor", "planner"):
+                states[name] = liquid_states_from_monitor(
+                    self.spikes, t_stop=self.net.t, neurons=self.circuit.substrate[name],
+                    t_start=t0)[1]
+            traces = {k: np.asarray(getattr(self.unit, k)[0][-n:])
+                      for k in ("out", "drive", "teacher")}
+        if self.dorsal is not None:
+            states["dorsal"] = liquid_states_from_monitor(
+                self.dspikes, t_stop=self.net.t, neurons=self.dorsal.liquid, t_start=t0)[1]
+        return t0, states, traces
+
+
+def train_attractor(rig: Rig, f0s, decays, labels=None) -> None:
+    """Teacher-forced trials on the grid ``f0s × decays``, each under every object label of
+    ``labels`` (default every class); fit the ridge readout and install it in Brian2.
+
+    The object label is a nuisance input to the attractor: a label never seen in training
+    shifts the readout, and the free-running loop then runs away to the clip.
+    """
+    c = rig.config
+    labels = range(c.n_classes) if labels is None else labels
+    x, y = [], []
+    for f0 in f0s:
+        for k in decays:
+            for label in labels:
+                _, st, tr = rig.run_trial(HigherOrderForce(f0, k, c.direction), closed=False,
+                                          object_label=int(label))
+                x.append(st["attractor"])
+                y.append(tr["teacher"])
+    rig.circuit.set_weights(fit_attractor_readout(x, y, alpha=c.ridge_alpha))
+
+
+def probe_attractor(rig: Rig, tests, duration=None) -> dict:
+    """Each held-out ``(F0, k)`` teacher-forced, then free running (``duration`` s, default the
+    rig's trial): per-block arrays (normalised force), the free-running drive, the raster of the
+    first free-running trial."""
+    out = {k: [] for k in ("desired", "forced", "free", "free_drive")}
+    for j, (f0, k) in enumerate(tests):
+        force = HigherOrderForce(f0, k, rig.config.direction)
+        _, _, tr = rig.run_trial(force, closed=False, object_label=0, duration=duration)
+        out["desired"].append(block_average(tr["teacher"]))
+        out["forced"].append(block_average(tr["out"]))
+        t0, _, tr = rig.run_trial(force, closed=True, object_label=0, duration=duration)
+        out["free"].append(block_average(tr["out"]))
+        out["free_drive"].append(tr["drive"])
+        if j == 0:
+            sel = np.asarray(rig.spikes.t[:] >= t0)
+            out["raster_i"] = np.asarray(rig.spikes.i[:])[sel]
+            out["raster_t"] = np.asarray((rig.spikes.t[:][sel] - t0) / second)
+    res = {k: np.asarray(v) for k, v in out.items()}
+    res["test_forces"] = np.array(tests, dtype=float)
+    res["attractor_start"] = rig.circuit.attractor.start
+    res["attractor_size"] = rig.circuit.attractor.size
+    return res
+
+
+def watch_demonstrations(rig: Rig, demos, som=None, n_guesses: int = 1) -> list:
+    """One trial per demonstration (and guess): the planner sees its SOM labels with the
+    attractor running free on a random guess, the dorsal grid its hand. Returns rows
+    ``(demo index, planner states or None, dorsal states or None)``."""
+    c = rig.circuit and rig.config
+    guess_rng = rng_for(rig.seed, "fig17", "guesses")
+    rows = []
+    for i, demo in enumerate(demos):
+        hand = demo.hand[:rig.n]
+        labels = som.label(hand) if som is not None else None
+        for _ in range(n_guesses if c else 1):
+            guess = HigherOrderForce(float(guess_rng.uniform(5.0, 18.0)),
+                                     float(guess_rng.uniform(*c.decay_range)),
+                                     c.direction) if c else None
+            _, st, _ = rig.run_trial(guess, closed=True, object_label=demo.object_label,
+                                     watch=(labels, hand))
+            rows.append((i, st.get("planner"), st.get("dorsal")))
+    return rows
+
+
+def _split(rows, test_ids, seed):
+    train = [r for r in rows if r[0] not in test_ids]
+    test = [r for r in rows if r[0] in test_ids]
+    perm = rng_for(int(seed), "fig17", "shuffle").permutation(len(train))
+    return train, test, perm
+
+
+def score_planner(demos, rows, test_ids, config: HigherOrderConfig, seed: int,
+                  from_block: int = 2) -> dict:
+    """Planner MLP ``features per block → (F0, k)`` on the training demonstrations (and on
+    shuffled targets); each held-out demonstration's estimate is the mean over its blocks from
+    ``from_block`` on. Returns truth and estimates in N and 1/s."""
+    c = config
+    norm = np.array([[c.normalise_f0(d.force.f0), c.normalise_decay(d.force.decay)]
+                     for d in demos])
+    train, test, perm = _split(rows, test_ids, seed)
+    feats = [planner_features(r[1]) for r in train]
+    nb = feats[0].shape[0]
+    x = np.concatenate(feats)
+    lo, hi = c.decay_range
+    scale, offset = np.array([c.force_scale, hi - lo]), np.array([0.0, lo])
+    out = {"planner_truth": norm[[r[0] for r in test]] * scale + offset}
+    for tag, idx in (("", [r[0] for r in train]), ("_shuffled", [train[p][0] for p in perm])):
+        ro = fit_planner_readout(x, np.repeat(norm[idx], nb, axis=0), seed=int(seed))
+        est = np.array([ro.predict(planner_features(r[1]) / TRACE_SCALE)[from_block:].mean(0)
+                        for r in test])
+        out[f"planner_estimate{tag}"] = np.clip(est, 0, 1) * scale + offset
+    return out
+
+
+def score_dorsal(demos, rows, test_ids, force_scale: float, seed: int, n: int,
+                 from_sample: int = 20) -> dict:
+    """Dorsal MLP ``liquid state (10 ms) → F0·d / force_scale`` (the demonstration's start-force
+    vector) on the training demonstrations, on shuffled targets, and on the raw grid rates
+    instead of the liquid; each held-out estimate is the mean prediction from ``from_sample``
+    on (N)."""
+    train, test, perm = _split(rows, test_ids, seed)
+
+    def vec(i):
+        return np.tile(demos[i].force.f0 * demos[i].force.unit_vector, (n, 1))
+
+    def grid(i):
+        return raw_grid_features(demos[i].hand[:n])
+
+    out = {"dorsal_truth": np.array([vec(r[0])[0] for r in test])}
+    for tag, f_tr, f_te, y_tr in (
+            ("", [r[2] for r in train], [r[2] for r in test], [vec(r[0]) for r in train]),
+            ("_shuffled", [r[2] for r in train], [r[2] for r in test],
+             [vec(train[p][0]) for p in perm]),
+            ("_raw_grid", [grid(r[0]) for r in train], [grid(r[0]) for r in test],
+             [vec(r[0]) for r in train])):
+        ro = fit_dorsal_readout(np.concatenate(f_tr), np.concatenate(y_tr), force_scale,
+                                seed=int(seed))
+        out[f"dorsal_estimate{tag}"] = np.array([ro.predict(f)[from_sample:].mean(0) * force_scale
+                                                 for f in f_te])
+    return out
+
+
+def simulate(seed: int, sizes: HigherOrderSizes, config: HigherOrderConfig | None = None,
+                   dorsal_config: DorsalConfig | None = None) -> dict:
+    """Run the Fig 17 experiment for one seed and return its arrays (see the module docstring).
+
+    Returns
+    -------
+    dict
+        ``test_forces`` (n, 2) F0, k; ``desired``/``forced``/``free`` (n, n_blocks) normalised
+        force per 100 ms block (desired, teacher-forced readout, free-running readout);
+        ``free_drive`` (n, n_samples) the analog input while free running; ``demos``; planner and
+        dorsal truths and held-out estimates; the raster of the first free-running trial;
+        ``straight``: :func:`straight_reaches` of the demonstrations.
+    """
+    config = HigherOrderConfig() if config is None else config
+    dorsal_config = DorsalConfig() if dorsal_config is None else dorsal_config
+    rig = Rig(seed, sizes.trial_s, config, dorsal_config=False)
+    train_attractor(rig, sizes.train_f0, sizes.train_decay)
+    result = probe_attractor(rig, sizes.test)
+    prims = fit_primitives(rng=rng_for(int(seed), "fig17", "primitives"), n_samples=1000,
+                           n_test=200)
+    reach = ReferenceReachConfig(duration=sizes.trial_s)
+    # the planner belongs to its circuit's primitive: its demonstrations bend along it
+    demos = _demonstrations(sizes.n_demos, rng_for(int(seed), "fig17", "demos"), prims,
+                            reach, decay_range=config.decay_range,
+                            directions=(config.direction,))
+    som = SymbolicMap(SymbolicMapConfig(n_labels=config.som_side ** 2),
+                      rng=rng_for(int(seed), "fig17", "som")).fit(
+        np.concatenate([d.hand for d in demos]))
+    rows = watch_demonstrations(rig, demos, som, sizes.n_guesses)
+    test_ids = set(range(len(demos) - sizes.n_test_demos, len(demos)))
+    result.update(score_planner(demos, rows, test_ids, config, seed))
+    # the dorsal stream sees demonstrations along every primitive
+    rig_d = Rig(seed, sizes.trial_s, config=False, dorsal_config=dorsal_config)
+    dorsal_demos = _demonstrations(sizes.n_dorsal_demos,
+                                   rng_for(int(seed), "fig17", "dorsal_demos"), prims, reach,
+                                   decay_range=config.decay_range)
+    d_rows = watch_demonstrations(rig_d, dorsal_demos)
+    d_test = set(range(len(dorsal_demos) - sizes.n_test_demos, len(dorsal_demos)))
+    result.update(score_dorsal(dorsal_demos, d_rows, d_test, dorsal_config.force_scale, seed,
+                               rig_d.n))
+    result["demos"] = demos + dorsal_demos
+    result["rows"] = rows      # (demo, planner states, dorsal states) per trial; not saved
+    result["test_demo_ids"] = np.array(sorted(test_ids))
+    result["straight"] = straight_reaches(prims, result["demos"], reach)
+    return result
+
+
+def straight_reaches(prims, demos, reach: ReferenceReachConfig) -> dict:
+    """Per object label, the reference controller's reach to that object with no extra force
+    (the straight reach each demonstration bends away from)."""
+    return {d.object_label: demonstrate(prims, d.start, d.target,
+                                        HigherOrderForce(0.0, 1.0, "up"), reach)
+            for d in demos}
+
+
