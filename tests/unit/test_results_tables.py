@@ -1,4 +1,4 @@
-"""The README's table of headline numbers is the summary tool's output for the committed
+"""The headline tables of docs/results.md are the summary tool's output for the committed
 summaries, not numbers typed by hand."""
 
 import re
@@ -10,11 +10,11 @@ ROOT = Path(__file__).resolve().parents[2]
 BLOCK = re.compile(r"<!-- summary: (\S+) -->\n(.*?)<!-- /summary -->", re.S)
 
 
-def test_readme_tables_are_generated_from_committed_summaries():
-    blocks = BLOCK.findall((ROOT / "README.md").read_text())
-    assert blocks, "README.md has no generated summary table"
+def test_results_tables_are_generated_from_committed_summaries():
+    blocks = BLOCK.findall((ROOT / "docs" / "results.md").read_text())
+    assert blocks, "docs/results.md has no generated summary table"
     for directory, table in blocks:
         assert (ROOT / directory / "summary.json").is_file(), directory
         assert table == markdown_table(load_summary(ROOT / directory)), (
-            f"README table for {directory} differs from "
+            f"docs/results.md table for {directory} differs from "
             f"`spiking-obs summary {directory} --markdown-table`")
