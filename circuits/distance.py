@@ -53,9 +53,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from brian2 import NeuronGroup, Synapses, ms, nA, second
+from brian2 import NeuronGroup, Synapses, amp, ms, nA, second
 
-from spiking_obs.config import check_number, check_probability, check_quantity, quantity_field
+from spiking_obs.config import check_number
+from spiking_obs.config import number, probability, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
 from spiking_obs.substrate.equations import DynamicSynapseConfig
@@ -136,23 +137,20 @@ class DistanceConfig:
 
     liquid: LiquidConfig = field(default_factory=lambda: LiquidConfig(
         shape=(5, 5, 8), synapses=DynamicSynapseConfig(weight_scale=0.25)))
-    input_gain: Any = quantity_field(4 * nA)
-    gain_spread: float = 0.75
-    input_fraction: float = 0.125
+    input_gain: Any = quantity(4 * nA, amp, positive=True)
+    gain_spread: float = number(0.75, low=0.0, high=1.0)
+    input_fraction: float = probability(0.125)
     bounds: tuple = ((-1.2, 1.2), (0.3, 1.8))
-    feature_scale: float = 0.5
-    ridge_alpha: float = 1.0
-    tau_readout: Any = quantity_field(20 * ms)
+    feature_scale: float = number(0.5, low=0.0, low_open=True)
+    ridge_alpha: float = number(1.0, low=0.0)
+    tau_readout: Any = quantity(20 * ms, second, positive=True)
     near_weight: float | None = 0.05
 
     def __post_init__(self):
+        validate_fields(self)
         if not isinstance(self.liquid, LiquidConfig):
             raise ConfigError(f"DistanceConfig.liquid: expected a LiquidConfig, got {self.liquid!r}")
-        from brian2 import amp
 
-        check_quantity(self, "input_gain", self.input_gain, amp, positive=True)
-        check_number(self, "gain_spread", self.gain_spread, low=0.0, high=1.0)
-        check_probability(self, "input_fraction", self.input_fraction)
         if self.input_fraction == 0:
             raise ConfigError("DistanceConfig.input_fraction: must be > 0, got 0")
         try:
@@ -163,9 +161,6 @@ class DistanceConfig:
         if not ok:
             raise ConfigError("DistanceConfig.bounds: expected ((x_min, x_max), (y_min, y_max)) "
                               f"in metres with min < max, got {self.bounds!r}")
-        check_number(self, "feature_scale", self.feature_scale, low=0.0, low_open=True)
-        check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
-        check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
         if self.near_weight is not None:
             check_number(self, "near_weight", self.near_weight, low=0.0, low_open=True)
 

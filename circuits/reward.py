@@ -68,7 +68,8 @@ from brian2 import Clock, Hz, NetworkOperation, NeuronGroup, Synapses, defaultcl
 from brian2 import amp
 
 from spiking_obs.learning.actor_critic import ActorCriticConfig, build_actor_critic, synapses_to_matrix
-from spiking_obs.config import check_int, check_number, check_quantity, quantity_field
+from spiking_obs.config import check_int, check_number
+from spiking_obs.config import integer, number, quantity, validate_fields
 from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import ColumnConfig, Substrate, SubstrateBuilder
@@ -147,42 +148,35 @@ class RewardConfig:
         Index of the critic whose δ trains the actors (0 = P1).
     """
 
-    n_events: int = 3
-    n_critics: int = 3
+    n_events: int = integer(3, minimum=1)
+    n_critics: int = integer(3, minimum=1)
     primitives: tuple = PRIMITIVES
-    inputs_per_event: int = 10
-    event_rate: Any = quantity_field(100 * Hz)
-    baseline_rate: Any = quantity_field(2 * Hz)
-    input_weight: Any = quantity_field(3 * nA)
+    inputs_per_event: int = integer(10, minimum=1)
+    event_rate: Any = quantity(100 * Hz, Hz, positive=True)
+    baseline_rate: Any = quantity(2 * Hz, Hz, nonnegative=True)
+    input_weight: Any = quantity(3 * nA, amp)
     column: ColumnConfig = field(default_factory=ColumnConfig)
-    block_duration: Any = quantity_field(100 * ms)
-    sample_interval: Any = quantity_field(10 * ms)
+    block_duration: Any = quantity(100 * ms, second, positive=True)
+    sample_interval: Any = quantity(10 * ms, second, positive=True)
     gamma: Any = None
-    critic_learning_rate: float = 0.06
-    actor_learning_rate: float = 1.0
-    actor_threshold: float = 0.5
-    actor_temperature: float = 0.3
+    critic_learning_rate: float = number(0.06, low=0.0)
+    actor_learning_rate: float = number(1.0, low=0.0)
+    actor_threshold: float = number(0.5)
+    actor_temperature: float = number(0.3, low=0.0, low_open=True)
     actor_critic: int = 0
 
     def __post_init__(self):
-        check_int(self, "n_events", self.n_events, minimum=1)
-        check_int(self, "n_critics", self.n_critics, minimum=1)
+        validate_fields(self)
         if (not isinstance(self.primitives, tuple) or not self.primitives
                 or not all(isinstance(p, str) and p for p in self.primitives)
                 or len(set(self.primitives)) != len(self.primitives)):
             raise ConfigError("RewardConfig.primitives: expected a non-empty tuple of distinct "
                               f"names, got {self.primitives!r}")
-        check_int(self, "inputs_per_event", self.inputs_per_event, minimum=1)
-        check_quantity(self, "event_rate", self.event_rate, Hz, positive=True)
-        check_quantity(self, "baseline_rate", self.baseline_rate, Hz, nonnegative=True)
         if not self.event_rate > self.baseline_rate:
             raise ConfigError(f"RewardConfig.event_rate: must exceed baseline_rate="
                               f"{self.baseline_rate!r}, got {self.event_rate!r}")
-        check_quantity(self, "input_weight", self.input_weight, amp)
         if not isinstance(self.column, ColumnConfig):
             raise ConfigError(f"RewardConfig.column: expected a ColumnConfig, got {self.column!r}")
-        check_quantity(self, "block_duration", self.block_duration, second, positive=True)
-        check_quantity(self, "sample_interval", self.sample_interval, second, positive=True)
         ratio = float(self.block_duration / self.sample_interval)
         if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(f"RewardConfig.sample_interval: must divide block_duration="
@@ -192,10 +186,6 @@ class RewardConfig:
                               f"floats (one per critic), got {self.gamma!r}")
         for g in self.gammas:
             check_number(self, "gamma", g, low=0.0, high=1.0)
-        check_number(self, "critic_learning_rate", self.critic_learning_rate, low=0.0)
-        check_number(self, "actor_learning_rate", self.actor_learning_rate, low=0.0)
-        check_number(self, "actor_threshold", self.actor_threshold)
-        check_number(self, "actor_temperature", self.actor_temperature, low=0.0, low_open=True)
         check_int(self, "actor_critic", self.actor_critic, minimum=0, maximum=self.n_critics - 1)
 
     @property
@@ -250,22 +240,20 @@ class TrialConfig:
         Reward value of a successful trial (1).
     """
 
-    n_blocks: int = 6
+    n_blocks: int = integer(6, minimum=1)
     reward_block: int = 4
     event_blocks: tuple = (1, 2, 3)
-    event_duration: Any = quantity_field(50 * ms)
-    reward: float = 1.0
+    event_duration: Any = quantity(50 * ms, second, positive=True)
+    reward: float = number(1.0)
 
     def __post_init__(self):
-        check_int(self, "n_blocks", self.n_blocks, minimum=1)
+        validate_fields(self)
         check_int(self, "reward_block", self.reward_block, minimum=1, maximum=self.n_blocks)
         if not isinstance(self.event_blocks, tuple):
             raise ConfigError(f"TrialConfig.event_blocks: expected a tuple of block numbers, got "
                               f"{self.event_blocks!r}")
         for k, b in enumerate(self.event_blocks):
             check_int(self, f"event_blocks[{k}]", b, minimum=1, maximum=self.n_blocks)
-        check_quantity(self, "event_duration", self.event_duration, second, positive=True)
-        check_number(self, "reward", self.reward)
 
     def trial(self, rewarded: bool = True, learn: bool = True) -> Trial:
         """The trial as a :class:`Trial` (``rewarded=False``: the reward is omitted)."""

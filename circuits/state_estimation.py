@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spiking_obs.config import check_array, check_int, check_number, check_sequence
+from spiking_obs.config import integer, number, validate_fields
 from spiking_obs.substrate.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
                                   population_rates)
 from spiking_obs.errors import ConfigError
@@ -210,13 +211,13 @@ class ObservationFrame:
     """
 
     demonstrator_offset: tuple[float, float] = (0.0, 2.5)
-    rotation: float = np.pi
+    rotation: float = number(np.pi)
 
     def __post_init__(self):
+        validate_fields(self)
         off = check_sequence(self, "demonstrator_offset", self.demonstrator_offset, 2)  # (x, y) m
         off = tuple(check_number(self, f"demonstrator_offset[{k}]", v) for k, v in enumerate(off))
         object.__setattr__(self, "demonstrator_offset", off)
-        check_number(self, "rotation", self.rotation)
 
     def _rot(self) -> np.ndarray:
         c, s = np.cos(self.rotation), np.sin(self.rotation)
@@ -250,14 +251,13 @@ class JointCodeConfig:
         Angle range (rad) per joint mapped onto [0, 1].
     """
 
-    n_per_dim: int = 10
-    dev: float = DEFAULT_DEV
+    n_per_dim: int = integer(10, minimum=2)
+    dev: float = number(DEFAULT_DEV, low=0.0, low_open=True)
     noise_sd: float = float(np.sqrt(2.0))
     joint_range: tuple = JOINT_RANGE
 
     def __post_init__(self):
-        check_int(self, "n_per_dim", self.n_per_dim, minimum=2)
-        check_number(self, "dev", self.dev, low=0.0, low_open=True)
+        validate_fields(self)
         check_number(self, "noise_sd", self.noise_sd, low=0.0)
         rng_ = check_array(self, "joint_range", self.joint_range, (2, 2))
         if np.any(rng_[:, 1] <= rng_[:, 0]):
@@ -421,18 +421,16 @@ class ForwardModelConfig:
 
     code: JointCodeConfig = field(default_factory=JointCodeConfig)
     hidden: tuple[int, ...] = (30, 30)
-    max_iter: int = 100
-    alpha: float = 1e-4
-    learning_rate: float = 0.01
+    max_iter: int = integer(100, minimum=1)
+    alpha: float = number(1e-4, low=0.0)
+    learning_rate: float = number(0.01, low=0.0, low_open=True)
 
     def __post_init__(self):
+        validate_fields(self)
         if not isinstance(self.code, JointCodeConfig):
             raise ConfigError(f"ForwardModelConfig.code: expected a JointCodeConfig, got "
                               f"{self.code!r}")
         object.__setattr__(self, "hidden", _check_hidden(self, self.hidden))
-        check_int(self, "max_iter", self.max_iter, minimum=1)
-        check_number(self, "alpha", self.alpha, low=0.0)
-        check_number(self, "learning_rate", self.learning_rate, low=0.0, low_open=True)
 
 
 class ForwardModel:
@@ -522,21 +520,18 @@ class ObservationModelConfig:
     """
 
     frame: ObservationFrame = field(default_factory=ObservationFrame)
-    noise_sd: float = 0.005
+    noise_sd: float = number(0.005, low=0.0)
     hidden: tuple[int, ...] = (30, 30)
-    max_iter: int = 100
-    alpha: float = 1e-5
-    learning_rate: float = 0.01
+    max_iter: int = integer(100, minimum=1)
+    alpha: float = number(1e-5, low=0.0)
+    learning_rate: float = number(0.01, low=0.0, low_open=True)
 
     def __post_init__(self):
+        validate_fields(self)
         if not isinstance(self.frame, ObservationFrame):
             raise ConfigError(f"ObservationModelConfig.frame: expected an ObservationFrame, got "
                               f"{self.frame!r}")
-        check_number(self, "noise_sd", self.noise_sd, low=0.0)
         object.__setattr__(self, "hidden", _check_hidden(self, self.hidden))
-        check_int(self, "max_iter", self.max_iter, minimum=1)
-        check_number(self, "alpha", self.alpha, low=0.0)
-        check_number(self, "learning_rate", self.learning_rate, low=0.0, low_open=True)
 
 
 class ObservationModel:
@@ -611,21 +606,19 @@ class SymbolicMapConfig:
         Training iterations (one random sample each).
     """
 
-    n_labels: int = 81
+    n_labels: int = integer(81, minimum=1)
     sigma: float | None = None
-    learning_rate: float = 0.5
-    n_iterations: int = 10000
+    learning_rate: float = number(0.5, low=0.0, low_open=True)
+    n_iterations: int = integer(10000, minimum=1)
 
     def __post_init__(self):
-        check_int(self, "n_labels", self.n_labels, minimum=1)
+        validate_fields(self)
         side = int(round(np.sqrt(self.n_labels)))
         if side * side != self.n_labels:
             raise ConfigError(f"SymbolicMapConfig.n_labels: must be a perfect square (a side × "
                               f"side map), got {self.n_labels}")
         if self.sigma is not None:
             check_number(self, "sigma", self.sigma, low=0.0, low_open=True)
-        check_number(self, "learning_rate", self.learning_rate, low=0.0, low_open=True)
-        check_int(self, "n_iterations", self.n_iterations, minimum=1)
 
     @property
     def side(self) -> int:

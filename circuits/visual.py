@@ -45,8 +45,9 @@ import numpy as np
 from brian2 import Clock, Hz, NetworkOperation, Quantity, amp, ms, nA, second
 from scipy import ndimage, signal
 
-from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
-                                check_sequence, quantity_field)
+from spiking_obs.config import (check_int, check_number, check_quantity,
+                                check_sequence)
+from spiking_obs.config import integer, number, probability, quantity, validate_fields
 from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
@@ -105,18 +106,18 @@ class VentralConfig:
     """
 
     image_shape: tuple[int, int] = (40, 40)
-    grid: int = 5
+    grid: int = integer(5, minimum=1)
     orientations: tuple[float, ...] = ORIENTATIONS
-    sharpen: float = 1.0
-    gabor_wavelength: float = 6.0
-    gabor_sigma: float = 2.5
-    gabor_aspect: float = 0.6
-    rate_min: float = 2.0
+    sharpen: float = number(1.0, low=0.0)
+    gabor_wavelength: float = number(6.0, low=2.0)
+    gabor_sigma: float = number(2.5, low=0.0, low_open=True)
+    gabor_aspect: float = number(0.6, low=0.0, low_open=True)
+    rate_min: float = number(2.0, low=0.0)
     rate_max: float = 100.0
 
     def __post_init__(self):
+        validate_fields(self)
         shape = check_sequence(self, "image_shape", self.image_shape, 2)   # (height, width)
-        check_int(self, "grid", self.grid, minimum=1)
         for k, side in enumerate(shape):
             check_int(self, f"image_shape[{k}]", side, minimum=self.grid)
         object.__setattr__(self, "image_shape", (int(shape[0]), int(shape[1])))
@@ -125,11 +126,6 @@ class VentralConfig:
         if not orients:
             raise ConfigError("VentralConfig.orientations: at least one orientation is needed")
         object.__setattr__(self, "orientations", orients)
-        check_number(self, "sharpen", self.sharpen, low=0.0)
-        check_number(self, "gabor_wavelength", self.gabor_wavelength, low=2.0)
-        check_number(self, "gabor_sigma", self.gabor_sigma, low=0.0, low_open=True)
-        check_number(self, "gabor_aspect", self.gabor_aspect, low=0.0, low_open=True)
-        check_number(self, "rate_min", self.rate_min, low=0.0)
         check_number(self, "rate_max", self.rate_max, low=self.rate_min, low_open=True)
 
     @property
@@ -313,25 +309,21 @@ class VentralNetworkConfig:
 
     front: VentralConfig = field(default_factory=VentralConfig)
     liquid: LiquidConfig = field(default_factory=LiquidConfig)
-    input_p: float = 0.1
-    input_weight: Any = quantity_field(3 * nA)
-    presentation: Any = quantity_field(150 * ms)
-    gap: Any = quantity_field(0 * ms)
-    state_window: Any = quantity_field(100 * ms)
-    readout_alpha: float = 1.0
+    input_p: float = probability(0.1)
+    input_weight: Any = quantity(3 * nA, amp)
+    presentation: Any = quantity(150 * ms, second, positive=True)
+    gap: Any = quantity(0 * ms, second, nonnegative=True)
+    state_window: Any = quantity(100 * ms, second, positive=True)
+    readout_alpha: float = number(1.0, low=0.0, low_open=True)
 
     def __post_init__(self):
+        validate_fields(self)
         if not isinstance(self.front, VentralConfig):
             raise ConfigError(f"VentralNetworkConfig.front: expected a VentralConfig, got "
                               f"{self.front!r}")
         if not isinstance(self.liquid, LiquidConfig):
             raise ConfigError(f"VentralNetworkConfig.liquid: expected a LiquidConfig, got "
                               f"{self.liquid!r}")
-        check_probability(self, "input_p", self.input_p)
-        check_quantity(self, "input_weight", self.input_weight, amp)
-        check_quantity(self, "presentation", self.presentation, second, positive=True)
-        check_quantity(self, "gap", self.gap, second, nonnegative=True)
-        check_quantity(self, "state_window", self.state_window, second, positive=True)
         for name in ("presentation", "gap"):
             value = getattr(self, name)
             steps = float(value / SAMPLE_PERIOD)
@@ -341,7 +333,6 @@ class VentralNetworkConfig:
         if self.state_window > self.presentation:
             raise ConfigError(f"VentralNetworkConfig.state_window: must not exceed presentation="
                               f"{self.presentation!r}, got {self.state_window!r}")
-        check_number(self, "readout_alpha", self.readout_alpha, low=0.0, low_open=True)
 
     @property
     def period(self) -> Quantity:

@@ -46,6 +46,8 @@ __all__ = [
     "integer",
     "choice",
     "declared",
+    "quantity",
+    "probability",
     "validate_fields",
 ]
 
@@ -282,11 +284,21 @@ def _optional(check):
     return optional
 
 
+def quantity(default, unit, *, positive: bool = False, nonnegative: bool = False):
+    """A Brian2-quantity field with the dimensions of ``unit`` (:func:`check_quantity`)."""
+    return declared(default, check_quantity, unit=unit, positive=positive,
+                    nonnegative=nonnegative)
+
+
+def probability(default: float):
+    """A probability field in [0, 1] (:func:`check_probability`)."""
+    return declared(default, check_probability)
+
+
 def validate_fields(config) -> None:
-    """Check (and coerce) every declared field of the frozen dataclass ``config``."""
+    """Check every declared field of the dataclass ``config`` (values are left as given)."""
     for f in dataclasses.fields(config):
         spec = f.metadata.get("check")
         if spec is not None:
             check, kwargs = spec
-            object.__setattr__(config, f.name, check(config, f.name, getattr(config, f.name),
-                                                     **kwargs))
+            check(config, f.name, getattr(config, f.name), **kwargs)

@@ -61,6 +61,7 @@ import numpy as np
 from brian2 import Clock, NeuronGroup, Synapses
 
 from spiking_obs.config import check_choice, check_int, check_number
+from spiking_obs.config import integer, number, validate_fields
 from spiking_obs.errors import ConfigError
 
 __all__ = ["ActorCriticConfig", "ActorCritic", "build_actor_critic", "matrix_to_synapses",
@@ -230,33 +231,26 @@ class ActorCriticConfig:
         failure. The rectified unit cannot.
     """
 
-    n_critics: int = 1
-    n_actors: int = 4
+    n_critics: int = integer(1, minimum=1)
+    n_actors: int = integer(4, minimum=0)
     gamma: float | tuple = 0.9
-    critic_learning_rate: float = 0.1
-    actor_learning_rate: float = 1.0
-    threshold: float = 0.0
-    temperature: float = 0.5
-    trace_decay: float = 0.0
+    critic_learning_rate: float = number(0.1, low=0.0)
+    actor_learning_rate: float = number(1.0, low=0.0)
+    threshold: float = number(0.0)
+    temperature: float = number(0.5, low=0.0, low_open=True)
+    trace_decay: float = number(0.0, low=0.0, high=1.0)
     averaged: bool = True
     actor_critic: int = 0
     opponents: tuple | None = None
-    inhibition: float = 0.0
+    inhibition: float = number(0.0, low=0.0)
     rectified_critic: bool = False
 
     def __post_init__(self):
-        check_int(self, "n_critics", self.n_critics, minimum=1)
-        check_int(self, "n_actors", self.n_actors, minimum=0)
+        validate_fields(self)
         for k, g in enumerate(self.gammas):
             check_number(self, f"gamma[{k}]" if isinstance(self.gamma, tuple) else "gamma", g,
                          low=0.0, high=1.0)
-        check_number(self, "critic_learning_rate", self.critic_learning_rate, low=0.0)
-        check_number(self, "actor_learning_rate", self.actor_learning_rate, low=0.0)
-        check_number(self, "threshold", self.threshold)
-        check_number(self, "temperature", self.temperature, low=0.0, low_open=True)
-        check_number(self, "trace_decay", self.trace_decay, low=0.0, high=1.0)
         check_int(self, "actor_critic", self.actor_critic, minimum=0, maximum=self.n_critics - 1)
-        check_number(self, "inhibition", self.inhibition, low=0.0)
         check_choice(self, "rectified_critic", self.rectified_critic, (True, False))
         if self.opponents is not None and not _actor_indices(self.opponents, self.n_actors):
             raise ConfigError(f"ActorCriticConfig.opponents: expected {self.n_actors} actor "

@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 from brian2 import Hz, second
 
-from spiking_obs.config import (check_array, check_int, check_number, check_quantity, check_sequence,
-                     quantity_field)
+from spiking_obs.config import (check_array, check_int, check_number, check_quantity, check_sequence)
+from spiking_obs.config import integer, number, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 from spiking_obs.ranges import IndexRange
 
@@ -283,12 +283,11 @@ class PoissonEventConfig:
         Baseline rate (2 Hz).
     """
 
-    rate_on: object = quantity_field(100 * Hz)
-    rate_off: object = quantity_field(2 * Hz)
+    rate_on: object = quantity(100 * Hz, Hz, nonnegative=True)
+    rate_off: object = quantity(2 * Hz, Hz, nonnegative=True)
 
     def __post_init__(self):
-        check_quantity(self, "rate_on", self.rate_on, Hz, nonnegative=True)
-        check_quantity(self, "rate_off", self.rate_off, Hz, nonnegative=True)
+        validate_fields(self)
 
 
 @dataclass(frozen=True)
@@ -310,16 +309,14 @@ class PopulationCodeConfig:
         Preferred values; default evenly spaced over [0, 1].
     """
 
-    n_dims: int = 2
-    n_per_dim: int = 10
-    dev: float = DEFAULT_DEV
+    n_dims: int = integer(2, minimum=1)
+    n_per_dim: int = integer(10, minimum=1)
+    dev: float = number(DEFAULT_DEV, low=0.0, low_open=True)
     noise_sd: float = float(np.sqrt(2.0))
     tunings: tuple | None = None
 
     def __post_init__(self):
-        check_int(self, "n_dims", self.n_dims, minimum=1)
-        check_int(self, "n_per_dim", self.n_per_dim, minimum=1)
-        check_number(self, "dev", self.dev, low=0.0, low_open=True)
+        validate_fields(self)
         check_number(self, "noise_sd", self.noise_sd, low=0.0)
         if self.tunings is not None:
             t = _check_tunings(self.tunings, self.n_per_dim, "PopulationCodeConfig")
@@ -348,10 +345,11 @@ class GridInputConfig:
 
     shape: tuple = (5, 5)
     bounds: tuple = ((-2.0, 2.0), (-2.0, 2.0))
-    rate_in: object = quantity_field(100 * Hz)
-    rate_out: object = quantity_field(2 * Hz)
+    rate_in: object = quantity(100 * Hz, Hz, nonnegative=True)
+    rate_out: object = quantity(2 * Hz, Hz, nonnegative=True)
 
     def __post_init__(self):
+        validate_fields(self)
         check_sequence(self, "shape", self.shape, 2)
         check_int(self, "shape[0]", self.shape[0])
         check_int(self, "shape[1]", self.shape[1])
@@ -363,8 +361,6 @@ class GridInputConfig:
         if not ok:
             raise ConfigError("GridInputConfig.bounds: expected ((xmin, xmax), (ymin, ymax)) with "
                               f"min < max, got {self.bounds!r}")
-        check_quantity(self, "rate_in", self.rate_in, Hz, nonnegative=True)
-        check_quantity(self, "rate_out", self.rate_out, Hz, nonnegative=True)
 
     @property
     def size(self) -> int:

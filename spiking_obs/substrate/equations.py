@@ -77,6 +77,7 @@ import numpy as np
 from brian2 import Hz, Mohm, amp, mV, ms, nA, ohm, second, volt
 
 from spiking_obs.config import check_delay, check_number, check_probability, check_quantity, quantity_field
+from spiking_obs.config import number, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 
 __all__ = [
@@ -192,7 +193,7 @@ class LIFConfig:
     v_init_high: object = quantity_field(15 * mV)
     refractory_exc: object = quantity_field(3 * ms)
     refractory_inh: object = quantity_field(2 * ms)
-    r_in: object = quantity_field(1 * Mohm)
+    r_in: object = quantity(1 * Mohm, ohm, positive=True)
     i_background_low: object = quantity_field(13.5 * nA)
     i_background_high: object = quantity_field(14.5 * nA)
     tau_exc: object = quantity_field(3 * ms)
@@ -200,13 +201,13 @@ class LIFConfig:
     tau_state: object = quantity_field(30 * ms)
 
     def __post_init__(self):
+        validate_fields(self)
         for f in ("tau_m", "tau_exc", "tau_inh", "tau_state"):
             check_quantity(self, f, getattr(self, f), second, positive=True)
         for f in ("refractory_exc", "refractory_inh"):
             check_quantity(self, f, getattr(self, f), second, nonnegative=True)
         for f in ("v_rest", "v_thresh", "v_reset", "v_init_low", "v_init_high"):
             check_quantity(self, f, getattr(self, f), volt)
-        check_quantity(self, "r_in", self.r_in, ohm, positive=True)
         for f in ("i_background_low", "i_background_high"):
             check_quantity(self, f, getattr(self, f), amp)
         if not self.v_reset < self.v_thresh:
@@ -298,13 +299,14 @@ class DynamicSynapseConfig:
     ei: SynapseTypeConfig = field(default_factory=_ei)
     ie: SynapseTypeConfig = field(default_factory=_ie)
     ii: SynapseTypeConfig = field(default_factory=_ii)
-    lam: float = 2.0
-    parameter_cv: float = 0.5
-    amplitude_cv: float = 1.0
-    weight_scale: float = 1.0
+    lam: float = number(2.0, low=0.0, low_open=True)
+    parameter_cv: float = number(0.5, low=0.0)
+    amplitude_cv: float = number(1.0, low=0.0)
+    weight_scale: float = number(1.0, low=0.0)
     autapses: bool = False
 
     def __post_init__(self):
+        validate_fields(self)
         for t in CONNECTION_TYPES:
             if not isinstance(getattr(self, t), SynapseTypeConfig):
                 raise ConfigError(f"DynamicSynapseConfig.{t}: expected a SynapseTypeConfig, got "
@@ -317,10 +319,6 @@ class DynamicSynapseConfig:
             if getattr(self, t).A > 0 * nA:
                 raise ConfigError(f"DynamicSynapseConfig.{t}.A: an inhibitory synapse needs A <= 0,"
                                   f" got {getattr(self, t).A!r}")
-        check_number(self, "lam", self.lam, low=0.0, low_open=True)
-        check_number(self, "parameter_cv", self.parameter_cv, low=0.0)
-        check_number(self, "amplitude_cv", self.amplitude_cv, low=0.0)
-        check_number(self, "weight_scale", self.weight_scale, low=0.0)
         if not isinstance(self.autapses, bool):
             raise ConfigError(f"DynamicSynapseConfig.autapses: expected a bool, got "
                               f"{self.autapses!r}")
