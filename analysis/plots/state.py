@@ -11,7 +11,8 @@ import numpy as np
 from analysis.plots.common import get_axes
 
 __all__ = ["plot_positions", "plot_trajectory_pair", "plot_som_labels", "plot_energy_grids",
-           "plot_confusion"]
+           "plot_confusion", "plot_forward_model", "plot_observation_models",
+           "plot_symbolic_maps"]
 
 
 def _xy(points) -> np.ndarray:
@@ -89,3 +90,45 @@ def plot_confusion(matrix, class_names, ax=None, **kwds):
     ax.set_xlabel("predicted class")
     ax.set_ylabel("true class")
     return ax
+
+
+def _panels(n: int, figsize):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, n, figsize=figsize, layout="constrained", sharex=True, sharey=True)
+    return fig, np.atleast_1d(axes)
+
+
+def plot_forward_model(res: dict, metrics: dict, every: int = 10):
+    """Fig 12: held-out end points, and every ``every`` samples along the reaches."""
+    import matplotlib.pyplot as plt
+
+    test, predicted = res["test"], res["predicted"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5), layout="constrained")
+    plot_positions(test.xy[:, -1], predicted[:, -1], ax=axes[0])
+    axes[0].set_title(f"end points of {len(test.xy)} held-out reaches (RMSE "
+                      f"{100 * metrics['rmse_endpoints_m']:.1f} cm)")
+    plot_positions(test.xy[:, ::every], predicted[:, ::every], ax=axes[1], ms=4)
+    axes[1].set_title(f"every {every * 10} ms along the reaches (RMSE "
+                      f"{100 * metrics['rmse_m']:.1f} cm)")
+    return fig
+
+
+def plot_observation_models(res: dict, metrics: dict):
+    """Fig 13: the demonstrated and perceived curve, one panel per noise σ."""
+    fig, axes = _panels(len(res["levels"]), (14, 4.8))
+    for ax, sigma in zip(axes, res["levels"]):
+        plot_trajectory_pair(res["demonstrated"], res["perceived"][sigma], ax=ax)
+        ax.set_title(f"σ = {sigma:g} m: RMSE "
+                     f"{1000 * metrics[f'rmse_demo_m_sigma_{sigma:g}']:.1f} mm")
+    return fig
+
+
+def plot_symbolic_maps(res: dict, metrics: dict):
+    """Fig 14: each map's labels over the training positions."""
+    fig, axes = _panels(len(res["maps"]), (15, 5))
+    for ax, (n_labels, som) in zip(axes, res["maps"].items()):
+        plot_som_labels(som.prototypes, res["training_xy"][::5], ax=ax)
+        ax.set_title(f"{n_labels} labels: quantisation error "
+                     f"{100 * metrics[f'quantization_error_m_{n_labels}']:.1f} cm")
+    return fig
