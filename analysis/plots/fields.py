@@ -14,7 +14,7 @@ import numpy as np
 from analysis.plots.common import get_axes, merged
 
 __all__ = ["joint_grid", "plot_torque_field", "plot_force_field", "plot_joint_box", "plot_arm",
-           "plot_arm_snapshots", "JOINT_LABELS"]
+           "plot_arm_snapshots", "plot_basis_fields", "plot_up_primitive", "JOINT_LABELS"]
 
 JOINT_LABELS = ("elbow angle q2 (rad)", "shoulder angle q1 (rad)")
 
@@ -156,3 +156,79 @@ def plot_arm_snapshots(elbows, hands, ax=None, *, path: bool = True, **kwds):
     if path and n > 1:
         ax.plot(hands[:, 0], hands[:, 1], color="tab:red", lw=1, ls="--")
     return ax
+
+
+def _torus_axes(ax) -> None:
+    ax.set_xlim(-np.pi, np.pi)
+    ax.set_ylim(-np.pi, np.pi)
+
+
+def plot_basis_fields(res: dict):
+    """Fig 5: the discrete and rotational fields, each placed by its equilibrium (shoulder level
+    top to bottom, elbow level left to right), one arrow scale for all; the joint box outlined."""
+    import matplotlib.pyplot as plt
+
+    basis, q, tau = res["basis"], res["q"], res["torque"]
+    fig = plt.figure(figsize=(13, 6.2), layout="constrained")
+    blocks = fig.subfigures(1, 2, wspace=0.04)
+    scale = 0.9 * np.linalg.norm(tau, axis=-1).max() * q.shape[0]
+    g = basis.grid
+    for block, kind, title in ((blocks[0], "discrete", "discrete (convergent) fields"),
+                               (blocks[1], "rotational", "rotational fields")):
+        axes = block.subplots(g, g, sharex=True, sharey=True)
+        block.suptitle(title)
+        offset = 0 if kind == "discrete" else basis.n_centres
+        for c in range(basis.n_centres):
+            i_sh, i_el = divmod(c, g)
+            ax = axes[g - 1 - i_sh, i_el]
+            plot_torque_field(q, tau[offset + c], ax=ax, labels=False, scale=scale, width=0.006)
+            q0 = basis.centres[c]
+            ax.plot(q0[1], q0[0], "o", color="tab:red", ms=3)
+            plot_joint_box(basis.box, ax=ax, color="tab:red", lw=0.6)
+            _torus_axes(ax)
+            ax.set_xticks([-np.pi, 0, np.pi], ["-π", "0", "π"])
+            ax.set_yticks([-np.pi, 0, np.pi], ["-π", "0", "π"])
+        block.supxlabel("elbow angle q2 (rad)")
+        block.supylabel("shoulder angle q1 (rad)")
+    return fig
+
+
+def plot_up_primitive(res: dict, metrics: dict, activation: float, damping: float):
+    """Fig 10: "up"'s end-point force field and torque field (grey: held-out configurations;
+    red: the equilibria and their box); three snapshots of the arm driven by "up" alone."""
+    import matplotlib.pyplot as plt
+
+    prims, drawn = res["prims"], res["drawn"]
+    fig = plt.figure(figsize=(12, 9), layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[1.15, 1], hspace=0.05)
+    ax_f, ax_t = top.subplots(1, 2)
+    plot_force_field(drawn["force_xy"], drawn["force_up"], ax=ax_f, color="tab:blue", scale=18,
+                     width=0.004)
+    ax_f.plot(0, 0, "ks")
+    before, err = metrics["error_deg_default_before"]["up"], metrics["angular_error_deg"]["up"]
+    ax_f.set_title(f"'up' end-point force field: mean error {err:.1f}° (literal basis {before:.1f}°)")
+    ax_t.plot(prims.test_q[:, 1], prims.test_q[:, 0], ".", color="0.8", ms=2, zorder=0)
+    plot_torque_field(drawn["torque_q"], drawn["torque_up"], ax=ax_t, normalise=True,
+                      colour_by_magnitude=True, cmap="viridis", scale=30, width=0.004)
+    plot_joint_box(prims.basis.box, ax=ax_t, color="tab:red", lw=1)
+    c = prims.basis.centres
+    ax_t.plot(c[:, 1], c[:, 0], "o", color="tab:red", ms=4)
+    _torus_axes(ax_t)
+    ax_t.set_title("'up' torque field (direction; colour |τ| in N·m; red: equilibria)")
+    top.colorbar(ax_t.collections[-1], ax=ax_t, label="|τ| (N·m)", shrink=0.8)
+
+    t, elbows, hands = res["t"], res["elbows"], res["hands"]
+    snaps = bottom.subplots(1, 3, sharex=True, sharey=True)
+    for ax, k in zip(snaps, np.linspace(0, len(t) - 1, 4).astype(int)[1:]):
+        shown = np.linspace(0, k, 4).astype(int)
+        plot_arm_snapshots(elbows[shown], hands[shown], ax=ax, path=False)
+        ax.plot(hands[: k + 1, 0], hands[: k + 1, 1], color="tab:red", lw=1, ls="--")
+        ax.set_title(f"t = {t[k]:.2f} s")
+        ax.set_xlim(-0.6, 2.0)
+        ax.set_ylim(-0.3, 2.0)
+    hd = metrics["hand_direction_error_deg_cv"]["up"]
+    hv = metrics["hand_direction_error_deg_endpoint_viscosity"]["up"]
+    bottom.suptitle(f"arm driven by 'up' alone (activation {activation:g}); mean "
+                    f"hand-direction error {hd:.1f}° over {len(res['starts'])} starts "
+                    f"({hv:.1f}° with end-point viscosity {damping:g} N·s/m)")
+    return fig
