@@ -12,22 +12,22 @@ import json
 import numpy as np
 import pytest
 
-from analysis.figures import fig07
+from analysis.experiments import columns
 from spiking_obs.runner.reproduce import run_reproduction
 
 
 def _first_spikes(spike_i, spike_t_ms, column_start, n_trials):
     """First spike time (ms after the trial start) per (column, trial, layer) in each event window."""
-    first = np.full((fig07.N_COLUMNS, n_trials, fig07.N_LAYERS), np.nan)
-    size = fig07.N_LAYERS * fig07.WIDTH
-    for c, (onset, dur) in enumerate(fig07.EVENTS_MS):
+    first = np.full((columns.N_COLUMNS, n_trials, columns.N_LAYERS), np.nan)
+    size = columns.N_LAYERS * columns.WIDTH
+    for c, (onset, dur) in enumerate(columns.EVENTS_MS):
         mine = (spike_i >= column_start[c]) & (spike_i < column_start[c] + size)
-        layer = (spike_i[mine] - column_start[c]) // fig07.WIDTH
+        layer = (spike_i[mine] - column_start[c]) // columns.WIDTH
         t = spike_t_ms[mine]
         for k in range(n_trials):
-            t_rel = t - k * fig07.TRIAL_MS
-            window = (t_rel >= onset) & (t_rel < onset + dur + 20 * fig07.LAYER_DELAY_MS)
-            for n in range(fig07.N_LAYERS):
+            t_rel = t - k * columns.TRIAL_MS
+            window = (t_rel >= onset) & (t_rel < onset + dur + 20 * columns.LAYER_DELAY_MS)
+            for n in range(columns.N_LAYERS):
                 sel = window & (layer == n)
                 if np.any(sel):
                     first[c, k, n] = t_rel[sel].min()
@@ -45,11 +45,11 @@ def test_fig07_quick_reproduction(tmp_path):
     np.testing.assert_allclose(first, data["first_spike_ms"], equal_nan=True)
 
     latency = np.diff(first, axis=-1)                  # (column, trial, layer step), ms
-    delay = fig07.LAYER_DELAY_MS
+    delay = columns.LAYER_DELAY_MS
     # causality through the delay, plus at least ~1 ms of membrane rise (measured 1.1-1.2 ms)
     assert np.nanmin(latency) > delay + 0.8
     assert delay + 1.2 < np.nanmean(latency) < delay + 2.1
-    steady = np.nanmean(latency[..., 2:].reshape(-1, fig07.N_LAYERS - 3), axis=0)
+    steady = np.nanmean(latency[..., 2:].reshape(-1, columns.N_LAYERS - 3), axis=0)
     assert np.all((steady > delay + 1.0) & (steady < delay + 2.0))
     assert m["measured_layer_latency_ms_mean"] == pytest.approx(np.nanmean(latency))
     assert m["fraction_layers_reached"] >= 0.7
