@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from analysis.plots.common import get_axes
+from analysis.plots.rasters import plot_raster
 
 __all__ = [
     "BLOCK_LABEL",
@@ -21,6 +22,7 @@ __all__ = [
     "plot_delta_map",
     "plot_delta_by_block",
     "plot_delta_at_reward",
+    "plot_critic_training",
 ]
 
 BLOCK_LABEL = "time block (100 ms)"
@@ -229,3 +231,56 @@ def plot_delta_at_reward(delta_at_reward, ax=None, spread=None, **kwds):
     ax.set_xlabel("trial")
     ax.set_ylabel("δ at reward block (a.u.)")
     return ax
+
+
+def plot_critic_training(results: list[dict], snapshots, reward_block: int, n_events: int,
+                         column_size: int):
+    """Fig 11 from the runs of :func:`analysis.experiments.reward.train_critic` (the first
+    seed's raster): (a) the critic's output at the snapshots; (b) after training, the reward and
+    the prediction; δ per block across trials; δ at the reward block; the probe trials; the
+    columns' raster of the rewarded probe."""
+    import matplotlib.pyplot as plt
+    from brian2 import second
+
+    fig = plt.figure(figsize=(15, 10), layout="constrained")
+    grid = fig.add_gridspec(3, 4)
+    mean_out = {nt: np.mean([r["output"][nt - 1] for r in results], axis=0) for nt in snapshots}
+    plot_critic_snapshots(mean_out, axes=[fig.add_subplot(grid[0, k]) for k in range(4)],
+                          reward_block=reward_block)
+    fig.axes[0].set_title(f"(a) {fig.axes[0].get_title()}")
+    sub = grid[1, 0].subgridspec(2, 1)
+    top = fig.add_subplot(sub[0])
+    bottom = fig.add_subplot(sub[1], sharex=top)
+    first = results[0]
+    plot_reward_and_prediction(first["probe_reward"], first["probe_prediction"],
+                               axes=[top, bottom])
+    top.set_title("(b) after training", loc="left")
+    ax = plot_delta_map(first["delta"], ax=fig.add_subplot(grid[1, 1]))
+    ax.set_title("δ per block across trials")
+    d_rew = np.array([r["delta"][:, reward_block - 1] for r in results])
+    ax = plot_delta_at_reward(d_rew.mean(0), ax=fig.add_subplot(grid[1, 2]),
+                              spread=d_rew.std(0) if len(results) > 1 else None, marker=".")
+    ax.set_title(f"δ at the reward block ({len(results)} seed(s))")
+    ax = plot_delta_by_block(first["delta"], trials=list(snapshots),
+                             ax=fig.add_subplot(grid[1, 3]))
+    ax.set_title("δ per block (training trials)")
+    ax = fig.add_subplot(grid[2, 0])
+    ax.plot(np.arange(1, len(first["probe_delta"]) + 1), first["probe_delta"], "o-",
+            label="rewarded")
+    ax.plot(np.arange(1, len(first["omit_delta"]) + 1), first["omit_delta"], "s--",
+            color="tab:red", label="reward omitted")
+    ax.axhline(0, color="0.5", lw=0.6)
+    ax.axvline(reward_block, color="tab:red", ls=":", lw=0.8)
+    ax.set_xlabel(BLOCK_LABEL)
+    ax.set_ylabel("δ (a.u.)")
+    ax.set_title("probe trials after training")
+    ax.legend(fontsize="small")
+    ax = fig.add_subplot(grid[2, 1:])
+    if "raster_i" in first:
+        i = first["raster_i"] - first["column_starts"][0]
+        plot_raster(i, first["raster_t"] * second, ax=ax, ms=1.5)
+        for k in range(1, n_events):
+            ax.axhline(k * column_size - 0.5, color="0.6", lw=0.6)
+        ax.set_ylabel("column neuron (column 1 at bottom)")
+        ax.set_title("liquid columns, rewarded probe trial")
+    return fig
