@@ -12,7 +12,7 @@ from analysis.plots.common import get_axes
 
 __all__ = ["plot_positions", "plot_trajectory_pair", "plot_som_labels", "plot_energy_grids",
            "plot_confusion", "plot_forward_model", "plot_observation_models",
-           "plot_symbolic_maps"]
+           "plot_symbolic_maps", "plot_ventral"]
 
 
 def _xy(points) -> np.ndarray:
@@ -131,4 +131,52 @@ def plot_symbolic_maps(res: dict, metrics: dict):
         plot_som_labels(som.prototypes, res["training_xy"][::5], ax=ax)
         ax.set_title(f"{n_labels} labels: quantisation error "
                      f"{100 * metrics[f'quantization_error_m_{n_labels}']:.1f} cm")
+    return fig
+
+
+def plot_ventral(sim: dict, readouts: dict):
+    """The ventral stream: example images and energy grids; the liquid raster with the images
+    shaded; the confusion matrix; the class read after the image has gone (per window)."""
+    import matplotlib.pyplot as plt
+    from brian2 import ms
+
+    from analysis.plots.rasters import plot_raster
+
+    config, data, train = sim["config"], sim["data"], sim["train"]
+    fig = plt.figure(figsize=(15, 8), layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=[1, 1.3])
+    ax_img = top.subplots(1, data.n_classes + len(config.front.orientations))
+    for k in range(data.n_classes):
+        first = int(np.flatnonzero(train.labels == k)[0])
+        ax_img[k].imshow(train.images[first], cmap="gray")
+        ax_img[k].set_title(data.class_names[k], fontsize="small")
+        ax_img[k].set_xticks([])
+        ax_img[k].set_yticks([])
+    plot_energy_grids(sim["grids"][0], config.front.orientations, axes=ax_img[data.n_classes:])
+    top.suptitle("example images; Gabor energy grids of the first "
+                 f"({data.class_names[sim['labels'][0]]})")
+    ax_raster, ax_conf, ax_mem = bottom.subplots(1, 3, width_ratios=[2, 1, 1])
+    period_ms, shown_ms = float(config.period / ms), float(config.presentation / ms)
+    keep = np.asarray(sim["spike_t"] / ms) < 6 * period_ms
+    plot_raster(sim["spike_i"][keep], sim["spike_t"][keep], ax=ax_raster, ms=1)
+    for k in range(6):
+        ax_raster.axvspan(k * period_ms, k * period_ms + shown_ms, color="tab:cyan", alpha=0.15,
+                          lw=0)
+    ax_raster.set_ylabel("liquid neuron")
+    ax_raster.set_title("liquid raster, first 6 images (shaded: image shown)")
+    accuracy = readouts["metrics"]["accuracy"]
+    plot_confusion(readouts["confusion"], data.class_names, ax=ax_conf)
+    ax_conf.set_title(f"held-out accuracy {100 * accuracy:.0f} % (chance "
+                      f"{100 / data.n_classes:.0f} %)")
+    after, chance = readouts["after"], 1.0 / data.n_classes
+    centres = [0.5 * (a + b) for a, b in after]
+    for name, style, label in (("liquid", "o-", "liquid"),
+                               ("raw", "s--", "input spikes, same filter")):
+        ax_mem.plot(centres, [after[w][name] for w in after], style, label=label)
+    ax_mem.axhline(chance, color="0.6", lw=0.8, ls=":", label="chance")
+    ax_mem.set_xlabel("window centre after the image's offset (ms)")
+    ax_mem.set_ylabel("held-out accuracy")
+    ax_mem.set_ylim(0, 1.05)
+    ax_mem.legend(fontsize="small")
+    ax_mem.set_title("the class after the image has gone")
     return fig
