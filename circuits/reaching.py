@@ -30,8 +30,9 @@ Training (paper §4.5): the eight-point square of :func:`spiking_obs.motor.traje
 trained backwards from the final point in four nested blocks
 (:func:`~spiking_obs.motor.trajectories.training_blocks`); the **binary reward** arrives only when every
 movement of a block succeeded (the hand came within ``train_tolerance`` of each target before
-``movement_timeout``); a block is passed by three successes in a row and one more with
-exploration and learning off (``pass_greedy``). Online reaching (paper §5.5) presents a
+``movement_timeout``, :class:`MovementRules`); a block is passed by three successes in a row and
+one more with exploration and learning off (``pass_greedy``, the experiment's
+``ReachingTraining``). Online reaching (paper §5.5) presents a
 trajectory's points one by one with exploration and learning off. The experiment (distance
 training, policy training, following) is :mod:`analysis.experiments.reaching`; docs/reaching.md
 records what was measured.
@@ -58,8 +59,7 @@ import numpy as np
 from brian2 import Clock, defaultclock, ms, second
 
 from spiking_obs.learning.actor_critic import ActorCritic, ActorCriticConfig, build_actor_critic
-from spiking_obs.config import (check_array, check_choice, check_int, check_number, check_quantity,
-                                quantity_field)
+from spiking_obs.config import (check_quantity, choice, declared, number, validate_fields)
 from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.motor.arm import TwoLinkArm
@@ -70,12 +70,14 @@ from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, check_reachable
 from .distance import (READOUT_UNITS, DistanceCircuit, DistanceConfig, build_distance_circuit,
                        declare_distance_circuit)
 
-__all__ = ["PRIMITIVES", "CONTROL_PERIOD", "DISTANCE_FEATURES", "BIAS_FEATURE", "ReachingConfig",
-           "ReachingCircuit", "ReachingController", "DemonstratingController", "TrainingReport",
+__all__ = ["PRIMITIVES", "CONTROL_PERIOD", "REST_HAND", "DISTANCE_FEATURES", "BIAS_FEATURE",
+           "ReachingConfig", "MovementRules", "ReachingCircuit", "ReachingController", "DemonstratingController", "TrainingReport",
            "build_reaching_circuit", "declare_reaching_circuit"]
 
 #: The default period at which the network and the arm exchange state and the actors re-evaluate.
 CONTROL_PERIOD = 10 * ms
+#: Where the hand rests when the controller's bridge is built (m).
+REST_HAND = (0.0, 1.2)
 #: The four rectified distance features (+dx, -dx, +dy, -dy) and the constant feature.
 DISTANCE_FEATURES = slice(0, 4)
 BIAS_FEATURE = 4
@@ -100,14 +102,17 @@ def _periods(owner, name, value, period, of: str = "the control period") -> int:
 
 @dataclass(frozen=True)
 class ReachingConfig:
-    """Parameters of the reaching component (SI floats for the plant, quantities for the network).
+    """Parameters of the reaching circuit (SI floats for the plant, quantities for the network).
+
+    The training protocol and the task (distance-training seconds, pass rules, trial budget, the
+    training square) are the experiment's,
+    :class:`analysis.experiments.reaching.ReachingTraining`; when a movement counts as reached or
+    failed is the controller's, :class:`MovementRules`.
 
     Attributes
     ----------
     distance : DistanceConfig
         The distance LSM.
-    distance_training : float
-        Seconds of training signals for the distance readout (30 s).
     gain : float
         End-point force per metre of distance of each active primitive (N/m): 150 N/m. With the
         end-point damper the hand approaches a target like ``ḋ ≈ −(gain / D) d``; ``gain / D``
@@ -156,36 +161,6 @@ class ReachingConfig:
         the features' L1 sum) from a target and TD pushes it lower while a block fails; a
         linear critic then ends a failed trial with ``δ = 0 − P_{t−1} > 0``, which rewards the
         actions that ran away. False: the linear critic (docs/reaching.md, "Seed 2's stall").
-    train_tolerance : float
-        Distance (m) at which a training movement counts as done (0.12: generous, so that an
-        exploring agent succeeds by chance now and then).
-    movement_timeout : float
-        Seconds a training movement may take (2.0).
-    runaway : float
-        A training trial fails at once when the hand gets this much (m) farther from the target
-        than it started (1.0 m).
-    pass_streak : int
-        Consecutive successes that pass a training block (3).
-    pass_movement_time : float or None
-        Stricter pass rule: a successful trial counts towards the streak only if each of its
-        movements reached its target within this many seconds (None: off, every success counts).
-        The reward stays the binary one; only when a block is passed changes.
-    pass_greedy : bool
-        Stricter pass rule: once a block's streak is complete, one more trial of it runs with
-        exploration and learning off (the policy as it follows trajectories); the block passes
-        only if that trial succeeds too, else the streak starts again (True; False: off).
-        Interpretation of "finishes a trial successfully": the learned policy, not a lucky
-        exploration, performs the block (docs/reaching.md, "Seed 2's stall").
-    max_trials : int
-        Give up training after this many trials in all (400).
-    follow_tolerance : float
-        Online reaching: distance (m) counted as "at the point" (0.02). The next point is shown
-        once the hand has stayed this close for ``follow_hold``, so the hand turns towards it from
-        up to this far away: the tolerance bounds the trajectory error from below.
-    follow_hold : float
-        Seconds the hand must stay within ``follow_tolerance`` before the next point (0.05).
-    follow_timeout : float
-        Seconds after which the next point is shown anyway (1.5).
     settle : Quantity (time)
         Actors off at the start of a run so the distance readout catches up (100 ms); a whole
         multiple of ``control_period``.
@@ -196,73 +171,32 @@ class ReachingConfig:
         period. ``"always"`` (default): in training too, each actor draws one uniform ``ξ`` per
         block and outputs ``A = [ξ < σ(Wᵀ f / T)]`` every control period; its eligibility is the
         mean of ``f (A − π)`` over the block's periods. Learning stays once per block.
-    square_center, square_side : (float, float), float
-        The training square (m).
     """
 
     distance: DistanceConfig = field(default_factory=DistanceConfig)
-    distance_training: float = 30.0
-    gain: float = 150.0
-    endpoint_damping: float = 15.0
-    joint_damping: float = 4.0
-    block: Any = quantity_field(100 * ms)
-    control_period: Any = quantity_field(CONTROL_PERIOD)
-    gamma: float = 0.9
-    trace_decay: float = 0.7
-    actor_learning_rate: float = 1.0
-    critic_learning_rate: float = 0.3
-    temperature: float = 0.5
-    actor_inhibition: float = 0.0
-    critic_prior: float = 0.5
-    rectified_critic: bool = True
-    train_tolerance: float = 0.12
-    movement_timeout: float = 2.0
-    runaway: float = 1.0
-    pass_streak: int = 3
-    pass_movement_time: float | None = None
-    pass_greedy: bool = True
-    max_trials: int = 400
-    follow_tolerance: float = 0.02
-    follow_hold: float = 0.05
-    follow_timeout: float = 1.5
-    settle: Any = quantity_field(100 * ms)
-    reevaluate: str = "always"
-    square_center: tuple = (0.0, 1.2)
-    square_side: float = 0.5
+    gain: float = number(150.0, low=0.0, low_open=True)
+    endpoint_damping: float = number(15.0, low=0.0)
+    joint_damping: float = number(4.0, low=0.0)
+    block: Any = declared(100 * ms, check_quantity, unit=second, positive=True)
+    control_period: Any = declared(CONTROL_PERIOD, check_quantity, unit=second, positive=True)
+    gamma: float = number(0.9, low=0.0, high=1.0)
+    trace_decay: float = number(0.7, low=0.0, high=1.0)
+    actor_learning_rate: float = number(1.0, low=0.0)
+    critic_learning_rate: float = number(0.3, low=0.0)
+    temperature: float = number(0.5, low=0.0, low_open=True)
+    actor_inhibition: float = number(0.0, low=0.0)
+    critic_prior: float = number(0.5)
+    rectified_critic: bool = choice(True, (True, False))
+    settle: Any = declared(100 * ms, check_quantity, unit=second, nonnegative=True)
+    reevaluate: str = choice("always", ("block", "online", "always"))
 
     def __post_init__(self):
         if not isinstance(self.distance, DistanceConfig):
             raise ConfigError(f"ReachingConfig.distance: expected a DistanceConfig, got "
                               f"{self.distance!r}")
-        check_number(self, "distance_training", self.distance_training, low=0.0, low_open=True)
-        check_number(self, "gain", self.gain, low=0.0, low_open=True)
-        check_number(self, "endpoint_damping", self.endpoint_damping, low=0.0)
-        check_number(self, "joint_damping", self.joint_damping, low=0.0)
-        check_quantity(self, "control_period", self.control_period, second, positive=True)
-        check_quantity(self, "block", self.block, second, positive=True)
-        check_quantity(self, "settle", self.settle, second, nonnegative=True)
+        validate_fields(self)
         _periods("ReachingConfig", "block", self.block, self.control_period)
         _periods("ReachingConfig", "settle", self.settle, self.control_period)
-        check_number(self, "gamma", self.gamma, low=0.0, high=1.0)
-        check_number(self, "trace_decay", self.trace_decay, low=0.0, high=1.0)
-        check_number(self, "actor_learning_rate", self.actor_learning_rate, low=0.0)
-        check_number(self, "critic_learning_rate", self.critic_learning_rate, low=0.0)
-        check_number(self, "temperature", self.temperature, low=0.0, low_open=True)
-        check_number(self, "critic_prior", self.critic_prior)
-        check_number(self, "actor_inhibition", self.actor_inhibition, low=0.0)
-        for name in ("train_tolerance", "movement_timeout", "runaway", "follow_tolerance",
-                     "follow_timeout", "square_side"):
-            check_number(self, name, getattr(self, name), low=0.0, low_open=True)
-        check_number(self, "follow_hold", self.follow_hold, low=0.0)
-        check_array(self, "square_center", self.square_center, (2,))   # (x, y) m, finite
-        check_choice(self, "reevaluate", self.reevaluate, ("block", "online", "always"))
-        check_int(self, "pass_streak", self.pass_streak, minimum=1)
-        check_choice(self, "pass_greedy", self.pass_greedy, (True, False))
-        check_choice(self, "rectified_critic", self.rectified_critic, (True, False))
-        if self.pass_movement_time is not None:
-            check_number(self, "pass_movement_time", self.pass_movement_time, low=0.0,
-                         low_open=True)
-        check_int(self, "max_trials", self.max_trials, minimum=1)
 
     # cached: the controller reads them every control period (a Quantity division costs µs)
     @cached_property
@@ -290,6 +224,41 @@ class ReachingConfig:
             temperature=self.temperature, trace_decay=self.trace_decay, averaged=False,
             opponents=_OPPONENTS if self.actor_inhibition > 0 else None,
             inhibition=self.actor_inhibition, rectified_critic=self.rectified_critic)
+
+
+@dataclass(frozen=True)
+class MovementRules:
+    """When the controller counts a movement reached, failed or timed out (m and s).
+
+    Attributes
+    ----------
+    train_tolerance : float
+        Distance (m) at which a training movement counts as done (0.12: generous, so that an
+        exploring agent succeeds by chance now and then).
+    movement_timeout : float
+        Seconds a training movement may take (2.0).
+    runaway : float
+        A training trial fails at once when the hand gets this much (m) farther from the target
+        than it started (1.0 m).
+    follow_tolerance : float
+        Online reaching: distance (m) counted as "at the point" (0.02). The next point is shown
+        once the hand has stayed this close for ``follow_hold``, so the hand turns towards it from
+        up to this far away: the tolerance bounds the trajectory error from below.
+    follow_hold : float
+        Seconds the hand must stay within ``follow_tolerance`` before the next point (0.05).
+    follow_timeout : float
+        Seconds after which the next point is shown anyway (1.5).
+    """
+
+    train_tolerance: float = number(0.12, low=0.0, low_open=True)
+    movement_timeout: float = number(2.0, low=0.0, low_open=True)
+    runaway: float = number(1.0, low=0.0, low_open=True)
+    follow_tolerance: float = number(0.02, low=0.0, low_open=True)
+    follow_hold: float = number(0.05, low=0.0)
+    follow_timeout: float = number(1.5, low=0.0, low_open=True)
+
+    def __post_init__(self):
+        validate_fields(self)
 
 
 @dataclass
@@ -492,12 +461,17 @@ class ReachingController:
     circuit : ReachingCircuit
     on_done : callable, optional
         Called (no arguments) when a trial is decided, e.g. ``Network.stop``.
+    rules : MovementRules, optional
+        When a movement is reached, failed or timed out (default ``MovementRules()``); the
+        experiment that runs the controller sets its own (``rules`` is a plain attribute).
     """
 
-    def __init__(self, circuit: ReachingCircuit, on_done=None):
+    def __init__(self, circuit: ReachingCircuit, on_done=None,
+                 rules: MovementRules | None = None):
         self.circuit = circuit
         self.config = circuit.config
         self.on_done = on_done
+        self.rules = MovementRules() if rules is None else rules
         # the config is frozen: its derived period counts once, not every control period
         self._settle_periods = self.config.settle_periods
         self._periods_per_block = self.config.periods_per_block
@@ -508,7 +482,7 @@ class ReachingController:
         self._outputs = circuit.actor_critic.actor.variables["output"]
         self.bridge = ArmBridge(circuit.arm, torque=self.torque, outputs=[self.on_period],
                                 clock=circuit.clock, deferred=True,
-                                y0=self.start_state(circuit.config.square_center),
+                                y0=self.start_state(REST_HAND),
                                 name="reaching_arm")
 
     def start_state(self, xy) -> np.ndarray:
@@ -585,7 +559,7 @@ class ReachingController:
             return
         if m.mode == "idle":
             return
-        cfg = self.config
+        cfg, rules = self.config, self.rules
         arm, distance = self.circuit.arm, self.circuit.distance
         hand = arm.forward_kinematics(y[:2])
         m.path.append(hand)
@@ -601,15 +575,15 @@ class ReachingController:
         m.block_periods += 1
         dist = float(np.hypot(target[0] - hand[0], target[1] - hand[1]))
         train = m.mode == "train"
-        tol = cfg.train_tolerance if train else cfg.follow_tolerance
+        tol = rules.train_tolerance if train else rules.follow_tolerance
         m.hold = m.hold + 1 if dist < tol else 0
-        hold_needed = 1 if train else max(1, int(round(cfg.follow_hold / cfg.control_period_s)))
+        hold_needed = 1 if train else max(1, int(round(rules.follow_hold / cfg.control_period_s)))
         reached = m.hold >= hold_needed
         elapsed = m.move_periods * cfg.control_period_s
-        timeout = cfg.movement_timeout if train else cfg.follow_timeout
+        timeout = rules.movement_timeout if train else rules.follow_timeout
         failed = False
         if train and not reached:
-            failed = (elapsed >= timeout or dist > m.d0 + cfg.runaway
+            failed = (elapsed >= timeout or dist > m.d0 + rules.runaway
                       or not DEFAULT_WORKSPACE.contains(hand))
         if not train and not reached and elapsed >= timeout:
             reached = True  # online reaching: show the next point anyway
@@ -678,8 +652,9 @@ class DemonstratingController(ReachingController):
     on_done : callable, optional
     """
 
-    def __init__(self, circuit: ReachingCircuit, on_done=None):
-        super().__init__(circuit, on_done=on_done)
+    def __init__(self, circuit: ReachingCircuit, on_done=None,
+                 rules: MovementRules | None = None):
+        super().__init__(circuit, on_done=on_done, rules=rules)
         self.force = None           # the higher-order force of the current demonstration
         self.fixed_length = False   # a demonstration: the run never ends at the target
 

@@ -187,7 +187,7 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None
     the eight-point square). ``config`` overrides the reaching config (default the one Fig 16
     uses for that size). The structure and training draws are Fig 16's for the same seed.
     """
-    from analysis.figures.fig16 import quick_blocks, quick_config
+    from analysis.experiments.reaching import quick_blocks, quick_config
 
     if config is None:
         config = quick_config() if quick else ReachingConfig()

@@ -4,28 +4,90 @@
 objects only) and runs the three stages of the paper's motor-control experiments: the distance
 readout's training (§5.4, fig15), the actors' training on the square (§4.5) and online reaching
 (§5.5, fig16). Trials are single ``run()`` calls that the controller ends with ``Network.stop()``
-once the trial is decided; the arm is put at the trial's start between runs.
+once the trial is decided; the arm is put at the trial's start between runs. The protocol and the
+task are :class:`ReachingTraining`; the sizes of Figs 15 and 16 are :data:`SIZES`.
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import brian2
 import numpy as np
 from brian2 import Network, StateMonitor, second
 
-from circuits.distance import distance_training_signals, fit_distance_readout
-from circuits.reaching import (ReachingCircuit, ReachingConfig, ReachingController, TrainingReport,
-                               build_reaching_circuit)
+from circuits.distance import DistanceConfig, distance_training_signals, fit_distance_readout
+from circuits.reaching import (MovementRules, ReachingCircuit, ReachingConfig, ReachingController,
+                               TrainingReport, build_reaching_circuit)
+from spiking_obs.config import check_array, choice, integer, number, validate_fields
 from spiking_obs.errors import ConfigError
+from spiking_obs.motor.trajectories import (TrainingBlock, Workspace, circular_trajectory,
+                                            random_points_trajectory, random_test_trajectories,
+                                            square_trajectory, training_blocks)
+from spiking_obs.runner.progress import progress
 from spiking_obs.runtime import frozen_gc, rng_for
-from spiking_obs.motor.trajectories import TrainingBlock, square_trajectory, training_blocks
+from spiking_obs.substrate.equations import DynamicSynapseConfig
+from spiking_obs.substrate.liquid import LiquidConfig
 
-__all__ = ["ReachingExperiment", "HELD_OUT_S"]
+from .sizes import SizeTable
+
+__all__ = ["ReachingExperiment", "ReachingTraining", "ReachingSizes", "SIZES", "HELD_OUT_S",
+           "COMPLEX_WORKSPACE", "quick_config", "quick_blocks", "distance_readout",
+           "train_and_follow"]
 
 #: Seconds of distance-training signals kept out of the fit (fig15's test window).
 HELD_OUT_S = 5.5
+
+
+@dataclass(frozen=True)
+class ReachingTraining:
+    """How the reaching experiment trains and tests a circuit: the protocol and the task.
+
+    Attributes
+    ----------
+    circuit : ReachingConfig
+        The circuit trained.
+    distance_training : float
+        Seconds of training signals for the distance readout (30 s).
+    pass_streak : int
+        Consecutive successes that pass a training block (3).
+    pass_movement_time : float or None
+        Stricter pass rule: a successful trial counts towards the streak only if each of its
+        movements reached its target within this many seconds (None: off, every success counts).
+        The reward stays the binary one; only when a block is passed changes.
+    pass_greedy : bool
+        Stricter pass rule: once a block's streak is complete, one more trial of it runs with
+        exploration and learning off (the policy as it follows trajectories); the block passes
+        only if that trial succeeds too, else the streak starts again (True; False: off).
+        Interpretation of "finishes a trial successfully": the learned policy, not a lucky
+        exploration, performs the block (docs/reaching.md, "Seed 2's stall").
+    max_trials : int
+        Give up training after this many trials in all (400).
+    square_center, square_side : (float, float), float
+        The training square (m).
+    rules : MovementRules
+        When a movement counts as reached, failed or timed out, in training and following (the
+        controller's, :class:`circuits.reaching.MovementRules`).
+    """
+
+    circuit: ReachingConfig = field(default_factory=ReachingConfig)
+    distance_training: float = number(30.0, low=0.0, low_open=True)
+    pass_streak: int = integer(3)
+    pass_movement_time: float | None = number(None, low=0.0, low_open=True, optional=True)
+    pass_greedy: bool = choice(True, (True, False))
+    max_trials: int = integer(400)
+    square_center: tuple = (0.0, 1.2)
+    square_side: float = number(0.5, low=0.0, low_open=True)
+    rules: MovementRules = field(default_factory=MovementRules)
+
+    def __post_init__(self):
+        for name, cls in (("circuit", ReachingConfig), ("rules", MovementRules)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"ReachingTraining.{name}: expected a {cls.__name__}, got "
+                                  f"{getattr(self, name)!r}")
+        validate_fields(self)
+        check_array(self, "square_center", self.square_center, (2,))   # (x, y) m, finite
 
 
 class ReachingExperiment:
@@ -33,7 +95,9 @@ class ReachingExperiment:
 
     Parameters
     ----------
-    config : ReachingConfig, optional
+    config : ReachingTraining or ReachingConfig, optional
+        The protocol and the circuit (a bare ``ReachingConfig``: its circuit with the default
+        protocol). ``config`` is then the circuit's config, ``training`` the protocol.
     seed : int
         Structure seed (liquid, primitive fit samples, training signals) and Brian2's seed
         (exploration draws, derived from it).
@@ -44,16 +108,22 @@ class ReachingExperiment:
 
     Examples
     --------
-    >>> exp = ReachingExperiment(ReachingConfig(distance_training=5.0), seed=0)  # doctest: +SKIP
+    >>> exp = ReachingExperiment(ReachingTraining(distance_training=5.0), seed=0)  # doctest: +SKIP
     >>> exp.train_distance()                                                     # doctest: +SKIP
     >>> report = exp.train_policy()                                              # doctest: +SKIP
     >>> path = exp.follow([(0.0, 1.0), (0.2, 1.1)])["hand"]                      # doctest: +SKIP
     """
 
-    def __init__(self, config: ReachingConfig | None = None, *, seed: int = 0,
+    def __init__(self, config: ReachingTraining | ReachingConfig | None = None, *, seed: int = 0,
                  circuit: ReachingCircuit | None = None, monitors=()):
         self.seed = int(seed)
-        self.circuit = build_reaching_circuit(config, seed=self.seed) if circuit is None \
+        if config is None or isinstance(config, ReachingConfig):
+            config = ReachingTraining(**({} if config is None else {"circuit": config}))
+        if not isinstance(config, ReachingTraining):
+            raise ConfigError(f"ReachingExperiment.config: expected a ReachingTraining or a "
+                              f"ReachingConfig, got {config!r}")
+        self.training = config
+        self.circuit = build_reaching_circuit(config.circuit, seed=self.seed) if circuit is None \
             else circuit
         self.config = self.circuit.config
         self.controller = ReachingController(self.circuit)
@@ -63,6 +133,16 @@ class ReachingExperiment:
         brian2.seed(int(rng_for(self.seed, "reaching", "brian2").integers(2**31)))
         self.simulated_s = 0.0
         self.wall_s = 0.0
+
+    @property
+    def controller(self) -> ReachingController:
+        """The controller in the network; one installed here follows ``training.rules``."""
+        return self._controller
+
+    @controller.setter
+    def controller(self, controller: ReachingController) -> None:
+        controller.rules = self.training.rules
+        self._controller = controller
 
     @property
     def distance(self):
@@ -84,7 +164,7 @@ class ReachingExperiment:
     def train_distance(self, duration: float | None = None) -> dict:
         """Train the distance readout on synthetic hand/target signals (arm frozen).
 
-        Runs ``duration`` s (default ``config.distance_training``) plus :data:`HELD_OUT_S`, fits
+        Runs ``duration`` s (default ``training.distance_training``) plus :data:`HELD_OUT_S`, fits
         the ridge readout and installs it in the network.
 
         Returns
@@ -93,7 +173,7 @@ class ReachingExperiment:
             ``hand``, ``target`` (n, 2) signals, ``states`` (n, n_neurons), ``prediction`` (n, 2)
             offline readout at 10 ms, ``n_train`` samples used for training, ``readout``.
         """
-        duration = self.config.distance_training if duration is None else duration
+        duration = self.training.distance_training if duration is None else duration
         total = duration + HELD_OUT_S
         ctl = self.controller
         ctl.signal = distance_training_signals(total, rng_for(self.seed, "reaching", "signals"),
@@ -134,13 +214,13 @@ class ReachingExperiment:
         movement succeed?"""
         targets = self.controller.check_points(block.targets, "run_trial")
         self.controller.begin("train", block.start, targets, greedy=greedy)
-        cfg = self.config
-        self._run(float(cfg.settle / second) + len(targets) * cfg.movement_timeout + 0.2)
+        self._run(float(self.config.settle / second)
+                  + len(targets) * self.training.rules.movement_timeout + 0.2)
         return bool(self.controller.movement.success)
 
     def trial_passes(self, ok: bool) -> bool:
         """Does the trial just run count towards its block's streak (``pass_movement_time``)?"""
-        limit = self.config.pass_movement_time
+        limit = self.training.pass_movement_time
         times = self.controller.movement.move_times
         return ok and (limit is None or max(times, default=0.0) <= limit)
 
@@ -150,14 +230,14 @@ class ReachingExperiment:
         Parameters
         ----------
         blocks : list of TrainingBlock, optional
-            Default: :func:`training_blocks` of the configured square (four blocks).
+            Default: :func:`training_blocks` of the training square (four blocks).
         progress : callable, optional
             Called with the simulated seconds of each trial (e.g. a progress bar's advance).
         """
         if not self.distance.fitted:
             raise ConfigError("ReachingExperiment.train_policy: train the distance readout "
                               "first (train_distance())")
-        cfg = self.config
+        cfg = self.training
         if blocks is None:
             blocks = training_blocks(square_trajectory(cfg.square_center, cfg.square_side))
         report = TrainingReport()
@@ -208,7 +288,7 @@ class ReachingExperiment:
         dict
             ``hand`` (M, 2) path sampled every control period, ``t`` (M,) s, ``target`` (M, 2)
             the point shown then, ``points`` (N, 2),
-            ``timeouts`` (points shown after ``follow_timeout`` rather than reached),
+            ``timeouts`` (points shown after ``rules.follow_timeout`` rather than reached),
             ``block_lengths`` (control periods of each block).
         """
         ctl = self.controller
@@ -221,11 +301,142 @@ class ReachingExperiment:
         if len(targets) == 0:
             raise ConfigError("follow: need at least two points (a start and a target)")
         ctl.begin("follow", start, targets)
-        cfg = self.config
-        self._run(float(cfg.settle / second) + len(targets) * (cfg.follow_timeout + 0.05) + 0.1,
+        timeout = self.training.rules.follow_timeout
+        self._run(float(self.config.settle / second) + len(targets) * (timeout + 0.05) + 0.1,
                   profile=profile)
         m = ctl.movement
         return {"hand": np.array(m.path), "t": np.array(m.times), "points": pts,
                 "target": targets[np.array(m.shown, dtype=int)].reshape(-1, 2),
                 "timeouts": m.timeouts, "block_lengths": list(m.block_lengths),
                 "success": m.success}
+
+
+#: Random points stay in the region the distance readout was trained on.
+COMPLEX_WORKSPACE = Workspace(r_min=0.7, r_max=1.6, y_min=0.6)
+
+
+@dataclass(frozen=True)
+class ReachingSizes:
+    """The sizes of Figs 15 and 16.
+
+    Attributes
+    ----------
+    training : ReachingTraining
+        Fig 16's circuit and protocol.
+    blocks : tuple of TrainingBlock or None
+        Fig 16's training task (None: the square's four nested blocks).
+    n_tests : int
+        Random test trajectories of Fig 16.
+    n_random_points, n_cone_points : int
+        Points of Fig 16's two complex trajectories (random points; the cone).
+    distance_fit_s : float
+        Seconds of distance training of Fig 15's equal-weight fit.
+    """
+
+    training: ReachingTraining
+    blocks: tuple | None
+    n_tests: int
+    n_random_points: int
+    n_cone_points: int
+    distance_fit_s: float
+
+
+def _quick_blocks() -> tuple:
+    """Single movements to one target from its four sides, each side twice (so the later blocks
+    must not undo the earlier ones): eight one-movement blocks."""
+    target = np.array([(0.1, 1.15)], dtype=float)
+    starts = ((-0.25, 1.15), (0.4, 1.2), (0.1, 1.45), (0.05, 0.9))
+    blocks = tuple(TrainingBlock(index=i + 1, start=np.array(s, dtype=float), targets=target)
+                   for i, s in enumerate(starts))
+    return blocks + blocks
+
+
+#: ``--quick``: a 100-neuron liquid, 6 s of distance training, at most 150 trials of the reduced
+#: task (one target from its four sides); a point counts as reached within 3 cm (the small
+#: readout's bias near a target is 2–4 cm). The readout is fitted with equal sample weights
+#: (``near_weight=None``): with 600 samples the near-target weighting leaves the hand short of
+#: most points (docs/reaching.md).
+SIZES = SizeTable(
+    paper=ReachingSizes(training=ReachingTraining(), blocks=None, n_tests=100, n_random_points=10,
+                        n_cone_points=17, distance_fit_s=40.0),
+    quick=ReachingSizes(
+        training=ReachingTraining(
+            circuit=ReachingConfig(distance=DistanceConfig(
+                liquid=LiquidConfig(shape=(5, 5, 4),
+                                    synapses=DynamicSynapseConfig(weight_scale=0.25)),
+                near_weight=None)),
+            distance_training=6.0, max_trials=150, rules=MovementRules(follow_tolerance=0.03)),
+        blocks=_quick_blocks(), n_tests=4, n_random_points=4, n_cone_points=5,
+        distance_fit_s=8.0))
+
+
+def quick_config() -> ReachingTraining:
+    """The circuit and protocol of ``--quick`` (``SIZES.quick.training``)."""
+    return SIZES.quick.training
+
+
+def quick_blocks() -> list[TrainingBlock]:
+    """The reduced training task of ``--quick`` (``SIZES.quick.blocks``)."""
+    return list(SIZES.quick.blocks)
+
+
+def distance_readout(seed: int, sizes: ReachingSizes) -> dict:
+    """Fig 15: the distance readout fitted with equal sample weights on ``distance_fit_s`` s,
+    then the held-out signals played again through the network with the fitted weights.
+
+    Returns the training dict of :meth:`ReachingExperiment.train_distance` plus ``experiment``
+    and ``online`` (what the Brian2 readout units output on the held-out signals)."""
+    # the equal-weight fit (the LSM's subtraction as the paper measures it); the reaching
+    # circuit weights the near-target samples instead (DistanceConfig.near_weight)
+    training = ReachingTraining(circuit=ReachingConfig(distance=DistanceConfig(near_weight=None)),
+                                distance_training=sizes.distance_fit_s)
+    session = ReachingExperiment(training, seed=seed)
+    data = session.train_distance()
+    n = data["n_train"]
+    online = session.replay_distance(data["hand"][n:], data["target"][n:])
+    return {**data, "experiment": session, "online": online}
+
+
+def _complex_trajectories(rng, sizes: ReachingSizes):
+    while True:  # random points, kept where the readout was trained (|x| <= 1 m)
+        pts = random_points_trajectory(sizes.n_random_points, rng, workspace=COMPLEX_WORKSPACE)
+        if np.all(np.abs(pts[:, 0]) <= 1.0):
+            break
+    circle = circular_trajectory((0.0, 1.15), 0.35, sizes.n_cone_points, turns=1.0,
+                                 end_radius=0.15)
+    return pts, circle
+
+
+def train_and_follow(seed: int, sizes: ReachingSizes) -> dict:
+    """Fig 16: train one agent and test it; return the raw arrays (every path, every trajectory).
+
+    Returns
+    -------
+    dict
+        ``tests`` (list of follow results: ``points``, ``hand``, ``timeouts``, ...),
+        ``complex`` (two follow results), ``report`` (TrainingReport), ``distance`` (the
+        distance-training dict), ``experiment`` (the ReachingExperiment), ``follow_simulated_s``,
+        ``follow_wall_s``, ``wall_s``.
+    """
+    start = time.perf_counter()
+    exp = ReachingExperiment(sizes.training, seed=seed)
+    distance = exp.train_distance()
+    with progress(total=sizes.training.max_trials, desc=f"fig16 training (seed {seed})",
+                  unit="trial") as bar:
+        report = exp.train_policy(None if sizes.blocks is None else list(sizes.blocks),
+                                  progress=lambda s: bar.advance(simulated_s=s))
+    rng = rng_for(seed, "fig16", "trajectories")
+    tests = random_test_trajectories(sizes.n_tests, rng)
+    complex_pts = _complex_trajectories(rng, sizes)
+    sim0, wall0 = exp.simulated_s, exp.wall_s
+    with progress(total=len(tests) + 2, desc=f"fig16 following (seed {seed})",
+                  unit="trajectory") as bar:
+        runs = {"complex": [], "tests": []}
+        for kind, trajectories in (("complex", complex_pts), ("tests", tests)):
+            for pts in trajectories:
+                s0 = exp.simulated_s
+                runs[kind].append(exp.follow(pts))
+                bar.advance(simulated_s=exp.simulated_s - s0)
+    return {**runs, "report": report, "distance": distance, "experiment": exp,
+            "follow_simulated_s": exp.simulated_s - sim0, "follow_wall_s": exp.wall_s - wall0,
+            "wall_s": time.perf_counter() - start}
