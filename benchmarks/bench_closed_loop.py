@@ -129,8 +129,7 @@ def main(argv=None) -> None:
 
     import brian2
 
-    from analysis.experiments.reaching import ReachingExperiment
-    from circuits.reaching import ReachingConfig
+    from analysis.experiments.reaching import ReachingExperiment, ReachingTraining
     from spiking_obs.runtime import set_target
     from spiking_obs.motor.trajectories import random_test_trajectories
 
@@ -138,7 +137,7 @@ def main(argv=None) -> None:
     brian2.defaultclock.dt = 0.1 * brian2.ms
     brian2.seed(args.seed)
     t0 = time.perf_counter()
-    session = ReachingExperiment(ReachingConfig(distance_training=3.0), seed=args.seed)
+    session = ReachingExperiment(ReachingTraining(distance_training=3.0), seed=args.seed)
     session.train_distance()  # also the warm-up (compilation)
     build = time.perf_counter() - t0
     ideal = np.zeros((4, 4))  # the gating a trained actor shows, so the arm really moves

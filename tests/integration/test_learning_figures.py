@@ -66,7 +66,7 @@ def test_fig16_quick_trained_arm_follows_trajectories(tmp_path):
     assert m["path_length_ratio_median"] < 1.6
     assert m["polyline_deviation_cm_mean"] < 3.3
     # every test trajectory's points and hand path are stored, so the metrics can be recomputed
-    from analysis.figures.fig16 import trajectory_metrics
+    from analysis.metrics.reaching import trajectory_metrics
 
     arrays = np.load(paths["npz"])
     runs = [{"points": arrays[f"test{i}_points"], "hand": arrays[f"test{i}_hand"], "timeouts": 0}

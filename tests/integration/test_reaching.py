@@ -11,8 +11,8 @@ import pytest
 from brian2 import NeuronGroup, StateMonitor, Synapses, defaultclock, ms, prefs
 
 from circuits.distance import DistanceConfig
-from analysis.experiments.reaching import ReachingExperiment
-from circuits.reaching import CONTROL_PERIOD, ReachingConfig
+from analysis.experiments.reaching import ReachingExperiment, ReachingTraining
+from circuits.reaching import CONTROL_PERIOD, MovementRules, ReachingConfig
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.substrate.liquid import LiquidConfig
 from spiking_obs.substrate.equations import DynamicSynapseConfig
@@ -27,7 +27,8 @@ SMALL = DistanceConfig(liquid=LiquidConfig(shape=(5, 5, 4),
 def session():
     prefs.codegen.target = "numpy"      # module fixtures run before conftest's per-test reset
     defaultclock.dt = 0.1 * ms
-    s = ReachingExperiment(ReachingConfig(distance=SMALL, distance_training=6.0), seed=1)
+    s = ReachingExperiment(ReachingTraining(circuit=ReachingConfig(distance=SMALL),
+                                            distance_training=6.0), seed=1)
     s.train_distance()
     return s
 
@@ -60,6 +61,12 @@ def test_unreachable_target_is_rejected(session):
         ReachingConfig(block=105 * ms)
     with pytest.raises(ConfigError, match="settle: must be a whole multiple"):
         ReachingConfig(settle=15 * ms)
+    with pytest.raises(ConfigError, match=r"ReachingTraining.max_trials: must be >= 1"):
+        ReachingTraining(max_trials=0)
+    with pytest.raises(ConfigError, match=r"MovementRules.follow_tolerance: must lie in"):
+        MovementRules(follow_tolerance=0.0)
+    with pytest.raises(ConfigError, match=r"ReachingTraining.circuit: expected a ReachingConfig"):
+        ReachingTraining(circuit=SMALL)
 
 
 def test_learning_runs_inside_the_loop(session):
@@ -174,8 +181,8 @@ TARGET = np.array([0.1, 1.15])
 def test_learned_policy_reaches_a_fixed_target_from_several_starts():
     """A policy learned in the test from the binary block reward (nothing sets the gating) brings
     the hand to a fixed target from four sides along a nearly straight path, and it stays there."""
-    session = ReachingExperiment(ReachingConfig(distance=SMALL, distance_training=6.0,
-                                                max_trials=120), seed=1)
+    session = ReachingExperiment(ReachingTraining(circuit=ReachingConfig(distance=SMALL),
+                                                  distance_training=6.0, max_trials=120), seed=1)
     session.train_distance()
     blocks = [TrainingBlock(index=i + 1, start=np.array(start), targets=TARGET[None, :])
               for i, start in enumerate(STARTS)]

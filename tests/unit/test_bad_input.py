@@ -67,12 +67,13 @@ def _config_classes():
     """Every public frozen dataclass of the engine and the circuits that is a configuration."""
     not_configs = {"Movements", "ObjectImageSet", "LiquidHandle", "Reproduction", "BasisFields",
                    "PrimitiveSet", "Outcome", "TrainingBlock", "BasisSearch",
-                   "ForceProfile", "Demonstration"}   # results, not configurations
-    modules = ["spiking_obs.substrate.encoders", "spiking_obs.substrate.liquid", "spiking_obs.substrate.equations",
+                   "ForceProfile", "Demonstration", "ReachingSizes", "SizeTable"}   # not configs
+    modules = ["spiking_obs.substrate.encoders", "spiking_obs.substrate.liquid.config", "spiking_obs.substrate.equations",
                "spiking_obs.motor.primitives", "spiking_obs.motor.trajectories", "circuits.reward",
                "circuits.reaching", "circuits.distance", "circuits.visual",
                "circuits.state_estimation", "spiking_obs.learning.actor_critic", "spiking_obs.motor.force",
-               "circuits.higher_order", "circuits.dorsal", "circuits.observation", "circuits.agent"]
+               "circuits.higher_order", "circuits.dorsal", "circuits.observation", "circuits.agent",
+               "analysis.experiments.reaching"]
     found = {}
     for name in modules:
         mod = importlib.import_module(name)
@@ -91,7 +92,8 @@ CONFIGS = _config_classes()
 
 def test_the_config_search_finds_the_configs():
     assert {"LiquidConfig", "LIFConfig", "RewardConfig", "ReachingConfig", "VentralConfig",
-            "ForwardModelConfig", "SymbolicMapConfig", "DistanceConfig"} <= set(CONFIGS)
+            "ForwardModelConfig", "SymbolicMapConfig", "DistanceConfig", "MovementRules",
+            "ReachingTraining"} <= set(CONFIGS)
 
 
 def _init_fields(cls):
