@@ -317,28 +317,14 @@ COMPLEX_WORKSPACE = Workspace(r_min=0.7, r_max=1.6, y_min=0.6)
 
 @dataclass(frozen=True)
 class ReachingSizes:
-    """The sizes of Figs 15 and 16.
+    """The sizes of Figs 15 and 16."""
 
-    Attributes
-    ----------
-    training : ReachingTraining
-        Fig 16's circuit and protocol.
-    blocks : tuple of TrainingBlock or None
-        Fig 16's training task (None: the square's four nested blocks).
-    n_tests : int
-        Random test trajectories of Fig 16.
-    n_random_points, n_cone_points : int
-        Points of Fig 16's two complex trajectories (random points; the cone).
-    distance_fit_s : float
-        Seconds of distance training of Fig 15's equal-weight fit.
-    """
-
-    training: ReachingTraining
-    blocks: tuple | None
-    n_tests: int
-    n_random_points: int
-    n_cone_points: int
-    distance_fit_s: float
+    training: ReachingTraining      # Fig 16's circuit and protocol
+    blocks: tuple | None            # Fig 16's training task (None: the square's four blocks)
+    n_tests: int                    # Fig 16's random test trajectories
+    n_random_points: int            # points of its random complex trajectory
+    n_cone_points: int              # points of its cone
+    distance_fit_s: float           # seconds of distance training of Fig 15's equal-weight fit
 
 
 def _quick_blocks() -> tuple:

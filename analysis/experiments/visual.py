@@ -27,7 +27,8 @@ GAP_MS = 150
 
 @dataclass(frozen=True)
 class VisualSizes:
-    """Images per class, and each image's presentation and state window (ms)."""
+    """Images per class; how long each image is shown and the window of the liquid state read
+    for it (ms, from the image's onset)."""
 
     n_per_class: int
     presentation_ms: float

@@ -1,11 +1,9 @@
 """Fig. 5: the nine discrete (convergent) and nine rotational basis torque fields over [-π, π]².
 
-Each subplot is one field ``τ_i(q) = K Δ exp(−ΔᵀWΔ)`` (eq 6), drawn as a quiver over joint space
-with the elbow angle on x and the shoulder angle on y, as in the paper; subplots are placed by their
-equilibrium (shoulder level top to bottom, elbow level left to right). The basis is the default
-one: equilibria on a 3×3 grid over the task workspace's joint box (outlined), ``W`` a quarter of
-the literal width, both chosen by cross-validation (docs/primitives.md); the paper's figure spreads
-them over the whole torus (``BasisFields(box=TORUS, width=WIDTH_LITERAL)``). Experiment:
+Each subplot is one field ``τ_i(q) = K Δ exp(−ΔᵀWΔ)`` (eq 6) over joint space (elbow angle on x,
+shoulder on y), placed by its equilibrium. The basis is the default one: equilibria on a 3×3 grid
+over the task workspace's joint box (outlined), ``W`` a quarter of the literal width, both chosen by
+cross-validation (docs/primitives.md); the paper spreads them over the whole torus. Experiment:
 :func:`analysis.experiments.primitives.basis_fields`.
 """
 
@@ -15,8 +13,6 @@ from analysis.experiments.primitives import SIZES, basis_fields
 from analysis.metrics.primitives import basis_field_metrics
 from analysis.plots.fields import plot_basis_fields
 from spiking_obs.runner.reproduce import Outcome, reproduction
-
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"n_fields": 18, "n_discrete": 9, "n_rotational": 9}
 

@@ -1,15 +1,11 @@
 """Fig. 7: the spatio-temporal dynamics of an event travelling up four liquid columns.
 
-Experiment (:func:`analysis.experiments.columns.run_columns`): four liquid columns, each with its
-own Poisson event source; the four "stereotypical" events differ in onset and duration. The figure
-shows each column's activity per layer over time (layer-wise population rate, 1 ms bins), a raster
-of one column, and the measured onset latency per layer against the designed 5 ms per layer.
-
-Metrics (:func:`analysis.metrics.columns.column_metrics`): the designed delay per layer (5 ms) and
-the measured layer-to-layer latency — the difference of the first spike times of successive
-layers, which adds the time the membrane takes to reach threshold to the synaptic delay — as mean,
-s.d. and per layer; the same from the centre of mass of each layer's response; the fraction of
-(event, layer) pairs reached; spikes per neuron per event; spikes outside events (false activity).
+Experiment: :mod:`analysis.experiments.columns`. Figure: each column's activity per layer over time
+(layer-wise population rate, 1 ms bins), a raster of one column, and the measured onset latency per
+layer against the designed 5 ms per layer. Metrics (:func:`analysis.metrics.columns.column_metrics`):
+the designed and the measured layer-to-layer latency (first spikes, which adds the membrane's rise
+to the synaptic delay; centre of mass), the fraction of (event, layer) pairs reached, spikes per
+neuron per event, spikes outside events.
 """
 
 from __future__ import annotations
@@ -24,8 +20,6 @@ from analysis.metrics.columns import column_metrics, column_responses
 from analysis.plots.columns import plot_columns
 from spiking_obs.substrate.liquid import ColumnConfig
 from spiking_obs.runner.reproduce import Outcome, reproduction
-
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"n_layers": N_LAYERS, "layer_delay_ms": LAYER_DELAY_MS, "n_columns": N_COLUMNS,
          "input_rate_hz": "> 80 (event on)"}

@@ -1,19 +1,9 @@
 """Fig. 10: the "up" primitive as fitted by least squares (eq 8), and the arm moving under it.
 
-Experiment (:func:`analysis.experiments.primitives.fit_and_drive`): the cross-validated search of
-the basis' interpretations, the fit of the default basis (the search's choice) beside the basis
-read literally, a denser 5×5 grid and the literal joint-space domain; then the hand driven by one
-primitive at a time from rest, on the default arm and on an arm with end-point viscosity.
-
-Figure: top, the end-point force field over the workspace (left) and the torque field over joint
-space (right; grey dots: the held-out configurations; the box: where the equilibria lie); bottom,
-three snapshots of the arm driven by "up" alone.
-
-Metrics (:func:`analysis.metrics.primitives.primitive_metrics`): the fit error per primitive
-(paper §5.1) for the defaults (``angular_error_deg``), the cross-validated estimate of the search's
-best candidate (``error_deg_cv``) and the literal basis (``error_deg_default_before``); the
-direction error of the hand's actual movement under one primitive
-(``hand_direction_error_deg_cv`` for the defaults, ``..._before`` for the literal basis).
+Experiment: :func:`analysis.experiments.primitives.fit_and_drive`. Figure: top, the end-point force
+field over the workspace (left) and the torque field over joint space (right; grey dots: the
+held-out configurations; the box: where the equilibria lie); bottom, three snapshots of the arm
+driven by "up" alone. Metrics: :func:`analysis.metrics.primitives.primitive_metrics`.
 """
 
 from __future__ import annotations
@@ -26,8 +16,6 @@ from analysis.metrics.primitives import primitive_metrics
 from analysis.plots.fields import plot_up_primitive
 from spiking_obs.motor.primitives import TORUS, WIDTH_LITERAL
 from spiking_obs.runner.reproduce import Outcome, reproduction
-
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"angular_error_deg": {"up": 2.0, "down": 5.0, "left": 7.0, "right": 2.0}}
 

@@ -1,16 +1,11 @@
 """Fig 11: dopamine-like critic neurons of the reward pathway learn to predict the reward.
 
-Experiment (one per seed, :func:`analysis.experiments.reward.train_critic`): build the reward
-pathway (:mod:`circuits.reward`), calibrate the column-rate readouts on a run with random events,
-then train over ``n_trials`` successful trials — predicting events at blocks 1, 2, 3 and a binary
-reward at block 4 — all in one ``run()``. Then two probe trials with frozen weights: one rewarded
-(its column raster is recorded) and one with the reward omitted (the dip in δ).
-
-Figure: (a) the critic's output (``r_t + P_t``, see :mod:`circuits.reward`) per block for the first
-successful trial and after Nt trials; (b) after training, the reward (top) and the critic's
-prediction ``P_t`` (bottom) — the neuron responds before the reward; δ per block across trials
-(the transfer of the dopamine response); δ at the reward block per trial; δ of the probe trials
-(omission dip); the liquid columns' raster of the rewarded probe trial.
+Experiment (one per seed): :func:`analysis.experiments.reward.train_critic`. Figure: (a) the
+critic's output (``r_t + P_t``, see :mod:`circuits.reward`) per block for the first successful
+trial and after Nt trials; (b) after training, the reward (top) and the critic's prediction
+``P_t`` (bottom) — the neuron responds before the reward; δ per block across trials (the transfer
+of the dopamine response); δ at the reward block per trial; δ of the probe trials (omission dip);
+the liquid columns' raster of the rewarded probe trial.
 """
 
 from __future__ import annotations
@@ -25,8 +20,6 @@ from analysis.experiments.reward import SIZES, train_critics
 from analysis.metrics.reward import critic_metrics
 from analysis.plots.reward import plot_critic_training
 from spiking_obs.runner.reproduce import Outcome, reproduction
-
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
 
 PAPER = {
     "figure": "Fig 11",

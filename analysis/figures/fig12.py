@@ -16,8 +16,6 @@ from circuits.state_estimation import ForwardModelConfig
 from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runner.settings import Setting
 
-__all__ = ["PAPER", "SETTINGS", "simulate", "summarize", "plot", "run"]
-
 PAPER = {"claim": "the forward model predicted the end point accurately on each trial "
                   "(Fig. 12, no number given)"}
 SETTINGS = {"hidden": Setting(int, "sizes of the sigmoid hidden layers", low=1, high=1000,

@@ -17,8 +17,6 @@ from circuits.state_estimation import ObservationModelConfig
 from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runner.settings import Setting
 
-__all__ = ["PAPER", "NOISE_LEVELS", "SETTINGS", "simulate", "summarize", "plot", "run"]
-
 NOISE_LEVELS = (0.001, 0.005, 0.01)
 PAPER = {"noise_levels_m": list(NOISE_LEVELS),
          "claim": "the perception of a demonstrated trajectory depends on the noise"}

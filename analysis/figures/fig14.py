@@ -18,9 +18,6 @@ from analysis.plots.state import plot_symbolic_maps
 from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runner.settings import Setting
 
-__all__ = ["PAPER", "MAP_SIZES", "NOISE_LEVELS", "SETTINGS", "simulate", "summarize", "plot",
-           "run"]
-
 MAP_SIZES = (25, 81, 144)
 NOISE_LEVELS = (0.001, 0.005, 0.01, 0.05)
 PAPER = {"map_sizes": list(MAP_SIZES),

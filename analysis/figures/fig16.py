@@ -1,24 +1,16 @@
 """Fig. 16: online reaching with the trained motor-control component (paper §5.5).
 
-Experiment (:func:`analysis.experiments.reaching.train_and_follow`, one seed): the reaching
-network of :mod:`circuits.reaching` (the distance LSM, four binary actors and a critic on its
-rectified readout units, the arm coupled every control period), run by
-:class:`analysis.experiments.reaching.ReachingExperiment`: distance readout first, then the actors
-on the eight-point square, backwards in four blocks with a binary block reward. The trained agent
-then follows, with exploration and learning off:
+Experiment (one seed): :func:`analysis.experiments.reaching.train_and_follow` trains the reaching
+circuit (distance readout, then the actors on the eight-point square; ``--quick``: a 100-neuron
+liquid and one target from four sides) and follows, exploration and learning off:
 
 a. two complex trajectories: random points across the workspace, and a circular motion on a cone
    (a circle whose radius shrinks as it turns); target points red and numbered, the hand blue;
 b. the template (a straight line of eight points), one random trajectory made from it (2, 3 or 4
    points displaced), and the error over the random test set (100 trajectories; ``--quick``: 4).
 
-``--quick`` uses a 100-neuron liquid and trains a reduced task to convergence (one target reached
-from its four sides, each side twice) instead of the square
-(:data:`analysis.experiments.reaching.SIZES`).
-
-Metrics (:func:`analysis.metrics.reaching.reaching_metrics`): the paper's error of a trajectory
-(the paper reports 2 %) and stricter numbers, ``polyline_deviation_cm_mean``,
-``path_length_ratio_median``, ``points_reached_fraction``. docs/reaching.md records measured values.
+Metrics: :mod:`analysis.metrics.reaching` (the paper's error, 2 % in the paper, and stricter
+numbers). docs/reaching.md records measured values.
 """
 
 from __future__ import annotations
@@ -29,8 +21,6 @@ from analysis.experiments.reaching import SIZES, train_and_follow
 from analysis.metrics.reaching import reaching_metrics, trajectory_metrics
 from analysis.plots.reaching import plot_reaching
 from spiking_obs.runner.reproduce import Outcome, reproduction
-
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"error_mean_pct": 2.0, "n_trajectories": 100}
 

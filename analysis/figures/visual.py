@@ -1,19 +1,12 @@
 """Ventral visual stream: object class from images through Gabor grids and a liquid (paper §4.3).
 
-Experiment (:func:`analysis.experiments.visual.show_images`): synthetic object images are
-sharpened with a Laplacian, filtered by four Gabor quadrature pairs (0, π/4, π/2, 3π/4), pooled on
-four 5×5 grids of Poisson neurons (rates by Gabor energy) that drive a 125-neuron liquid. Every
-image is shown for one presentation window followed by a blank gap, all inside **one** ``run()``;
-a one-vs-rest ridge readout of the per-image liquid states gives the class.
-
-Metrics (:func:`analysis.metrics.visual.ventral_readouts`): held-out accuracy (and chance level),
-training accuracy, the confusion matrix, and the accuracy of the same readout on the input rates
-alone; and, in the blank after the image, a readout of the liquid against the same readout of the
-input neurons' spikes filtered like the liquid's (30 ms). The keys
-``accuracy_liquid_after_offset`` / ``accuracy_raw_after_offset`` use the window 100–150 ms after
-the offset; ``after_offset_accuracy`` lists every window. What the liquid adds here is that it
-ignores the uninformative baseline, not a memory longer than its state filter: with a truly silent
-(0 Hz) blank the input's own trace classifies as well.
+Experiment: :func:`analysis.experiments.visual.show_images` (every image shown, then a blank, in
+one ``run()``). Figure: example images and their Gabor energy grids, the liquid raster, the
+confusion matrix, the class read after the image has gone. Metrics
+(:func:`analysis.metrics.visual.ventral_readouts`): held-out accuracy of a ridge readout of the
+liquid states while shown (and of the input rates alone), and in the blank after the image of the
+liquid against the input neurons' spikes filtered alike; ``accuracy_*_after_offset`` use the
+window 100–150 ms after the offset.
 """
 
 from __future__ import annotations
@@ -25,8 +18,6 @@ from analysis.experiments.visual import SIZES, show_images
 from analysis.metrics.visual import ventral_readouts
 from analysis.plots.state import plot_ventral
 from spiking_obs.runner.reproduce import Outcome, reproduction
-
-__all__ = ["PAPER", "simulate", "summarize", "plot", "run"]
 
 PAPER = {"claim": "the readout outputs a different class label for each object type "
                   "(no number given)"}
