@@ -32,8 +32,8 @@ trained backwards from the final point in four nested blocks
 movement of a block succeeded (the hand came within ``train_tolerance`` of each target before
 ``movement_timeout``, :class:`MovementRules`); a block is passed by three successes in a row and
 one more with exploration and learning off (``pass_greedy``, the experiment's
-``ReachingTraining``). Online reaching (paper §5.5) presents a
-trajectory's points one by one with exploration and learning off. The experiment (distance
+``ReachingTraining``). Online reaching (paper §5.5) presents a trajectory's points one by one
+with exploration and learning off. The experiment (distance
 training, policy training, following) is :mod:`analysis.experiments.reaching`; docs/reaching.md
 records what was measured.
 
@@ -59,7 +59,7 @@ import numpy as np
 from brian2 import Clock, defaultclock, ms, second
 
 from spiking_obs.learning.actor_critic import ActorCritic, ActorCriticConfig, build_actor_critic
-from spiking_obs.config import (check_quantity, choice, declared, number, validate_fields)
+from spiking_obs.config import check_quantity, choice, declared, number, validate_fields
 from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.motor.arm import TwoLinkArm
@@ -71,8 +71,9 @@ from .distance import (READOUT_UNITS, DistanceCircuit, DistanceConfig, build_dis
                        declare_distance_circuit)
 
 __all__ = ["PRIMITIVES", "CONTROL_PERIOD", "REST_HAND", "DISTANCE_FEATURES", "BIAS_FEATURE",
-           "ReachingConfig", "MovementRules", "ReachingCircuit", "ReachingController", "DemonstratingController", "TrainingReport",
-           "build_reaching_circuit", "declare_reaching_circuit"]
+           "ReachingConfig", "MovementRules", "ReachingCircuit", "ReachingController",
+           "DemonstratingController", "TrainingReport", "build_reaching_circuit",
+           "declare_reaching_circuit"]
 
 #: The default period at which the network and the arm exchange state and the actors re-evaluate.
 CONTROL_PERIOD = 10 * ms

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from brian2 import Hz, Network, ms, nA
 
 from spiking_obs.runner.progress import progress

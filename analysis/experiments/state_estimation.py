@@ -1,7 +1,7 @@
 """The state-estimation experiments of Figs 12–14: forward model, observation model, SOMs.
 
-Every model is trained on the agent's own reaches (:func:`circuits.state_estimation.reach_movements`)
-and tested on held-out ones; ``rng(*key)`` is the run's generator factory
+Every model is trained on the agent's own reaches
+(:func:`circuits.state_estimation.reach_movements`) and tested on held-out ones; ``rng(*key)`` is the run's generator factory
 (:meth:`spiking_obs.runner.reproduce.RunContext.rng`). Nothing here runs a Brian2 network.
 """
 

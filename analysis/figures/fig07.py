@@ -2,8 +2,8 @@
 
 Experiment: :mod:`analysis.experiments.columns`. Figure: each column's activity per layer over time
 (layer-wise population rate, 1 ms bins), a raster of one column, and the measured onset latency per
-layer against the designed 5 ms per layer. Metrics (:func:`analysis.metrics.columns.column_metrics`):
-the designed and the measured layer-to-layer latency (first spikes, which adds the membrane's rise
+layer against the designed 5 ms per layer. Metrics
+(:func:`analysis.metrics.columns.column_metrics`): the designed and the measured layer-to-layer latency (first spikes, which adds the membrane's rise
 to the synaptic delay; centre of mass), the fraction of (event, layer) pairs reached, spikes per
 neuron per event, spikes outside events.
 """

@@ -61,7 +61,8 @@ def run(ctx) -> Outcome:
               "block_duration_ms": float(config.block_duration / ms),
               "reward_block": trial.reward_block, "event_blocks": list(trial.event_blocks),
               "event_duration_ms": float(trial.event_duration / ms)}
-    arrays = {f"seed{s}_{key}": val for s, r in zip(seeds, result["runs"]) for key, val in r.items()}
+    arrays = {f"seed{s}_{key}": val
+              for s, r in zip(seeds, result["runs"]) for key, val in r.items()}
     return Outcome(figure=plot(result), metrics=summarize(result), paper=PAPER, params=params,
                    arrays=arrays)
 

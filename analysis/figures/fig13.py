@@ -3,8 +3,8 @@
 The demonstrator (same arm, facing the agent, base at ``ObservationFrame.demonstrator_offset``)
 makes reaches; the agent sees its hand in the allocentric frame with Gaussian noise σ (m) and a
 two-sigmoid-layer network, trained on such noisy views of the demonstrator's reaches, maps them
-into the agent's egocentric frame (:func:`analysis.experiments.state_estimation.observation_models`).
-The figure shows a held-out curved demonstration, per σ.
+into the agent's egocentric frame
+(:func:`analysis.experiments.state_estimation.observation_models`). The figure shows a held-out curved demonstration, per σ.
 Metrics: RMSE (m) of the perceived curve and of held-out reaches, per σ.
 """
 

@@ -1,8 +1,8 @@
 """Metrics of the reaching experiments: the distance readout (Fig 15), online reaching (Fig 16).
 
 Fig 16: the paper's error of a trajectory is the mean distance from each of its points to the
-hand's path, divided by the 2 m reach, in % (:func:`spiking_obs.motor.trajectories.trajectory_error`;
-the paper reports 2 %). ``error_mean_pct`` and its median / percentiles leave out the start point,
+hand's path, divided by the 2 m reach, in %
+(:func:`spiking_obs.motor.trajectories.trajectory_error`; the paper reports 2 %). ``error_mean_pct`` and its median / percentiles leave out the start point,
 where the arm is placed (it would count 0); ``error_mean_with_start_pct`` is the paper's form.
 Because a hand that wanders widely passes near many points, stricter numbers are reported too:
 ``polyline_deviation_cm_mean`` (mean distance of every hand sample to the trajectory's polyline),

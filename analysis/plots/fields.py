@@ -206,7 +206,8 @@ def plot_up_primitive(res: dict, metrics: dict, activation: float, damping: floa
                      width=0.004)
     ax_f.plot(0, 0, "ks")
     before, err = metrics["error_deg_default_before"]["up"], metrics["angular_error_deg"]["up"]
-    ax_f.set_title(f"'up' end-point force field: mean error {err:.1f}° (literal basis {before:.1f}°)")
+    ax_f.set_title(f"'up' end-point force field: mean error {err:.1f}° "
+                   f"(literal basis {before:.1f}°)")
     ax_t.plot(prims.test_q[:, 1], prims.test_q[:, 0], ".", color="0.8", ms=2, zorder=0)
     plot_torque_field(drawn["torque_q"], drawn["torque_up"], ax=ax_t, normalise=True,
                       colour_by_magnitude=True, cmap="viridis", scale=30, width=0.004)

@@ -8,8 +8,8 @@ from spiking_obs.errors import ConfigError
 
 from analysis.plots.common import get_axes, merged
 
-__all__ = ["plot_trajectory", "plot_error_histogram", "plot_training_curve", "plot_distance_readout",
-           "plot_reaching"]
+__all__ = ["plot_trajectory", "plot_error_histogram", "plot_training_curve",
+           "plot_distance_readout", "plot_reaching"]
 
 
 def plot_trajectory(points, hand=None, ax=None, *, numbered: bool = True, **kwds):
