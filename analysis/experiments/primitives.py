@@ -4,8 +4,9 @@ the arm driven by them (Fig 10). No Brian2 network: the fields, fits and the arm
 Fig 10 runs the cross-validated search of the basis' interpretations
 (:func:`spiking_obs.motor.primitives.search_basis`), the fit of the default basis beside the basis
 read literally (equilibria on the whole torus, ``W`` =
-:data:`~spiking_obs.motor.primitives.WIDTH_LITERAL`), a denser 5×5 grid and the literal joint-space domain; then the hand driven by one primitive at a
-time from rest, on the default arm and on an arm with end-point viscosity.
+:data:`~spiking_obs.motor.primitives.WIDTH_LITERAL`), a denser 5×5 grid and the literal joint-space
+domain; then the hand driven by one primitive at a time from rest, on the default arm and on an
+arm with end-point viscosity.
 """
 
 from __future__ import annotations
