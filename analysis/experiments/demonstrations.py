@@ -4,7 +4,7 @@ The observation experiment's default demonstrator is the NumPy reference reachin
 :func:`spiking_obs.motor.force.demonstrate`. Here the reach is the **learned** one: the spiking
 actor-critic of :mod:`circuits.reaching`, trained as Fig 16 trains it
 (:class:`analysis.experiments.reaching.ReachingExperiment`: the distance readout, then the actors;
-``quick``: :func:`analysis.figures.fig16.quick_config` and ``quick_blocks``), run with
+``quick``: :data:`analysis.experiments.reaching.SIZES` ``.quick``), run with
 exploration and learning off, plus the analytic higher-order force
 ``F0 · exp(−decay · t) · d`` (:class:`spiking_obs.motor.force.HigherOrderForce`) from movement
 onset, through the reaching circuit's own fitted primitives
@@ -199,7 +199,7 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None
     the eight-point square). ``config`` overrides the reaching config (default the one Fig 16
     uses for that size). The structure and training draws are Fig 16's for the same seed.
     """
-    from analysis.figures.fig16 import quick_blocks, quick_config
+    from analysis.experiments.reaching import quick_blocks, quick_config
 
     if config is None:
         config = quick_config() if quick else ReachingConfig()
