@@ -18,11 +18,20 @@ import numpy as np
 
 from spiking_obs.errors import ConfigError
 
-__all__ = ["TARGETS", "default_target", "set_target", "current_target", "seed_everything", "rng_for",
+__all__ = ["TARGETS", "ENGINES", "check_engine", "default_target", "set_target", "current_target", "seed_everything", "rng_for",
            "frozen_gc"]
 
 TARGETS = ("cython", "numpy")
+#: How Brian2 runs a network: ``runtime`` (Python drives the run; the only engine today).
+ENGINES = ("runtime",)
 _ENV = "SPIKING_OBS_TARGET"
+
+
+def check_engine(engine: str) -> str:
+    """``engine`` if it is one of :data:`ENGINES`, else a :class:`ConfigError` naming them."""
+    if engine not in ENGINES:
+        raise ConfigError(f"engine: expected one of {list(ENGINES)}, got {engine!r}")
+    return engine
 
 
 def default_target() -> str:

@@ -152,7 +152,6 @@ def summarize(result: dict) -> dict:
     per = [trajectory_metrics(r) for r in result["tests"]]
     errors = np.array([p["error_pct"] for p in per])
     exp, report = result["experiment"], result["report"]
-    wall = result["follow_wall_s"]
     return {
         "error_mean_pct": float(errors.mean()),
         "error_median_pct": float(np.median(errors)),
@@ -177,10 +176,14 @@ def summarize(result: dict) -> dict:
             [p["deviation_samples_cm"] for p in per]).mean()),
         "policy_sign_agreement": exp.circuit.policy_agreement(),
         "follow_simulated_s": result["follow_simulated_s"],
-        "follow_wall_s": wall,
-        "real_time_factor": result["follow_simulated_s"] / wall if wall > 0 else None,
-        "wall_time_s": result["wall_s"],
     }
+
+
+def timing(result: dict) -> dict:
+    """Wall-clock measurements of :func:`simulate`'s result (``fig16.json``'s ``timing``)."""
+    wall = result["follow_wall_s"]
+    return {"follow_wall_s": wall, "wall_time_s": result["wall_s"],
+            "real_time_factor": result["follow_simulated_s"] / wall if wall > 0 else None}
 
 
 def _title(name: str, m: dict) -> str:
@@ -247,4 +250,4 @@ def run(ctx) -> Outcome:
                 "follow_timeout_s": config.follow_timeout,
                 "distance_training_s": config.distance_training,
                 "liquid_shape": list(config.distance.liquid.shape), "target": ctx.target},
-        arrays=arrays)
+        arrays=arrays, timing=timing(result))

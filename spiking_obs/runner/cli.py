@@ -1,5 +1,6 @@
 """Command-line entry point: ``spiking-obs list``, ``reproduce``, ``sweep`` and ``summary``.
 
+    spiking-obs --version                        # package version, code digest, git revision
     spiking-obs list
     spiking-obs reproduce fig05 fig10 --out results --seed 0 --quick
     spiking-obs reproduce all
@@ -8,8 +9,8 @@
 
 Every failure is one line on stderr, ``spiking-obs: error: ...``:
 
-- exit 2: bad arguments (an unknown option or id, a negative seed, an unwritable ``--out``),
-  reported before anything runs;
+- exit 2: bad arguments (an unknown option or id, a negative seed, an unwritable ``--out``, a bad
+  ``$SPIKING_OBS_TARGET``, ``--export nwb`` without pynwb), reported before anything runs;
 - exit 1: a reproduction failed. The line names the figure and the cause; the files of the
   reproductions that completed before it stay. ``--debug`` prints the full traceback instead.
 
@@ -69,6 +70,20 @@ class _OneLineParser(argparse.ArgumentParser):
                      f"{_one_line(message)}{hint}\n")
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: print :func:`~spiking_obs.runner.results.version_text` and exit 0 (computed
+    only when asked: it digests the sources)."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from spiking_obs.runner.results import version_text
+
+        print(version_text())
+        parser.exit(0)
+
+
 def _add_common_options(parser: argparse.ArgumentParser, top: bool) -> None:
     # SUPPRESS below the top level: a sub-parser's default would overwrite the top-level value.
     default = {} if top else {"default": argparse.SUPPRESS}
@@ -95,6 +110,8 @@ def _add_reproduce(subparsers) -> None:
                      help="Brian2 codegen target (default: $SPIKING_OBS_TARGET or cython)")
     rep.add_argument("--export", action="append", choices=EXPORTS, default=[],
                      help="also write the run's recordings (nwb: spikes and traces)")
+    rep.add_argument("--force", action="store_true",
+                     help="let a quick result replace a paper-size one in --out, or the reverse")
 
 
 def _fail(message: str, status: int = 2) -> int:
@@ -132,6 +149,29 @@ def _check_out(out: str) -> str | None:
     return None
 
 
+def _check_up_front(args, ids: list[str]) -> str | None:
+    """What would make a run fail, found before the first one: a bad ``$SPIKING_OBS_TARGET``,
+    ``--export nwb`` without pynwb, a result of the other size in ``--out`` (without
+    ``--force``)."""
+    from spiking_obs.runner.reproduce import size_conflict
+    from spiking_obs.runtime import default_target
+
+    for rid in [] if args.force else ids:
+        conflict = size_conflict(os.path.join(args.out, f"{rid}.json"), args.quick)
+        if conflict:
+            return f"--out: {conflict}"
+    try:
+        if args.target is None:
+            default_target()
+        if "nwb" in args.export:
+            from spiking_obs.runner.export import require_pynwb
+
+            require_pynwb()
+    except SpikingObsError as exc:
+        return str(exc)
+    return None
+
+
 def _run_reproduce(args) -> int:
     from spiking_obs.runner import reproduce
 
@@ -143,7 +183,7 @@ def _run_reproduce(args) -> int:
                      f"known: {', '.join(entries)} (or 'all')")
     if args.seed < 0:
         return _fail(f"--seed must be a non-negative integer, got {args.seed}")
-    problem = _check_out(args.out)
+    problem = _check_out(args.out) or _check_up_front(args, ids)
     if problem:
         return _fail(problem)
     for rid in ids:
@@ -151,7 +191,8 @@ def _run_reproduce(args) -> int:
         print(f"[{rid}] {entries[rid].title} ...", flush=True)
         try:
             paths = reproduce.run_reproduction(rid, args.out, seed=args.seed, quick=args.quick,
-                                               target=args.target, export=tuple(args.export))
+                                               target=args.target, export=tuple(args.export),
+                                               force=args.force)
         except SpikingObsError as exc:
             if getattr(args, "debug", False):
                 traceback.print_exc()
@@ -190,6 +231,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Reproduce the figures of Hourdakis & Trahanias' model of observational learning.")
     _add_common_options(parser, top=True)
+    parser.add_argument("--version", action=_VersionAction,
+                        help="print the package version, the code digest and the git revision")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                 parser_class=_OneLineParser)
     for add, run in SUBCOMMANDS:

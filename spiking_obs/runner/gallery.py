@@ -222,7 +222,7 @@ def build_gallery(executed: Sequence[Executed], out_dir: str | os.PathLike, *,
         record[item.name] = {"seconds": round(item.seconds, 1), "error": item.error,
                              "figures": len(figures(item.notebook)) if item.notebook else 0}
     target = target or os.environ.get("SPIKING_OBS_TARGET") or "default (cython)"
-    info = provenance(None, target, sum(i.seconds for i in executed), quick=quick,
+    info = provenance(None, target, wall_time_s=sum(i.seconds for i in executed), quick=quick,
                       notebooks=record)
     write_json(out / "gallery.json", info)
     footer = html.escape(" · ".join(f"{k} {info[k]}" for k in

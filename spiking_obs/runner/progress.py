@@ -8,10 +8,15 @@ One context manager, :func:`progress`, wraps :mod:`tqdm`::
             net.run(1.5 * second)
             bar.advance(simulated_s=1.5)   # +1 step; postfix: simulated/wall time ratio
 
-The bar is drawn on stderr only when stderr is a terminal and ``$SPIKING_OBS_QUIET`` is not ``"1"``
-(the CLI's ``--quiet`` sets it). When quiet, :meth:`Progress.advance` still counts, so code does
-not branch on whether a bar is shown, and nothing is written: logs and captured test output stay
-clean.
+The bar is drawn when ``$SPIKING_OBS_QUIET`` is not ``"1"`` (the CLI's ``--quiet`` sets it) and
+someone can see it: stderr is a terminal, or the code runs in a Jupyter kernel (JupyterLab, a
+notebook; ``tqdm.auto`` then draws a widget, or text where ipywidgets is missing). When quiet,
+:meth:`Progress.advance` still counts, so code does not branch on whether a bar is shown, and
+nothing is written: logs and captured test output stay clean.
+
+Every :meth:`Progress.advance` also adds its simulated seconds to a process-wide total
+(:func:`simulated_total`), which :func:`~spiking_obs.runner.reproduce.run_reproduction` records as
+``timing.simulated_s`` and a sweep's bar turns into a simulated/wall ratio.
 """
 
 from __future__ import annotations
@@ -22,15 +27,33 @@ import sys
 import time
 from collections.abc import Iterator
 
-__all__ = ["QUIET_ENV", "is_quiet", "Progress", "progress"]
+__all__ = ["QUIET_ENV", "is_quiet", "in_jupyter", "simulated_total", "Progress", "progress"]
 
 QUIET_ENV = "SPIKING_OBS_QUIET"
+_SIMULATED = [0.0]  # simulated seconds advanced in this process, every bar together
+
+
+def simulated_total() -> float:
+    """Simulated seconds reported to every :class:`Progress` of this process so far."""
+    return _SIMULATED[0]
+
+
+def in_jupyter() -> bool:
+    """True inside a Jupyter kernel (JupyterLab, classic notebook, nbclient), where stderr is no
+    terminal but a bar is shown to the user."""
+    shell = sys.modules.get("IPython")
+    get = getattr(shell, "get_ipython", None)
+    ip = get() if callable(get) else None
+    return ip is not None and getattr(ip, "kernel", None) is not None
 
 
 def is_quiet() -> bool:
-    """True when no bar should be drawn: ``$SPIKING_OBS_QUIET=1`` or stderr is not a terminal."""
+    """True when no bar should be drawn: ``$SPIKING_OBS_QUIET=1``, or neither a terminal nor a
+    Jupyter kernel shows stderr."""
     if os.environ.get(QUIET_ENV, "0") == "1":
         return True
+    if in_jupyter():
+        return False
     isatty = getattr(sys.stderr, "isatty", None)
     return not (callable(isatty) and isatty())
 
@@ -75,6 +98,7 @@ class Progress:
         """Count ``n`` more steps that together simulated ``simulated_s`` seconds of model time."""
         self.count += int(n)
         self.simulated_s += float(simulated_s)
+        _SIMULATED[0] += float(simulated_s)
         if self._bar is not None:
             postfix = f"{self.count} done"
             if self.simulated_s > 0:

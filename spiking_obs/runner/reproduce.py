@@ -10,8 +10,10 @@ A figure module (``analysis/figures/figXX.py``) registers itself::
         ...
         return Outcome(figure=fig, metrics={...}, paper={...}, params={...}, arrays={...})
 
-and :func:`run_reproduction` writes ``ID.png``, ``ID.json`` and ``ID.npz`` atomically, with
-provenance (``ID.nwb`` too when asked to export and the outcome has ``recordings``). ``headline``
+and :func:`run_reproduction` writes ``ID.png``, ``ID.npz`` (and ``ID.nwb`` when asked to export and
+the outcome has ``recordings``), then ``ID.json`` with provenance, timings and the SHA-256 of each
+of those files (:mod:`spiking_obs.runner.results`). ``metrics`` must be a function of code, seed,
+size and settings alone; wall-clock times go in ``Outcome.timing``. ``headline``
 marks the metrics the sweep summary shows against the paper (:class:`spiking_obs.runner.summary.Headline`);
 ``settings`` declares the parameters ``spiking-obs sweep --set`` may override
 (:class:`spiking_obs.runner.settings.Setting`), which the run reads with ``ctx.setting(name, default)``.
@@ -21,6 +23,7 @@ never imports them by name, so ``spiking_obs`` stays independent of ``analysis``
 
 from __future__ import annotations
 
+import datetime
 import importlib
 import os
 import pkgutil
@@ -33,13 +36,15 @@ from typing import Any
 import numpy as np
 
 from spiking_obs.errors import ReproductionError
-from spiking_obs.runner.results import provenance, write_figure, write_json, write_npz
-from spiking_obs.runtime import rng_for, seed_everything, set_target
+from spiking_obs.runner.progress import simulated_total
+from spiking_obs.runner.results import (file_digests, provenance, read_record, require_finite,
+                                        write_figure, write_json, write_npz)
+from spiking_obs.runtime import ENGINES, check_engine, rng_for, seed_everything, set_target
 from spiking_obs.runner.settings import Setting, validate_settings
 from spiking_obs.runner.summary import Headline, headline_record
 
 __all__ = ["Outcome", "RunContext", "Reproduction", "reproduction", "registry",
-           "run_reproduction", "FIGURE_PACKAGE"]
+           "run_reproduction", "size_conflict", "size_name", "FIGURE_PACKAGE", "ENGINES"]
 
 FIGURE_PACKAGE = "analysis.figures"
 
@@ -58,6 +63,8 @@ class RunContext:
         Brian2 codegen target in force.
     settings : dict
         Overridden parameters (validated against the reproduction's declared ``settings``).
+    engine : str
+        How Brian2 runs the network (``"runtime"``, the default and only engine today).
     """
 
     seed: int
@@ -65,6 +72,7 @@ class RunContext:
     target: str
     seed_sequence: np.random.SeedSequence = field(repr=False, default=None)
     settings: Mapping[str, Any] = field(default_factory=dict)
+    engine: str = "runtime"
 
     def rng(self, *key: int | str) -> np.random.Generator:
         """A generator for one component of the experiment, derived from the seed and ``key``."""
@@ -79,8 +87,10 @@ class RunContext:
 class Outcome:
     """What a reproduction returns: the figure, its metrics, the paper's values and raw arrays.
 
-    ``recordings`` (optional) is what ``--export nwb`` writes: ``{"spikes": {group: (i, t)},
-    "traces": {name: (t, values)}}`` (see :func:`spiking_obs.runner.export.write_nwb`).
+    ``metrics`` must depend only on the code, the seed, the size and the settings (two runs give
+    identical metrics); wall-clock measurements (seconds, real-time factors) go in ``timing``,
+    which ``ID.json`` keeps apart (``"timing"``). ``recordings`` (optional) is what ``--export nwb``
+    writes (see :func:`spiking_obs.runner.export.write_nwb`).
     """
 
     figure: Any
@@ -89,6 +99,7 @@ class Outcome:
     params: Mapping[str, Any] = field(default_factory=dict)
     arrays: Mapping[str, Any] = field(default_factory=dict)
     recordings: Mapping[str, Any] = field(default_factory=dict)
+    timing: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -151,21 +162,66 @@ def _check_out_dir(out_dir: str | os.PathLike) -> Path:
     return out
 
 
+def size_name(quick: bool) -> str:
+    """``"quick"`` or ``"paper-size"``: how messages name a run's size."""
+    return "quick" if quick else "paper-size"
+
+
+def size_conflict(json_path: str | os.PathLike, quick: bool) -> str | None:
+    """Why writing a ``quick`` result over ``json_path`` would replace the other size, or None.
+
+    A quick result and a paper-size one never silently overwrite each other: the caller refuses
+    unless forced (``--force``). An unreadable or malformed json is no conflict (it is no result).
+    """
+    record, _ = read_record(json_path)
+    if record is None or not isinstance(record.get("quick"), bool) or record["quick"] == quick:
+        return None
+    return (f"{json_path} holds a {size_name(record['quick'])} result; this {size_name(quick)} "
+            f"run would overwrite it: pass --force, or choose another --out")
+
+
 def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: int = 0,
                      quick: bool = False, target: str | None = None,
                      settings: Mapping[str, Any] | None = None,
-                     export: tuple[str, ...] = ()) -> dict[str, Path]:
-    """Run one reproduction and write ``ID.png``, ``ID.json``, ``ID.npz`` into ``out_dir``.
+                     export: tuple[str, ...] = (), engine: str = "runtime",
+                     force: bool = False) -> dict[str, Path]:
+    """Run one reproduction and write ``ID.png``, ``ID.npz`` (``ID.nwb``), then ``ID.json``.
 
-    ``settings`` overrides the parameters the reproduction declares (unknown names: ConfigError);
-    ``export=("nwb",)`` also writes ``ID.nwb`` when the outcome has recordings. Returns the paths
-    written. Nothing is written if the run raises.
+    Parameters
+    ----------
+    id : str
+        The reproduction (see :func:`registry`).
+    out_dir : path
+        Where the files go (default ``results``).
+    seed : int
+        The experiment's seed (default 0).
+    quick : bool
+        Reduced size instead of the paper's (default False).
+    target : str or None
+        Brian2 codegen target (default ``$SPIKING_OBS_TARGET`` or ``cython``).
+    settings : mapping or None
+        Overrides of the parameters the reproduction declares (unknown names: ConfigError).
+    export : tuple of str
+        ``("nwb",)`` also writes ``ID.nwb`` when the outcome has recordings.
+    engine : str
+        ``"runtime"`` (default, the only engine today); recorded in provenance.
+    force : bool
+        Overwrite a result of the other size (quick vs paper) in ``out_dir`` (default False:
+        refuse, so the two never replace each other silently).
+
+    Returns
+    -------
+    dict
+        ext → path of each file written. Nothing is written if the run raises; an earlier
+        ``ID.json`` is removed before the new files are written, so a run killed part-way leaves
+        no json that describes other arrays.
     """
     entries = registry()
     if id not in entries:
         raise ReproductionError(f"unknown reproduction {id!r}; known: {', '.join(entries) or 'none'}")
     entry = entries[id]
     settings = validate_settings(id, entry.settings, settings)
+    engine = check_engine(engine)
     unknown = [e for e in export if e != "nwb"]
     if unknown:
         raise ReproductionError(f"export: unknown format(s) {unknown}; known: ['nwb']")
@@ -174,6 +230,9 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
 
         require_pynwb()  # before the run, not after it
     out = _check_out_dir(out_dir)
+    conflict = None if force else size_conflict(out / f"{id}.json", quick)
+    if conflict:
+        raise ReproductionError(f"--out: {conflict}")
     import brian2
     import matplotlib
 
@@ -183,7 +242,10 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     target = set_target(target)
     brian2.defaultclock.dt = 0.1 * brian2.ms
     seq = seed_everything(seed)
-    ctx = RunContext(seed=seed, quick=quick, target=target, seed_sequence=seq, settings=settings)
+    ctx = RunContext(seed=seed, quick=quick, target=target, seed_sequence=seq, settings=settings,
+                     engine=engine)
+    started_at = datetime.datetime.now(datetime.UTC)
+    simulated0 = simulated_total()
     start = time.perf_counter()
     outcome = entry.run(ctx)
     wall = time.perf_counter() - start
@@ -197,8 +259,13 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
         "paper": dict(outcome.paper),
         "headline": headline_record(entry.headline, outcome.metrics, outcome.paper),
         "params": dict(outcome.params),
-        "provenance": provenance(seed=seed, target=target, wall_time_s=wall),
+        "provenance": provenance(seed=seed, target=target, engine=engine, started_at=started_at),
+        "timing": {"wall_time_s": round(wall, 3),
+                   "simulated_s": round(simulated_total() - simulated0, 6),
+                   **dict(outcome.timing)},
     }
+    require_finite(record, ("metrics",), f"{id} metrics")  # before any file is replaced
+    (out / f"{id}.json").unlink(missing_ok=True)  # from here on no json describes other files
     paths = {
         "png": write_figure(out / f"{id}.png", outcome.figure),
         "npz": write_npz(out / f"{id}.npz", outcome.arrays),
@@ -209,6 +276,7 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
             from spiking_obs.runner.export import write_nwb
 
             paths["nwb"] = write_nwb(out / f"{id}.nwb", outcome.recordings, record=record)
+    record["files"] = file_digests(paths)
     paths["json"] = write_json(out / f"{id}.json", record)  # last: its presence means "complete"
     plt.close(outcome.figure)
     return paths

@@ -23,6 +23,7 @@ import fnmatch
 import json
 import math
 import operator
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -127,17 +128,56 @@ def _meets(op: str | None, value: float | None, paper: Any) -> bool | None:
     return bool(_OPS[op](value, target))
 
 
-def collect(root: str | Path) -> list[dict]:
-    """Every complete result record under ``root/<setting>/seed-N/ID.json``."""
-    records = []
+def _where_it_belongs(record: Mapping, path: Path) -> str | None:
+    """Why ``record`` is not the result its path names (``<setting>/seed-N/ID.json``), or None."""
+    from spiking_obs.runner.sweep import setting_dir
+
+    seed = record["provenance"]["seed"]
+    expected = {"file name": (path.stem, record["id"]),
+                "seed folder": (path.parent.name, f"seed-{seed}"),
+                "setting folder": (path.parent.parent.name, setting_dir(record["settings"]))}
+    for what, (have, want) in expected.items():
+        if have != want:
+            return f"its {what} is {have!r} but the record is {want!r} (a copied or moved file)"
+    return None
+
+
+def collect(root: str | Path, warn=None) -> list[dict]:
+    """Every whole result record under ``root/<setting>/seed-N/ID.json``, once each.
+
+    A file is skipped, with a warning naming it, when it is not a whole result
+    (:func:`~spiking_obs.runner.results.check_result`: unreadable, truncated, malformed, a listed
+    file missing or not matching its SHA-256), when its path does not match its contents (id,
+    seed, setting: a copied ``seed-0`` folder counts once, not three times), or when it repeats a
+    (setting, id, seed) already counted.
+
+    Parameters
+    ----------
+    root : path
+        A sweep's output directory.
+    warn : callable or None
+        Called with one line per skipped file (default: print to stderr as
+        ``spiking-obs: warning: ...``).
+    """
+    from spiking_obs.runner.results import check_result
+
+    if warn is None:
+        def warn(line):
+            print(f"spiking-obs: warning: {line}", file=sys.stderr)
+    records, seen = [], {}
     for path in sorted(Path(root).glob("*/seed-*/*.json")):
-        try:
-            record = json.loads(path.read_text())
-        except (OSError, ValueError):
-            continue  # not a result file (or not readable): the sweep reruns such tasks
-        if isinstance(record, dict) and "id" in record and "metrics" in record:
-            record["_setting_dir"] = path.parent.parent.name
-            records.append(record)
+        record, problem = check_result(path)
+        problem = problem or _where_it_belongs(record, path)
+        key = None if problem else (path.parent.parent.name, record["id"],
+                                    record["provenance"]["seed"])
+        if key in seen:
+            problem = f"repeats {'/'.join(map(str, key))}, already counted from {seen[key]}"
+        if problem:
+            warn(f"summary: skipped {path}: {problem}")
+            continue
+        seen[key] = path
+        record["_setting_dir"] = key[0]
+        records.append(record)
     return records
 
 
@@ -241,14 +281,15 @@ def _markdown(summary: Mapping, root: Path) -> str:
     return "\n".join(out)
 
 
-def write_summary(root: str | Path) -> tuple[Path, Path]:
+def write_summary(root: str | Path, records: Sequence[dict] | None = None) -> tuple[Path, Path]:
     """Regenerate ``root/summary.json`` and ``root/summary.md`` from the result files.
 
-    A directory without result files keeps the summary it has (a committed summary is never
-    replaced by an empty one).
+    ``records``: what :func:`collect` returned for ``root`` (default: collect now). A directory
+    without result files keeps the summary it has (a committed summary is never replaced by an
+    empty one).
     """
     root = Path(root)
-    records = collect(root)
+    records = collect(root) if records is None else records
     json_path, md_path = root / "summary.json", root / "summary.md"
     if not records and json_path.exists():
         return json_path, md_path

@@ -6,17 +6,24 @@
     spiking-obs summary sweep/
 
 Each task writes what ``reproduce`` writes, into ``DIR/<setting>/seed-N/ID.{png,json,npz}``
-(``<setting>`` is ``default`` or the overridden names and values, e.g. ``noise_levels=0.05``).
+(``<setting>`` is ``default`` or the overridden names and values, e.g. ``noise_levels=0.05``;
+names longer than :data:`MAX_SETTING_DIR` characters are cut and end in a hash of the whole).
 A task runs in a worker (the current process, a local process pool, or a Dask worker) into a
 private temporary directory; the worker sends the files back and this process writes them
 atomically, ``ID.json`` last, so the sweep's directory needs no shared file system and a task
 killed at any point leaves no ``ID.json`` (only hidden ``.ID.*.tmp*`` files, removed on the rerun).
 
-A rerun skips every task whose ``ID.json`` parses and names the same id, seed, settings, size
-(``--quick``) and package version (and lists every ``--export`` asked for), and runs the rest.
-A failed task is reported with its error and does not stop the others; the exit status is 1 if
-any failed. After every sweep ``DIR/summary.{md,json}`` is regenerated from the files
-(:mod:`spiking_obs.runner.summary`).
+A rerun skips every task whose result is whole and current (:func:`stale_reason`): ``ID.json``
+parses, has the required keys, names the same id, seed, settings, size (``--quick``), codegen
+target, engine and code version (:func:`~spiking_obs.runner.results.code_version`), lists every
+``--export`` asked for, and every file it lists matches its SHA-256. It runs the rest.
+A failed task, in the run or in writing its files, is reported with its error and does not stop
+the others; the exit status is 1 if any failed. After every sweep ``DIR/summary.{md,json}`` is
+regenerated from the files (:mod:`spiking_obs.runner.summary`).
+
+One sweep at a time writes into a directory: :func:`run_sweep` holds ``DIR/.sweep.lock``
+(:mod:`filelock`) and a second sweep on the same ``DIR`` fails at once (:class:`SweepLocked`).
+A quick task never replaces a paper-size result (or the reverse) unless ``force``.
 
 ``--set name=value`` overrides a parameter that the selected figures declare
 (:class:`spiking_obs.runner.settings.Setting`); repeating a name sweeps its values (every combination of
@@ -32,8 +39,8 @@ one worker run one at a time (Brian2's state is per process).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import itertools
-import json
 import os
 import re
 import sys
@@ -47,38 +54,81 @@ from pathlib import Path
 from typing import Any
 
 from spiking_obs.errors import ConfigError, SpikingObsError
-from spiking_obs.runner.results import atomic_path, to_jsonable
+from spiking_obs.runner.results import atomic_path, check_result, code_version, to_jsonable
 from spiking_obs.runner.settings import format_value
+from spiking_obs.runtime import TARGETS
 from spiking_obs.runner.summary import DEFAULT_SETTING, collect, load_summary, markdown_table, write_summary
 
-__all__ = ["Task", "parse_seeds", "setting_dir", "plan", "is_complete", "execute", "store",
-           "run_sweep", "SweepReport", "add_sweep_parser", "run_sweep_command", "EXPORTS"]
+__all__ = ["Task", "parse_seeds", "setting_dir", "plan", "is_complete", "stale_reason",
+           "execute", "store", "run_sweep", "SweepReport", "SweepLocked", "add_sweep_parser",
+           "run_sweep_command", "EXPORTS", "MAX_SEEDS", "MAX_SETTING_DIR", "LOCK_NAME"]
 
 EXPORTS = ("nwb",)
+#: More seeds than this are refused unless confirmed (``--yes``): 0-1000000 would run for a month.
+MAX_SEEDS = 100
+#: Longest setting directory name; longer ones keep a prefix and end in ``~`` + 12 hex of a hash
+#: (file systems allow 255 bytes a name; ``seed-N/ID.json`` and temporary names need room too).
+MAX_SETTING_DIR = 100
+#: The lock file in a sweep's output directory.
+LOCK_NAME = ".sweep.lock"
 _FILE_ORDER = ("png", "npz", "nwb", "json")  # json last: its presence means "complete"
 _SAFE = re.compile(r"[^A-Za-z0-9._,=+-]")
 
 
-def parse_seeds(text: str) -> list[int]:
-    """Seeds from ``"0-4"``, ``"0,2,5"`` or a mix (``"0-2,7"``), in order, without repeats."""
-    seeds: list[int] = []
+class SweepLocked(ConfigError):
+    """Another sweep is writing into the same output directory."""
+
+
+def parse_seeds(text: str, cap: int | None = MAX_SEEDS) -> list[int]:
+    """Seeds from ``"0-4"``, ``"0,2,5"`` or a mix (``"0-2,7"``), in order, without repeats.
+
+    Parameters
+    ----------
+    text : str
+        The ``--seeds`` value.
+    cap : int or None
+        Most seeds accepted (default :data:`MAX_SEEDS`); ``None``: no cap (``--yes``).
+
+    Raises
+    ------
+    ConfigError
+        Not of that form, a range that runs backwards, or more than ``cap`` seeds.
+    """
+    ranges = []
     for part in str(text).split(","):
         m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
         if m is None or (m.group(2) is not None and int(m.group(2)) < int(m.group(1))):
             raise ConfigError(f"--seeds: expected non-negative integers like '0-4' or '0,2,5', "
                               f"got {text!r}")
         lo = int(m.group(1))
-        hi = lo if m.group(2) is None else int(m.group(2))
-        seeds += [s for s in range(lo, hi + 1) if s not in seeds]
+        ranges.append((lo, lo if m.group(2) is None else int(m.group(2))))
+    count = sum(hi - lo + 1 for lo, hi in ranges)  # an upper bound, counted before expanding
+    if cap is not None and count > cap:
+        raise ConfigError(f"--seeds: {text!r} is up to {count} seeds, more than the cap of {cap} "
+                          "(each seed runs every figure once); pass --yes to run them anyway")
+    seen: set[int] = set()
+    seeds: list[int] = []
+    for lo, hi in ranges:
+        for s in range(lo, hi + 1):
+            if s not in seen:
+                seen.add(s)
+                seeds.append(s)
     return seeds
 
 
 def setting_dir(settings: Mapping[str, Any]) -> str:
-    """The directory name of a setting: ``default``, or ``name=value+name2=value2`` (sorted)."""
+    """The directory name of a setting: ``default``, or ``name=value+name2=value2`` (sorted).
+
+    Names longer than :data:`MAX_SETTING_DIR` characters keep their first characters and end in
+    ``~`` and 12 hex digits of the SHA-256 of the whole name, so they stay distinct and valid.
+    """
     if not settings:
         return DEFAULT_SETTING
-    text = "+".join(f"{k}={format_value(settings[k])}" for k in sorted(settings))
-    return _SAFE.sub("_", text)
+    text = _SAFE.sub("_", "+".join(f"{k}={format_value(settings[k])}" for k in sorted(settings)))
+    if len(text) <= MAX_SETTING_DIR:
+        return text
+    digest = hashlib.sha256(text.encode()).hexdigest()[:12]
+    return f"{text[:MAX_SETTING_DIR - 13]}~{digest}"
 
 
 @dataclass(frozen=True)
@@ -91,6 +141,7 @@ class Task:
     quick: bool = False
     target: str | None = None
     export: tuple[str, ...] = ()
+    engine: str = "runtime"
 
     @property
     def setting(self) -> str:
@@ -149,9 +200,13 @@ def plan(ids: Sequence[str], seeds: Sequence[int], pairs: Sequence[str] = (), *,
          export: Sequence[str] = ()) -> list[Task]:
     """Every task of a sweep, by setting, then seed, then figure (registry order)."""
     from spiking_obs.runner.reproduce import registry
+    from spiking_obs.runtime import default_target, set_target
 
     entries = registry()
     grid = setting_grid(entries, ids, pairs)
+    target = default_target() if target is None else target
+    if target not in TARGETS:
+        set_target(target)  # raises the one error naming the accepted targets
     tasks = {}
     for rid in ids:
         for settings in grid[rid]:
@@ -164,24 +219,38 @@ def plan(ids: Sequence[str], seeds: Sequence[int], pairs: Sequence[str] = (), *,
                                                             order[k[2]]))]
 
 
-def is_complete(task: Task, root: str | os.PathLike) -> bool:
-    """Whether ``task`` already has a valid result under ``root`` (so a rerun skips it)."""
-    from spiking_obs import __version__
+def stale_reason(task: Task, root: str | os.PathLike) -> str | None:
+    """Why ``task`` has no whole, current result under ``root`` (``None``: it has one).
 
-    out = task.out_dir(root)
-    try:
-        record = json.loads((out / f"{task.id}.json").read_text())
-    except (OSError, ValueError):
-        return False
-    if not isinstance(record, dict):
-        return False
-    prov = record.get("provenance") or {}
-    exported = record.get("export") or {}
-    return (record.get("id") == task.id and record.get("quick") == task.quick
-            and prov.get("seed") == task.seed and prov.get("package_version") == __version__
-            and record.get("settings", {}) == to_jsonable(dict(task.settings))
-            and all(fmt in exported for fmt in task.export)
-            and all((out / f"{task.id}.{ext}").is_file() for ext in ("png", "npz")))
+    Current means: the same id, seed, settings, size, codegen target, engine and code version,
+    every ``--export`` asked for, and every file listed in ``ID.json`` matching its SHA-256.
+    """
+    from spiking_obs.runtime import default_target
+
+    path = task.out_dir(root) / f"{task.id}.json"
+    if not path.exists():
+        return "no result"
+    record, problem = check_result(path)
+    if problem:
+        return f"{path.name}: {problem}"
+    prov = record["provenance"]
+    wanted = {"id": (record["id"], task.id), "size": (record["quick"], task.quick),
+              "seed": (prov["seed"], task.seed),
+              "settings": (record["settings"], to_jsonable(dict(task.settings))),
+              "codegen target": (prov["codegen_target"], task.target or default_target()),
+              "engine": (prov["engine"], task.engine),
+              "code version": (prov["code_version"], code_version())}
+    for what, (have, want) in wanted.items():
+        if have != want:
+            return f"{what} {have!r} != {want!r}"
+    missing = [fmt for fmt in task.export if fmt not in (record.get("export") or {})]
+    return f"not exported as {', '.join(missing)}" if missing else None
+
+
+def is_complete(task: Task, root: str | os.PathLike) -> bool:
+    """Whether ``task`` already has a whole, current result under ``root`` (so a rerun skips
+    it); see :func:`stale_reason`."""
+    return stale_reason(task, root) is None
 
 
 # --- the worker side ----------------------------------------------------------------------------
@@ -253,28 +322,37 @@ def execute(task: Task, cache_root: str | None = None) -> dict[str, Any]:
     ``{"error": message, "wall_s": s}``: a failure is data, not an exception, so one failed task
     never stops a sweep.
     """
+    from spiking_obs.runner.progress import simulated_total
     from spiking_obs.runner.reproduce import run_reproduction
 
     start = time.perf_counter()
     with _LOCK:
+        simulated0 = simulated_total()
         try:
             cache = _worker_cache(cache_root)
             with tempfile.TemporaryDirectory(prefix=f"spiking-obs-{task.id}-") as tmp:
                 paths = run_reproduction(task.id, tmp, seed=task.seed, quick=task.quick,
                                          target=task.target, settings=dict(task.settings),
-                                         export=task.export)
+                                         export=task.export, engine=task.engine)
                 files = {ext: Path(p).read_bytes() for ext, p in paths.items()}
         except Exception as exc:  # noqa: BLE001 - reported as the task's error
             return {"error": _error_text(exc), "wall_s": time.perf_counter() - start}
-    return {"files": files, "wall_s": time.perf_counter() - start, "cache_dir": cache}
+        simulated = simulated_total() - simulated0
+    return {"files": files, "wall_s": time.perf_counter() - start, "cache_dir": cache,
+            "simulated_s": simulated}
 
 
 def store(task: Task, root: str | os.PathLike, files: Mapping[str, bytes]) -> Path:
-    """Write a task's files into its directory atomically, ``ID.json`` last; returns the json's path."""
+    """Write a task's files into its directory atomically, ``ID.json`` last; returns the json's path.
+
+    An earlier ``ID.json`` is removed first, so a process killed while the new files are written
+    leaves no json beside arrays it does not describe (and the json's digests catch any other mix).
+    """
     out = task.out_dir(root)
     out.mkdir(parents=True, exist_ok=True)
     for stale in out.glob(f".{task.id}.*.tmp*"):  # left by a process killed mid-write
         stale.unlink(missing_ok=True)
+    (out / f"{task.id}.json").unlink(missing_ok=True)
     for ext in sorted(files, key=lambda e: _FILE_ORDER.index(e) if e in _FILE_ORDER else -1):
         with atomic_path(out / f"{task.id}.{ext}") as tmp:
             tmp.write_bytes(files[ext])
@@ -300,9 +378,11 @@ class _Bar:
     def __init__(self, total: int, workers: int, quiet: bool, bar: bool):
         self.total, self.workers, self.quiet = total, workers, quiet
         self.done = self.failed = 0
+        self.simulated_s = 0.0
+        self._start = time.perf_counter()
         self._tqdm = None
         if bar and not quiet:
-            from tqdm import tqdm
+            from tqdm.auto import tqdm
 
             self._tqdm = tqdm(total=total, desc="sweep", unit="task", file=sys.stderr,
                               dynamic_ncols=True)
@@ -310,11 +390,15 @@ class _Bar:
 
     def _show(self) -> None:
         running = min(self.workers, self.total - self.done - self.failed)
-        self._tqdm.set_postfix_str(f"done {self.done}, running {running}, failed {self.failed}")
+        wall = time.perf_counter() - self._start
+        ratio = f", sim/wall {self.simulated_s / wall:.2f}" if self.simulated_s and wall else ""
+        self._tqdm.set_postfix_str(f"done {self.done}, running {running}, failed {self.failed}"
+                                   f"{ratio}")
 
     def finished(self, task: Task, result: Mapping[str, Any]) -> None:
         """Count a finished task; report it (always, if it failed)."""
         failed = "error" in result
+        self.simulated_s += float(result.get("simulated_s", 0.0))
         self.failed += failed
         self.done += not failed
         line = (f"[{task.label}] FAILED after {result['wall_s']:.1f} s: {result['error']}"
@@ -356,17 +440,18 @@ def _run_local(tasks: Sequence[Task], jobs: int, cache_root: str | None) -> Iter
 
 
 def _run_dask(tasks: Sequence[Task], jobs: int, scheduler: str | None,
-              cache_root: str | None) -> Iterable:
+              cache_root: str | None, retries: int = 1,
+              dashboard: str | None = None) -> Iterable:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+                               dashboard_address=dashboard)
     client = Client(cluster if cluster is not None else scheduler)
     try:
         client.run(_prepare_worker)
-        futures = {client.submit(execute, task, cache_root, pure=False,
+        futures = {client.submit(execute, task, cache_root, pure=False, retries=retries,
                                  key=f"spiking-obs-{task.label}-{time.time_ns()}"): task
                    for task in tasks}
         for fut in as_completed(futures):
@@ -382,51 +467,113 @@ def _run_dask(tasks: Sequence[Task], jobs: int, scheduler: str | None,
 
 
 def _results(todo: Sequence[Task], jobs: int, dask: bool, scheduler: str | None,
-             cache_root: str | None) -> Iterable:
+             cache_root: str | None, retries: int = 1, dashboard: str | None = None) -> Iterable:
     """(task, result) pairs as the tasks finish, from the chosen backend."""
     if jobs > 1 or dask or scheduler:
         cache_root = cache_root or default_cache_root()
     if dask or scheduler:
-        return _run_dask(todo, jobs, scheduler, cache_root)
+        return _run_dask(todo, jobs, scheduler, cache_root, retries, dashboard)
     return _run_local(todo, jobs, cache_root)
+
+
+def _lock(root: Path):
+    """The held lock on a sweep's output directory, or :class:`SweepLocked`."""
+    from filelock import FileLock, Timeout
+
+    lock = FileLock(str(root / LOCK_NAME))
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        raise SweepLocked(f"--out: another sweep is writing into {str(root)!r} (it holds "
+                          f"{str(root / LOCK_NAME)!r}); wait for it to finish or choose another "
+                          "--out") from None
+    return lock
+
+
+def _store_failure(task: Task, exc: BaseException) -> dict:
+    reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else _error_text(exc)
+    return {"error": f"writing its files failed: {reason}", "wall_s": 0.0}
 
 
 def run_sweep(tasks: Sequence[Task], root: str | os.PathLike, *, jobs: int = 1,
               dask: bool = False, scheduler: str | None = None, cache_root: str | None = None,
-              quiet: bool | None = None,
+              quiet: bool | None = None, force: bool = False, retries: int = 1,
+              dashboard: str | None = None,
               on_done: Callable[[Task, Mapping], None] | None = None) -> SweepReport:
     """Run the tasks not yet complete under ``root``; write their files; regenerate the summary.
 
-    ``jobs`` > 1: a local process pool of that many workers; ``dask``: a Dask ``LocalCluster`` of
-    ``jobs`` workers; ``scheduler``: the Dask scheduler at that address; else this process.
-    ``cache_root``: where the per-worker Cython caches go (default :func:`default_cache_root`).
-    ``quiet``: report failures only (default: ``$SPIKING_OBS_QUIET``). ``on_done(task, result)``
-    is called as each task finishes (``result``: see :func:`execute`).
+    Parameters
+    ----------
+    tasks : sequence of Task
+        What to run (see :func:`plan`).
+    root : path
+        The sweep's output directory; locked for the sweep's duration (``root/.sweep.lock``).
+    jobs : int
+        Workers: > 1 is a local process pool (or, with ``dask``, a Dask ``LocalCluster``) of that
+        many (default 1: this process).
+    dask, scheduler
+        A Dask ``LocalCluster`` of ``jobs`` workers, or the Dask scheduler at that address.
+    cache_root : str or None
+        Where the per-worker Cython caches go (default :func:`default_cache_root`).
+    quiet : bool or None
+        Report failures only (default: ``$SPIKING_OBS_QUIET``).
+    force : bool
+        Let a task replace a result of the other size (quick vs paper; default False: refuse).
+    retries : int
+        Dask only: how often a task whose worker died is resubmitted (default 1).
+    dashboard : str or None
+        Dask ``LocalCluster`` only: serve the dashboard at this address (e.g. ``"127.0.0.1:8787"``);
+        default None, no dashboard.
+    on_done : callable or None
+        ``on_done(task, result)`` as each task finishes (``result``: see :func:`execute`).
+
+    Raises
+    ------
+    SweepLocked
+        Another sweep holds ``root``.
+    ConfigError
+        A task would replace a result of the other size and ``force`` is not set.
     """
     from spiking_obs.runner.progress import QUIET_ENV, is_quiet
+    from spiking_obs.runner.reproduce import size_conflict
 
     start = time.perf_counter()
-    report = SweepReport()
-    todo = []
-    for task in tasks:
-        (report.skipped if is_complete(task, root) else todo).append(task)
-    if todo:
-        quiet = os.environ.get(QUIET_ENV, "0") == "1" if quiet is None else quiet
-        bar = _Bar(len(todo), len(todo) if scheduler else jobs, quiet, not is_quiet())
-        try:
-            for task, result in _results(todo, jobs, dask, scheduler, cache_root):
-                if "error" in result:
-                    report.failed.append((task, result["error"]))
-                else:
-                    store(task, root, result["files"])
-                    report.done.append(task)
-                bar.finished(task, result)
-                if on_done is not None:
-                    on_done(task, result)
-        finally:
-            bar.close()
-    Path(root).mkdir(parents=True, exist_ok=True)
-    write_summary(root)
+    root = Path(root)
+    root.mkdir(parents=True, exist_ok=True)
+    lock = _lock(root)
+    try:
+        report = SweepReport()
+        todo = []
+        for task in tasks:
+            (report.skipped if is_complete(task, root) else todo).append(task)
+        conflicts = [] if force else [c for t in todo if (c := size_conflict(
+            t.out_dir(root) / f"{t.id}.json", t.quick))]
+        if conflicts:
+            more = f" (and {len(conflicts) - 1} more)" if len(conflicts) > 1 else ""
+            raise ConfigError(f"--out: {conflicts[0]}{more}")
+        if todo:
+            quiet = os.environ.get(QUIET_ENV, "0") == "1" if quiet is None else quiet
+            bar = _Bar(len(todo), len(todo) if scheduler else jobs, quiet, not is_quiet())
+            try:
+                for task, result in _results(todo, jobs, dask, scheduler, cache_root, retries,
+                                             dashboard):
+                    if "error" not in result:
+                        try:
+                            store(task, root, result["files"])
+                        except Exception as exc:  # noqa: BLE001 - one failed task, not a sweep
+                            result = _store_failure(task, exc)
+                    if "error" in result:
+                        report.failed.append((task, result["error"]))
+                    else:
+                        report.done.append(task)
+                    bar.finished(task, result)
+                    if on_done is not None:
+                        on_done(task, result)
+            finally:
+                bar.close()
+        write_summary(root)
+    finally:
+        lock.release()
     report.wall_s = time.perf_counter() - start
     return report
 
@@ -435,8 +582,6 @@ def run_sweep(tasks: Sequence[Task], root: str | os.PathLike, *, jobs: int = 1,
 
 def add_sweep_parser(subparsers) -> None:
     """Register the ``sweep`` and ``summary`` commands on the CLI's subparsers."""
-    from spiking_obs.runtime import TARGETS
-
     sw = subparsers.add_parser("sweep", help="run figures over seeds and settings (resumable)")
     sw.add_argument("ids", nargs="+", metavar="ID", help="reproduction ids, or 'all'")
     sw.add_argument("--seeds", default="0", help="seeds: '0-4', '0,2,5' (default: 0)")
@@ -455,6 +600,15 @@ def add_sweep_parser(subparsers) -> None:
                     help="Brian2 codegen target (default: $SPIKING_OBS_TARGET or cython)")
     sw.add_argument("--export", action="append", choices=EXPORTS, default=[],
                     help="also write the runs' recordings (nwb: spikes and traces, pynwb)")
+    sw.add_argument("--yes", action="store_true",
+                    help=f"run more than {MAX_SEEDS} seeds (refused otherwise)")
+    sw.add_argument("--force", action="store_true",
+                    help="let quick results replace paper-size ones in --out, or the reverse")
+    sw.add_argument("--retries", type=int, default=1,
+                    help="Dask: resubmit a task whose worker died this often (default: 1)")
+    sw.add_argument("--dashboard", default=None, metavar="ADDRESS",
+                    help="--dask: serve the Dask dashboard at ADDRESS, e.g. 127.0.0.1:8787 "
+                         "(default: none; anyone who reaches it sees the cluster)")
     su = subparsers.add_parser("summary", help="regenerate DIR/summary.{md,json} from result files")
     su.add_argument("dir", metavar="DIR", help="a sweep's output directory")
     su.add_argument("--markdown-table", action="store_true",
@@ -463,8 +617,16 @@ def add_sweep_parser(subparsers) -> None:
 
 
 def _check_sweep_args(args) -> None:
+    from spiking_obs.runtime import default_target
+
     if args.jobs < 1:
         raise ConfigError(f"--jobs must be a positive integer, got {args.jobs}")
+    if args.retries < 0:
+        raise ConfigError(f"--retries must be a non-negative integer, got {args.retries}")
+    if args.dashboard and not args.dask:
+        raise ConfigError("--dashboard needs --dask (a --scheduler's cluster serves its own)")
+    if args.target is None:
+        default_target()  # a bad $SPIKING_OBS_TARGET fails here, before any task
     if args.scheduler and args.dask:
         raise ConfigError("--scheduler and --dask exclude each other (--dask starts a local "
                           "cluster; --scheduler uses an existing one)")
@@ -490,14 +652,15 @@ def _sweep(args) -> int:
         raise ConfigError(f"unknown reproduction id(s) {', '.join(unknown)}; "
                           f"known: {', '.join(entries)} (or 'all')")
     _check_sweep_args(args)
-    tasks = plan(ids, parse_seeds(args.seeds), args.set, quick=args.quick, target=args.target,
-                 export=tuple(dict.fromkeys(args.export)))
+    tasks = plan(ids, parse_seeds(args.seeds, cap=None if args.yes else MAX_SEEDS), args.set,
+                 quick=args.quick, target=args.target, export=tuple(dict.fromkeys(args.export)))
     try:
         Path(args.out).mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"--out: cannot create directory {args.out!r}: {exc.strerror}") from None
     report = run_sweep(tasks, args.out, jobs=args.jobs, dask=args.dask, scheduler=args.scheduler,
-                       cache_root=args.cache_dir)
+                       cache_root=args.cache_dir, force=args.force, retries=args.retries,
+                       dashboard=args.dashboard)
     print(f"sweep: {len(tasks)} tasks: {len(report.done)} run, {len(report.skipped)} already "
           f"complete, {len(report.failed)} failed ({report.wall_s:.1f} s); summary in "
           f"{Path(args.out) / 'summary.md'}", flush=True)
@@ -515,10 +678,11 @@ def run_sweep_command(args: argparse.Namespace) -> int:
             if args.markdown_table:
                 print(markdown_table(load_summary(args.dir)), end="")
                 return 0
-            if not collect(args.dir):
+            records = collect(args.dir)
+            if not records:
                 raise ConfigError(f"summary: no result files under {args.dir!r} (expected "
                                   "<setting>/seed-N/ID.json)")
-            for path in write_summary(args.dir):
+            for path in write_summary(args.dir, records):
                 print(f"wrote {path}")
             return 0
         return _sweep(args)

@@ -65,7 +65,8 @@ def test_run_reproduction_writes_three_files_with_provenance(tmp_path, temp_entr
     assert record["metrics"] == {"m": 1.0} and record["paper"] == {"p": 2}
     prov = record["provenance"]
     assert prov["seed"] == 7 and prov["codegen_target"] == "numpy"
-    assert {"package_version", "brian2", "numpy", "python", "wall_time_s"} <= set(prov)
+    assert {"package_version", "brian2", "numpy", "python", "code_version", "engine"} <= set(prov)
+    assert "wall_time_s" in record["timing"]
     np.testing.assert_array_equal(np.load(tmp_path / "t_ok.npz")["a"], np.arange(4))
     assert (tmp_path / "t_ok.png").read_bytes()[:4] == b"\x89PNG"
     # same seed -> same derived random stream

@@ -1,5 +1,6 @@
 """The sweep summary: headline declarations, statistics over seeds, verdicts, from files alone."""
 
+import hashlib
 import json
 import statistics
 
@@ -12,11 +13,20 @@ from spiking_obs.runner.summary import (Headline, collect, headline_record, mark
 
 
 def _write(root, setting, seed, rid, order, headline, quick=True, settings=None):
+    """A whole result as the runner writes it: png and npz beside a json with their digests."""
     path = root / setting / f"seed-{seed}" / f"{rid}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"id": rid, "title": f"title {rid}", "order": order, "quick": quick,
-                                "settings": settings or {}, "metrics": {}, "headline": headline,
-                                "provenance": {"seed": seed, "package_version": "0.1.0"}}))
+    files = {}
+    for ext in ("png", "npz"):
+        (path.parent / f"{rid}.{ext}").write_bytes(ext.encode())
+        files[ext] = {"sha256": hashlib.sha256(ext.encode()).hexdigest(), "bytes": 3}
+    path.write_text(json.dumps({
+        "id": rid, "title": f"title {rid}", "order": order, "quick": quick,
+        "settings": settings or {}, "metrics": {}, "headline": headline, "params": {},
+        "timing": {}, "files": files,
+        "provenance": {"seed": seed, "package_version": "0.1.0", "code_version": "sha256:x",
+                       "engine": "runtime", "codegen_target": "numpy"}}))
+    return path
 
 
 def _entry(metric, value, op=None, paper=None):

@@ -5,7 +5,6 @@ import json
 import numpy as np
 import pytest
 
-from spiking_obs import __version__
 from spiking_obs.runner import reproduce
 from spiking_obs.runner.cli import main
 from spiking_obs.errors import ConfigError
@@ -93,7 +92,7 @@ def test_plan_grid_and_unknown_names(entries):
         plan(["t_gain"], [0], ["gain=20"])
 
 
-def test_is_complete_checks_id_seed_setting_size_and_version(tmp_path, entries):
+def test_is_complete_checks_id_seed_setting_size_target_engine_and_code(tmp_path, entries):
     entries("t_done", _gain_run, settings=GAIN)
     task = Task("t_done", 3, (("gain", 2.0),), quick=True, target="numpy")
     assert not is_complete(task, tmp_path)
@@ -107,9 +106,10 @@ def test_is_complete_checks_id_seed_setting_size_and_version(tmp_path, entries):
     for key, value in [("quick", False), ("id", "t_other"), ("settings", {"gain": 3.0})]:
         path.write_text(json.dumps({**record, key: value}))
         assert not is_complete(task, tmp_path), key
-    path.write_text(json.dumps({**record, "provenance": {**record["provenance"],
-                                                         "package_version": __version__ + "x"}}))
-    assert not is_complete(task, tmp_path)
+    for key, value in [("code_version", "sha256:other"), ("codegen_target", "cython"),
+                        ("engine", "standalone")]:
+        path.write_text(json.dumps({**record, "provenance": {**record["provenance"], key: value}}))
+        assert not is_complete(task, tmp_path), key
     path.write_text(json.dumps(record)[:-20])  # truncated
     assert not is_complete(task, tmp_path)
     path.write_text(json.dumps(record))
