@@ -56,10 +56,52 @@ def test_parse_seeds_rejects(text):
         parse_seeds(text)
 
 
+def test_parse_seeds_caps_the_count_unless_confirmed(capsys):
+    with pytest.raises(ConfigError, match=r"'0-1000000' is up to 1000001 seeds, more than the cap "
+                                          r"of 100 .*--yes"):
+        parse_seeds("0-1000000")
+    assert len(parse_seeds("0-1000", cap=None)) == 1001
+    assert main(["sweep", "fig05", "--seeds", "0-1000000", "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--yes" in err
+
+
 def test_setting_dir_names():
     assert setting_dir({}) == "default"
     assert setting_dir({"b": 2, "a": (0.5, 1.0)}) == "a=0.5,1+b=2"
     assert setting_dir({"s": "x/y z"}) == "s=x_y_z"  # never a path separator
+
+
+def test_long_setting_dir_names_are_capped_and_stay_distinct():
+    from spiking_obs.runner.sweep import MAX_SETTING_DIR
+
+    a = setting_dir({"levels": tuple(range(200))})
+    b = setting_dir({"levels": tuple(range(201))})
+    assert len(a) == len(b) == MAX_SETTING_DIR and a != b
+    assert a.startswith("levels=0,1,2,") and a[-13] == "~"
+
+
+def test_a_bad_target_in_the_environment_fails_before_any_task(monkeypatch, tmp_path, capsys):
+    monkeypatch.setenv("SPIKING_OBS_TARGET", "cuda")
+    for argv in (["sweep", "fig05", "--quick", "--out", str(tmp_path / "s")],
+                 ["reproduce", "fig05", "--quick", "--out", str(tmp_path / "r")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "$SPIKING_OBS_TARGET: expected one of" in err
+        assert "'cuda'" in err
+    assert not (tmp_path / "s" / "default").exists() and not list((tmp_path / "r").iterdir())
+
+
+def test_export_nwb_without_pynwb_fails_before_any_run(monkeypatch, tmp_path, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pynwb", None)  # "import pynwb" raises ImportError
+    for argv in (["sweep", "fig05", "--quick", "--export", "nwb", "--out", str(tmp_path)],
+                 ["reproduce", "fig05", "fig07", "--quick", "--export", "nwb", "--out",
+                  str(tmp_path)]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "pip install 'spiking-obs[nwb]'" in err
 
 
 def test_setting_parse_and_validate():
@@ -180,6 +222,8 @@ def test_sweep_results_equal_reproduce(tmp_path, entries):
     (["sweep", "fig13", "--set", "noise_levels=a"], "'a' is not a float"),
     (["sweep", "fig05", "--jobs", "0"], "--jobs must be a positive integer"),
     (["sweep", "fig05", "--dask", "--scheduler", "tcp://x:1"], "exclude each other"),
+    (["sweep", "fig05", "--dashboard", "127.0.0.1:8787"], "--dashboard needs --dask"),
+    (["sweep", "fig05", "--retries", "-1"], "--retries must be a non-negative integer"),
     (["summary", "/nonexistent/dir"], "is not a directory"),
 ])
 def test_cli_errors_are_one_line(args, message, capsys, tmp_path):
