@@ -282,8 +282,8 @@ def plot_block_outputs(sample_times, outputs, target=None, ax=None, time_unit=ms
     y = np.asarray(outputs, dtype=float)
     if y.shape != t.shape:
         raise ConfigError(f"plot_block_outputs: outputs must have shape {t.shape}, got {y.shape}")
-    t_blocks = block_average(t, samples_per_block)
-    y_blocks = block_average(y, samples_per_block)
+    t_blocks = block_average(t, samples_per_block, drop_partial=True)
+    y_blocks = block_average(y, samples_per_block, drop_partial=True)
     ax = get_axes(ax)
     ax.plot(t, y, color="0.6", linewidth=0.8, label=f"{label} (sample)")
     ax.plot(t_blocks, y_blocks, **_line_kwds(dict(color="C0", marker="o", markersize=4,

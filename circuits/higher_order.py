@@ -513,7 +513,7 @@ def planner_features(states, samples_per_block: int = 10) -> np.ndarray:
     if n_blocks < 1:
         raise ConfigError(f"planner_features.states: {s.shape[0]} samples, fewer than one block")
     ends = s[spb - 1:n_blocks * spb:spb]
-    means = block_average(s, spb)
+    means = block_average(s, spb, drop_partial=True)
     running = np.cumsum(means, axis=0) / np.arange(1, n_blocks + 1)[:, None]
     return np.hstack([ends, running])
 

@@ -47,11 +47,11 @@ def run(ctx):
     pred = pred[1:]
     t = (np.arange(len(truth)) * 10 + 10) * ms
     err10 = np.atleast_1d(nrmse(truth, pred))
-    err100 = np.atleast_1d(nrmse(block_average(truth), block_average(pred)))
+    err100 = np.atleast_1d(nrmse(block_average(truth, drop_partial=True), block_average(pred, drop_partial=True)))
     rmse_cm = 100 * np.sqrt(np.mean((truth - pred) ** 2, axis=0))
     online = session.replay_distance(hand, target)[1:]    # what the Brian2 readout units output
     err10_b = np.atleast_1d(nrmse(truth, online))
-    err100_b = np.atleast_1d(nrmse(block_average(truth), block_average(online)))
+    err100_b = np.atleast_1d(nrmse(block_average(truth, drop_partial=True), block_average(online, drop_partial=True)))
     near = np.hypot(*truth.T) < 0.1
     near_cm = 100 * np.sqrt(np.mean((truth - online)[near] ** 2, axis=0)) if near.any() \
         else np.full(2, np.nan)
@@ -73,10 +73,10 @@ def run(ctx):
         ax.legend(fontsize="small")
         ax.set_title(f"readout, 10 ms: NRMSE {err10[j]:.2f} (Brian2 unit {err10_b[j]:.2f})")
         ax = axes[2, j]
-        tb = block_average(ts)
-        ax.plot(tb, block_average(pred[:, j]), "o-", color="C0", markersize=3,
+        tb = block_average(ts, drop_partial=True)
+        ax.plot(tb, block_average(pred[:, j], drop_partial=True), "o-", color="C0", markersize=3,
                 label="readout (100 ms average)")
-        ax.plot(tb, block_average(truth[:, j]), "ks--", markersize=3, label="target - hand")
+        ax.plot(tb, block_average(truth[:, j], drop_partial=True), "ks--", markersize=3, label="target - hand")
         ax.set_ylabel(f"d{axis} (m)")
         ax.set_xlabel("Time (ms)")
         ax.legend(fontsize="small")

@@ -210,10 +210,10 @@ def probe_attractor(rig: Rig, tests, duration=None) -> dict:
     for j, (f0, k) in enumerate(tests):
         force = HigherOrderForce(f0, k, rig.config.direction)
         _, _, tr = rig.run_trial(force, closed=False, object_label=0, duration=duration)
-        out["desired"].append(block_average(tr["teacher"]))
-        out["forced"].append(block_average(tr["out"]))
+        out["desired"].append(block_average(tr["teacher"], drop_partial=True))
+        out["forced"].append(block_average(tr["out"], drop_partial=True))
         t0, _, tr = rig.run_trial(force, closed=True, object_label=0, duration=duration)
-        out["free"].append(block_average(tr["out"]))
+        out["free"].append(block_average(tr["out"], drop_partial=True))
         out["free_drive"].append(tr["drive"])
         if j == 0:
             sel = np.asarray(rig.spikes.t[:] >= t0)

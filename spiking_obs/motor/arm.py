@@ -268,6 +268,7 @@ class TwoLinkArm:
         tau = self._check_torque(tau)
         if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
             raise PlantError(f"TwoLinkArm.step: dt must be a finite time > 0 s, got {dt!r}")
+        self._check_impulse(y0, tau, float(dt))
         sol = solve_ivp(self.dynamics, (0.0, float(dt)), y0, method="RK45", args=(tau,),
                         rtol=1e-7, atol=1e-9)
         if not sol.success:
@@ -280,6 +281,23 @@ class TwoLinkArm:
                              f"(joint speed limit {self.max_speed:g} rad/s) from {y0.tolist()} "
                              f"under torque {list(tau)} N·m")
         return y1
+
+    def _check_impulse(self, y0: np.ndarray, tau: tuple[float, float], dt: float) -> None:
+        """Refuse a torque that certainly drives the joints past ``max_speed`` within ``dt``.
+
+        Through the largest inertia ``λ_max(M(q))`` the impulse ``|τ|·dt`` alone changes the joint
+        speed by at least ``|τ|·dt/λ_max``; above twice ``max_speed`` the step would diverge
+        anyway, and ``solve_ivp`` would first spend seconds shrinking its steps to find out.
+        """
+        norm = math.hypot(*tau)
+        if norm * dt <= 2.0 * self.max_speed * self._d:  # λ_max >= M22 = d: no eigenvalues needed
+            return
+        lam = float(np.linalg.eigvalsh(self.mass_matrix(y0[:2]))[-1])
+        if norm * dt / lam > 2.0 * self.max_speed:
+            limit = 2.0 * self.max_speed * lam / dt
+            raise PlantError(f"TwoLinkArm.step: torque {list(tau)} N·m over dt={dt:g} s would drive "
+                             f"the joints past max_speed={self.max_speed:g} rad/s; expected "
+                             f"|tau| <= {limit:.3g} N·m at this posture")
 
     @staticmethod
     def _check_state(y) -> np.ndarray:
@@ -325,7 +343,16 @@ class TwoLinkArm:
         return elbow, hand
 
     def forward_kinematics(self, q) -> np.ndarray:
-        """Hand (end-point) position ``(x, y)`` (m), shape ``(..., 2)``, for ``q`` ``(..., 2)``."""
+        """Hand (end-point) position ``(x, y)`` (m), shape ``(..., 2)``, for ``q`` ``(..., 2)``.
+
+        Raises
+        ------
+        PlantError
+            A non-finite joint angle (a NaN posture has no hand position).
+        """
+        if not np.all(np.isfinite(np.asarray(q, dtype=float))):
+            raise PlantError(f"TwoLinkArm.forward_kinematics: q must be finite joint angles (rad), "
+                             f"got {np.asarray(q, dtype=float).tolist()}")
         return self.joint_positions(q)[1]
 
     def jacobian(self, q) -> np.ndarray:

@@ -105,8 +105,11 @@ class HigherOrderForce:
         return np.asarray(PRIMITIVE_DIRECTIONS[self.direction], dtype=float)
 
     def magnitude(self, t):
-        """``|F_h(t)|`` (N) at time(s) ``t`` (s): a float for a scalar ``t``, else an array."""
-        ts = np.asarray(t, dtype=float)
+        """``|F_h(t)|`` (N) at time(s) ``t`` (s): a float for a scalar ``t``, else an array.
+
+        Raises ConfigError for a non-finite ``t`` (a NaN time has no force).
+        """
+        ts = _times(self, t)
         dt = ts - self.onset
         m = np.where(dt >= 0, self.f0 * np.exp(-self.decay * np.maximum(dt, 0.0)), 0.0)
         return float(m) if m.ndim == 0 else m
@@ -134,6 +137,19 @@ class HigherOrderForce:
         return tau if reaching_torque is None else tau + np.asarray(reaching_torque, float)
 
 
+def _times(owner, t) -> np.ndarray:
+    """``t`` as a float array of times (s), or a ConfigError naming ``owner`` and the value."""
+    try:
+        ts = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{type(owner).__name__}.magnitude: t must be times in s, got {t!r}") \
+            from None
+    if not np.all(np.isfinite(ts)):
+        raise ConfigError(f"{type(owner).__name__}.magnitude: t must be finite times in s, got "
+                          f"{ts.tolist() if ts.size <= 5 else ts[:5].tolist()}")
+    return ts
+
+
 class ForceProfile:
     """A sampled higher-order force magnitude along one primitive (e.g. a recorded attractor
     readout): ``magnitudes[k]`` (N) holds over ``[k·dt, (k+1)·dt)``, the last value after.
@@ -155,7 +171,8 @@ class ForceProfile:
         return np.asarray(PRIMITIVE_DIRECTIONS[self.direction], dtype=float)
 
     def magnitude(self, t):
-        k = np.clip(np.floor(np.asarray(t, float) / self.dt + 1e-9).astype(int), 0,
+        """The magnitude (N) in force at time(s) ``t`` (s); ConfigError for a non-finite ``t``."""
+        k = np.clip(np.floor(_times(self, t) / self.dt + 1e-9).astype(int), 0,
                     len(self.magnitudes) - 1)
         m = self.magnitudes[k]
         return float(m) if np.ndim(m) == 0 else m

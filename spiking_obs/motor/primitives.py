@@ -233,8 +233,16 @@ class BasisFields:
         ----------
         q : array_like (..., 2)
             Joint angles (rad); any leading shape.
+
+        Raises
+        ------
+        ConfigError
+            ``q`` without a last axis of 2, or not finite.
         """
         d, g = self._offsets(q)
+        if not np.all(np.isfinite(d)):
+            raise ConfigError(f"BasisFields.torques: q must be finite joint angles (rad), got "
+                              f"{np.asarray(q, dtype=float).tolist()}")
         gd = d * g[..., None]
         disc = gd @ self._kd.T
         rot = gd @ self._kr.T

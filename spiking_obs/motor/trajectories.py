@@ -143,12 +143,23 @@ def square_trajectory(center=(0.0, 1.2), side: float = 0.5) -> np.ndarray:
     -------
     ndarray, shape (8, 2)
         ``p1 … p8`` in metres.
+
+    Raises
+    ------
+    ConfigError
+        ``side`` not > 0, ``center`` not two finite numbers.
+    UnreachableTargetError
+        A point of the square outside the arm's reach (:func:`check_reachable`).
     """
     side = check_number("square_trajectory", "side", side, low=0.0, low_open=True)
     c = _as_points([center], "square_trajectory.center")[0]
     h = side / 2.0
     offsets = np.array([[0, -h], [h, -h], [h, 0], [h, h], [0, h], [-h, h], [-h, 0], [-h, -h]])
-    return c + offsets
+    try:
+        return check_reachable(c + offsets)
+    except UnreachableTargetError as exc:
+        raise UnreachableTargetError(f"square_trajectory: center={c.tolist()} m, side={side:g} m: "
+                                     f"{exc}") from None
 
 
 @dataclass(frozen=True)
@@ -286,6 +297,9 @@ def random_test_trajectories(n: int, rng: np.random.Generator, *, template=None,
     list of ndarray, each (N, 2)
     """
     n = check_int("random_test_trajectories", "n", n, minimum=1)
+    if not isinstance(rng, np.random.Generator):
+        raise ConfigError(f"random_test_trajectories.rng: expected a numpy.random.Generator "
+                          f"(e.g. spiking_obs.runtime.rng_for(seed, 'tests')), got {rng!r}")
     template = line_template() if template is None else _as_points(template, "template")
     counts = [check_int("random_test_trajectories", "counts", c, minimum=1) for c in counts]
     if not counts:

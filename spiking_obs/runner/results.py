@@ -258,6 +258,15 @@ def _dist_version(name: str) -> str | None:
         return None
 
 
+def _command_line() -> list[str]:
+    """This process's command line as typed (``python -m spiking_obs`` for ``__main__.py``)."""
+    if not sys.argv or not sys.argv[0]:
+        return []
+    prog = Path(sys.argv[0])
+    name = f"python -m {prog.parent.name}" if prog.name == "__main__.py" else prog.name
+    return [name, *sys.argv[1:]]
+
+
 def provenance(seed: int | None, target: str, *, engine: str = "runtime",
                started_at: datetime.datetime | None = None, **extra: Any) -> dict[str, Any]:
     """What produced a result, and when.
@@ -296,7 +305,7 @@ def provenance(seed: int | None, target: str, *, engine: str = "runtime",
         **{key: _dist_version(dist) for dist, key in _VERSIONS.items()},
         "python": sys.version.split()[0],
         "platform": platform.platform(),
-        "command": [Path(sys.argv[0]).name, *sys.argv[1:]] if sys.argv else [],
+        "command": _command_line(),
         "started_at": started_at.isoformat(timespec="seconds"),
     }
     info.update(extra)

@@ -293,7 +293,8 @@ def liquid_states_from_monitor(monitor, t_stop=None, neurons=None, tau=TAU_STATE
     return liquid_states(i, t, n, t_stop, tau=tau, sample_every=sample_every, t_start=t_start)
 
 
-def block_average(values, samples_per_block: int = SAMPLES_PER_BLOCK, axis: int = 0):
+def block_average(values, samples_per_block: int = SAMPLES_PER_BLOCK, axis: int = 0, *,
+                  drop_partial: bool = False):
     """Average consecutive samples in blocks (10 samples of 10 ms = the paper's 100 ms blocks).
 
     Parameters
@@ -305,20 +306,25 @@ def block_average(values, samples_per_block: int = SAMPLES_PER_BLOCK, axis: int 
         Samples per block, 10 by default.
     axis : int, optional
         Time axis, 0 by default.
+    drop_partial : bool, optional
+        Drop a trailing incomplete block (``True``) instead of refusing it (``False``, the default:
+        a silently shortened average would hide samples from the caller).
 
     Returns
     -------
     ndarray or Quantity
-        Shape of ``values`` with ``n_samples // samples_per_block`` along ``axis``. A trailing
-        incomplete block is dropped. Units are kept.
+        Shape of ``values`` with ``n_samples // samples_per_block`` along ``axis``. Units are kept.
 
     Raises
     ------
     ConfigError
-        ``samples_per_block`` not a positive integer, or fewer samples than one block.
+        ``samples_per_block`` not a positive integer, fewer samples than one block, or a trailing
+        incomplete block without ``drop_partial=True``.
     """
     owner = "block_average"
     spb = check_int(owner, "samples_per_block", samples_per_block, minimum=1)
+    if not isinstance(drop_partial, (bool, np.bool_)):
+        raise ConfigError(f"{owner}.drop_partial: expected True or False, got {drop_partial!r}")
     arr = np.asarray(values, dtype=float)
     if arr.ndim == 0:
         raise ConfigError(f"{owner}.values: expected an array of samples, got a scalar {values!r}")
@@ -327,6 +333,11 @@ def block_average(values, samples_per_block: int = SAMPLES_PER_BLOCK, axis: int 
     if n_blocks == 0:
         raise ConfigError(f"{owner}.values: {arr.shape[0]} sample(s) along axis {axis}, fewer "
                           f"than one block of {spb}")
+    rest = arr.shape[0] - n_blocks * spb
+    if rest and not drop_partial:
+        raise ConfigError(f"{owner}.values: {arr.shape[0]} samples along axis {axis} are "
+                          f"{n_blocks} block(s) of {spb} and {rest} left over; pass "
+                          "drop_partial=True to drop them, or trim the samples")
     blocks = arr[: n_blocks * spb].reshape((n_blocks, spb) + arr.shape[1:]).mean(axis=1)
     blocks = np.moveaxis(blocks, 0, axis)
     if isinstance(values, Quantity):

@@ -53,7 +53,7 @@ def test_readout_learns_subtraction_on_held_out_signals():
     truth = (target - hand)[n:-1]
     pred = ro.predict(states[n + 1:])
     err10 = nrmse(truth, pred)
-    err100 = nrmse(block_average(truth), block_average(pred))
+    err100 = nrmse(block_average(truth, drop_partial=True), block_average(pred, drop_partial=True))
     print("NRMSE 10 ms", err10, "100 ms", err100)
     # measured at this seed (numpy): 10 ms 0.40 / 0.47, 100 ms 0.23 / 0.34 (dx / dy). Other
     # liquid/signal seeds of this 100-neuron liquid give 0.48–0.51 (dx) and 0.85–1.00 (dy) at

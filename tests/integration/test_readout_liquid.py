@@ -77,7 +77,7 @@ def test_linear_readout_learns_difference_and_delay_of_analog_inputs():
     target = np.r_[np.nan, (u1 - u2)[:-1]]
     ro = LinearReadout(alpha=10.0).fit(states[train], target[train])
     err = ro.nrmse(states[test], target[test])
-    err_block = nrmse(block_average(target[test]), block_average(ro.predict(states[test])))
+    err_block = nrmse(block_average(target[test], drop_partial=True), block_average(ro.predict(states[test]), drop_partial=True))
     print(f"difference: NRMSE {err:.3f} (10 ms), {err_block:.3f} (100 ms blocks)")
     assert err < 0.4
     assert err_block < err

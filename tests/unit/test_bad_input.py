@@ -61,6 +61,147 @@ def test_decoding_silence_is_an_error_not_a_value():
         decode_population(np.full(10, -1.0), 10)
 
 
+# --------------------------------------------------------------------------- silent API cases (#23)
+
+def _force():
+    from spiking_obs.motor.force import HigherOrderForce
+
+    return HigherOrderForce(f0=10.0, decay=2.0, direction="up")
+
+
+def _profile():
+    from spiking_obs.motor.force import ForceProfile
+
+    return ForceProfile([1.0, 2.0], "up")
+
+
+def _arm():
+    from spiking_obs.motor.arm import TwoLinkArm
+
+    return TwoLinkArm()
+
+
+def _fields():
+    from spiking_obs.motor.primitives import BasisFields
+
+    return BasisFields()
+
+
+def _liquid(shape):
+    from spiking_obs.substrate.liquid import LiquidConfig
+
+    return LiquidConfig(shape=shape)
+
+
+def _square(center):
+    from spiking_obs.motor.trajectories import square_trajectory
+
+    return square_trajectory(center)
+
+
+def _block_average(values):
+    from spiking_obs.substrate.readouts import block_average
+
+    return block_average(values)
+
+
+def _write_nan_metric(value):
+    import tempfile
+
+    from spiking_obs.runner.results import write_json
+
+    with tempfile.TemporaryDirectory() as tmp:
+        return write_json(f"{tmp}/r.json", {"metrics": {"m": value}})
+
+
+def _random_tests(rng):
+    from spiking_obs.motor.trajectories import random_test_trajectories
+
+    return random_test_trajectories(2, rng)
+
+
+SILENT_CASES = [
+    (lambda: _force().magnitude(math.nan), r"HigherOrderForce.magnitude: t must be finite.*nan"),
+    (lambda: _profile().magnitude(math.nan), r"ForceProfile.magnitude: t must be finite.*nan"),
+    (lambda: _arm().forward_kinematics([math.nan, 0.0]),
+     r"forward_kinematics: q must be finite joint angles \(rad\), got \[nan, 0.0\]"),
+    (lambda: _fields().torques([0.1, math.nan]), r"BasisFields.torques: q must be finite.*nan"),
+    (lambda: _liquid((10_000,) * 3),
+     r"LiquidConfig.shape: \(10000, 10000, 10000\) is 1000000000000 neurons, more than the 10000"),
+    (lambda: _square((5.0, 5.0)), r"square_trajectory: center=\[5.0, 5.0\] m.*outside the reach"),
+    (lambda: _block_average(np.arange(25.0)), r"2 block\(s\) of 10 and 5 left over.*drop_partial"),
+    (lambda: _write_nan_metric(math.nan), r"metrics.m is not finite"),
+    (lambda: _arm().step([0.0, 0.5, 0.0, 0.0], [1e12, 0.0]),
+     r"torque \[1000000000000.0, 0.0\] N·m .* past max_speed=1000 rad/s; expected \|tau\| <="),
+    (lambda: _random_tests(None), r"random_test_trajectories.rng: expected a numpy.random.Generator"
+                                  r".*got None"),
+]
+
+
+@pytest.mark.parametrize("call, message", SILENT_CASES,
+                         ids=["force-nan", "profile-nan", "fk-nan", "torques-nan", "liquid-size",
+                              "square-unreachable", "partial-block", "nan-metric", "huge-torque",
+                              "rng-none"])
+def test_the_silent_api_cases_raise_one_clear_error(call, message):
+    import time
+
+    start = time.perf_counter()
+    with pytest.raises(SpikingObsError, match=message):
+        call()
+    assert time.perf_counter() - start < 2.0  # refused up front (a 1e12 N·m step took > 15 s)
+
+
+non_finite = st.sampled_from([math.nan, math.inf, -math.inf])
+finite = st.floats(-10.0, 10.0)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(a=st.one_of(non_finite, finite), b=non_finite, swap=st.booleans())
+def test_kinematics_fields_and_forces_never_pass_a_nan_through(a, b, swap):
+    q = [b, a] if swap else [a, b]
+    for call in (lambda: _arm().forward_kinematics(q), lambda: _fields().torques(q),
+                 lambda: _force().magnitude(q), lambda: _profile().magnitude(q)):
+        with pytest.raises(SpikingObsError):
+            call()
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(torque=st.floats(1e7, 1e300), sign=st.sampled_from([-1.0, 1.0]), joint=st.integers(0, 1))
+def test_a_huge_torque_is_refused_before_the_integration(torque, sign, joint):
+    from spiking_obs.errors import PlantError
+
+    tau = [0.0, 0.0]
+    tau[joint] = sign * torque
+    with pytest.raises(PlantError, match="past max_speed"):
+        _arm().step([0.0, 0.5, 0.0, 0.0], tau)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(n=st.integers(10, 200), spb=st.integers(2, 9))
+def test_block_average_never_drops_samples_unasked(n, spb):
+    from spiking_obs.substrate.readouts import block_average
+
+    values = np.arange(float(n))
+    if n % spb:
+        with pytest.raises(ConfigError, match="left over"):
+            block_average(values, spb)
+        assert block_average(values, spb, drop_partial=True).shape == (n // spb,)
+    else:
+        assert block_average(values, spb).shape == (n // spb,)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(x=st.floats(-6, 6), y=st.floats(-6, 6))
+def test_square_trajectory_is_reachable_or_refused(x, y):
+    from spiking_obs.errors import UnreachableTargetError
+
+    try:
+        points = _square((x, y))
+    except UnreachableTargetError:
+        return
+    assert np.all(np.hypot(*points.T) <= 2.0 + 1e-12)
+
+
 # --------------------------------------------------------------------------- every config
 
 def _config_classes():

@@ -133,7 +133,10 @@ def test_monitor_range_must_fit():
 
 def test_block_average():
     values = np.arange(25.0)
-    np.testing.assert_allclose(block_average(values), [4.5, 14.5])  # trailing 5 dropped
+    np.testing.assert_allclose(block_average(values, drop_partial=True), [4.5, 14.5])
+    with pytest.raises(ConfigError, match=r"25 samples along axis 0 are 2 block\(s\) of 10 and 5 "
+                                          r"left over; pass drop_partial=True"):
+        block_average(values)                                 # a partial block is never silent
     two = np.stack([values, -2 * values], axis=1)
     np.testing.assert_allclose(block_average(two, 5), [[2, -4], [7, -14], [12, -24], [17, -34],
                                                        [22, -44]])

@@ -54,6 +54,12 @@ class LiquidConfig:
         for k, s in enumerate(self.shape):
             check_int(self, f"shape[{k}]", s, minimum=1)
         object.__setattr__(self, "shape", tuple(int(s) for s in self.shape))
+        n = int(np.prod(self.shape, dtype=object))
+        if n > MAX_LIQUID_NEURONS:
+            raise ConfigError(
+                f"LiquidConfig.shape: {self.shape} is {n} neurons, more than the "
+                f"{MAX_LIQUID_NEURONS} a liquid may have (λ-connectivity draws from N×N distance "
+                f"arrays, ~{_PAIR_BYTES} bytes a pair: {_PAIR_BYTES * n * n / 1e9:.3g} GB here)")
         check_probability(self, "inhibitory_fraction", self.inhibitory_fraction)
         if not isinstance(self.synapses, DynamicSynapseConfig):
             raise ConfigError(f"LiquidConfig.synapses: expected a DynamicSynapseConfig, got "
@@ -64,6 +70,13 @@ class LiquidConfig:
     def size(self) -> int:
         """Number of neurons."""
         return int(np.prod(self.shape))
+
+
+#: Most neurons one liquid may have. Its λ-connectivity is drawn from dense N×N arrays (about
+#: :data:`_PAIR_BYTES` bytes a pair at the peak), so 10 000 neurons already need ~3 GB; the paper's
+#: liquids have 27–200.
+MAX_LIQUID_NEURONS = 10_000
+_PAIR_BYTES = 32
 
 
 @dataclass(frozen=True)
