@@ -76,3 +76,42 @@ def test_dask_local_cluster_runs_the_same_tasks(tmp_path):
     assert _metrics(tmp_path / "dask") == _metrics(tmp_path / "local")
     again = run_sweep(tasks, tmp_path / "dask", jobs=2, dask=True, quiet=True)
     assert len(again.skipped) == 2 and not again.done  # nothing to do: no cluster started
+
+
+def test_two_runs_of_a_quick_figure_give_identical_metrics(tmp_path):
+    """``metrics`` are a function of code, seed, size and settings: wall-clock times live in
+    ``timing``, so the comparison is exact (fig12: a forward model trained from seeded draws)."""
+    from spiking_obs.runner.reproduce import run_reproduction
+
+    records = []
+    for k in range(2):
+        path = run_reproduction("fig12", tmp_path / str(k), seed=0, quick=True,
+                                target="numpy")["json"]
+        records.append(json.loads(path.read_text()))
+    assert records[0]["metrics"] == records[1]["metrics"]
+    assert records[0]["files"]["npz"] == records[1]["files"]["npz"]      # the same arrays too
+    assert "wall_time_s" in records[0]["timing"]
+    assert not {"wall_time_s", "real_time_factor", "follow_wall_s"} & set(records[0]["metrics"])
+
+
+def test_concurrent_sweeps_on_one_out_one_runs_the_other_exits_2(tmp_path, capsys):
+    from spiking_obs.runner.cli import main
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "SPIKING_OBS_QUIET": "1"}
+    out = tmp_path / "shared"
+    cmd = _sweep_cmd(out)
+    cmd[cmd.index("--seeds") + 1] = "0-2"          # fig05 and fig12 for three seeds: ~20 s
+    first = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    started = out / "default" / "seed-0" / "fig05.json"
+    deadline = time.monotonic() + 120
+    while first.poll() is None and time.monotonic() < deadline and not started.exists():
+        time.sleep(0.05)
+    assert first.poll() is None, first.communicate()
+    second = main(cmd[cmd.index("sweep"):])          # the same sweep, while the first runs
+    err = capsys.readouterr().err.strip().splitlines()
+    _, first_err = first.communicate(timeout=300)
+    assert first.returncode == 0, first_err
+    assert second == 2 and len(err) == 1 and "another sweep is writing into" in err[0], err
+    assert str(out / ".sweep.lock") in err[0]
+    assert len(_metrics(out)) == 6
