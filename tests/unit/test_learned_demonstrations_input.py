@@ -3,8 +3,8 @@ and what is accepted (nothing is trained or run)."""
 
 import pytest
 
-from analysis.learned_demonstrations import demonstrate_learned
-from analysis.observation_experiment import Sizes, make_demonstrations, run_set
+from analysis.experiments.demonstrations import demonstrate_learned
+from analysis.experiments.observation import Sizes, demonstration_set, run_set
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runner.reproduce import run_reproduction
@@ -15,8 +15,8 @@ def test_an_unknown_demonstrator_is_named_with_what_is_accepted():
     with pytest.raises(ConfigError, match=r"run_set.demonstrator: expected one of "
                                           r"\['learned', 'reference'\], got 'lerned'"):
         run_set(0, sizes, demonstrator="lerned")
-    with pytest.raises(ConfigError, match=r"make_demonstrations.demonstrator: .*got 'agent'"):
-        make_demonstrations(None, 1, 0, demonstrator="agent")
+    with pytest.raises(ConfigError, match=r"demonstration_set.demonstrator: .*got 'agent'"):
+        demonstration_set(None, 1, 0, demonstrator="agent")
 
 
 def test_the_figures_setting_refuses_an_unknown_demonstrator(tmp_path):
@@ -26,9 +26,9 @@ def test_the_figures_setting_refuses_an_unknown_demonstrator(tmp_path):
 
 
 def test_learned_demonstrations_need_the_trained_policy():
-    with pytest.raises(ConfigError, match=r"make_demonstrations.policy: demonstrator='learned' "
+    with pytest.raises(ConfigError, match=r"demonstration_set.policy: demonstrator='learned' "
                                           r"needs the trained reaching policy .*got None"):
-        make_demonstrations(None, 1, 0, demonstrator="learned")
+        demonstration_set(None, 1, 0, demonstrator="learned")
     with pytest.raises(ConfigError, match=r"demonstrate_learned.policy: expected a "
                                           r"LearnedPolicy"):
         demonstrate_learned("policy", (0, 1), (0.2, 1.0), HigherOrderForce(1.0, 1.0, "up"))
@@ -55,7 +55,7 @@ def test_a_demonstration_outside_the_workspace_is_refused_before_it_runs():
 
 
 def test_an_unknown_internal_model_and_the_lm_learner_on_the_policy_are_refused(tmp_path):
-    from analysis.observation_experiment import ObservationExperiment
+    from analysis.experiments.observation import ObservationExperiment
     from circuits.observation import ObservationConfig
 
     sizes = Sizes(n_seeds=1, n_demos=1, n_trials=1)

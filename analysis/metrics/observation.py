@@ -1,0 +1,306 @@
+"""Metrics of the observational-learning experiment (Figs 18–20; docs/observation.md).
+
+Pure functions of recorded arrays, so anyone can recompute the figures' metrics from their npz
+files.
+
+Label space
+-----------
+The symbolic map (:class:`circuits.state_estimation.SymbolicMap`) is a ``side × side`` grid of
+nodes; label ``l`` is node ``(row, col) = divmod(l, side)``. The SSE is measured in this grid:
+the distance between two labels is the Euclidean distance between their nodes in **node
+spacings** (the map's "units"). Why the grid and not metres: the agent compares covert and
+perceived *labels* — it has no metric position of the demonstrator's hand beyond them — and the
+map is topographic, so neighbouring nodes hold neighbouring hand positions and the grid distance
+grows with the spatial distance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from circuits.state_estimation import label_agreement
+from spiking_obs.config import check_int, check_number
+from spiking_obs.errors import ConfigError
+
+__all__ = ["learning_summary", "execution_summary", "condition_summary",
+           "demonstration_metrics", "object_metrics", "direction_metrics", "label_grid", "sse_per_trial", "trials_to_converge", "label_agreement",
+           "path_distance_cm", "executed_deviation_cm", "perceived_deviation_cm",
+           "max_displacement_m"]
+
+
+def label_grid(labels, side: int) -> np.ndarray:
+    """Grid coordinates ``(row, col)`` (node spacings, float, shape ``(..., 2)``) of labels.
+
+    Raises
+    ------
+    ConfigError
+        A label outside ``range(side²)`` or a non-integer label.
+    """
+    side = check_int("label_grid", "side", side, minimum=1)
+    lab = np.asarray(labels)
+    if lab.size and (not np.issubdtype(lab.dtype, np.integer)
+                     or lab.min() < 0 or lab.max() >= side * side):
+        raise ConfigError(f"label_grid: labels must be integers in [0, {side * side}), got "
+                          f"{lab.dtype} values in [{lab.min()}, {lab.max()}]")
+    row, col = np.divmod(lab, side)
+    return np.stack([row, col], axis=-1).astype(float)
+
+
+def sse_per_trial(covert, perceived, side: int, samples_per_block: int = 10) -> np.ndarray:
+    """Sum of squared label deviations of each trial (node spacings²).
+
+    ``SSE = Σ_b (1/n) Σ_{t ∈ block b} ‖g(c_t) − g(p_t)‖²``: over the trial's 100 ms blocks ``b``
+    (``n = samples_per_block`` control periods of 10 ms each), the block's mean squared grid
+    distance between the covert label ``c_t`` and the perceived label ``p_t`` (:func:`label_grid`),
+    summed over blocks. A 1500 ms trial has 15 blocks; one label off by one node over a whole
+    block adds 1.
+
+    Parameters
+    ----------
+    covert, perceived : array_like of int, shape (..., T)
+        Labels at every control period; the last axis is time, ``T`` a multiple of
+        ``samples_per_block``; leading axes (trials) are kept.
+    side : int
+        The map's side (9 for 81 labels).
+    samples_per_block : int
+        Control periods per block (10: 100 ms blocks of 10 ms periods).
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
+    c, p = np.asarray(covert), np.asarray(perceived)
+    if c.shape != p.shape or c.ndim == 0:
+        raise ConfigError(f"sse_per_trial: covert and perceived must have the same shape (..., T), "
+                          f"got {c.shape} and {p.shape}")
+    n = check_int("sse_per_trial", "samples_per_block", samples_per_block, minimum=1)
+    if c.shape[-1] % n or c.shape[-1] == 0:
+        raise ConfigError(f"sse_per_trial: the time axis ({c.shape[-1]} samples) must be a "
+                          f"non-zero multiple of samples_per_block={n}")
+    d2 = np.sum((label_grid(c, side) - label_grid(p, side)) ** 2, axis=-1)
+    blocks = d2.reshape(d2.shape[:-1] + (-1, n)).mean(axis=-1)
+    return blocks.sum(axis=-1)
+
+
+def trials_to_converge(sse, tolerance: float = 0.1) -> int:
+    """First trial (1-based) after which the SSE stays within ``tolerance`` of its final value.
+
+    The final value is the last trial's SSE ``s_N``; the result is the smallest ``k`` with
+    ``|s_j − s_N| ≤ tolerance · s_N`` for every ``j ≥ k`` (so at most ``N``). A final SSE of 0
+    asks the SSE to be exactly 0 from trial ``k`` on.
+    """
+    s = np.asarray(sse, dtype=float).reshape(-1)
+    if s.size == 0 or not np.all(np.isfinite(s)) or np.any(s < 0):
+        raise ConfigError(f"trials_to_converge: expected a non-empty sequence of finite SSEs >= 0, "
+                          f"got {s.tolist()}")
+    tol = check_number("trials_to_converge", "tolerance", tolerance, low=0.0)
+    outside = np.flatnonzero(np.abs(s - s[-1]) > tol * s[-1])
+    return int(outside[-1] + 2) if outside.size else 1
+
+
+def path_distance_cm(path, reference) -> float:
+    """Mean distance (cm) between two hand paths sampled at the same times ((T, 2) m each)."""
+    a, b = np.asarray(path, dtype=float), np.asarray(reference, dtype=float)
+    if a.shape != b.shape or a.ndim != 2 or a.shape[1] != 2 or a.shape[0] == 0:
+        raise ConfigError(f"path_distance_cm: expected two (T, 2) paths in metres on one time "
+                          f"base, got shapes {a.shape} and {b.shape}")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ConfigError("path_distance_cm: paths must be finite")
+    return float(100.0 * np.linalg.norm(a - b, axis=1).mean())
+
+
+def executed_deviation_cm(executed, demonstrated) -> float:
+    """``executed_deviation_cm``: mean distance (cm) of the executed from the demonstrated hand
+    positions at the same times (:func:`path_distance_cm`)."""
+    return path_distance_cm(executed, demonstrated)
+
+
+def perceived_deviation_cm(perceived, demonstrated) -> float:
+    """``perceived_deviation_cm``: mean distance (cm) of the agent's egocentric estimate of the
+    demonstrator's hand from the demonstrated positions at the same times."""
+    return path_distance_cm(perceived, demonstrated)
+
+
+def max_displacement_m(hand) -> float:
+    """``arm_max_displacement_m``: the largest distance (m) of the hand from its first recorded
+    position; exactly 0 for an arm that did not move.
+
+    ``hand`` has shape (..., T, 2), in metres (several trials may be stacked; all are compared
+    with the very first position).
+    """
+    h = np.asarray(hand, dtype=float)
+    if h.ndim < 2 or h.shape[-1] != 2 or h.shape[-2] == 0 or not np.all(np.isfinite(h)):
+        raise ConfigError(f"max_displacement_m: expected finite hand positions of shape "
+                          f"(..., T, 2) m, got {h.shape}")
+    flat = h.reshape(-1, 2)
+    return float(np.max(np.linalg.norm(flat - flat[0], axis=1)))
+
+
+def demonstration_metrics(result, side: int,
+                          samples_per_block: int = 10) -> dict:
+    """The per-demonstration metrics of Figs 18/19 (names as in the figures' json)."""
+    sse = np.asarray(result.sse, dtype=float)
+    final_covert = result.covert_labels[-1]
+    return {
+        "perceived_deviation_cm": perceived_deviation_cm(result.perceived, result.demonstrated),
+        "label_agreement": label_agreement(final_covert, result.perceived_labels),
+        "sse_first": float(sse[0]),
+        "sse_last": float(sse[-1]),
+        "sse_ratio": float(sse[0] / sse[-1]) if sse[-1] > 0 else float("inf"),
+        "trials_to_converge": trials_to_converge(sse),
+        "arm_max_displacement_m": max_displacement_m(
+            result.arm_hand if result.rehearsal_arm_hand is None else result.rehearsal_arm_hand),
+        "executed_deviation_cm": executed_deviation_cm(result.executed, result.demonstrated),
+        "baseline_deviation_cm": executed_deviation_cm(result.baseline, result.demonstrated),
+        "f0_demonstrated": result.demonstrated_force.f0,
+        "decay_demonstrated": result.demonstrated_force.decay,
+        "direction_demonstrated": result.demonstrated_force.direction,
+        "f0_learned": result.learned_force.f0,
+        "decay_learned": result.learned_force.decay,
+        "direction_learned": result.learned_force.direction,
+        "direction_source": result.direction_source,
+        "direction_probes": result.direction_probes,
+        "direction_dorsal": result.direction_dorsal,
+        "object_label_true": int(result.object_label),
+        "object_label_seen": (None if result.object_label_seen is None
+                              else int(result.object_label_seen)),
+        "dorsal_force_estimate_N": (None if result.dorsal_estimate is None
+                                    else [float(v) for v in result.dorsal_estimate]),
+        "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
+                                         samples_per_block)),
+        **_floor_metrics(result, side, samples_per_block),
+    }
+
+
+def _floor_metrics(result, side: int, samples_per_block: int) -> dict:
+    """The SSE of the demonstrated parameters' own covert labels against the perceived labels
+    (``sse_floor``) and against the map's labels of the true hand (``sse_floor_true_hand``: a
+    perfect perceiver's floor); ``None`` where the result has no reference."""
+    if result.reference_labels is None:
+        return {"sse_floor": None, "sse_floor_true_hand": None}
+    ref = result.reference_labels
+    return {"sse_floor": float(sse_per_trial(ref, result.perceived_labels, side,
+                                             samples_per_block)),
+            "sse_floor_true_hand": float(sse_per_trial(ref, result.true_hand_labels, side,
+                                                       samples_per_block))}
+
+
+def object_metrics(results) -> dict:
+    """The ventral stream's recognition of the demonstrations' objects over
+    ``results[seed][demo]``: ``object_label_agreement`` (the fraction whose seen class is the
+    true one) and the classes per seed and demonstration."""
+    flat = [r for runs in results for r in runs]
+    seen = [r.object_label if r.object_label_seen is None else r.object_label_seen for r in flat]
+    return {
+        "object_label_agreement": float(np.mean([k == r.object_label
+                                                 for k, r in zip(seen, flat)])),
+        "object_label_true_per_seed_demo": [[int(r.object_label) for r in runs]
+                                            for runs in results],
+        "object_label_seen_per_seed_demo": [[None if r.object_label_seen is None
+                                             else int(r.object_label_seen) for r in runs]
+                                            for runs in results],
+    }
+
+
+def direction_metrics(results) -> dict:
+    """Where the direction came from and how often each source was right, over
+    ``results[seed][demo]`` (fig19.json): per seed and demonstration the demonstrated direction,
+    the dorsal stream's (``None``: ambiguous or not used), the probes' and the one taken
+    (``direction_source``); fractions over all demonstrations (the dorsal one's over those it
+    decided)."""
+    flat = [r for runs in results for r in runs]
+    truth = [r.demonstrated_force.direction for r in flat]
+    dorsal = [r.direction_dorsal for r in flat]
+    decided = [(d, t) for d, t in zip(dorsal, truth) if d is not None]
+    per = (lambda f: [[f(r) for r in runs] for runs in results])
+    return {
+        "direction_demonstrated_per_seed_demo": per(lambda r: r.demonstrated_force.direction),
+        "direction_source_per_seed_demo": per(lambda r: r.direction_source),
+        "direction_dorsal_per_seed_demo": per(lambda r: r.direction_dorsal),
+        "direction_probes_per_seed_demo": per(lambda r: r.direction_probes),
+        "direction_from_dorsal_fraction": float(np.mean(
+            [r.direction_source == "dorsal" for r in flat])),
+        "direction_dorsal_correct_fraction": (float(np.mean([d == t for d, t in decided]))
+                                              if decided else None),
+        "direction_probes_correct_fraction": float(np.mean(
+            [r.direction_probes == t for r, t in zip(flat, truth)])),
+        "direction_correct_fraction": float(np.mean(
+            [r.learned_force.direction == t for r, t in zip(flat, truth)])),
+    }
+
+
+def learning_summary(results, side: int = 9, samples_per_block: int = 10) -> dict:
+    """Mean (and sd, per-demo lists) over seeds and demonstrations ``results[s][i]`` of the
+    observation metrics (fig18.json), for a map of ``side`` x ``side`` labels."""
+    flat = [r for runs in results for r in runs]
+    per = [demonstration_metrics(r, side, samples_per_block) for r in flat]
+    sse = np.array([r.sse for r in flat])
+    out = {}
+    for k in ("perceived_deviation_cm", "label_agreement", "sse_first", "sse_last",
+              "trials_to_converge", "sse_floor", "sse_floor_true_hand"):
+        v = np.array([m[k] for m in per], dtype=float)
+        out[k] = float(v.mean())
+        out[f"{k}_sd"] = float(v.std(ddof=1)) if len(v) > 1 else 0.0
+        out[f"{k}_per_demo"] = v.tolist()
+    out["trials_to_converge_max"] = int(max(m["trials_to_converge"] for m in per))
+    out["sse_per_trial"] = sse.mean(axis=0).tolist()
+    out["sse_ratio"] = float(sse[:, 0].mean() / sse[:, -1].mean())
+    # the ratio the perceived labels allow at best (the demonstrated parameters' own SSE), and
+    # the one a perfect perceiver would allow (the true hand's labels)
+    out["sse_ratio_floor"] = float(sse[:, 0].mean() / out["sse_floor"])
+    out["sse_ratio_true_hand"] = float(sse[:, 0].mean() / out["sse_floor_true_hand"])
+    out["arm_max_displacement_m"] = float(max(m["arm_max_displacement_m"] for m in per))
+    out["direction_correct_fraction"] = float(np.mean(
+        [m["direction_learned"] == m["direction_demonstrated"] for m in per]))
+    out["f0_error_N"] = float(np.mean([abs(m["f0_learned"] - m["f0_demonstrated"]) for m in per]))
+    out["decay_error_per_s"] = float(np.mean([abs(m["decay_learned"] - m["decay_demonstrated"])
+                                              for m in per]))
+    out["n_rehearsals"] = int(max(r.n_rehearsals for r in flat))
+    out["n_runs"] = len(flat)
+    out.update(object_metrics(results))
+    return out
+
+
+def execution_summary(results) -> dict:
+    """``executed_deviation_cm`` and ``baseline_deviation_cm`` per demonstration and mean; where
+    the direction came from (:func:`direction_metrics`)."""
+    ex = np.array([[executed_deviation_cm(r.executed, r.demonstrated) for r in runs]
+                   for runs in results])
+    base = np.array([[executed_deviation_cm(r.baseline, r.demonstrated) for r in runs]
+                     for runs in results])
+    sd = (lambda v: float(v.std(ddof=1)) if v.size > 1 else 0.0)
+    return {
+        "executed_deviation_cm": float(ex.mean()),
+        "executed_deviation_cm_sd": sd(ex),
+        "baseline_deviation_cm": float(base.mean()),
+        "baseline_deviation_cm_sd": sd(base),
+        "executed_deviation_cm_per_demo": ex.mean(axis=0).tolist(),
+        "baseline_deviation_cm_per_demo": base.mean(axis=0).tolist(),
+        "executed_deviation_cm_per_seed_demo": ex.tolist(),
+        "baseline_deviation_cm_per_seed_demo": base.tolist(),
+        "ratio_executed_to_baseline_max": float((ex / base).max()),
+        "within_half_baseline_fraction": float(np.mean(ex <= 0.5 * base)),
+        **direction_metrics(results),
+        **object_metrics(results),
+    }
+
+
+def _deviations(results, path: str = "executed"):
+    return np.array([[executed_deviation_cm(getattr(r, path), r.demonstrated) for r in runs]
+                     for runs in results])
+
+
+def condition_summary(conditions, noises, map_sizes) -> dict:
+    """The executed deviation (cm) per perception noise ``("noise", s)`` and map size
+    ``("map", n)`` condition of ``conditions``, the baseline's, and whether it grows with s."""
+    by_noise = {s: _deviations(conditions[("noise", s)]) for s in noises}
+    by_map = {n: _deviations(conditions[("map", n)]) for n in map_sizes}
+    base = _deviations(conditions[("noise", noises[0])], "baseline")
+    return {
+        "executed_deviation_cm_by_noise": {str(s): float(v.mean()) for s, v in by_noise.items()},
+        "executed_deviation_cm_by_noise_sd": {str(s): float(v.std()) for s, v in by_noise.items()},
+        "executed_deviation_cm_by_map": {str(n): float(v.mean()) for n, v in by_map.items()},
+        "executed_deviation_cm_by_map_sd": {str(n): float(v.std()) for n, v in by_map.items()},
+        "baseline_deviation_cm": float(base.mean()),
+        "noise_monotone": bool(np.all(np.diff([by_noise[s].mean() for s in noises]) > 0)),
+    }

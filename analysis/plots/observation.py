@@ -1,0 +1,148 @@
+"""Plots of observational learning (Figs 18–20): paths, SOM labels over time, forces, SSE."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from analysis.metrics.observation import executed_deviation_cm
+from analysis.plots.common import get_axes
+
+__all__ = ["plot_paths", "plot_labels", "plot_force_blocks", "plot_sse", "plot_observation",
+           "plot_executions", "plot_conditions"]
+
+
+def plot_paths(reference, others=(), ax=None, *, reference_label="demonstrated", every: int = 5):
+    """The reference hand path as red circles (every ``every``-th sample) and other paths
+    (``(label, (T, 2) m, style)`` triples) as lines with squares; metres."""
+    ax = get_axes(ax)
+    ref = np.asarray(reference)
+    ax.plot(ref[::every, 0], ref[::every, 1], "o", mfc="none", color="tab:red",
+            label=reference_label)
+    for label, path, style in others:
+        p = np.asarray(path)
+        ax.plot(p[::every, 0], p[::every, 1], style, ms=3, label=label)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_labels(time_s, perceived, covert, first=None, ax=None):
+    """SOM labels over time: perceived (green), covert at convergence (red), first trial (blue)."""
+    ax = get_axes(ax)
+    ax.step(time_s, perceived, where="post", color="tab:green", label="perceived")
+    ax.step(time_s, covert, where="post", color="tab:red", label="covert (last trial)")
+    if first is not None:
+        ax.step(time_s, first, where="post", color="tab:blue", alpha=0.6,
+                label="covert (first trial)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("SOM label")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_force_blocks(desired, output, ax=None, block_s: float = 0.1):
+    """Per 100 ms block: the desired higher-order force (red circles) and the planning output
+    (blue squares), N."""
+    ax = get_axes(ax)
+    blocks = np.arange(1, len(desired) + 1)
+    ax.plot(blocks, desired, "o", mfc="none", color="tab:red", label="desired (demonstrated)")
+    ax.plot(blocks, output, "s", mfc="none", color="tab:blue", label="learned")
+    ax.set_xlabel(f"time ({block_s * 1000:.0f} ms blocks)")
+    ax.set_ylabel("|F_h| (N)")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_sse(sse, ax=None, floor=None):
+    """SSE per trial (node spacings²), one thin line per run and their mean (thick), log y;
+    ``floor``: the mean SSE of the demonstrated parameters themselves, dashed."""
+    ax = get_axes(ax)
+    s = np.atleast_2d(np.asarray(sse, dtype=float))
+    trials = np.arange(1, s.shape[1] + 1)
+    for row in s:
+        ax.plot(trials, row, color="0.7", lw=0.8)
+    ax.plot(trials, s.mean(axis=0), color="k", lw=2, label="mean")
+    if floor is not None:
+        ax.axhline(floor, color="tab:red", ls="--", lw=1,
+                   label="demonstrated parameters' own SSE")
+    ax.set_yscale("log")
+    ax.set_xlabel("observation trial")
+    ax.set_ylabel("SSE (node spacings²)")
+    ax.legend(fontsize=7)
+    return ax
+
+
+def plot_observation(results, time_s, samples_per_block: int, floor=None):
+    """Fig 18's four panels from ``results[s][i]``: the first run's demonstrated vs perceived
+    path, its labels, its forces per block; the SSE per trial of every run with ``floor``
+    (dashed) if given."""
+    import matplotlib.pyplot as plt
+
+    r = results[0][0]
+    t = time_s
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    plot_paths(r.demonstrated, [("perceived", r.perceived, "s-")], ax=axes[0, 0])
+    axes[0, 0].set_title("Demonstrated vs perceived hand")
+    plot_labels(t, r.perceived_labels, r.covert_labels[-1], r.covert_labels[0], ax=axes[0, 1])
+    axes[0, 1].set_title("SOM labels during observation")
+    n = samples_per_block
+    block_t = t[::n]
+    plot_force_blocks(r.demonstrated_force.magnitude(block_t),
+                      r.learned_force.magnitude(block_t), ax=axes[1, 1])
+    axes[1, 1].set_title(f"Higher-order force: demonstrated {r.demonstrated_force.direction}, "
+                         f"learned {r.learned_force.direction}")
+    plot_sse([x.sse for runs in results for x in runs], ax=axes[1, 0], floor=floor)
+    axes[1, 0].set_title("SSE per observation trial")
+    fig.tight_layout()
+    return fig
+
+
+def plot_executions(runs):
+    """One panel per run: demonstrated, executed and baseline (force off) paths."""
+    import matplotlib.pyplot as plt
+
+    cols = min(4, len(runs))
+    rows = int(np.ceil(len(runs) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
+    for ax, r in zip(axes.flat, runs):
+        plot_paths(r.demonstrated, [("executed", r.executed, "s-"),
+                                    ("baseline (force off)", r.baseline, "-")], ax=ax)
+        f = r.demonstrated_force
+        ax.set_title(f"{f.direction} F0={f.f0:.0f} N k={f.decay:.1f}/s: "
+                     f"{executed_deviation_cm(r.executed, r.demonstrated):.1f} vs "
+                     f"{executed_deviation_cm(r.baseline, r.demonstrated):.1f} cm", fontsize=8)
+    for ax in list(axes.flat)[len(runs):]:
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def plot_conditions(conditions, summary: dict, noises, map_sizes):
+    """Fig 20: executed paths of the first run per noise level; the executed deviation
+    (``summary``: :func:`analysis.metrics.observation.condition_summary`) against the noise
+    and the map size."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(13, 8))
+    for ax, s in zip([axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]], noises):
+        r = conditions[("noise", s)][0][0]
+        plot_paths(r.demonstrated, [("executed", r.executed, "s-"),
+                                    ("perceived", r.perceived, ":")], ax=ax)
+        ax.set_title(f"noise {s}: {executed_deviation_cm(r.executed, r.demonstrated):.1f} cm")
+    ax = axes[0, 2]
+    ax.errorbar(noises, list(summary["executed_deviation_cm_by_noise"].values()),
+                yerr=list(summary["executed_deviation_cm_by_noise_sd"].values()), marker="o")
+    ax.axhline(summary["baseline_deviation_cm"], color="0.6", ls="--", label="force off")
+    ax.set_xscale("log")
+    ax.set_xlabel("perception noise σ (m)")
+    ax.set_ylabel("executed deviation (cm)")
+    ax.legend(fontsize=7)
+    ax = axes[1, 2]
+    ax.errorbar(map_sizes, list(summary["executed_deviation_cm_by_map"].values()),
+                yerr=list(summary["executed_deviation_cm_by_map_sd"].values()), marker="s")
+    ax.set_xlabel("map size (labels)")
+    ax.set_ylabel("executed deviation (cm)")
+    fig.tight_layout()
+    return fig
