@@ -209,7 +209,8 @@ def _config_classes():
     not_configs = {"Movements", "ObjectImageSet", "LiquidHandle", "Reproduction", "BasisFields",
                    "PrimitiveSet", "Outcome", "TrainingBlock", "BasisSearch",
                    "ForceProfile", "Demonstration"}   # results, not configurations
-    modules = ["spiking_obs.substrate.encoders", "spiking_obs.substrate.liquid", "spiking_obs.substrate.equations",
+    modules = ["spiking_obs.substrate.encoders", "spiking_obs.substrate.liquid.config",
+               "spiking_obs.substrate.equations",
                "spiking_obs.motor.primitives", "spiking_obs.motor.trajectories", "circuits.reward",
                "circuits.reaching", "circuits.distance", "circuits.visual",
                "circuits.state_estimation", "spiking_obs.learning.actor_critic", "spiking_obs.motor.force",
