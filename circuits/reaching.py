@@ -72,7 +72,8 @@ from .distance import (READOUT_UNITS, DistanceCircuit, DistanceConfig, build_dis
 
 __all__ = ["PRIMITIVES", "CONTROL_PERIOD", "DISTANCE_FEATURES", "BIAS_FEATURE", "ReachingConfig",
            "ReachingCircuit", "ReachingController", "DemonstratingController", "TrainingReport",
-           "build_reaching_circuit", "declare_reaching_circuit"]
+           "build_reaching_circuit", "declare_reaching_circuit", "save_reaching_policy",
+           "load_reaching_policy", "POLICY_KIND"]
 
 #: The default period at which the network and the arm exchange state and the actors re-evaluate.
 CONTROL_PERIOD = 10 * ms
@@ -432,6 +433,35 @@ def build_reaching_circuit(config: ReachingConfig | None = None, *, seed: int = 
     # the actors' threshold stays 0: their synapses from the constant feature do not learn
     ac.actor_weights.plastic = (np.asarray(ac.actor_weights.i[:]) != BIAS_FEATURE).astype(float)
     return ReachingCircuit(config, distance, ac, clock, arm, primitives)
+
+
+#: The ``kind`` of a saved reaching policy (:func:`save_reaching_policy`).
+POLICY_KIND = "reaching-policy"
+
+
+def save_reaching_policy(path, circuit: ReachingCircuit, seed: int, **extra):
+    """Write a trained circuit's policy (actor and critic weights, the distance readout) and its
+    config and structure ``seed`` to ``path`` (:func:`spiking_obs.runner.trained.save_trained`).
+    ``extra``: JSON-ready notes (e.g. training trials). Returns the path."""
+    from spiking_obs.runner.trained import save_trained
+
+    weights, bias = circuit.distance.weights()
+    return save_trained(path, kind=POLICY_KIND, config=circuit.config, seed=seed, extra=extra,
+                        arrays={"actor": circuit.actor_critic.actor_matrix,
+                                "critic": circuit.actor_critic.critic_matrix,
+                                "distance_weights": weights, "distance_bias": bias})
+
+
+def load_reaching_policy(path, **build) -> ReachingCircuit:
+    """Rebuild the circuit a :func:`save_reaching_policy` file was saved from (its config and seed)
+    and install the saved weights; ``build``: further :func:`build_reaching_circuit` arguments."""
+    from spiking_obs.runner.trained import load_trained
+
+    saved = load_trained(path, kind=POLICY_KIND)
+    circuit = build_reaching_circuit(saved.config, seed=saved.seed, **build)
+    circuit.distance.set_weights(saved.arrays["distance_weights"], saved.arrays["distance_bias"])
+    circuit.actor_critic.set_weights(critic=saved.arrays["critic"], actor=saved.arrays["actor"])
+    return circuit
 
 
 @dataclass

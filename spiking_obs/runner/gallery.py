@@ -3,9 +3,13 @@
     python -m spiking_obs.runner.gallery                    # notebooks/ -> results/notebooks/, quick size
     python -m spiking_obs.runner.gallery --paper --target cython
 
-Every ``*.ipynb`` of a folder is executed top to bottom in a fresh kernel of *this* interpreter,
-with ``$SPIKING_OBS_QUICK`` and ``$SPIKING_OBS_TARGET`` set for it (the notebooks' first cell reads
-them), and written with its outputs as ``NAME.html``; its first figure becomes the thumbnail
+Every ``*.ipynb`` of a folder is executed top to bottom in a fresh kernel of *this* interpreter.
+Each notebook declares its parameters (``QUICK = True``, ``TARGET = None``) in one cell tagged
+``parameters``; as papermill does, the gallery inserts a cell tagged ``injected-parameters`` after
+it with the size and target asked for (:func:`inject_parameters`; ``$SPIKING_OBS_QUICK`` and
+``$SPIKING_OBS_TARGET`` are set for the kernel too). Progress bars are off in these executions
+(``$SPIKING_OBS_QUIET=1``: nobody watches them). Each notebook is written with its outputs as
+``NAME.html``; its first figure becomes the thumbnail
 ``NAME.png``. ``index.html`` links every notebook with its thumbnail, title, run time and number of
 figures, and ``gallery.json`` records the provenance. A notebook that fails is marked as failed in
 the index (with the cell and the error) and the others are still rendered; the command then exits
@@ -35,7 +39,8 @@ from spiking_obs.errors import SpikingObsError
 from spiking_obs.runner.results import atomic_path, provenance, write_json
 from spiking_obs.runtime import TARGETS
 
-__all__ = ["NotebookError", "Executed", "notebook_env", "execute_notebook", "figures",
+__all__ = ["NotebookError", "Executed", "notebook_env", "inject_parameters", "execute_notebook",
+           "figures",
            "render_html", "build_gallery", "make_gallery", "main"]
 
 #: The folder holding the packages, put first on the kernel's PYTHONPATH.
@@ -75,11 +80,30 @@ def notebook_env(quick: bool = True, target: str | None = None) -> dict[str, str
         raise NotebookError(f"target: expected one of {list(TARGETS)}, got {target!r}")
     env = dict(os.environ)
     env["SPIKING_OBS_QUICK"] = "1" if quick else "0"
+    env["SPIKING_OBS_QUIET"] = "1"  # a bar drawn into a stored output is noise
     if target is not None:
         env["SPIKING_OBS_TARGET"] = target
     env["MPLBACKEND"] = INLINE_BACKEND
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(SOURCE_ROOT), env.get("PYTHONPATH")) if p)
     return env
+
+
+def inject_parameters(nb, **values) -> int:
+    """Insert a cell tagged ``injected-parameters`` assigning ``values`` after the notebook's cell
+    tagged ``parameters`` (papermill's convention); return its index.
+
+    Values are written with ``repr`` (``QUICK = False``, ``TARGET = 'numpy'``); ``None`` values are
+    left out, so the notebook's own default stays. A notebook without a ``parameters`` cell gets
+    the cell first.
+    """
+    nbformat = _require("nbformat")
+    where = next((k + 1 for k, c in enumerate(nb.cells)
+                  if "parameters" in c.get("metadata", {}).get("tags", [])), 0)
+    lines = [f"{name} = {value!r}" for name, value in values.items() if value is not None]
+    cell = nbformat.v4.new_code_cell("# Injected parameters\n" + "\n".join(lines))
+    cell.metadata["tags"] = ["injected-parameters"]
+    nb.cells.insert(where, cell)
+    return where
 
 
 def execute_notebook(source, *, quick: bool = True, target: str | None = None,
@@ -92,7 +116,9 @@ def execute_notebook(source, *, quick: bool = True, target: str | None = None,
     source : path or nbformat.NotebookNode
         The notebook (a node is executed in place).
     quick, target
-        See :func:`notebook_env`.
+        The size and the codegen target, injected after the ``parameters`` cell
+        (:func:`inject_parameters`; the injected cell is removed again after the run) and set in
+        the kernel's environment (:func:`notebook_env`).
     cwd : path, optional
         The kernel's working directory (default: the notebook's folder, or the current one).
     timeout : int
@@ -115,10 +141,14 @@ def execute_notebook(source, *, quick: bool = True, target: str | None = None,
         name = name or path.stem
     else:
         nb, name = source, name or "notebook"
+    injected = inject_parameters(nb, QUICK=bool(quick), TARGET=target)
     client = nbclient.NotebookClient(nb, timeout=timeout, kernel_name="python3",
                                      resources={"metadata": {"path": str(cwd or Path.cwd())}})
     try:
-        client.execute(env=notebook_env(quick, target))
+        try:
+            client.execute(env=notebook_env(quick, target))
+        finally:  # cells are counted as stored; the size and target are in gallery.json
+            nb.cells.pop(injected)
     except nbclient.exceptions.CellExecutionError as err:
         cell = next((k + 1 for k, c in enumerate(nb.cells) if any(
             o.get("output_type") == "error" for o in c.get("outputs", []))), "?")

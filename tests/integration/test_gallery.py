@@ -114,3 +114,20 @@ def test_make_lab_registers_this_environment_as_the_kernel(tmp_path):
     _make(*args)
     spec = json.loads((tmp_path / "k/share/jupyter/kernels/spiking-obs/kernel.json").read_text())
     assert spec["argv"][0] == sys.executable and spec["display_name"] == "Python (spiking-obs)"
+
+
+@pytest.mark.timeout(120)
+def test_the_parameters_cell_is_overridden_as_papermill_does(tmp_path):
+    """The gallery injects the size and the target after the cell tagged ``parameters``; the
+    notebook's own defaults are quick size and the environment's target."""
+    nbformat = pytest.importorskip("nbformat")
+    pytest.importorskip("nbclient")
+    from spiking_obs.runner.gallery import execute_notebook
+
+    v4 = nbformat.v4
+    params = v4.new_code_cell("QUICK = True\nTARGET = None")
+    params.metadata["tags"] = ["parameters"]
+    nb = v4.new_notebook(cells=[params, v4.new_code_cell("print('SEEN', QUICK, TARGET)")])
+    execute_notebook(nb, quick=False, target="numpy", cwd=tmp_path, timeout=60)
+    assert len(nb.cells) == 2  # the injected cell is not left in the stored notebook
+    assert "SEEN False numpy" in nb.cells[1].outputs[0]["text"]

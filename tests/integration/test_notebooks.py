@@ -26,10 +26,6 @@ def _probe_result(cell) -> dict:
     return json.loads(line[len("PROBE"):])
 
 
-def _code(nb) -> list[str]:
-    return [c.source for c in nb.cells if c.cell_type == "code"]
-
-
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs_at_quick_size(path, tmp_path):
@@ -40,12 +36,16 @@ def test_notebook_runs_at_quick_size(path, tmp_path):
     nb = nbformat.read(path, as_version=4)
     assert not any(c.get("outputs") for c in nb.cells if c.cell_type == "code"), \
         f"{path.name} is stored with outputs; clear them"
-    code = _code(nb)
-    # one way to choose the size and the target: the first code cell, and nowhere else
-    assert 'os.environ.get("SPIKING_OBS_QUICK", "0") == "1"' in code[0], path.name
-    assert "TARGET = set_target()" in code[0], path.name
-    assert not any("codegen.target" in c or "set_target(" in c for c in code[1:]), \
-        f"{path.name} chooses the codegen target outside its first code cell"
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    # one way to choose the size and the target: a papermill "parameters" cell, quick by
+    # default, applied by the next cell and nowhere else; the kernel is the registered one
+    assert code[0].metadata.get("tags") == ["parameters"], path.name
+    assert "QUICK = True " in code[0].source and "TARGET = None " in code[0].source, path.name
+    assert "TARGET = set_target(TARGET)" in code[1].source, path.name
+    assert not any("codegen.target" in c.source or "set_target(" in c.source
+                   or "SPIKING_OBS_QUICK" in c.source for c in code[2:]), \
+        f"{path.name} chooses the size or the codegen target outside its first two code cells"
+    assert nb.metadata.kernelspec.name == "spiking-obs", path.name
 
     nb.cells.append(nbformat.v4.new_code_cell(PROBE))
     execute_notebook(nb, quick=True, target="numpy", cwd=tmp_path, timeout=240, name=path.stem)
