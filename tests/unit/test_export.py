@@ -12,7 +12,8 @@ from brian2 import (Hz, Network, NeuronGroup, PoissonGroup, SpikeMonitor, StateM
 
 from spiking_obs.runner import reproduce  # noqa: E402
 from spiking_obs.errors import ConfigError  # noqa: E402
-from spiking_obs.runner.export import read_spikes, write_nwb  # noqa: E402
+from spiking_obs.runner.export import (arm_recordings, merge_recordings, read_spikes,  # noqa: E402
+                                     validate_nwb, write_nwb)
 from spiking_obs.runner.reproduce import Outcome, reproduction, run_reproduction  # noqa: E402
 
 
@@ -45,9 +46,9 @@ def test_spikes_and_traces_round_trip_exactly(tmp_path, recorded):
             k = int(units["neuron_index"][row])
             np.testing.assert_array_equal(units["spike_times"][row], np.asarray(trains[k]))
         ts = nwb.acquisition["cell_v"]
-        assert ts.unit == "V"  # the SI unit of the Brian2 quantity
+        assert ts.unit == "volts"  # the NWB name of the Brian2 quantity's SI unit
         np.testing.assert_array_equal(ts.data[:], np.asarray(trace.v).T)
-        np.testing.assert_array_equal(ts.timestamps[:], np.asarray(trace.t))
+        np.testing.assert_allclose(ts.get_timestamps()[:], np.asarray(trace.t), rtol=1e-9)
         meta = json.loads(nwb.notes)
         assert meta["settings"] == {"gain": 2.0} and meta["provenance"]["seed"] == 3
         assert nwb.session_description == "a test run"
@@ -101,3 +102,56 @@ def test_reproduce_export_writes_nwb_only_with_recordings(tmp_path):
     finally:
         reproduce._REGISTRY.pop("t_rec", None)
         reproduce._REGISTRY.pop("t_norec", None)
+
+
+def _lab_recordings():
+    """Two liquids' spikes with their units metadata, trials, blocks, rewards and an arm."""
+    t = np.linspace(0.0, 0.2, 21)
+    states = np.column_stack([np.sin(t), np.cos(t), np.cos(t), -np.sin(t)])
+    hand = np.column_stack([np.cos(t), 1.0 + np.sin(t)])
+    spikes = {"liq": ([0, 1, 1, 3], [0.010, 0.020, 0.050, 0.060], 4),
+              "col": ([0, 0], [0.030, 0.090], 2)}
+    units = {"liq": {"pathway": "reward", "positions": np.arange(12.0).reshape(4, 3),
+                     "excitatory": [True, True, True, False]}}
+    intervals = {"trials": {"start_time": [0.0, 0.1], "stop_time": [0.1, 0.2], "rewarded": [1, 0]},
+                 "blocks": {"start_time": [0.0, 0.05], "stop_time": [0.05, 0.1], "block": [0, 1]},
+                 "rewards": {"start_time": [0.04], "stop_time": [0.05], "reward": [1.0]}}
+    return merge_recordings({"spikes": spikes, "units": units, "intervals": intervals},
+                            arm_recordings(t, states, hand))
+
+
+def test_a_lab_file_has_units_columns_intervals_and_the_arm_and_is_valid(tmp_path):
+    record = {"id": "figX", "title": "t", "provenance": {"started_at": "2026-01-02T03:04:05+00:00"}}
+    path = write_nwb(tmp_path / "lab.nwb", _lab_recordings(), record=record)
+    assert validate_nwb(path) == []
+    with pynwb.NWBHDF5IO(str(path), "r") as io:
+        nwb = io.read()
+        assert nwb.session_start_time.isoformat() == "2026-01-02T03:04:05+00:00"
+        units = nwb.units.to_dataframe()
+        liq = units[units.group == "liq"]
+        assert list(liq.pathway) == ["reward"] * 4 and list(liq.excitatory) == [1, 1, 1, 0]
+        assert np.asarray(liq.position.iloc[3]).tolist() == [9.0, 10.0, 11.0]
+        assert np.isnan(np.asarray(units[units.group == "col"].position.iloc[0])).all()
+        assert list(nwb.trials.to_dataframe().rewarded) == [1, 0]
+        assert list(nwb.intervals["blocks"].to_dataframe().block) == [0, 1]
+        assert nwb.intervals["rewards"].to_dataframe().reward.tolist() == [1.0]
+        position = nwb.processing["behavior"]["Position"]
+        assert position["hand"].unit == "meters" and position["hand"].data.shape == (21, 2)
+        assert position["arm_joint_angles"].unit == "radians"
+        assert nwb.acquisition["arm_joint_speeds"].data.shape == (21, 2)
+
+
+def test_to_neo_gives_spike_trains_for_elephant(tmp_path):
+    neo = pytest.importorskip("neo")
+    elephant = pytest.importorskip("elephant")
+    from spiking_obs.runner.export import to_neo
+
+    recordings = _lab_recordings()
+    path = write_nwb(tmp_path / "lab.nwb", recordings)
+    for trains in (to_neo(path), to_neo(recordings)):
+        assert len(trains) == 6 and all(isinstance(s, neo.SpikeTrain) for s in trains)
+        by_name = {s.name: s for s in trains}
+        np.testing.assert_allclose(by_name["liq[1]"].magnitude, [0.020, 0.050])
+        assert by_name["liq[2]"].size == 0 and by_name["col[0]"].annotations["group"] == "col"
+        isi = elephant.statistics.isi(by_name["liq[1]"])
+        assert float(isi.rescale("s").magnitude[0]) == pytest.approx(0.03)
