@@ -24,6 +24,7 @@ from analysis.plots.rasters import plot_raster
 from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.substrate.liquid import ColumnConfig, SubstrateBuilder
 from spiking_obs.runner.progress import progress
+from spiking_obs.runner.export import substrate_recordings
 from spiking_obs.runner.reproduce import Outcome, reproduction
 
 N_COLUMNS = 4
@@ -169,7 +170,7 @@ def run(ctx) -> Outcome:
               "spike_i": np.asarray(mon.i[:]), "spike_t_ms": np.asarray(mon.t[:] / ms),
               "column_start": np.array([sub[f"col{c}"].start for c in range(N_COLUMNS)]),
               "time_ms": (np.arange(n_bins) + 0.5) * BIN_MS}
-    recordings = {"spikes": {f"col{c}": (*sub[f"col{c}"].spikes(mon), sub[f"col{c}"].size)
-                             for c in range(N_COLUMNS)}}
+    recordings = substrate_recordings(sub, mon, pathway="columns",
+                                      names=[f"col{c}" for c in range(N_COLUMNS)])
     return Outcome(figure=fig, metrics=metrics, paper=paper, params=params, arrays=arrays,
                    recordings=recordings)

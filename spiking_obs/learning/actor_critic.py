@@ -60,6 +60,7 @@ from dataclasses import dataclass
 import numpy as np
 from brian2 import Clock, NeuronGroup, Synapses
 
+from spiking_obs import recording
 from spiking_obs.config import check_choice, check_int, check_number
 from spiking_obs.errors import ConfigError
 
@@ -381,6 +382,11 @@ class ActorCritic:
         """The current block ends at the next control period with reward ``r_t`` (float or one
         per critic); ``last``: the episode ends with it."""
         self.critic.variables["reward"].set_value(reward)
+        rec = recording.active()
+        if rec is not None:  # reproduce --export nwb: blocks, rewards and trials (block end times)
+            rec.block_end(self.critic.name.removesuffix("_critic"),
+                          float(np.ravel(self.clock.t_)[0]),
+                          float(np.ravel(reward)[0]), last)
         for var, _ in self._flags:
             var.set_value(1.0 if var.name == "block_end" else float(last))
 

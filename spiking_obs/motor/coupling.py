@@ -32,6 +32,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from brian2 import Clock, NetworkOperation, Quantity, ms, second
 
+from spiking_obs import recording
 from spiking_obs.config import check_quantity
 from spiking_obs.errors import ConfigError, PlantError
 
@@ -123,6 +124,9 @@ class ArmBridge:
         self._y: list[np.ndarray] = []
         self._tau: list[np.ndarray] = []
         self._clock_t = None           # the clock's time array (s), bound at the first call
+        rec = recording.active()
+        if rec is not None:  # reproduce --export nwb: the arm's state and hand, every period
+            rec.add_bridge(self)
         if clock is None:
             self.operation = NetworkOperation(self._tick, dt=None, when="start", name=name)
         else:
@@ -203,6 +207,9 @@ class ArmBridge:
         """Put the arm back at ``y0`` (default: the initial state), restart the step counter and
         clear the history. Call it between trials (``Network.restore`` does not reach the arm)."""
         self.state = self._y0.copy() if y0 is None else self._check_state(y0)
+        rec = recording.active()
+        if rec is not None and self._t:
+            rec.keep_arm(self.history())
         self._step = 0
         self._pending = None
         self._t.clear()

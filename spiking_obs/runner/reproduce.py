@@ -23,6 +23,7 @@ never imports them by name, so ``spiking_obs`` stays independent of ``analysis``
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import importlib
 import os
@@ -35,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from spiking_obs import recording
 from spiking_obs.errors import ReproductionError
 from spiking_obs.runner.progress import simulated_total
 from spiking_obs.runner.results import (file_digests, provenance, read_record, require_finite,
@@ -247,8 +249,11 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     started_at = datetime.datetime.now(datetime.UTC)
     simulated0 = simulated_total()
     start = time.perf_counter()
-    outcome = entry.run(ctx)
+    with recording.session() if "nwb" in export else contextlib.nullcontext() as rec:
+        outcome = entry.run(ctx)
     wall = time.perf_counter() - start
+    # what the figure exposes, else what the engine gathered (every substrate, arm, actor-critic)
+    recordings = outcome.recordings or (rec.recordings() if rec is not None else {})
     record = {
         "id": id,
         "title": entry.title,
@@ -271,11 +276,11 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
         "npz": write_npz(out / f"{id}.npz", outcome.arrays),
     }
     if "nwb" in export:  # the json says what was exported, so a resumed sweep can tell
-        record["export"] = {"nwb": "written" if outcome.recordings else "no recordings"}
-        if outcome.recordings:
+        record["export"] = {"nwb": "written" if recordings else "no recordings"}
+        if recordings:
             from spiking_obs.runner.export import write_nwb
 
-            paths["nwb"] = write_nwb(out / f"{id}.nwb", outcome.recordings, record=record)
+            paths["nwb"] = write_nwb(out / f"{id}.nwb", recordings, record=record)
     record["files"] = file_digests(paths)
     paths["json"] = write_json(out / f"{id}.json", record)  # last: its presence means "complete"
     plt.close(outcome.figure)

@@ -27,6 +27,7 @@ from spiking_obs.runtime import rng_for
 from spiking_obs.substrate.encoders import (
     AnalogInput,
 )
+from spiking_obs import recording
 from spiking_obs.substrate.equations import (
     LIFConfig,
 )
@@ -123,9 +124,17 @@ class Substrate:
 
     @property
     def objects(self) -> list:
-        """Every Brian2 object to add to a ``Network`` (``None`` parts left out)."""
-        return [o for o in (self.neurons, self.inputs, self.dynamic_synapses,
-                            self.static_synapses, self.input_synapses) if o is not None]
+        """Every Brian2 object to add to a ``Network`` (``None`` parts left out).
+
+        While a :func:`spiking_obs.recording.session` is open (``reproduce --export nwb``) a root
+        substrate adds its export ``SpikeMonitor``, so the run's spikes can be written to NWB.
+        """
+        objects = [o for o in (self.neurons, self.inputs, self.dynamic_synapses,
+                               self.static_synapses, self.input_synapses) if o is not None]
+        rec = recording.active()
+        if rec is not None and self._span is None:
+            objects.append(rec.monitor_for(self))
+        return objects
 
     @property
     def own_neurons(self):
