@@ -70,6 +70,7 @@ from circuits.visual import (
 )
 from spiking_obs.config import check_choice, check_int
 from spiking_obs.errors import ConfigError
+from spiking_obs.runner.progress import run_report
 from spiking_obs.motor.force import HigherOrderForce, ReferenceReachConfig
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.settings import Setting
@@ -323,7 +324,7 @@ class ObservationExperiment:
         return states
 
     def _trial(self) -> None:
-        self.network.run(self.config.trial_duration * second, namespace={})
+        self.network.run(self.config.trial_duration * second, namespace={}, **run_report())
 
     def _planner_active(self, on: bool) -> None:
         self.planner.bank.active = on
@@ -345,9 +346,9 @@ class ObservationExperiment:
         src[:len(forces)] = np.arange(len(forces))
         feed.start(src, perceived)
         self._dorsal_active(True)
-        self.network.run(c.planner_window * second, namespace={})
+        self.network.run(c.planner_window * second, namespace={}, **run_report())
         self._dorsal_active(False)
-        self.network.run((c.trial_duration - c.planner_window) * second, namespace={})
+        self.network.run((c.trial_duration - c.planner_window) * second, namespace={}, **run_report())
         return self.pathway.internal.labels(), self.pathway.internal.hands(), feed.states()
 
     def _first_trial(self, learner, start, target, perceived, perceived_labels, tag):
@@ -393,11 +394,11 @@ class ObservationExperiment:
                              rng_for(self.seed, "planner-trial", *key))
             self.planner.start(sources, perceived)
             self._planner_active(True)
-            self.network.run(c.planner_window * second, namespace={})
+            self.network.run(c.planner_window * second, namespace={}, **run_report())
             self._planner_active(False)
             t = (c.trial_duration - c.planner_window) * second
         if t > 0 * second:
-            self.network.run(t, namespace={})
+            self.network.run(t, namespace={}, **run_report())
         internal = self.pathway.internal
         feats = self.planner.features() if sources is not None else None
         return internal.labels(), internal.hands(), feats
@@ -506,7 +507,7 @@ class ObservationExperiment:
         forces = learner.candidates()
         rec["params"].append((forces[0].f0, forces[0].decay))
         self.pathway.observe(demo.states[0], demo.states[0], demo.target, forces, on_trial_end)
-        self.network.run(n_trials * self.config.trial_duration * second, namespace={})
+        self.network.run(n_trials * self.config.trial_duration * second, namespace={}, **run_report())
         self.pathway.internal.finish()
         history = self.pathway.bridge.history()
         rec["arm_states"] = history["y"].reshape(n_trials, T, 4)

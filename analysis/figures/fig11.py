@@ -27,6 +27,7 @@ from analysis.plots.reward import (plot_critic_snapshots, plot_delta_at_reward, 
 from analysis.plots.rasters import plot_raster
 from circuits.reward import (RewardConfig, Trial, TrialConfig, build_reward_pathway,
                              fit_rate_readouts)
+from spiking_obs.runner.progress import run_report
 from spiking_obs.runner.reproduce import Outcome, reproduction
 from spiking_obs.runtime import rng_for
 
@@ -96,13 +97,13 @@ def simulate_fig11(seed: int, config: RewardConfig | None = None,
         events[(2 * k + 1 + config.n_events) % calibration_blocks, k] = True
     duration = pathway.queue([Trial(events=events, reward=np.zeros(calibration_blocks),
                                     learn=False, event_duration=trial.event_duration)])
-    net.run(duration, namespace={})
+    net.run(duration, namespace={}, **run_report())
     fit = fit_rate_readouts(pathway, monitor, 0 * ms, duration)
     pathway.clear_history()
 
     monitor.active = False
     duration = pathway.queue([trial.trial() for _ in range(n_trials)])
-    net.run(duration, namespace={})
+    net.run(duration, namespace={}, **run_report())
     training = pathway.history
     pathway.clear_history()
 
@@ -110,7 +111,7 @@ def simulate_fig11(seed: int, config: RewardConfig | None = None,
     t_probe = net.t
     duration = pathway.queue([trial.trial(rewarded=True, learn=False),
                               trial.trial(rewarded=False, learn=False)])
-    net.run(duration, namespace={})
+    net.run(duration, namespace={}, **run_report())
     probe = pathway.history
 
     i = np.asarray(monitor.i[:])

@@ -38,7 +38,7 @@ import numpy as np
 
 from spiking_obs import recording
 from spiking_obs.errors import ReproductionError
-from spiking_obs.runner.progress import simulated_total
+from spiking_obs.runner.progress import progress, simulated_total
 from spiking_obs.runner.results import (file_digests, provenance, read_record, require_finite,
                                         write_figure, write_json, write_npz)
 from spiking_obs.runtime import ENGINES, check_engine, rng_for, seed_everything, set_target
@@ -249,7 +249,8 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     started_at = datetime.datetime.now(datetime.UTC)
     simulated0 = simulated_total()
     start = time.perf_counter()
-    with recording.session() if "nwb" in export else contextlib.nullcontext() as rec:
+    with recording.session() if "nwb" in export else contextlib.nullcontext() as rec, \
+            progress(desc=f"{id} (seed {seed})", unit="it", lazy=True):  # experiments' run_report
         outcome = entry.run(ctx)
     wall = time.perf_counter() - start
     # what the figure exposes, else what the engine gathered (every substrate, arm, actor-critic)
