@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from analysis.figures import fig07
+from spiking_obs.runner.export import read_spikes, validate_nwb
 from spiking_obs.runner.reproduce import run_reproduction
 
 
@@ -35,9 +36,12 @@ def _first_spikes(spike_i, spike_t_ms, column_start, n_trials):
 
 
 def test_fig07_quick_reproduction(tmp_path):
-    paths = run_reproduction("fig07", tmp_path, seed=0, quick=True, target="numpy")
-    for key in ("png", "json", "npz"):
+    paths = run_reproduction("fig07", tmp_path, seed=0, quick=True, target="numpy",
+                             export=("nwb",))
+    for key in ("png", "json", "npz", "nwb"):
         assert paths[key].exists()
+    assert validate_nwb(paths["nwb"]) == []      # pynwb's validator and NWB Inspector
+    assert sorted(read_spikes(paths["nwb"])) == ["col0", "col1", "col2", "col3"]
     m = json.loads(paths["json"].read_text())["metrics"]
     data = np.load(paths["npz"])
     first = _first_spikes(data["spike_i"], data["spike_t_ms"], data["column_start"],

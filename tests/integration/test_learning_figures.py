@@ -9,12 +9,16 @@ import json
 import numpy as np
 import pytest
 
+from spiking_obs.runner.export import read_spikes, validate_nwb
 from spiking_obs.runner.reproduce import run_reproduction
 
 
 def _run(id, tmp_path):
-    paths = run_reproduction(id, tmp_path, seed=0, quick=True, target="numpy")
-    assert {p.name for p in paths.values()} == {f"{id}.png", f"{id}.json", f"{id}.npz"}
+    """The quick run, exported to NWB (the file must be valid: the run pays only the export)."""
+    paths = run_reproduction(id, tmp_path, seed=0, quick=True, target="numpy", export=("nwb",))
+    assert {p.name for p in paths.values()} == {f"{id}.{e}" for e in ("png", "json", "npz", "nwb")}
+    assert validate_nwb(paths["nwb"]) == []
+    assert read_spikes(paths["nwb"])                 # the pathway's liquids, from the engine
     record = json.loads(paths["json"].read_text())
     assert record["quick"] is True and record["provenance"]["codegen_target"] == "numpy"
     return record, np.load(paths["npz"])

@@ -6,14 +6,19 @@ import json
 import numpy as np
 import pytest
 
+from spiking_obs.runner.export import read_spikes, validate_nwb
 from spiking_obs.runner.reproduce import run_reproduction
 
 
 @pytest.mark.parametrize("fig_id", ["fig12", "fig13", "fig14", "visual"])
 def test_reproduction_writes_three_files(fig_id, tmp_path):
-    paths = run_reproduction(fig_id, tmp_path, quick=True, target="numpy")
+    paths = run_reproduction(fig_id, tmp_path, quick=True, target="numpy", export=("nwb",))
     for kind in ("png", "json", "npz"):
         assert paths[kind].exists() and paths[kind].stat().st_size > 0
+    if fig_id == "visual":   # the one spiking figure here: its liquid, in a valid NWB file
+        assert validate_nwb(paths["nwb"]) == [] and read_spikes(paths["nwb"])
+    else:                    # no spiking network, nothing to export
+        assert "nwb" not in paths
     record = json.loads(paths["json"].read_text())
     m = record["metrics"]
     if fig_id == "fig12":
