@@ -207,3 +207,30 @@ def test_run_reproduction_killed_at_the_json_leaves_no_json(tmp_path, entry, mon
     with pytest.raises(KeyboardInterrupt):
         reproduce.run_reproduction("t_unit", tmp_path, seed=1, quick=True, target="numpy")
     assert not (tmp_path / "t_unit.json").exists()
+
+
+def test_the_code_version_follows_every_source_edit(tmp_path):
+    from spiking_obs.runner.results import code_version, source_digest
+
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    (pkg / "notes.md").write_text("not code")
+    before = source_digest({"pkg": pkg})
+    (pkg / "notes.md").write_text("still not code")
+    assert source_digest({"pkg": pkg}) == before
+    (pkg / "sub" / "b.py").write_text("y = 3\n")              # one character of one file
+    assert source_digest({"pkg": pkg}) != before
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    (pkg / "sub" / "b.py").rename(pkg / "sub" / "c.py")       # a rename counts too
+    assert source_digest({"pkg": pkg}) != before
+    assert code_version().startswith("sha256:") and len(code_version()) == 7 + 16
+
+
+def test_version_prints_the_code_digest(capsys):
+    from spiking_obs.runner.results import code_version
+
+    assert main(["--version"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("spiking-obs 0.1.0 (code ") and code_version() in out
