@@ -282,6 +282,8 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
             from spiking_obs.runner.export import write_nwb
 
             paths["nwb"] = write_nwb(out / f"{id}.nwb", recordings, record=record)
+    if "nwb" not in paths:
+        (out / f"{id}.nwb").unlink(missing_ok=True)  # an earlier run's: it is not this result's
     record["files"] = file_digests(paths)
     paths["json"] = write_json(out / f"{id}.json", record)  # last: its presence means "complete"
     plt.close(outcome.figure)

@@ -353,6 +353,8 @@ def store(task: Task, root: str | os.PathLike, files: Mapping[str, bytes]) -> Pa
     for stale in out.glob(f".{task.id}.*.tmp*"):  # left by a process killed mid-write
         stale.unlink(missing_ok=True)
     (out / f"{task.id}.json").unlink(missing_ok=True)
+    for ext in set(EXPORTS) - set(files):  # an earlier run's export is not this result's
+        (out / f"{task.id}.{ext}").unlink(missing_ok=True)
     for ext in sorted(files, key=lambda e: _FILE_ORDER.index(e) if e in _FILE_ORDER else -1):
         with atomic_path(out / f"{task.id}.{ext}") as tmp:
             tmp.write_bytes(files[ext])
