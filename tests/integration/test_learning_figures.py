@@ -58,7 +58,11 @@ def test_fig16_quick_trained_arm_follows_trajectories(tmp_path):
     """fig16 --quick trains the reduced task to convergence and follows random trajectories
     (Cython: ~70 s warm; numpy takes ~220 s)."""
     paths = run_reproduction("fig16", tmp_path, seed=0, quick=True, target="cython")
-    m = json.loads(paths["json"].read_text())["metrics"]
+    record = json.loads(paths["json"].read_text())
+    m = record["metrics"]
+    # wall-clock numbers are timings, not metrics: metrics compare exactly between runs
+    timing = {"wall_time_s", "real_time_factor", "follow_wall_s"}
+    assert timing <= set(record["timing"]) and not timing & set(m)
     assert m["training_converged"] is True
     assert m["policy_sign_agreement"] >= 0.75
     # the paper's error metric (start point left out), and the numbers that keep it honest;
