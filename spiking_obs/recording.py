@@ -45,7 +45,8 @@ class Session:
         for sub, mon in self.substrates:
             if sub is substrate:
                 return mon
-        mon = SpikeMonitor(substrate.neurons, name=f"{substrate.prefix}_export_spikes")
+        mon = SpikeMonitor(substrate.neurons,
+                           name=f"{substrate.prefix}_export_spikes_{len(self.substrates)}")
         self.substrates.append((substrate, mon))
         return mon
 
@@ -66,8 +67,11 @@ class Session:
         """``{"spikes", "units", "spatial", "traces", "intervals"}`` of everything gathered."""
         from spiking_obs.runner.export import arm_recordings, merge_recordings, substrate_recordings
 
-        parts = [substrate_recordings(sub, mon, pathway=sub.prefix, prefix=f"{sub.prefix}.")
-                 for sub, mon in self.substrates]
+        parts, seen = [], {}
+        for sub, mon in self.substrates:  # a prefix built twice (copies of a bank): name them apart
+            k = seen[sub.prefix] = seen.get(sub.prefix, -1) + 1
+            name = sub.prefix if k == 0 else f"{sub.prefix}#{k}"
+            parts.append(substrate_recordings(sub, mon, pathway=sub.prefix, prefix=f"{name}."))
         chunks = self.arm + [b.history() for b in self.bridges if len(b.history()["t"])]
         if chunks:
             t = np.concatenate([c["t"] for c in chunks])

@@ -84,3 +84,20 @@ def test_without_export_nothing_is_added_or_recorded(tmp_path, tiny):
     paths = run_reproduction(tiny, tmp_path, seed=1, quick=True, target="numpy")
     assert "nwb" not in paths and recording.active() is None
     assert json.loads(paths["json"].read_text())["metrics"]["n"] == 4
+
+
+def test_substrates_built_twice_under_one_prefix_are_named_apart():
+    from spiking_obs.substrate.liquid import LiquidConfig, SubstrateBuilder
+
+    def build():
+        b = SubstrateBuilder("bank", rng=0)
+        b.add_liquid("liq", LiquidConfig(shape=(2, 2, 2)))
+        return b.build()
+
+    with recording.session() as rec:
+        subs = [build(), build()]
+        for sub in subs:
+            sub.objects  # noqa: B018 - what a Network does with them
+        spikes = rec.recordings()["spikes"]
+    assert sorted(spikes) == ["bank#1.liq", "bank.liq"]
+    assert len({m.name for _, m in rec.substrates}) == 2
