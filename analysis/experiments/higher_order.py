@@ -54,6 +54,7 @@ from spiking_obs.motor.force import (
     sample_forces,
 )
 from spiking_obs.motor.primitives import fit_primitives
+from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import rng_for
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
@@ -193,7 +194,7 @@ class Rig:
             self.circuit.start_trial(force, t0, closed=closed, object_label=object_label)
         if watch is not None:
             self.watcher.watch(*watch, t0)
-        self.net.run(trial, namespace={})
+        self.net.run(trial, namespace={}, **run_report())
         self.watcher.stop()
         states, traces = {}, {}
         if self.circuit is not None:
@@ -237,10 +238,10 @@ def probe_attractor(rig: Rig, tests, duration=None) -> dict:
     for j, (f0, k) in enumerate(tests):
         force = HigherOrderForce(f0, k, rig.config.direction)
         _, _, tr = rig.run_trial(force, closed=False, object_label=0, duration=duration)
-        out["desired"].append(block_average(tr["teacher"]))
-        out["forced"].append(block_average(tr["out"]))
+        out["desired"].append(block_average(tr["teacher"], drop_partial=True))
+        out["forced"].append(block_average(tr["out"], drop_partial=True))
         t0, _, tr = rig.run_trial(force, closed=True, object_label=0, duration=duration)
-        out["free"].append(block_average(tr["out"]))
+        out["free"].append(block_average(tr["out"], drop_partial=True))
         out["free_drive"].append(tr["drive"])
         if j == 0:
             sel = np.asarray(rig.spikes.t[:] >= t0)

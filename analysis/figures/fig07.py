@@ -19,6 +19,7 @@ from analysis.experiments.columns import (BIN_MS, EVENTS_MS, INPUT_P, INPUT_WEIG
 from analysis.metrics.columns import column_metrics, column_responses
 from analysis.plots.columns import plot_columns
 from spiking_obs.substrate.liquid import ColumnConfig
+from spiking_obs.runner.export import substrate_recordings
 from spiking_obs.runner.reproduce import Outcome, reproduction
 
 PAPER = {"n_layers": N_LAYERS, "layer_delay_ms": LAYER_DELAY_MS, "n_columns": N_COLUMNS,
@@ -55,7 +56,6 @@ def run(ctx) -> Outcome:
               "spike_i": np.asarray(mon.i[:]), "spike_t_ms": np.asarray(mon.t[:] / ms),
               "column_start": np.array([sub[f"col{c}"].start for c in range(N_COLUMNS)]),
               "time_ms": (np.arange(resp["n_bins"]) + 0.5) * BIN_MS}
-    recordings = {"spikes": {name: (*spikes, sub[name].size)
-                             for name, spikes in result["spikes"].items()}}
+    recordings = substrate_recordings(sub, mon, pathway="columns", names=list(result["spikes"]))
     return Outcome(figure=plot(result), metrics=summarize(result), paper=PAPER, params=params,
                    arrays=arrays, recordings=recordings)

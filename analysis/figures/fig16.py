@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from analysis.experiments.reaching import SIZES, train_and_follow
-from analysis.metrics.reaching import reaching_metrics, trajectory_metrics
+from analysis.metrics.reaching import reaching_metrics, reaching_timing, trajectory_metrics
 from analysis.plots.reaching import plot_reaching
 from spiking_obs.runner.reproduce import Outcome, reproduction
 
@@ -65,4 +65,4 @@ def run(ctx) -> Outcome:
                 "follow_timeout_s": training.rules.follow_timeout,
                 "distance_training_s": training.distance_training,
                 "liquid_shape": list(config.distance.liquid.shape), "target": ctx.target},
-        arrays=arrays)
+        arrays=arrays, timing=reaching_timing(result))

@@ -40,10 +40,12 @@ def distance_metrics(res: dict) -> dict:
     e = distance_errors(res)
     truth, pred, online = e["truth"], e["pred"], e["online"]
     err10 = np.atleast_1d(nrmse(truth, pred))
-    err100 = np.atleast_1d(nrmse(block_average(truth), block_average(pred)))
+    err100 = np.atleast_1d(nrmse(block_average(truth, drop_partial=True),
+                                        block_average(pred, drop_partial=True)))
     rmse_cm = 100 * np.sqrt(np.mean((truth - pred) ** 2, axis=0))
     err10_b = np.atleast_1d(nrmse(truth, online))
-    err100_b = np.atleast_1d(nrmse(block_average(truth), block_average(online)))
+    err100_b = np.atleast_1d(nrmse(block_average(truth, drop_partial=True),
+                                          block_average(online, drop_partial=True)))
     near = np.hypot(*truth.T) < 0.1
     near_cm = 100 * np.sqrt(np.mean((truth - online)[near] ** 2, axis=0)) if near.any() \
         else np.full(2, np.nan)
@@ -83,7 +85,6 @@ def reaching_metrics(result: dict) -> dict:
     per = [trajectory_metrics(r) for r in result["tests"]]
     errors = np.array([p["error_pct"] for p in per])
     exp, report = result["experiment"], result["report"]
-    wall = result["follow_wall_s"]
     complex_ = [trajectory_metrics(r) for r in result["complex"]]
     return {
         "error_mean_pct": float(errors.mean()),
@@ -108,7 +109,12 @@ def reaching_metrics(result: dict) -> dict:
             [p["deviation_samples_cm"] for p in per]).mean()),
         "policy_sign_agreement": exp.circuit.policy_agreement(),
         "follow_simulated_s": result["follow_simulated_s"],
-        "follow_wall_s": wall,
-        "real_time_factor": result["follow_simulated_s"] / wall if wall > 0 else None,
-        "wall_time_s": result["wall_s"],
     }
+
+
+def reaching_timing(result: dict) -> dict:
+    """Wall-clock measurements of the same result (``fig16.json``'s ``timing`` block, kept out
+    of ``metrics`` so that metrics compare exactly between runs)."""
+    wall = result["follow_wall_s"]
+    return {"follow_wall_s": wall, "wall_time_s": result["wall_s"],
+            "real_time_factor": result["follow_simulated_s"] / wall if wall > 0 else None}

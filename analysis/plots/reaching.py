@@ -115,10 +115,10 @@ def plot_distance_readout(errors: dict, metrics: dict):
         ax.set_title(f"readout, 10 ms: NRMSE {metrics[f'nrmse_10ms_d{axis}']:.2f} (Brian2 unit "
                      f"{metrics[f'nrmse_brian2_10ms_d{axis}']:.2f})")
         ax = axes[2, j]
-        tb = block_average(ts)
-        ax.plot(tb, block_average(pred[:, j]), "o-", color="C0", markersize=3,
+        tb = block_average(ts, drop_partial=True)
+        ax.plot(tb, block_average(pred[:, j], drop_partial=True), "o-", color="C0", markersize=3,
                 label="readout (100 ms average)")
-        ax.plot(tb, block_average(truth[:, j]), "ks--", markersize=3, label="target - hand")
+        ax.plot(tb, block_average(truth[:, j], drop_partial=True), "ks--", markersize=3, label="target - hand")
         ax.set_ylabel(f"d{axis} (m)")
         ax.set_xlabel("Time (ms)")
         ax.legend(fontsize="small")

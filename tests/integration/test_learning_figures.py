@@ -9,12 +9,16 @@ import json
 import numpy as np
 import pytest
 
+from spiking_obs.runner.export import read_spikes, validate_nwb
 from spiking_obs.runner.reproduce import run_reproduction
 
 
 def _run(id, tmp_path):
-    paths = run_reproduction(id, tmp_path, seed=0, quick=True, target="numpy")
-    assert {p.name for p in paths.values()} == {f"{id}.png", f"{id}.json", f"{id}.npz"}
+    """The quick run, exported to NWB (the file must be valid: the run pays only the export)."""
+    paths = run_reproduction(id, tmp_path, seed=0, quick=True, target="numpy", export=("nwb",))
+    assert {p.name for p in paths.values()} == {f"{id}.{e}" for e in ("png", "json", "npz", "nwb")}
+    assert validate_nwb(paths["nwb"]) == []
+    assert read_spikes(paths["nwb"])                 # the pathway's liquids, from the engine
     record = json.loads(paths["json"].read_text())
     assert record["quick"] is True and record["provenance"]["codegen_target"] == "numpy"
     return record, np.load(paths["npz"])
@@ -54,7 +58,11 @@ def test_fig16_quick_trained_arm_follows_trajectories(tmp_path):
     """fig16 --quick trains the reduced task to convergence and follows random trajectories
     (Cython: ~70 s warm; numpy takes ~220 s)."""
     paths = run_reproduction("fig16", tmp_path, seed=0, quick=True, target="cython")
-    m = json.loads(paths["json"].read_text())["metrics"]
+    record = json.loads(paths["json"].read_text())
+    m = record["metrics"]
+    # wall-clock numbers are timings, not metrics: metrics compare exactly between runs
+    timing = {"wall_time_s", "real_time_factor", "follow_wall_s"}
+    assert timing <= set(record["timing"]) and not timing & set(m)
     assert m["training_converged"] is True
     assert m["policy_sign_agreement"] >= 0.75
     # the paper's error metric (start point left out), and the numbers that keep it honest;

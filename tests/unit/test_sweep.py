@@ -5,7 +5,6 @@ import json
 import numpy as np
 import pytest
 
-from spiking_obs import __version__
 from spiking_obs.runner import reproduce
 from spiking_obs.runner.cli import main
 from spiking_obs.errors import ConfigError
@@ -57,10 +56,52 @@ def test_parse_seeds_rejects(text):
         parse_seeds(text)
 
 
+def test_parse_seeds_caps_the_count_unless_confirmed(capsys):
+    with pytest.raises(ConfigError, match=r"'0-1000000' is up to 1000001 seeds, more than the cap "
+                                          r"of 100 .*--yes"):
+        parse_seeds("0-1000000")
+    assert len(parse_seeds("0-1000", cap=None)) == 1001
+    assert main(["sweep", "fig05", "--seeds", "0-1000000", "--quick"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--yes" in err
+
+
 def test_setting_dir_names():
     assert setting_dir({}) == "default"
     assert setting_dir({"b": 2, "a": (0.5, 1.0)}) == "a=0.5,1+b=2"
     assert setting_dir({"s": "x/y z"}) == "s=x_y_z"  # never a path separator
+
+
+def test_long_setting_dir_names_are_capped_and_stay_distinct():
+    from spiking_obs.runner.sweep import MAX_SETTING_DIR
+
+    a = setting_dir({"levels": tuple(range(200))})
+    b = setting_dir({"levels": tuple(range(201))})
+    assert len(a) == len(b) == MAX_SETTING_DIR and a != b
+    assert a.startswith("levels=0,1,2,") and a[-13] == "~"
+
+
+def test_a_bad_target_in_the_environment_fails_before_any_task(monkeypatch, tmp_path, capsys):
+    monkeypatch.setenv("SPIKING_OBS_TARGET", "cuda")
+    for argv in (["sweep", "fig05", "--quick", "--out", str(tmp_path / "s")],
+                 ["reproduce", "fig05", "--quick", "--out", str(tmp_path / "r")]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "$SPIKING_OBS_TARGET: expected one of" in err
+        assert "'cuda'" in err
+    assert not (tmp_path / "s" / "default").exists() and not list((tmp_path / "r").iterdir())
+
+
+def test_export_nwb_without_pynwb_fails_before_any_run(monkeypatch, tmp_path, capsys):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pynwb", None)  # "import pynwb" raises ImportError
+    for argv in (["sweep", "fig05", "--quick", "--export", "nwb", "--out", str(tmp_path)],
+                 ["reproduce", "fig05", "fig07", "--quick", "--export", "nwb", "--out",
+                  str(tmp_path)]):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "pip install 'spiking-obs[nwb]'" in err
 
 
 def test_setting_parse_and_validate():
@@ -93,7 +134,7 @@ def test_plan_grid_and_unknown_names(entries):
         plan(["t_gain"], [0], ["gain=20"])
 
 
-def test_is_complete_checks_id_seed_setting_size_and_version(tmp_path, entries):
+def test_is_complete_checks_id_seed_setting_size_target_engine_and_code(tmp_path, entries):
     entries("t_done", _gain_run, settings=GAIN)
     task = Task("t_done", 3, (("gain", 2.0),), quick=True, target="numpy")
     assert not is_complete(task, tmp_path)
@@ -107,9 +148,10 @@ def test_is_complete_checks_id_seed_setting_size_and_version(tmp_path, entries):
     for key, value in [("quick", False), ("id", "t_other"), ("settings", {"gain": 3.0})]:
         path.write_text(json.dumps({**record, key: value}))
         assert not is_complete(task, tmp_path), key
-    path.write_text(json.dumps({**record, "provenance": {**record["provenance"],
-                                                         "package_version": __version__ + "x"}}))
-    assert not is_complete(task, tmp_path)
+    for key, value in [("code_version", "sha256:other"), ("codegen_target", "cython"),
+                        ("engine", "standalone")]:
+        path.write_text(json.dumps({**record, "provenance": {**record["provenance"], key: value}}))
+        assert not is_complete(task, tmp_path), key
     path.write_text(json.dumps(record)[:-20])  # truncated
     assert not is_complete(task, tmp_path)
     path.write_text(json.dumps(record))
@@ -180,6 +222,8 @@ def test_sweep_results_equal_reproduce(tmp_path, entries):
     (["sweep", "fig13", "--set", "noise_levels=a"], "'a' is not a float"),
     (["sweep", "fig05", "--jobs", "0"], "--jobs must be a positive integer"),
     (["sweep", "fig05", "--dask", "--scheduler", "tcp://x:1"], "exclude each other"),
+    (["sweep", "fig05", "--dashboard", "127.0.0.1:8787"], "--dashboard needs --dask"),
+    (["sweep", "fig05", "--retries", "-1"], "--retries must be a non-negative integer"),
     (["summary", "/nonexistent/dir"], "is not a directory"),
 ])
 def test_cli_errors_are_one_line(args, message, capsys, tmp_path):
