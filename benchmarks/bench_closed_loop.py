@@ -156,11 +156,10 @@ def _children_cpu() -> float:
 
 def runtime_closed_loop(args, trajs) -> dict:
     """The runtime engine (ArmBridge, solve_ivp): RTF of following ``trajs``, its profile."""
-    from analysis.experiments.reaching import ReachingExperiment
-    from circuits.reaching import ReachingConfig
+    from analysis.experiments.reaching import ReachingExperiment, ReachingTraining
 
     t0 = time.perf_counter()
-    session = ReachingExperiment(ReachingConfig(distance_training=3.0), seed=args.seed)
+    session = ReachingExperiment(ReachingTraining(distance_training=3.0), seed=args.seed)
     session.train_distance()  # also the warm-up (compilation)
     build = time.perf_counter() - t0
     session.set_actor_weights(IDEAL)
@@ -182,11 +181,11 @@ def standalone_closed_loop(args, trajs) -> dict:
     (every ``device.run`` counted), the per-trial overhead, then a warm rebuild (same directory)."""
     import tempfile
 
+    from analysis.experiments.reaching import ReachingTraining
     from analysis.experiments.reaching_standalone import StandaloneReachingExperiment
-    from circuits.reaching import ReachingConfig
 
     directory = args.standalone_dir or tempfile.mkdtemp(prefix="bench-standalone-")
-    config = ReachingConfig(distance_training=3.0)
+    config = ReachingTraining(distance_training=3.0)
     t0 = time.perf_counter()
     with StandaloneReachingExperiment(config, seed=args.seed, directory=directory) as session:
         cold = session.build.timings["build_s"], session.build.timings["build_cpu_s"]

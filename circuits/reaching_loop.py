@@ -38,7 +38,7 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.motor.brian2_plant import build_plant, set_state, torque_code
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE
 
-from .reaching import _AXIS, Movement, ReachingCircuit
+from .reaching import _AXIS, REST_HAND, Movement, MovementRules, ReachingCircuit
 
 __all__ = ["MODES", "RULES", "ReachingLoop", "build_reaching_loop", "rule_values"]
 
@@ -314,7 +314,7 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
         (the TimedArrays' fixed length).
     rules : optional
         The movement rules (:data:`RULES`: tolerances, timeouts, the runaway distance), as the
-        controller reads them; default ``circuit.config``. They are variables of the loop, so
+        controller reads them; default ``MovementRules()`` (the controller's default). They are variables of the loop, so
         another set reuses the build (``run_args`` of :func:`rule_values`).
     """
     if not isinstance(circuit, ReachingCircuit):
@@ -328,7 +328,7 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
     namespace.update(stop_run=stop_function(), reseed_random=reseed_function())
     group = build_plant(circuit.arm, circuit.primitives, name="reaching_loop", model=_LOOP_MODEL,
                         namespace=namespace, order=PLANT_ORDER)
-    for key, value in _constants(circuit, circuit.config if rules is None else rules).items():
+    for key, value in _constants(circuit, MovementRules() if rules is None else rules).items():
         setattr(group, key, value)
     group.max_ticks = 1e12               # a run's own limit (run_args); distance: its signal
     for k in range(4):
@@ -345,8 +345,7 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
                                       damping="moving_now*force_D"),
                         clock=clock, when="groups", order=TORQUE_ORDER,
                         name="reaching_loop_torque")
-    set_state(group, np.r_[circuit.arm.inverse_kinematics(np.asarray(circuit.config.square_center,
-                                                                     float)), 0.0, 0.0])
+    set_state(group, np.r_[circuit.arm.inverse_kinematics(np.asarray(REST_HAND, float)), 0.0, 0.0])
     names, gains = distance.input_gains
     liquid = distance.liquid.group
     enc = Synapses(group, liquid, _ENCODER_MODEL, clock=clock, name="reaching_loop_encoders",

@@ -36,26 +36,16 @@ from brian2 import Function, NetworkOperation
 from brian2.core.variables import DynamicArrayVariable
 from brian2.devices.device import reset_device
 
-from spiking_obs.errors import ConfigError, EngineError
+from spiking_obs.errors import EngineError
+from spiking_obs.runtime import DEFAULT_ENGINE, ENGINES, check_engine  # defined there, re-exported
 
 __all__ = ["ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling", "supported",
            "network_operations", "refuse_network_operations", "StandaloneBuild",
            "standalone_directory", "stop_function", "reseed_function"]
 
-ENGINES = ("runtime", "standalone")
-DEFAULT_ENGINE = "runtime"
 _ENV_DIR = "SPIKING_OBS_STANDALONE_DIR"
 
 _COUPLINGS: dict[tuple[str, str], Callable] = {}
-
-
-def check_engine(engine) -> str:
-    """``engine`` if it is one of :data:`ENGINES` (None: :data:`DEFAULT_ENGINE`), else
-    ConfigError."""
-    engine = DEFAULT_ENGINE if engine is None else engine
-    if engine not in ENGINES:
-        raise ConfigError(f"engine: expected one of {list(ENGINES)}, got {engine!r}")
-    return engine
 
 
 def register(kind: str, engine: str):

@@ -18,11 +18,25 @@ import numpy as np
 
 from spiking_obs.errors import ConfigError
 
-__all__ = ["TARGETS", "default_target", "set_target", "check_target", "current_target", "seed_everything", "rng_for",
+__all__ = ["TARGETS", "ENGINES", "DEFAULT_ENGINE", "check_engine", "default_target", "set_target", "check_target",
+           "current_target", "seed_everything", "rng_for",
            "frozen_gc"]
 
 TARGETS = ("cython", "numpy")
+#: How an experiment couples network and plant (:mod:`spiking_obs.engine`): ``runtime`` (Brian2's
+#: runtime mode, Python drives the run and steps the arm) or ``standalone`` (one C++ program).
+ENGINES = ("runtime", "standalone")
+DEFAULT_ENGINE = "runtime"
 _ENV = "SPIKING_OBS_TARGET"
+
+
+def check_engine(engine: str | None) -> str:
+    """``engine`` if it is one of :data:`ENGINES` (None: :data:`DEFAULT_ENGINE`), else a
+    :class:`ConfigError` naming them."""
+    engine = DEFAULT_ENGINE if engine is None else engine
+    if engine not in ENGINES:
+        raise ConfigError(f"engine: expected one of {list(ENGINES)}, got {engine!r}")
+    return engine
 
 
 def default_target() -> str:

@@ -19,8 +19,8 @@ import brian2
 import numpy as np
 from brian2 import Network, second
 
-from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment
-from circuits.reaching import ReachingConfig, build_reaching_circuit, start_state
+from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment, ReachingTraining
+from circuits.reaching import REST_HAND, ReachingConfig, build_reaching_circuit, start_state
 from circuits.reaching_loop import build_reaching_loop
 from spiking_obs.engine import StandaloneBuild, register
 from spiking_obs.errors import ConfigError
@@ -39,7 +39,9 @@ class StandaloneReachingExperiment(ReachingExperiment):
 
     Parameters
     ----------
-    config : ReachingConfig, optional
+    config : ReachingTraining or ReachingConfig, optional
+        The protocol and the circuit, as :class:`~analysis.experiments.reaching.ReachingExperiment`
+        (``training.rules`` become the loop's movement rules).
     seed : int
         As :class:`~analysis.experiments.reaching.ReachingExperiment`; each run's ``rand()`` is
         seeded from it and the run's index.
@@ -64,14 +66,19 @@ class StandaloneReachingExperiment(ReachingExperiment):
 
     engine = "standalone"
 
-    def __init__(self, config: ReachingConfig | None = None, *, seed: int = 0, circuit=None,
-                 monitors=(), directory: str | None = None):
+    def __init__(self, config: ReachingTraining | ReachingConfig | None = None, *, seed: int = 0,
+                 circuit=None, monitors=(), directory: str | None = None):
         if circuit is not None:
             raise ConfigError("StandaloneReachingExperiment.circuit: the circuit is built under "
                               "the standalone device; pass a config instead")
         self.seed = int(seed)
-        config = ReachingConfig() if config is None else config
-        n = int(np.prod(config.distance.liquid.shape))
+        if config is None or isinstance(config, ReachingConfig):
+            config = ReachingTraining(**({} if config is None else {"circuit": config}))
+        if not isinstance(config, ReachingTraining):
+            raise ConfigError(f"StandaloneReachingExperiment.config: expected a ReachingTraining "
+                              f"or a ReachingConfig, got {config!r}")
+        self.training = config
+        n = int(np.prod(config.circuit.distance.liquid.shape))
         self.build = StandaloneBuild(f"reaching-{n}", directory=directory)
         try:
             self._build(config, monitors)
@@ -79,14 +86,15 @@ class StandaloneReachingExperiment(ReachingExperiment):
             self.build.close()
             raise
 
-    def _build(self, config, monitors) -> None:
+    def _build(self, training: ReachingTraining, monitors) -> None:
         brian2.seed(int(rng_for(self.seed, "reaching", "brian2").integers(2**31)))
-        self.circuit = build_reaching_circuit(config, seed=self.seed)
+        self.circuit = build_reaching_circuit(training.circuit, seed=self.seed)
         self.config = self.circuit.config
         period = self.config.control_period_s
-        distance_s = self.config.distance_training + HELD_OUT_S
+        distance_s = training.distance_training + HELD_OUT_S
         longest = max(distance_s, LONGEST_TRIAL_S) + 0.1
-        self.loop = build_reaching_loop(self.circuit, slots=int(np.ceil(longest / period)) + 2)
+        self.loop = build_reaching_loop(self.circuit, slots=int(np.ceil(longest / period)) + 2,
+                                        rules=training.rules)
         extra = monitors(self.circuit) if callable(monitors) else list(monitors)
         self.network = Network(*self.circuit.objects, *self.loop.objects, *extra,
                                name="reaching_network")
@@ -170,7 +178,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
 
     def _distance_states(self, hand, target) -> np.ndarray:
         args = self.loop.trial_args("distance", start_state=start_state(
-            self.circuit, self.config.square_center), targets=target, signal=hand,
+            self.circuit, REST_HAND), targets=target, signal=hand,
             seed=int(self._seeds.integers(2**31)))
         args.update(self._mode(learn=False, explore=False, reevaluate=False))
         self._execute(args)

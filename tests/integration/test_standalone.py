@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from brian2 import Network, NetworkOperation, NeuronGroup, StateMonitor, ms
 
-from analysis.experiments.reaching import ReachingExperiment, reaching_experiment
-from analysis.figures.fig16 import quick_config
+from analysis.experiments.reaching import (SIZES, ReachingExperiment, quick_config,
+                                           reaching_experiment, train_and_follow)
 from circuits.reaching import build_reaching_circuit
 from spiking_obs.engine import StandaloneBuild, check_engine, coupling, network_operations
 from spiking_obs.errors import ConfigError, EngineError
@@ -31,7 +31,9 @@ POINTS = np.array([(0.0, 1.0), (0.3, 1.2), (-0.1, 1.3)])
 
 
 def _config():
-    return dataclasses.replace(quick_config(), follow_timeout=0.6)
+    training = quick_config()
+    return dataclasses.replace(training, rules=dataclasses.replace(training.rules,
+                                                                   follow_timeout=0.6))
 
 
 def _readout(n):
@@ -62,10 +64,10 @@ def test_one_trial_agrees_with_the_runtime_engine():
     """Fixed readout and policy, exploration off: the hand path, the actors' outputs, the torque
     and the trial's bookkeeping of the two engines agree; then training trials run and learn."""
     config = _config()
-    circuit = build_reaching_circuit(config, seed=0)
+    circuit = build_reaching_circuit(config.circuit, seed=0)
     actors = StateMonitor(circuit.actor_critic.actor, "output", record=True,
                           clock=circuit.clock, when="start", order=1, name="test_actor_monitor")
-    runtime = ReachingExperiment(circuit=circuit, monitors=[actors])
+    runtime = ReachingExperiment(config, circuit=circuit, monitors=[actors])
     weights, bias = _readout(runtime.distance.n_neurons)
     runtime._install_readout(weights, bias)
     runtime.set_actor_weights(IDEAL)
@@ -98,12 +100,13 @@ def test_one_trial_agrees_with_the_runtime_engine():
 
 
 def test_quick_fig16_on_the_standalone_engine():
-    """fig16's simulate → summarize → plot on the standalone engine, at a reduced size (2 s of
+    """fig16's experiment → summarize → plot on the standalone engine, at a reduced size (2 s of
     distance training, at most 6 training trials): every stage runs as Brian2 code."""
     from analysis.figures import fig16
 
-    config = dataclasses.replace(quick_config(), distance_training=2.0, max_trials=6)
-    result = fig16.simulate(0, quick=True, config=config, engine="standalone")
+    sizes = dataclasses.replace(SIZES.quick, training=dataclasses.replace(
+        quick_config(), distance_training=2.0, max_trials=6))
+    result = train_and_follow(0, sizes, engine="standalone")
     metrics = fig16.summarize(result)
     assert result["experiment"].engine == "standalone"
     assert result["report"].trials == 6
