@@ -516,6 +516,11 @@ class HigherOrderLearner:
         self.f0 = self.config.probe_f0
         self.best = (float(self.probe_sse[k]), self.f0, self.decay)
 
+    def prior(self) -> HigherOrderForce:
+        """The parameters the learner starts stepping from once it has a direction (``probe_f0``
+        and ``decay_init`` along it): what it would execute if it never took a step."""
+        return self.force(self.config.probe_f0, self.config.decay_init)
+
     def force(self, f0=None, decay=None, direction=None) -> HigherOrderForce:
         """The force of the current (or given) parameters."""
         return HigherOrderForce(self.f0 if f0 is None else f0,

@@ -45,6 +45,7 @@ from analysis.experiments.demonstrations import (
 )
 from analysis.experiments.sizes import SizeTable
 from analysis.experiments.store import STORE
+from analysis.metrics.observation import sse_per_trial
 from circuits.dorsal import DorsalConfig, build_dorsal_bank
 from circuits.higher_order import HigherOrderConfig, build_planner_bank
 from circuits.observation import (
@@ -208,6 +209,16 @@ class ObservationResult:
     learned_force: HigherOrderForce
     object_label: int                 # the demonstration's object class
     rehearsal_arm_hand: np.ndarray | None = None   # (n, 2) m real arm over every covert run
+    prior_force: HigherOrderForce | None = None    # the learner's initial parameters
+    prior_only: np.ndarray | None = None           # (T, 2) m the prior executed
+    sse_grid: np.ndarray | None = None             # (n_f0, n_decay) covert SSE on the grid
+    grid_f0: np.ndarray | None = None              # (n_f0,) N
+    grid_decay: np.ndarray | None = None           # (n_decay,) 1/s
+    readout_perceived: np.ndarray | None = None    # (n_trials − 1, 2) (F0, decay) per trial
+    readout_covert: np.ndarray | None = None       # (n_trials − 1, 2) (F0, decay) per trial
+    plant_states: np.ndarray | None = None         # (n_runs, 2, 4) executing plant before/after
+    plant_hand: np.ndarray | None = None           # (2 n_runs, 2) m its hand at those states
+    side: int = 9                                  # the map's side
     n_rehearsals: int = 0             # the planner's training rehearsals
     direction_source: str = "probes"  # where the direction came from: "dorsal" or "probes"
     direction_probes: str | None = None   # the label probes' choice
@@ -216,6 +227,26 @@ class ObservationResult:
     object_label_seen: int | None = None   # the class the higher-order pathway received
     reference_labels: np.ndarray | None = None   # (T,) covert labels of the demonstrated force
     true_hand_labels: np.ndarray | None = None   # (T,) the map's labels of the true hand path
+
+    @property
+    def plant_unchanged(self) -> bool:
+        """Whether the executing plant's state was bit-identical before and after every covert
+        run of the observation phase, and the same from the first to the last."""
+        s = self.plant_states
+        return bool(s is not None and np.array_equal(s, np.broadcast_to(s[0, 0], s.shape)))
+
+
+#: Points of the (F0, decay) grid of :meth:`ObservationExperiment.covert_grid`: start forces
+#: evenly spaced over the learner's rehearsal range of F0, decays log-evenly over its range.
+GRID_SHAPE = (15, 12)
+
+
+def parameter_grid(config: ObservationConfig, shape=GRID_SHAPE) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's ``F0`` (N) and ``decay`` (1/s) values over ``config``'s rehearsal ranges (the
+    learner's admissible range of parameters)."""
+    n_f0, n_decay = (check_int("parameter_grid", "shape", n, minimum=2) for n in shape)
+    return (np.linspace(*config.planner_f0_range, n_f0),
+            np.geomspace(*config.planner_decay_range, n_decay))
 
 
 def agent_state_estimation(seed: int, noise_sd: float, n_labels: int, n_reaches: int, arm,
@@ -255,6 +286,9 @@ class ObservationExperiment:
         and the straight baseline are its reaches plus the learned force, as its demonstrations
         are. Default ``None``: the reference controller on the estimated hand
         (:meth:`circuits.observation.ObservationPathway.execute`).
+    learner_type : type
+        The planner learner's class (:class:`circuits.observation.PlannerLearner`, default; a
+        subclass for controls, e.g. one that never steps).
     internal_policy : analysis.experiments.demonstrations.LearnedPolicy, optional
         Rehearse covertly on this trained reaching policy (``internal_model="policy"``; the
         planner learner only): every candidate of a covert trial is the policy's reach from the
@@ -266,8 +300,12 @@ class ObservationExperiment:
 
     def __init__(self, seed: int, *, noise_sd: float = 0.05, n_labels: int = 81,
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
-                 forward=None, policy=None, internal_policy=None):
+                 forward=None, policy=None, internal_policy=None, learner_type=PlannerLearner):
         self.seed = int(seed)
+        if not (isinstance(learner_type, type) and issubclass(learner_type, PlannerLearner)):
+            raise ConfigError(f"ObservationExperiment.learner_type: expected PlannerLearner or "
+                              f"a subclass, got {learner_type!r}")
+        self.learner_type = learner_type
         self.policy = None if policy is None else learned_policy("ObservationExperiment",
                                                                   policy)
         self.internal_policy = None if internal_policy is None else learned_policy(
@@ -311,6 +349,7 @@ class ObservationExperiment:
             objects += [*dbank.objects, self.dorsal.operation]
             self._dorsal_active(False)
         self.network = Network(objects, name="observation_network")
+        self._plant_log: list[tuple[np.ndarray, np.ndarray]] = []
         if self.internal_policy is not None:
             self.pathway.internal.rehearse = self._policy_rehearsal
 
@@ -325,6 +364,32 @@ class ObservationExperiment:
     def _trial(self) -> None:
         self.network.run(self.config.trial_duration * second, namespace={})
 
+    @property
+    def plant(self):
+        """The bridge of the plant that executes (the trained policy's arm with a
+        :attr:`policy`, else the pathway's real arm): no covert run may move it."""
+        return self.policy.experiment.bridge if self.policy is not None else self.pathway.bridge
+
+    def _plant_hand(self, states) -> np.ndarray:
+        """The executing plant's hand (m, (..., 2)) at joint states (..., 4)."""
+        arm = self.plant.arm
+        q = np.asarray(states, float)[..., :2]
+        return np.array([arm.forward_kinematics(x) for x in q.reshape(-1, 2)]).reshape(
+            q.shape[:-1] + (2,))
+
+    def _logged(self, covert_run):
+        """Run ``covert_run()`` and log the executing plant's state before and after it
+        (:attr:`_plant_log`, copies); returns what it returns."""
+        before = np.array(self.plant.state, dtype=float, copy=True)
+        out = covert_run()
+        self._plant_log.append((before, np.array(self.plant.state, dtype=float, copy=True)))
+        return out
+
+    def _plant_record(self) -> dict:
+        """The plant log of the observation so far as result fields."""
+        states = np.array(self._plant_log).reshape(-1, 2, 4)
+        return {"plant_states": states, "plant_hand": self._plant_hand(states).reshape(-1, 2)}
+
     def _planner_active(self, on: bool) -> None:
         self.planner.bank.active = on
         self.planner.operation.active = on
@@ -333,7 +398,11 @@ class ObservationExperiment:
         self.dorsal.bank.active = on
         self.dorsal.operation.active = on
 
-    def _dorsal_trial(self, start_state, target, forces, perceived, key):
+    def _dorsal_trial(self, *args):
+        """:meth:`_dorsal_run`, the executing plant's state logged around it."""
+        return self._logged(lambda: self._dorsal_run(*args))
+
+    def _dorsal_run(self, start_state, target, forces, perceived, key):
         """Trial 1 with the dorsal stream: the internal model rehearses ``forces``; copy ``k <
         len(forces)`` of the dorsal bank watches candidate ``k``'s covert hand, the others the
         perceived hand, during the planner's window. Returns the covert labels and the copies'
@@ -378,8 +447,12 @@ class ObservationExperiment:
             info["direction_source"] = "dorsal"
         return labels[:len(forces)], hands[:len(forces)], sse, info
 
-    def _covert_trial(self, start_state, target, forces, sources=None, context=None,
-                      perceived=None, object_label=None, key=()):
+    def _covert_trial(self, *args, **kwds):
+        """:meth:`_covert_run`, the executing plant's state logged around it."""
+        return self._logged(lambda: self._covert_run(*args, **kwds))
+
+    def _covert_run(self, start_state, target, forces, sources=None, context=None,
+                    perceived=None, object_label=None, key=()):
         """One covert trial of the internal model rehearsing ``forces``; with ``sources``, the
         planning liquid's copies read their labels during the first ``planner_window``
         (``context``: per copy the ``(F0, decay)`` its start-force and attractor inputs carry).
@@ -435,10 +508,12 @@ class ObservationExperiment:
         T, m = c.n_steps, c.planner_copies
         shown = demo.hand[:T]
         perceived, perceived_labels = self.models.perceive(shown, c.smoothing)
-        learner = PlannerLearner(c, self.models.side)
-        rec = {k: [] for k in ("covert_labels", "covert_hand", "sse", "params")}
+        learner = self.learner_type(c, self.models.side)
+        rec = {k: [] for k in ("covert_labels", "covert_hand", "sse", "params",
+                               "readout_perceived", "readout_covert")}
         start, target = demo.states[0], demo.target
         self.pathway.observe(start, start, target, learner.candidates(), None)
+        self._plant_log = []
         tag = f"{demo.force.direction}:{demo.force.f0:.9g}:{demo.force.decay:.9g}"
         init = learner.force()
 
@@ -451,6 +526,7 @@ class ObservationExperiment:
         labels, hands, sse, info = self._first_trial(learner, start, target, perceived,
                                                      perceived_labels, tag)
         record(labels, hands, sse, init)
+        prior = learner.prior()
         n_obs = T
         key = self._readout_key + (tuple(np.round(start, 9)), tuple(np.round(target, 9)),
                                    learner.direction, int(n_rehearsals), seen)
@@ -465,18 +541,21 @@ class ObservationExperiment:
             labels, hands, feat = self._covert_trial(
                 start, target, [f], sources, (f.f0, f.decay), perceived_labels,
                 seen, (tag, "o", trial))
-            sse = learner.update_from_planner(labels, perceived_labels,
-                                              learner.estimate(feat[half]),
-                                              learner.estimate(feat[~half]))
+            seen_p, seen_c = learner.estimate(feat[half]), learner.estimate(feat[~half])
+            rec["readout_perceived"].append(learner.from_target(seen_p))
+            rec["readout_covert"].append(learner.from_target(seen_c))
+            sse = learner.update_from_planner(labels, perceived_labels, seen_p, seen_c)
             record(labels, hands, sse, f)
         history = self.pathway.bridge.history()
         keep = np.r_[0:n_obs, n_obs + rehearsal_rows:len(history["hand"])]
         out = {k: np.asarray(v) for k, v in rec.items()}
+        out["readout_perceived"] = out["readout_perceived"].reshape(-1, 2)
+        out["readout_covert"] = out["readout_covert"].reshape(-1, 2)
         out.update(arm_states=history["y"][keep].reshape(n_trials, T, 4),
                    arm_hand=history["hand"][keep].reshape(n_trials, T, 2),
                    rehearsal_arm_hand=history["hand"], n_rehearsals=n_used, **info,
                    demonstrated=shown, perceived=perceived, perceived_labels=perceived_labels,
-                   learned_force=learner.learned())
+                   learned_force=learner.learned(), prior_force=prior, **self._plant_record())
         return out
 
     def observe(self, demo, n_trials: int) -> dict:
@@ -506,23 +585,40 @@ class ObservationExperiment:
         forces = learner.candidates()
         rec["params"].append((forces[0].f0, forces[0].decay))
         self.pathway.observe(demo.states[0], demo.states[0], demo.target, forces, on_trial_end)
-        self.network.run(n_trials * self.config.trial_duration * second, namespace={})
+        self._plant_log = []
+        self._logged(lambda: self.network.run(n_trials * self.config.trial_duration * second,
+                                              namespace={}))
         self.pathway.internal.finish()
         history = self.pathway.bridge.history()
         rec["arm_states"] = history["y"].reshape(n_trials, T, 4)
         rec["arm_hand"] = history["hand"].reshape(n_trials, T, 2)
         out = {k: np.asarray(v) for k, v in rec.items()}
         out.update(demonstrated=shown, perceived=perceived, perceived_labels=perceived_labels,
-                   learned_force=learner.learned())
+                   learned_force=learner.learned(), prior_force=learner.prior(),
+                   **self._plant_record())
         return out
 
     def covert_reference(self, demo) -> np.ndarray:
         """The covert labels (T,) of the demonstrated parameters themselves, rehearsed on the
         internal model after observation (the real arm still frozen). An analysis reference:
-        the learner never sees it. Its SSE against the perceived labels is the floor that no
-        choice of parameters beats on average (the perceived labels' own error)."""
+        the learner never sees it. Its SSE against the perceived labels is
+        ``sse_true_parameters``: not a floor — other parameters can fit the perceived labels
+        better (:meth:`covert_grid`)."""
         labels, _, _ = self._covert_trial(demo.states[0], demo.target, [demo.force])
         return labels[0]
+
+    def covert_grid(self, demo, perceived_labels, direction: str, shape=GRID_SHAPE) -> tuple:
+        """The covert SSE against ``perceived_labels`` of every ``(F0, decay)`` of
+        :func:`parameter_grid` along ``direction``, rehearsed side by side on the internal model
+        after observation (an analysis reference, as :meth:`covert_reference`). Returns
+        ``(sse (n_f0, n_decay), f0 (n_f0,) N, decay (n_decay,) 1/s)``; its minimum is
+        ``sse_grid_min``, the floor the convergence is measured against."""
+        f0, decay = parameter_grid(self.config, shape)
+        forces = [HigherOrderForce(float(a), float(b), direction) for a in f0 for b in decay]
+        labels, _, _ = self._covert_trial(demo.states[0], demo.target, forces)
+        sse = sse_per_trial(labels, np.broadcast_to(perceived_labels, labels.shape),
+                            self.models.side, self.config.samples_per_block)
+        return sse.reshape(len(f0), len(decay)), f0, decay
 
     def execute(self, demo, force: HigherOrderForce) -> np.ndarray:
         """One execution trial from the demonstration's start; the real hand path (T, 2) m.
@@ -545,11 +641,13 @@ class ObservationExperiment:
         return self.pathway.bridge.history()["hand"]
 
     def run(self, demo, n_trials: int, n_rehearsals: int = 96,
-            object_label: int | None = None) -> ObservationResult:
+            object_label: int | None = None, grid=GRID_SHAPE) -> ObservationResult:
         """Observe ``demo`` for ``n_trials`` trials (``learner="planner"``: after
         ``n_rehearsals`` rehearsals that train the planner, the higher-order pathway receiving
-        the class ``object_label``, default the demonstration's), then execute it and the
-        straight baseline."""
+        the class ``object_label``, default the demonstration's), then the analysis references
+        (the true parameters and the ``grid`` of :meth:`covert_grid`, covert), then execute the
+        learned parameters, the prior (the learner's initial parameters along the chosen
+        direction) and the straight baseline."""
         seen = int(demo.object_label if object_label is None else object_label)
         if self.config.learner == "planner":
             obs = self.observe_planner(demo, n_trials, n_rehearsals, seen)
@@ -557,14 +655,20 @@ class ObservationExperiment:
             obs = self.observe(demo, n_trials)
         learned = obs.pop("learned_force")
         reference = self.covert_reference(demo)
+        sse_grid, grid_f0, grid_decay = self.covert_grid(demo, obs["perceived_labels"],
+                                                         learned.direction, grid)
+        obs.update(self._plant_record())
         truth = self.models.som.label(demo.hand[:self.config.n_steps])
         executed = self.execute(demo, learned)
+        prior_only = self.execute(demo, obs["prior_force"])
         straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
         baseline = self.execute(demo, straight)
-        return ObservationResult(executed=executed, baseline=baseline,
+        return ObservationResult(executed=executed, baseline=baseline, prior_only=prior_only,
                                  demonstrated_force=demo.force, learned_force=learned,
                                  object_label=int(demo.object_label), object_label_seen=seen,
-                                 reference_labels=reference, true_hand_labels=truth, **obs)
+                                 reference_labels=reference, true_hand_labels=truth,
+                                 sse_grid=sse_grid, grid_f0=grid_f0, grid_decay=grid_decay,
+                                 side=self.models.side, **obs)
 
 
 # --------------------------------------------------------------------------------- sets of runs

@@ -9,7 +9,8 @@ docs/observation.md.
 
 Figure: demonstrated (red circles) vs perceived (blue squares) path of the first demonstration;
 its SOM labels over time (perceived, covert at the last trial, covert at the first trial); the
-learned vs demonstrated higher-order force per 100 ms block; the SSE per trial of every run.
+planning readout's output per trial beside the desired (demonstrated) F0 and decay; the SSE per
+trial of every run against the grid's minimum.
 
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
@@ -45,13 +46,15 @@ def plot(results):
     """The four panels (first seed, first demonstration; SSE of every run)."""
     config = ObservationConfig()
     return plot_observation(results, config.time, config.samples_per_block,
-                            floor=summarize(results)["sse_floor"])
+                            floor=summarize(results)["sse_grid_min"])
 
 
 @reproduction("fig18", "Observational learning: perceived and covert state during observation",
               order=18, settings=SETTINGS,
-              headline=(("trials_to_converge", "<="), ("sse_ratio", ">="), "sse_floor",
-                        "sse_ratio_floor", "sse_ratio_true_hand", "label_agreement",
+              headline=(("trials_to_converge", "<="), ("sse_ratio", ">="), "sse_grid_min",
+                        "sse_true_parameters", "sse_last_to_grid_min", "converged_fraction",
+                        "f0_error_n", "prior_f0_error_n", "decay_error_per_s",
+                        "prior_decay_error_per_s", "label_agreement",
                         ("arm_max_displacement_m", "==", 0.0)))
 def run(ctx):
     options = setting_options(ctx)
@@ -64,6 +67,9 @@ def run(ctx):
         "perceived_labels_0": results[0][0].perceived_labels,
         "covert_labels_0": results[0][0].covert_labels,
         "params_0": results[0][0].params,
+        "readout_perceived_0": results[0][0].readout_perceived,
+        "readout_covert_0": results[0][0].readout_covert,
+        "sse_grid_0": results[0][0].sse_grid,
     }
     return Outcome(figure=plot(results), metrics={**summarize(results), **options}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,

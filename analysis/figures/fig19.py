@@ -42,7 +42,9 @@ def plot(results):
 
 @reproduction("fig19", "Observational learning: the executed trajectory", order=19,
               settings=SETTINGS,
-              headline=("executed_deviation_cm", "baseline_deviation_cm"))
+              headline=("executed_deviation_cm", "prior_only_deviation_cm",
+                        "baseline_deviation_cm", "executed_to_prior_only",
+                        "baseline_rule_fraction"))
 def run(ctx):
     options = setting_options(ctx)
     results = simulate(ctx)
@@ -51,6 +53,7 @@ def run(ctx):
         arrays[f"demonstrated_{i}"] = r.demonstrated
         arrays[f"executed_{i}"] = r.executed
         arrays[f"baseline_{i}"] = r.baseline
+        arrays[f"prior_only_{i}"] = r.prior_only
     sizes = SIZES.pick(ctx.quick)
     return Outcome(figure=plot(results), metrics={**summarize(results), **options}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,

@@ -23,7 +23,9 @@ from spiking_obs.config import check_int, check_number
 from spiking_obs.errors import ConfigError
 
 __all__ = ["learning_summary", "execution_summary", "condition_summary",
-           "demonstration_metrics", "object_metrics", "direction_metrics", "label_grid", "sse_per_trial", "trials_to_converge", "label_agreement",
+           "demonstration_metrics", "object_metrics", "direction_metrics", "label_grid",
+           "sse_per_trial", "trials_to_converge", "convergence_bound", "baseline_rule_fraction", "CONTROLS",
+           "control_metrics", "label_agreement",
            "path_distance_cm", "executed_deviation_cm", "perceived_deviation_cm",
            "max_displacement_m"]
 
@@ -82,19 +84,30 @@ def sse_per_trial(covert, perceived, side: int, samples_per_block: int = 10) -> 
     return blocks.sum(axis=-1)
 
 
-def trials_to_converge(sse, tolerance: float = 0.1) -> int:
-    """First trial (1-based) after which the SSE stays within ``tolerance`` of its final value.
+def convergence_bound(floor: float, relative: float = 0.1, absolute: float = 0.1) -> float:
+    """The SSE a converged learner stays under: ``floor`` plus ``relative`` of it or
+    ``absolute`` node spacings², whichever is larger (docs/observation.md)."""
+    floor = check_number("convergence_bound", "floor", floor, low=0.0)
+    return floor + max(check_number("convergence_bound", "relative", relative, low=0.0) * floor,
+                       check_number("convergence_bound", "absolute", absolute, low=0.0))
 
-    The final value is the last trial's SSE ``s_N``; the result is the smallest ``k`` with
-    ``|s_j − s_N| ≤ tolerance · s_N`` for every ``j ≥ k`` (so at most ``N``). A final SSE of 0
-    asks the SSE to be exactly 0 from trial ``k`` on.
+
+def trials_to_converge(sse, floor: float, relative: float = 0.1,
+                       absolute: float = 0.1) -> int | None:
+    """First trial (1-based) after which the SSE stays within :func:`convergence_bound` of
+    ``floor`` (``sse_grid_min``: the lowest covert SSE on a grid of the parameters); ``None``
+    when the last trial is not within it (the learner did not converge in the trials run).
+
+    The result is the smallest ``k`` with ``s_j ≤ floor + max(relative · floor, absolute)``
+    for every ``j ≥ k``. An SSE below the floor counts as within it (the grid is finite).
     """
     s = np.asarray(sse, dtype=float).reshape(-1)
     if s.size == 0 or not np.all(np.isfinite(s)) or np.any(s < 0):
         raise ConfigError(f"trials_to_converge: expected a non-empty sequence of finite SSEs >= 0, "
                           f"got {s.tolist()}")
-    tol = check_number("trials_to_converge", "tolerance", tolerance, low=0.0)
-    outside = np.flatnonzero(np.abs(s - s[-1]) > tol * s[-1])
+    outside = np.flatnonzero(s > convergence_bound(floor, relative, absolute))
+    if outside.size and outside[-1] == s.size - 1:
+        return None
     return int(outside[-1] + 2) if outside.size else 1
 
 
@@ -147,9 +160,7 @@ def demonstration_metrics(result, side: int,
         "sse_first": float(sse[0]),
         "sse_last": float(sse[-1]),
         "sse_ratio": float(sse[0] / sse[-1]) if sse[-1] > 0 else float("inf"),
-        "trials_to_converge": trials_to_converge(sse),
-        "arm_max_displacement_m": max_displacement_m(
-            result.arm_hand if result.rehearsal_arm_hand is None else result.rehearsal_arm_hand),
+        "arm_max_displacement_m": plant_displacement_m(result),
         "executed_deviation_cm": executed_deviation_cm(result.executed, result.demonstrated),
         "baseline_deviation_cm": executed_deviation_cm(result.baseline, result.demonstrated),
         "f0_demonstrated": result.demonstrated_force.f0,
@@ -168,21 +179,86 @@ def demonstration_metrics(result, side: int,
                                     else [float(v) for v in result.dorsal_estimate]),
         "sse_check": float(sse_per_trial(final_covert, result.perceived_labels, side,
                                          samples_per_block)),
-        **_floor_metrics(result, side, samples_per_block),
+        **_control_values(result, side, samples_per_block),
     }
 
 
-def _floor_metrics(result, side: int, samples_per_block: int) -> dict:
-    """The SSE of the demonstrated parameters' own covert labels against the perceived labels
-    (``sse_floor``) and against the map's labels of the true hand (``sse_floor_true_hand``: a
-    perfect perceiver's floor); ``None`` where the result has no reference."""
-    if result.reference_labels is None:
-        return {"sse_floor": None, "sse_floor_true_hand": None}
-    ref = result.reference_labels
-    return {"sse_floor": float(sse_per_trial(ref, result.perceived_labels, side,
-                                             samples_per_block)),
-            "sse_floor_true_hand": float(sse_per_trial(ref, result.true_hand_labels, side,
-                                                       samples_per_block))}
+#: The controls and the convergence of every demonstration (issue 21; docs/observation.md): in
+#: fig18.json, fig19.json and fig20.json, per demonstration and mean.
+CONTROLS = ("prior_only_deviation_cm", "f0_error_n", "decay_error_per_s", "prior_f0_error_n",
+            "prior_decay_error_per_s", "sse_true_parameters", "sse_grid_min",
+            "trials_to_converge")
+
+
+def plant_displacement_m(result) -> float:
+    """``arm_max_displacement_m``: the largest distance (m) of the executing plant's hand, read
+    from its state before and after every covert run of the observation phase, from the first
+    (:func:`max_displacement_m`); exactly 0 for a plant that did not move."""
+    return max_displacement_m(result.plant_hand)
+
+
+def _control_values(result, side: int, samples_per_block: int) -> dict:
+    """The controls of one demonstration: the prior executed, the parameter errors of the
+    learned and of the prior parameters, the SSE of the true parameters and the lowest SSE of
+    the grid, and the trials to converge to it (``None`` where the result lacks a reference)."""
+    true, learned, prior = result.demonstrated_force, result.learned_force, result.prior_force
+    out = {
+        "prior_only_deviation_cm": executed_deviation_cm(result.prior_only, result.demonstrated),
+        "f0_error_n": abs(learned.f0 - true.f0),
+        "decay_error_per_s": abs(learned.decay - true.decay),
+        "prior_f0_error_n": abs(prior.f0 - true.f0),
+        "prior_decay_error_per_s": abs(prior.decay - true.decay),
+        "sse_true_parameters": None, "sse_true_parameters_true_hand": None,
+        "sse_grid_min": None, "trials_to_converge": None,
+    }
+    if result.reference_labels is not None:
+        ref = result.reference_labels
+        out["sse_true_parameters"] = float(sse_per_trial(ref, result.perceived_labels, side,
+                                                         samples_per_block))
+        out["sse_true_parameters_true_hand"] = float(sse_per_trial(
+            ref, result.true_hand_labels, side, samples_per_block))
+    if result.sse_grid is not None:
+        floor = float(np.min(result.sse_grid))
+        out["sse_grid_min"] = floor
+        out["trials_to_converge"] = trials_to_converge(result.sse, floor)
+    return out
+
+
+def _mean_sd(values) -> tuple[float | None, float | None]:
+    v = np.array([x for x in values if x is not None], dtype=float)
+    if not v.size:
+        return None, None
+    return float(v.mean()), (float(v.std(ddof=1)) if v.size > 1 else 0.0)
+
+
+def control_metrics(results, samples_per_block: int = 10) -> dict:
+    """The controls (:data:`CONTROLS`) over ``results[s][i]``: per name the mean, ``_sd`` and
+    ``_per_seed_demo``; ``converged_fraction`` (demonstrations whose ``trials_to_converge`` is
+    not ``None``), ``sse_last_to_grid_min`` (mean of the per-demonstration ratios, and its
+    maximum), ``executed_to_prior_only`` (mean executed / mean prior-only deviation) and the
+    parameter errors relative to the prior's."""
+    per = [[_control_values(r, r.side, samples_per_block) | {
+        "executed_deviation_cm": executed_deviation_cm(r.executed, r.demonstrated),
+        "sse_last": float(r.sse[-1])} for r in runs] for runs in results]
+    flat = [m for runs in per for m in runs]
+    out = {}
+    for k in CONTROLS + ("sse_true_parameters_true_hand",):
+        out[k], out[f"{k}_sd"] = _mean_sd(m[k] for m in flat)
+        out[f"{k}_per_seed_demo"] = [[m[k] for m in runs] for runs in per]
+    out["converged_fraction"] = float(np.mean([m["trials_to_converge"] is not None
+                                               for m in flat]))
+    ratios = [m["sse_last"] / m["sse_grid_min"] for m in flat
+              if m["sse_grid_min"] is not None and m["sse_grid_min"] > 0]
+    out["sse_last_to_grid_min"] = float(np.mean(ratios)) if ratios else None
+    out["sse_last_to_grid_min_max"] = float(np.max(ratios)) if ratios else None
+    ex = np.mean([m["executed_deviation_cm"] for m in flat])
+    out["executed_to_prior_only"] = float(ex / out["prior_only_deviation_cm"])
+    out["f0_error_to_prior"] = (float(out["f0_error_n"] / out["prior_f0_error_n"])
+                                if out["prior_f0_error_n"] else None)
+    out["decay_error_to_prior"] = (float(out["decay_error_per_s"]
+                                         / out["prior_decay_error_per_s"])
+                                   if out["prior_decay_error_per_s"] else None)
+    return out
 
 
 def object_metrics(results) -> dict:
@@ -231,30 +307,29 @@ def direction_metrics(results) -> dict:
 
 def learning_summary(results, side: int = 9, samples_per_block: int = 10) -> dict:
     """Mean (and sd, per-demo lists) over seeds and demonstrations ``results[s][i]`` of the
-    observation metrics (fig18.json), for a map of ``side`` x ``side`` labels."""
+    observation metrics (fig18.json), for a map of ``side`` x ``side`` labels, with the controls
+    (:func:`control_metrics`)."""
     flat = [r for runs in results for r in runs]
     per = [demonstration_metrics(r, side, samples_per_block) for r in flat]
     sse = np.array([r.sse for r in flat])
     out = {}
-    for k in ("perceived_deviation_cm", "label_agreement", "sse_first", "sse_last",
-              "trials_to_converge", "sse_floor", "sse_floor_true_hand"):
+    for k in ("perceived_deviation_cm", "label_agreement", "sse_first", "sse_last"):
         v = np.array([m[k] for m in per], dtype=float)
         out[k] = float(v.mean())
         out[f"{k}_sd"] = float(v.std(ddof=1)) if len(v) > 1 else 0.0
         out[f"{k}_per_demo"] = v.tolist()
-    out["trials_to_converge_max"] = int(max(m["trials_to_converge"] for m in per))
+    out.update(control_metrics(results, samples_per_block))
+    converged = [m["trials_to_converge"] for m in per if m["trials_to_converge"] is not None]
+    out["trials_to_converge_max"] = int(max(converged)) if converged else None
     out["sse_per_trial"] = sse.mean(axis=0).tolist()
     out["sse_ratio"] = float(sse[:, 0].mean() / sse[:, -1].mean())
-    # the ratio the perceived labels allow at best (the demonstrated parameters' own SSE), and
-    # the one a perfect perceiver would allow (the true hand's labels)
-    out["sse_ratio_floor"] = float(sse[:, 0].mean() / out["sse_floor"])
-    out["sse_ratio_true_hand"] = float(sse[:, 0].mean() / out["sse_floor_true_hand"])
+    # the fall the demonstrated parameters' own SSE would give, and a perfect perceiver's
+    out["sse_ratio_true_parameters"] = float(sse[:, 0].mean() / out["sse_true_parameters"])
+    out["sse_ratio_true_hand"] = float(sse[:, 0].mean() / out["sse_true_parameters_true_hand"])
     out["arm_max_displacement_m"] = float(max(m["arm_max_displacement_m"] for m in per))
+    out["plant_unchanged"] = bool(all(r.plant_unchanged for r in flat))
     out["direction_correct_fraction"] = float(np.mean(
         [m["direction_learned"] == m["direction_demonstrated"] for m in per]))
-    out["f0_error_N"] = float(np.mean([abs(m["f0_learned"] - m["f0_demonstrated"]) for m in per]))
-    out["decay_error_per_s"] = float(np.mean([abs(m["decay_learned"] - m["decay_demonstrated"])
-                                              for m in per]))
     out["n_rehearsals"] = int(max(r.n_rehearsals for r in flat))
     out["n_runs"] = len(flat)
     out.update(object_metrics(results))
@@ -280,9 +355,20 @@ def execution_summary(results) -> dict:
         "baseline_deviation_cm_per_seed_demo": base.tolist(),
         "ratio_executed_to_baseline_max": float((ex / base).max()),
         "within_half_baseline_fraction": float(np.mean(ex <= 0.5 * base)),
+        "baseline_rule_fraction": baseline_rule_fraction(ex, base),
+        **control_metrics(results),
         **direction_metrics(results),
         **object_metrics(results),
     }
+
+
+def baseline_rule_fraction(executed, baseline, bend_cm: float = 2.0) -> float:
+    """The fraction of demonstrations that meet the baseline rule (issue 21): executed ≤ ½
+    baseline where the baseline (straight) deviation is ≥ ``bend_cm``, executed ≤ baseline
+    where it is under (a small bend leaves little to halve)."""
+    ex, base = np.asarray(executed, float), np.asarray(baseline, float)
+    ok = np.where(base >= bend_cm, ex <= 0.5 * base, ex <= base)
+    return float(np.mean(ok))
 
 
 def _deviations(results, path: str = "executed"):
@@ -290,9 +376,12 @@ def _deviations(results, path: str = "executed"):
                      for runs in results])
 
 
-def condition_summary(conditions, noises, map_sizes) -> dict:
+def condition_summary(conditions, noises, map_sizes, reference=("noise", 0.05)) -> dict:
     """The executed deviation (cm) per perception noise ``("noise", s)`` and map size
-    ``("map", n)`` condition of ``conditions``, the baseline's, and whether it grows with s."""
+    ``("map", n)`` condition of ``conditions``, the baseline's, and whether it grows with s;
+    the controls (:func:`control_metrics`) of the ``reference`` condition (σ = 0.05, 81
+    labels: Figs 18/19's), and the prior-only deviation and converged fraction per condition."""
+    controls = {key: control_metrics(res) for key, res in conditions.items()}
     by_noise = {s: _deviations(conditions[("noise", s)]) for s in noises}
     by_map = {n: _deviations(conditions[("map", n)]) for n in map_sizes}
     base = _deviations(conditions[("noise", noises[0])], "baseline")
@@ -303,4 +392,9 @@ def condition_summary(conditions, noises, map_sizes) -> dict:
         "executed_deviation_cm_by_map_sd": {str(n): float(v.std()) for n, v in by_map.items()},
         "baseline_deviation_cm": float(base.mean()),
         "noise_monotone": bool(np.all(np.diff([by_noise[s].mean() for s in noises]) > 0)),
+        **{f"{k}_by_{kind}": {str(v): controls[(kind, v)][k] for v in values}
+           for k in ("prior_only_deviation_cm", "converged_fraction", "f0_error_n",
+                     "decay_error_per_s")
+           for kind, values in (("noise", noises), ("map", map_sizes))},
+        **(controls[reference] if reference in controls else {}),
     }

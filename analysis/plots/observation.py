@@ -7,7 +7,7 @@ import numpy as np
 from analysis.metrics.observation import executed_deviation_cm
 from analysis.plots.common import get_axes
 
-__all__ = ["plot_paths", "plot_labels", "plot_force_blocks", "plot_sse", "plot_observation",
+__all__ = ["plot_paths", "plot_labels", "plot_readout_trials", "plot_sse", "plot_observation",
            "plot_executions", "plot_conditions"]
 
 
@@ -42,22 +42,37 @@ def plot_labels(time_s, perceived, covert, first=None, ax=None):
     return ax
 
 
-def plot_force_blocks(desired, output, ax=None, block_s: float = 0.1):
-    """Per 100 ms block: the desired higher-order force (red circles) and the planning output
-    (blue squares), N."""
+def plot_readout_trials(readout, desired, rehearsed=None, ax=None):
+    """Trial by trial, the planning readout's output (its reading of the perceived labels:
+    ``readout`` (n, 2) ``(F0 N, decay 1/s)`` for trials 2 … n + 1) beside the desired
+    (demonstrated) values (``desired`` ``(F0, decay)``, dashed), and the parameters rehearsed
+    in each trial (``rehearsed`` (n, 2), thin); F0 on the left axis, decay on the right."""
     ax = get_axes(ax)
-    blocks = np.arange(1, len(desired) + 1)
-    ax.plot(blocks, desired, "o", mfc="none", color="tab:red", label="desired (demonstrated)")
-    ax.plot(blocks, output, "s", mfc="none", color="tab:blue", label="learned")
-    ax.set_xlabel(f"time ({block_s * 1000:.0f} ms blocks)")
-    ax.set_ylabel("|F_h| (N)")
-    ax.legend(fontsize=7)
+    out = np.asarray(readout, float).reshape(-1, 2)
+    trials = np.arange(2, len(out) + 2)
+    ax.plot(trials, out[:, 0], "s-", color="tab:blue", ms=4, label="readout F0")
+    ax.axhline(desired[0], color="tab:blue", ls="--", lw=1, label="desired F0")
+    right = ax.twinx()
+    right.plot(trials, out[:, 1], "o-", color="tab:red", ms=4, mfc="none",
+               label="readout decay")
+    right.axhline(desired[1], color="tab:red", ls="--", lw=1, label="desired decay")
+    if rehearsed is not None:
+        par = np.asarray(rehearsed, float).reshape(-1, 2)
+        ax.plot(trials, par[:, 0], color="tab:blue", lw=0.6, alpha=0.5, label="rehearsed F0")
+        right.plot(trials, par[:, 1], color="tab:red", lw=0.6, alpha=0.5,
+                   label="rehearsed decay")
+    ax.set_xlabel("observation trial")
+    ax.set_ylabel("F0 (N)")
+    right.set_ylabel("decay (1/s)")
+    lines = ax.get_legend_handles_labels()
+    more = right.get_legend_handles_labels()
+    ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=6, ncol=2)
     return ax
 
 
 def plot_sse(sse, ax=None, floor=None):
     """SSE per trial (node spacings²), one thin line per run and their mean (thick), log y;
-    ``floor``: the mean SSE of the demonstrated parameters themselves, dashed."""
+    ``floor``: the mean lowest covert SSE of the parameter grid (``sse_grid_min``), dashed."""
     ax = get_axes(ax)
     s = np.atleast_2d(np.asarray(sse, dtype=float))
     trials = np.arange(1, s.shape[1] + 1)
@@ -65,8 +80,7 @@ def plot_sse(sse, ax=None, floor=None):
         ax.plot(trials, row, color="0.7", lw=0.8)
     ax.plot(trials, s.mean(axis=0), color="k", lw=2, label="mean")
     if floor is not None:
-        ax.axhline(floor, color="tab:red", ls="--", lw=1,
-                   label="demonstrated parameters' own SSE")
+        ax.axhline(floor, color="tab:red", ls="--", lw=1, label="grid minimum")
     ax.set_yscale("log")
     ax.set_xlabel("observation trial")
     ax.set_ylabel("SSE (node spacings²)")
@@ -76,8 +90,8 @@ def plot_sse(sse, ax=None, floor=None):
 
 def plot_observation(results, time_s, samples_per_block: int, floor=None):
     """Fig 18's four panels from ``results[s][i]``: the first run's demonstrated vs perceived
-    path, its labels, its forces per block; the SSE per trial of every run with ``floor``
-    (dashed) if given."""
+    path, its labels, the planning readout's output per trial beside the desired values; the
+    SSE per trial of every run with ``floor`` (dashed) if given."""
     import matplotlib.pyplot as plt
 
     r = results[0][0]
@@ -87,12 +101,11 @@ def plot_observation(results, time_s, samples_per_block: int, floor=None):
     axes[0, 0].set_title("Demonstrated vs perceived hand")
     plot_labels(t, r.perceived_labels, r.covert_labels[-1], r.covert_labels[0], ax=axes[0, 1])
     axes[0, 1].set_title("SOM labels during observation")
-    n = samples_per_block
-    block_t = t[::n]
-    plot_force_blocks(r.demonstrated_force.magnitude(block_t),
-                      r.learned_force.magnitude(block_t), ax=axes[1, 1])
-    axes[1, 1].set_title(f"Higher-order force: demonstrated {r.demonstrated_force.direction}, "
-                         f"learned {r.learned_force.direction}")
+    f = r.demonstrated_force
+    if r.readout_perceived is not None and len(r.readout_perceived):
+        plot_readout_trials(r.readout_perceived, (f.f0, f.decay), r.params[1:], ax=axes[1, 1])
+    axes[1, 1].set_title(f"Planning readout: demonstrated {f.direction}, "
+                         f"learned {r.learned_force.direction}", fontsize=9)
     plot_sse([x.sse for runs in results for x in runs], ax=axes[1, 0], floor=floor)
     axes[1, 0].set_title("SSE per observation trial")
     fig.tight_layout()

@@ -5,7 +5,8 @@ import pytest
 
 from analysis.metrics.observation import (executed_deviation_cm, label_grid, max_displacement_m,
                                           perceived_deviation_cm, sse_per_trial,
-                                          trials_to_converge)
+                                          trials_to_converge, convergence_bound,
+                                          baseline_rule_fraction)
 from spiking_obs.errors import ConfigError
 
 
@@ -41,13 +42,25 @@ def test_sse_rejects_bad_shapes():
 
 
 def test_trials_to_converge_by_hand():
-    # final 1.0; trial 4 (1.2) is the last outside ±10 % → converged from trial 5
-    assert trials_to_converge([9.0, 5.0, 1.05, 1.2, 1.08, 0.95, 1.0]) == 5
-    assert trials_to_converge([1.0, 1.0]) == 1
-    assert trials_to_converge([3.0, 0.0, 0.0]) == 2
-    assert trials_to_converge([9.0, 5.0, 1.0], tolerance=5.0) == 2  # |9 − 1| > 5, |5 − 1| ≤ 5
+    # floor 1.0: within max(10 %, 0.1) means ≤ 1.1; trial 4 (1.2) is the last above → trial 5
+    assert trials_to_converge([9.0, 5.0, 1.05, 1.2, 1.08, 0.95, 1.0], 1.0) == 5
+    assert trials_to_converge([1.0, 1.0], 1.0) == 1
+    # below the floor counts as within it (the grid is finite)
+    assert trials_to_converge([3.0, 0.0, 0.0], 0.5) == 2
+    # it can fail: the last trial above the bound → None, however many trials ran
+    assert trials_to_converge([9.0, 5.0, 1.0, 1.2], 1.0) is None
+    assert trials_to_converge([9.0] * 40, 1.0) is None
+    # a small floor: the absolute 0.1 is the larger tolerance
+    assert convergence_bound(0.2) == pytest.approx(0.3)
+    assert trials_to_converge([2.0, 0.29, 0.3], 0.2) == 2
+    assert trials_to_converge([9.0, 5.0, 1.0], 1.0, relative=5.0) == 2   # bound 6
     with pytest.raises(ConfigError):
-        trials_to_converge([])
+        trials_to_converge([], 1.0)
+
+
+def test_the_baseline_rule_halves_large_bends_only():
+    # baselines 10 cm (halve: 4 ok, 6 not) and 1.5 cm (beat it: 1.4 ok, 1.6 not)
+    assert baseline_rule_fraction([4.0, 6.0, 1.4, 1.6], [10.0, 10.0, 1.5, 1.5]) == 0.5
 
 
 def test_deviations_by_hand():
