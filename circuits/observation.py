@@ -43,6 +43,7 @@ Parts
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,7 +67,7 @@ __all__ = ["ObservationConfig", "StateEstimation", "train_state_estimation", "mo
            "InternalArmModel", "HigherOrderLearner", "PlannerLearner", "CovertPlanner",
            "CovertDorsal", "dorsal_rehearsal_forces", "fit_dorsal_direction_readout",
            "dorsal_direction",
-           "PERCEIVED", "SILENT", "ObservationPathway",
+           "PERCEIVED", "SILENT", "ObservationPathway", "Percept",
            "build_observation_pathway"]
 
 
@@ -291,6 +292,27 @@ class StateEstimation:
     def side(self) -> int:
         return self.som.config.side
 
+    def perceive_point(self, xy_demonstrator, n_views: int) -> np.ndarray:
+        """The egocentric estimate (m, (2,)) of a still point of the demonstrator's side (its
+        resting hand, the object) from the mean of ``n_views`` noisy views of it."""
+        n = check_int("StateEstimation.perceive_point", "n_views", n_views, minimum=1)
+        views = np.tile(np.asarray(xy_demonstrator, dtype=float).reshape(1, 2), (n, 1))
+        return self.observation.observe(views).mean(axis=0)
+
+    def perceive_demonstration(self, hand_demonstrator, object_demonstrator, arm,
+                               smoothing: int = 1, rest_views: int = 20) -> "Percept":
+        """Everything the agent takes from watching a demonstration (:class:`Percept`): the
+        perceived hand path and its labels (:meth:`perceive`), the start of the hand from
+        ``rest_views`` views of it at rest before it moves, the object's position from as many
+        views as the path has samples, and the start posture: ``arm``'s elbow-up inverse
+        kinematics of the perceived start (brought inside the reachable annulus), at rest."""
+        hand = np.asarray(hand_demonstrator, dtype=float)
+        path, labels = self.perceive(hand, smoothing)
+        start = self.perceive_point(hand[0], rest_views)
+        target = self.perceive_point(object_demonstrator, len(hand))
+        q = arm.inverse_kinematics(_reachable(start, arm), elbow_up=True)
+        return Percept(path, labels, start, np.r_[q, 0.0, 0.0], target)
+
     def perceive(self, hand_demonstrator, smoothing: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """The egocentric estimate (m, (T, 2)) and labels (T,) of a demonstrated hand path.
 
@@ -301,6 +323,55 @@ class StateEstimation:
         if smoothing > 1:
             estimate = _moving_average(estimate, int(smoothing))
         return estimate, self.som.label(estimate)
+
+
+@dataclass(frozen=True)
+class Percept:
+    """What the agent perceived of a demonstration: all that reaches its learner, its covert
+    rehearsals and its execution (no ground truth of the demonstration does).
+
+    Attributes
+    ----------
+    hand : ndarray (T, 2)
+        The egocentric estimate of the demonstrator's hand (m), one per control period.
+    labels : ndarray (T,)
+        Its SOM labels.
+    start : ndarray (2,)
+        The perceived start of the hand (m).
+    start_state : ndarray (4,)
+        The start posture of the rehearsals and the execution: the inverse kinematics of
+        ``start``, at rest.
+    target : ndarray (2,)
+        The perceived object position (m): the target of the rehearsals and the execution.
+    """
+
+    hand: np.ndarray
+    labels: np.ndarray
+    start: np.ndarray
+    start_state: np.ndarray
+    target: np.ndarray
+
+    def __post_init__(self):
+        for name in ("hand", "start", "start_state", "target"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if not np.all(np.isfinite(value)):
+                raise ConfigError(f"Percept.{name}: expected finite values, got {value!r}")
+
+    @property
+    def key(self) -> str:
+        """A digest of what was perceived (keys the draws of the trials made from it)."""
+        data = b"".join(np.ascontiguousarray(np.asarray(getattr(self, k), float)).tobytes()
+                        for k in ("hand", "start", "target"))
+        return hashlib.sha256(data).hexdigest()[:16]
+
+
+def _reachable(xy, arm) -> np.ndarray:
+    """``xy`` (m) moved radially inside ``arm``'s reachable annulus if it lies outside."""
+    xy = np.asarray(xy, dtype=float)
+    r_min, r_max = arm.reachable_radii
+    r = float(np.hypot(*xy))
+    inside = float(np.clip(r, r_min * (1 + 1e-6) + 1e-9, r_max * (1 - 1e-6)))
+    return xy if r == inside else (xy * inside / r if r > 0 else np.array([inside, 0.0]))
 
 
 def _moving_average(x: np.ndarray, window: int) -> np.ndarray:

@@ -1,7 +1,7 @@
 """Demonstrations and executions on the learned reaching policy (Figs 18–20, ``"learned"``).
 
-The observation experiment's default demonstrator is the NumPy reference reaching controller of
-:func:`spiking_obs.motor.force.demonstrate`. Here the reach is the **learned** one: the spiking
+The observation experiment's default demonstrator (the NumPy reference reaching controller of
+:func:`spiking_obs.motor.force.demonstrate` is the other). Here the reach is the **learned** one: the spiking
 actor-critic of :mod:`circuits.reaching`, trained as Fig 16 trains it
 (:class:`analysis.experiments.reaching.ReachingExperiment`: the distance readout, then the actors;
 ``quick``: :func:`analysis.figures.fig16.quick_config` and ``quick_blocks``), run with
@@ -43,7 +43,7 @@ from spiking_obs.runtime import rng_for
 
 __all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key",
            "DURATION_PERIODS", "DEMONSTRATORS", "make_demonstrations", "check_demonstrator",
-           "learned_policy"]
+           "learned_policy", "POLICY_ROLES"]
 
 #: Who makes the demonstrations (and, for ``"learned"``, executes them): the NumPy reference
 #: reaching controller, or the trained spiking reaching policy (docs/learned_demonstrations.md).
@@ -190,9 +190,17 @@ def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_labe
     return Demonstration(force, s, e, time_s, states, hand, int(object_label))
 
 
-def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None
-                   ) -> LearnedPolicy:
-    """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per process.
+#: The roles a trained policy plays in the observation experiment: the plant that demonstrates
+#: and executes, and the agent's internal copy of it that rehearses covertly (a separate plant
+#: and network, trained alike: no covert rehearsal drives the executing arm).
+POLICY_ROLES = ("executing", "internal")
+
+
+def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
+                   role: str = "executing") -> LearnedPolicy:
+    """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per process
+    and ``role`` (:data:`POLICY_ROLES`: ``"internal"`` is a second instance, its own arm and
+    network, trained the same way).
 
     ``quick``: Fig 16's ``--quick`` sizes (a 100-neuron distance liquid, 6 s of distance
     training, the reduced four-start task); else the paper size (the 200-neuron liquid, 30 s,
@@ -212,7 +220,9 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None
         report = exp.train_policy(blocks)
         return LearnedPolicy(exp, time.perf_counter() - start, report)
 
-    return STORE.get("reaching.policy", (int(seed), config, blocks), train)
+    check_choice("trained_policy", "role", role, POLICY_ROLES)
+    key = (int(seed), config, blocks) + (() if role == "executing" else (role,))
+    return STORE.get("reaching.policy", key, train)
 
 
 def learned_policy(who: str, policy, name: str = "policy", why: str = "demonstrator='learned'"):

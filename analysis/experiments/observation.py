@@ -51,6 +51,7 @@ from circuits.higher_order import HigherOrderConfig, build_planner_bank
 from circuits.observation import (
     PERCEIVED,
     CovertDorsal,
+    Percept,
     CovertPlanner,
     HigherOrderLearner,
     ObservationConfig,
@@ -81,7 +82,8 @@ __all__ = ["DEMONSTRATION_REACHES", "demonstration_set", "ObservationExperiment"
            "ObservationResult", "Sizes", "SIZES", "agent_parts", "run_set", "rehearsal_sets",
            "planner_circuit_config", "DORSAL", "VENTRAL", "recognise_objects",
            "agent_state_estimation", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
-           "setting_options"]
+           "setting_options", "DEFAULT_OPTIONS", "NonLearningPlanner", "parameter_grid",
+           "demonstration_forces", "GRID_SHAPE", "REST_VIEWS"]
 
 #: What the covert rehearsals reach with: the internal model's reference controller, or the
 #: trained spiking reaching policy (``"policy"``, with the planner learner only).
@@ -98,10 +100,15 @@ SETTINGS = {
 }
 
 
+#: The defaults of :data:`SETTINGS`: the model demonstrates (the trained reaching policy plus the
+#: force) and the agent rehearses on its internal model's reference controller.
+DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "reference"}
+
+
 def setting_options(ctx) -> dict:
     """The :data:`SETTINGS` of a figure's context as :func:`run_set` keywords (defaults
-    ``"reference"``)."""
-    return {name: ctx.setting(name, "reference") for name in SETTINGS}
+    :data:`DEFAULT_OPTIONS`)."""
+    return {name: ctx.setting(name, DEFAULT_OPTIONS[name]) for name in SETTINGS}
 
 #: Start, target (m) and the perpendicular force directions that bend them: the reaches of the
 #: demonstration set (across the front, in and out on either side, diagonals), inside the task
@@ -151,23 +158,44 @@ def recognise_objects(seed: int, classes, n_views: int = 10) -> np.ndarray:
     return clf.predict(states[len(views):]).astype(int)
 
 
-def demonstration_set(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_range=(2.5, 4.5),
+#: The thirds of a parameter range the demonstrations draw from in turn, F0 and decay: 0 the
+#: lower, 1 the middle, 2 the upper third. Per six demonstrations F0 lies four times and decay
+#: four times outside the middle third; the weak, fast-decaying forces of the lower F0 and upper
+#: decay thirds bend a reach by a few cm or less.
+F0_THIRDS = (0, 2, 1, 2, 0, 1)
+DECAY_THIRDS = (2, 0, 1, 2, 1, 0)
+
+
+def demonstration_forces(n: int, rng, f0_range, decay_range) -> list[tuple[float, float]]:
+    """``n`` ``(F0, decay)`` draws: demonstration ``i``'s uniform in third
+    :data:`F0_THIRDS` ``[i % 6]`` of ``f0_range`` and :data:`DECAY_THIRDS` ``[i % 6]`` of
+    ``decay_range`` (so at least a third of any six lie outside the middle third of each)."""
+    out = []
+    for i in range(check_int("demonstration_forces", "n", n, minimum=1)):
+        pair = []
+        for (lo, hi), third in ((f0_range, F0_THIRDS[i % 6]), (decay_range, DECAY_THIRDS[i % 6])):
+            w = (hi - lo) / 3.0
+            pair.append(float(rng.uniform(lo + third * w, lo + (third + 1) * w)))
+        out.append(tuple(pair))
+    return out
+
+
+def demonstration_set(prims, n: int, rng, *, f0_range=None, decay_range=None,
                       config: ObservationConfig | None = None,
-                      demonstrator: str = "reference", policy=None) -> list:
+                      demonstrator: str = "learned", policy=None) -> list:
     """``n`` demonstrations of the observation experiment: reaches of
-    :data:`DEMONSTRATION_REACHES` in turn, each direction of a reach in turn, ``F0`` and
-    ``decay`` uniform in their ranges, object classes in turn, made by
+    :data:`DEMONSTRATION_REACHES` in turn, each direction of a reach in turn (eight
+    demonstrations hold every direction), ``F0`` and ``decay`` over the learner's whole
+    admissible range (default ``config.planner_f0_range``, ``planner_decay_range``: 5–40 N,
+    1.5–7.5 /s) by thirds (:func:`demonstration_forces`), object classes in turn, made by
     :func:`analysis.experiments.demonstrations.make_demonstrations`.
 
-    The default ranges bend the reaches by 10–35 cm (mean distance from the straight reach of the
-    same controller) and still end within ~3 cm of the target by 1.5 s with the reference
-    controller; the learned policy is stiffer and bends less (docs/learned_demonstrations.md).
-
-    ``demonstrator``: ``"reference"`` (default) makes each reach with
-    :func:`spiking_obs.motor.force.demonstrate` on ``prims``; ``"learned"`` with
+    ``demonstrator``: ``"learned"`` (default: the paper's demonstrations come from "simulating
+    the model using predefined parameters") makes each reach with
     :func:`analysis.experiments.demonstrations.demonstrate_learned` on ``policy`` (a trained
-    :class:`~analysis.experiments.demonstrations.LearnedPolicy`; its own arm and primitives).
-    The parameter draws are the same for both, demonstration by demonstration.
+    :class:`~analysis.experiments.demonstrations.LearnedPolicy`; its own arm and primitives);
+    ``"reference"`` with :func:`spiking_obs.motor.force.demonstrate` on ``prims``. The
+    parameter draws are the same for both, demonstration by demonstration.
 
     Returns :class:`spiking_obs.motor.force.Demonstration` objects (``object_label`` is the
     class index in :data:`spiking_obs.substrate.images.DEFAULT_CLASSES`).
@@ -175,16 +203,17 @@ def demonstration_set(prims, n: int, rng, *, f0_range=(15.0, 30.0), decay_range=
     n = check_int("demonstration_set", "n", n, minimum=1)
     check_demonstrator("demonstration_set", demonstrator, policy)
     config = ObservationConfig() if config is None else config
+    f0_range = config.planner_f0_range if f0_range is None else f0_range
+    decay_range = config.planner_decay_range if decay_range is None else decay_range
     gen = rng_for(rng, "demonstrations")
     reach = ReferenceReachConfig(stiffness=config.reach.stiffness,
                                  max_force=config.reach.max_force,
                                  duration=config.trial_duration, dt=config.period)
     forces, reaches = [], []
-    for i in range(n):
+    for i, (f0, decay) in enumerate(demonstration_forces(n, gen, f0_range, decay_range)):
         start, target, dirs = DEMONSTRATION_REACHES[i % len(DEMONSTRATION_REACHES)]
         direction = dirs[(i // len(DEMONSTRATION_REACHES)) % len(dirs)]
-        forces.append(HigherOrderForce(float(gen.uniform(*f0_range)),
-                                       float(gen.uniform(*decay_range)), direction))
+        forces.append(HigherOrderForce(f0, decay, direction))
         reaches.append((start, target, i % len(DEFAULT_CLASSES)))
     return make_demonstrations(prims, forces, reaches, reach, demonstrator=demonstrator,
                                policy=policy, n_periods=config.n_steps)
@@ -219,6 +248,7 @@ class ObservationResult:
     plant_states: np.ndarray | None = None         # (n_runs, 2, 4) executing plant before/after
     plant_hand: np.ndarray | None = None           # (2 n_runs, 2) m its hand at those states
     side: int = 9                                  # the map's side
+    percept: Percept | None = None                 # all the agent took from the demonstration
     n_rehearsals: int = 0             # the planner's training rehearsals
     direction_source: str = "probes"  # where the direction came from: "dorsal" or "probes"
     direction_probes: str | None = None   # the label probes' choice
@@ -235,6 +265,9 @@ class ObservationResult:
         s = self.plant_states
         return bool(s is not None and np.array_equal(s, np.broadcast_to(s[0, 0], s.shape)))
 
+
+#: Views of the demonstrator's hand at rest before it moves that give the perceived start.
+REST_VIEWS = 20
 
 #: Points of the (F0, decay) grid of :meth:`ObservationExperiment.covert_grid`: start forces
 #: evenly spaced over the learner's rehearsal range of F0, decays log-evenly over its range.
@@ -312,6 +345,10 @@ class ObservationExperiment:
             "ObservationExperiment", internal_policy, "internal_policy",
             "internal_model='policy'")
         self.config = ObservationConfig() if config is None else config
+        if self.internal_policy is not None and self.internal_policy is self.policy:
+            raise ConfigError("ObservationExperiment.internal_policy: the covert rehearsals need "
+                              "a plant of their own, not the executing policy (trained_policy("
+                              "seed, quick, role='internal'))")
         if self.internal_policy is not None and self.config.learner != "planner":
             raise ConfigError("ObservationExperiment.internal_policy: covert rehearsals on the "
                               "policy need learner='planner' (the 'lm' learner rehearses inside "
@@ -355,7 +392,8 @@ class ObservationExperiment:
 
     def _policy_rehearsal(self, start_state, target, force) -> np.ndarray:
         """The trained policy's covert reach under ``force``: states (n_steps + 1, 4)."""
-        start = self.prims.arm.forward_kinematics(np.asarray(start_state)[:2])
+        arm = self.internal_policy.experiment.circuit.arm
+        start = arm.forward_kinematics(np.asarray(start_state)[:2])
         _, states, _ = self.internal_policy.reach(
             start, target, force, self.config.n_steps,
             key=("covert", *reach_key(start, target, force)))
@@ -480,14 +518,19 @@ class ObservationExperiment:
         per run); fits the planner's readout. Returns ``(readout, n_rehearsals, (features,
         targets))``."""
         m = self.config.planner_copies
-        gen = rng_for(self.seed, "rehearsals", repr(key))
+        # the draws depend on what is rehearsed (the seed, reach, direction, counts), not on
+        # a repr of the configuration
+        what = (*(float(v) for v in np.round(start, 9)),
+                *(float(v) for v in np.round(target, 9)), learner.direction,
+                int(n_rehearsals), int(object_label), int(m))
+        gen = rng_for(self.seed, "rehearsals", *what)
         feats, used = [], []
         for run in range(int(np.ceil(n_rehearsals / m))):
             forces = learner.rehearsal_forces(m, gen)
             guess = learner.rehearsal_forces(m, gen)
             _, _, f = self._covert_trial(start, target, forces, np.arange(m),
                                          ([g.f0 for g in guess], [g.decay for g in guess]),
-                                         perceived, object_label, (repr(key), run))
+                                         perceived, object_label, (*what, run))
             feats.append(f)
             used += forces
         feats = np.concatenate(feats)
@@ -495,26 +538,38 @@ class ObservationExperiment:
         targets = learner.to_target([f.f0 for f in used], [f.decay for f in used])
         return learner.readout, len(used), (feats, targets)
 
-    def observe_planner(self, demo, n_trials: int, n_rehearsals: int,
-                        object_label: int | None = None) -> dict:
+    def perceive(self, demo) -> Percept:
+        """What the agent perceives of ``demo`` (:meth:`circuits.observation.StateEstimation.
+        perceive_demonstration`): the hand path of one trial, its start at rest and the object
+        at the demonstration's target, seen from the demonstrator's side. The only thing of a
+        demonstration that reaches the learner, the rehearsals and the execution."""
+        T = self.config.n_steps
+        if len(demo.hand) < T:
+            raise ConfigError(f"ObservationExperiment.perceive: the demonstration has "
+                              f"{len(demo.hand)} samples, a trial needs {T}")
+        return self.models.perceive_demonstration(demo.hand[:T], demo.target, self.prims.arm,
+                                                  self.config.smoothing, REST_VIEWS)
+
+    def observe_planner(self, percept: Percept, n_trials: int, n_rehearsals: int,
+                        object_label: int) -> dict:
         """The observation phase with the planning liquid (``learner="planner"``; protocol in
-        docs/observation.md): trial 1 finds the direction from probes; ``n_rehearsals`` covert
-        rehearsals of random parameters along it train the planner's readout; then
-        ``n_trials − 1`` trials rehearse the current parameters and move them by the difference
-        of the readouts of the perceived and the covert labels. ``object_label``: the class the
-        higher-order pathway receives (the ventral stream's; default the demonstration's)."""
+        docs/observation.md) on what the agent perceived: trial 1 finds the direction from
+        probes; ``n_rehearsals`` covert rehearsals of random parameters along it train the
+        planner's readout; then ``n_trials − 1`` trials rehearse the current parameters and
+        move them by the difference of the readouts of the perceived and the covert labels.
+        Every rehearsal starts at the perceived start posture and reaches the perceived object.
+        ``object_label``: the class the higher-order pathway receives (the ventral stream's)."""
         c = self.config
-        seen = int(demo.object_label if object_label is None else object_label)
+        seen = int(object_label)
         T, m = c.n_steps, c.planner_copies
-        shown = demo.hand[:T]
-        perceived, perceived_labels = self.models.perceive(shown, c.smoothing)
+        perceived, perceived_labels = percept.hand, percept.labels
         learner = self.learner_type(c, self.models.side)
         rec = {k: [] for k in ("covert_labels", "covert_hand", "sse", "params",
                                "readout_perceived", "readout_covert")}
-        start, target = demo.states[0], demo.target
+        start, target = percept.start_state, percept.target
         self.pathway.observe(start, start, target, learner.candidates(), None)
         self._plant_log = []
-        tag = f"{demo.force.direction}:{demo.force.f0:.9g}:{demo.force.decay:.9g}"
+        tag = percept.key
         init = learner.force()
 
         def record(labels, hands, sse, f):
@@ -554,20 +609,17 @@ class ObservationExperiment:
         out.update(arm_states=history["y"][keep].reshape(n_trials, T, 4),
                    arm_hand=history["hand"][keep].reshape(n_trials, T, 2),
                    rehearsal_arm_hand=history["hand"], n_rehearsals=n_used, **info,
-                   demonstrated=shown, perceived=perceived, perceived_labels=perceived_labels,
+                   perceived=perceived, perceived_labels=perceived_labels,
                    learned_force=learner.learned(), prior_force=prior, **self._plant_record())
         return out
 
-    def observe(self, demo, n_trials: int) -> dict:
-        """The observation phase: ``n_trials`` covert trials on ``demo`` in one ``run()`` (the
-        learner updates between trials, inside it); returns the records."""
+    def observe(self, percept: Percept, n_trials: int) -> dict:
+        """The observation phase (``learner="lm"``): ``n_trials`` covert trials on what the
+        agent perceived in one ``run()`` (the learner updates between trials, inside it);
+        returns the records."""
         n_trials = check_int("ObservationExperiment.observe", "n_trials", n_trials, minimum=1)
         T = self.config.n_steps
-        shown = demo.hand[:T]
-        if len(shown) != T:
-            raise ConfigError(f"ObservationExperiment.observe: the demonstration has "
-                              f"{len(demo.hand)} samples, a trial needs {T}")
-        perceived, perceived_labels = self.models.perceive(shown, self.config.smoothing)
+        perceived, perceived_labels = percept.hand, percept.labels
         learner = HigherOrderLearner(self.config, self.models.side)
         rec = {k: [] for k in ("covert_labels", "covert_hand", "sse", "params")}
 
@@ -584,7 +636,8 @@ class ObservationExperiment:
 
         forces = learner.candidates()
         rec["params"].append((forces[0].f0, forces[0].decay))
-        self.pathway.observe(demo.states[0], demo.states[0], demo.target, forces, on_trial_end)
+        self.pathway.observe(percept.start_state, percept.start_state, percept.target, forces,
+                             on_trial_end)
         self._plant_log = []
         self._logged(lambda: self.network.run(n_trials * self.config.trial_duration * second,
                                               namespace={}))
@@ -593,82 +646,116 @@ class ObservationExperiment:
         rec["arm_states"] = history["y"].reshape(n_trials, T, 4)
         rec["arm_hand"] = history["hand"].reshape(n_trials, T, 2)
         out = {k: np.asarray(v) for k, v in rec.items()}
-        out.update(demonstrated=shown, perceived=perceived, perceived_labels=perceived_labels,
+        out.update(perceived=perceived, perceived_labels=perceived_labels,
                    learned_force=learner.learned(), prior_force=learner.prior(),
                    **self._plant_record())
         return out
 
-    def covert_reference(self, demo) -> np.ndarray:
+    def covert_reference(self, demo, percept: Percept) -> np.ndarray:
         """The covert labels (T,) of the demonstrated parameters themselves, rehearsed on the
         internal model after observation (the real arm still frozen). An analysis reference:
         the learner never sees it. Its SSE against the perceived labels is
         ``sse_true_parameters``: not a floor — other parameters can fit the perceived labels
-        better (:meth:`covert_grid`)."""
-        labels, _, _ = self._covert_trial(demo.states[0], demo.target, [demo.force])
+        better (:meth:`covert_grid`). Rehearsed as the learner rehearses: from the perceived
+        start to the perceived object."""
+        labels, _, _ = self._covert_trial(percept.start_state, percept.target, [demo.force])
         return labels[0]
 
-    def covert_grid(self, demo, perceived_labels, direction: str, shape=GRID_SHAPE) -> tuple:
-        """The covert SSE against ``perceived_labels`` of every ``(F0, decay)`` of
+    def covert_grid(self, percept: Percept, direction: str, shape=GRID_SHAPE) -> tuple:
+        """The covert SSE against the perceived labels of every ``(F0, decay)`` of
         :func:`parameter_grid` along ``direction``, rehearsed side by side on the internal model
         after observation (an analysis reference, as :meth:`covert_reference`). Returns
         ``(sse (n_f0, n_decay), f0 (n_f0,) N, decay (n_decay,) 1/s)``; its minimum is
         ``sse_grid_min``, the floor the convergence is measured against."""
         f0, decay = parameter_grid(self.config, shape)
         forces = [HigherOrderForce(float(a), float(b), direction) for a in f0 for b in decay]
-        labels, _, _ = self._covert_trial(demo.states[0], demo.target, forces)
-        sse = sse_per_trial(labels, np.broadcast_to(perceived_labels, labels.shape),
+        labels, _, _ = self._covert_trial(percept.start_state, percept.target, forces)
+        sse = sse_per_trial(labels, np.broadcast_to(percept.labels, labels.shape),
                             self.models.side, self.config.samples_per_block)
         return sse.reshape(len(f0), len(decay)), f0, decay
 
-    def execute(self, demo, force: HigherOrderForce) -> np.ndarray:
-        """One execution trial from the demonstration's start; the real hand path (T, 2) m.
+    def execute(self, percept: Percept, force: HigherOrderForce) -> np.ndarray:
+        """One execution trial from the perceived start posture to the perceived object; the
+        real hand path (T, 2) m.
 
         The rate noise of the proprioceptive code comes from a generator keyed by the seed, the
-        demonstration and the force, so a trial does not depend on what ran before it. With a
+        percept and the force, so a trial does not depend on what ran before it. With a
         :attr:`policy`, the trial is that policy's reach under ``force``
         (:func:`analysis.experiments.demonstrations.demonstrate_learned`; its Brian2 seed keyed
         alike) and the hand the arm's at the same ``T`` control periods as the demonstration's.
         """
         if self.policy is not None:
             T = self.config.n_steps
-            return demonstrate_learned(self.policy, demo.start, demo.target, force,
+            start = self.policy.experiment.circuit.arm.forward_kinematics(
+                percept.start_state[:2])
+            return demonstrate_learned(self.policy, start, percept.target, force,
                                        n_periods=T).hand[:T]
-        key = (f"{demo.force.direction}:{demo.force.f0:.9g}:{demo.force.decay:.9g}",
-               f"{force.direction}:{force.f0:.9g}:{force.decay:.9g}")
-        self.pathway.execute(demo.states[0], demo.target, force,
+        key = (percept.key, f"{force.direction}:{force.f0:.9g}:{force.decay:.9g}")
+        self.pathway.execute(percept.start_state, percept.target, force,
                              rng=rng_for(self.seed, "execution", *key))
         self._trial()
         return self.pathway.bridge.history()["hand"]
 
+    def observe_and_execute(self, percept: Percept, n_trials: int, n_rehearsals: int,
+                            object_label: int) -> dict:
+        """The agent's part: observe what it perceived for ``n_trials`` trials, then execute
+        the learned parameters, the prior (the learner's initial parameters along the chosen
+        direction) and the straight reach (force off). Nothing but ``percept`` and the seen
+        ``object_label`` of the demonstration reaches it."""
+        obs = self._observe(percept, n_trials, n_rehearsals, object_label)
+        obs.update(self._executions(percept, obs["learned_force"], obs["prior_force"]))
+        return obs
+
+    def _observe(self, percept: Percept, n_trials: int, n_rehearsals: int,
+                 object_label: int) -> dict:
+        if self.config.learner == "planner":
+            return self.observe_planner(percept, n_trials, n_rehearsals, object_label)
+        return self.observe(percept, n_trials)
+
+    def _executions(self, percept: Percept, learned: HigherOrderForce,
+                    prior: HigherOrderForce) -> dict:
+        """The learned parameters, the prior and the straight reach executed."""
+        straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
+        return {"executed": self.execute(percept, learned),
+                "prior_only": self.execute(percept, prior),
+                "baseline": self.execute(percept, straight)}
+
     def run(self, demo, n_trials: int, n_rehearsals: int = 96,
             object_label: int | None = None, grid=GRID_SHAPE) -> ObservationResult:
-        """Observe ``demo`` for ``n_trials`` trials (``learner="planner"``: after
-        ``n_rehearsals`` rehearsals that train the planner, the higher-order pathway receiving
-        the class ``object_label``, default the demonstration's), then the analysis references
-        (the true parameters and the ``grid`` of :meth:`covert_grid`, covert), then execute the
-        learned parameters, the prior (the learner's initial parameters along the chosen
-        direction) and the straight baseline."""
+        """Perceive ``demo``, observe it for ``n_trials`` trials and execute
+        (:meth:`observe_and_execute`; ``learner="planner"``: after ``n_rehearsals`` rehearsals
+        that train the planner, the higher-order pathway receiving the class ``object_label``,
+        default the demonstration's), with the analysis references on the internal model
+        between the two (the true parameters, and the ``grid`` of :meth:`covert_grid` along the
+        chosen direction; covert, after the learner has finished, so it never sees them)."""
         seen = int(demo.object_label if object_label is None else object_label)
-        if self.config.learner == "planner":
-            obs = self.observe_planner(demo, n_trials, n_rehearsals, seen)
-        else:
-            obs = self.observe(demo, n_trials)
+        percept = self.perceive(demo)
+        obs = self._observe(percept, n_trials, n_rehearsals, seen)
         learned = obs.pop("learned_force")
-        reference = self.covert_reference(demo)
-        sse_grid, grid_f0, grid_decay = self.covert_grid(demo, obs["perceived_labels"],
-                                                         learned.direction, grid)
+        reference = self.covert_reference(demo, percept)
+        sse_grid, grid_f0, grid_decay = self.covert_grid(percept, learned.direction, grid)
         obs.update(self._plant_record())
+        obs.update(self._executions(percept, learned, obs["prior_force"]))
         truth = self.models.som.label(demo.hand[:self.config.n_steps])
-        executed = self.execute(demo, learned)
-        prior_only = self.execute(demo, obs["prior_force"])
-        straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
-        baseline = self.execute(demo, straight)
-        return ObservationResult(executed=executed, baseline=baseline, prior_only=prior_only,
+        return ObservationResult(demonstrated=demo.hand[:self.config.n_steps],
                                  demonstrated_force=demo.force, learned_force=learned,
                                  object_label=int(demo.object_label), object_label_seen=seen,
                                  reference_labels=reference, true_hand_labels=truth,
                                  sse_grid=sse_grid, grid_f0=grid_f0, grid_decay=grid_decay,
-                                 side=self.models.side, **obs)
+                                 side=self.models.side, percept=percept, **obs)
+
+
+class NonLearningPlanner(PlannerLearner):
+    """A control: the planner learner that never takes a step. It chooses the direction as
+    :class:`~circuits.observation.PlannerLearner` does and rehearses and scores its prior
+    (``probe_f0``, ``decay_init``) in every trial, so it executes the prior. The observation
+    tests must tell it from the learner (tests/integration/test_observation.py)."""
+
+    def update_from_planner(self, covert, perceived, est_perceived, est_covert) -> float:
+        r = self._residuals(np.asarray(covert)[:1], np.asarray(perceived))
+        self.trial += 1
+        self.steps += 1
+        return float(np.sum(r**2))
 
 
 # --------------------------------------------------------------------------------- sets of runs
@@ -683,17 +770,17 @@ class Sizes:
     n_rehearsals: int = 96
     n_views: int = 10
     quick_policy: bool = False    # a learned demonstrator or internal model: Fig 16's --quick policy
+    grid: tuple = GRID_SHAPE      # the (F0, decay) grid of sse_grid_min
 
 
 #: Paper-size, quick and per-condition sizes, one agent seed each (``spiking-obs sweep --seeds``
-#: spreads seeds, one task per seed). Paper size: 8 demonstrations × 20 trials (the paper's agent
-#: converges within 40; 20 leaves room to see the SSE stay put after it settles). ``sweep``
-#: (Fig 20's noise and map sweep) runs fewer demonstrations and trials per condition (the SSE
-#: reaches its floor by trial 3; the quick size keeps 4 trials). ``n_rehearsals``: the agent's own
-#: rehearsals that train the planner, per reach and direction (96 quick, 128 at paper size: the
-#: readout's held-out error hardly changes beyond, docs/observation.md).
-SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=20, n_rehearsals=128),
-                  quick=Sizes(n_seeds=1, n_demos=1, n_trials=4, n_reaches=30, n_rehearsals=96,
+#: spreads seeds, one task per seed). Paper size: 8 demonstrations (every direction) × the
+#: paper's 40 trials. ``sweep`` (Fig 20's noise and map sweep) runs fewer demonstrations and
+#: trials per condition; the quick size one demonstration of 6 trials. ``n_rehearsals``: the
+#: agent's own rehearsals that train the planner, per reach and direction (96 quick, 128 at
+#: paper size: the readout's held-out error hardly changes beyond, docs/observation.md).
+SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=40, n_rehearsals=128),
+                  quick=Sizes(n_seeds=1, n_demos=1, n_trials=6, n_reaches=30, n_rehearsals=96,
                               quick_policy=True),
                   sweep=Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128))
 
@@ -735,18 +822,25 @@ def _agent(seed: int, n_reaches: int) -> ObservationExperiment:
 
 
 def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 81,
-            config: ObservationConfig | None = None, demonstrator: str = "reference",
-            internal_model: str = "reference") -> list[list[ObservationResult]]:
+            config: ObservationConfig | None = None,
+            demonstrator: str = DEFAULT_OPTIONS["demonstrator"],
+            internal_model: str = DEFAULT_OPTIONS["internal_model"],
+            learner_type=PlannerLearner) -> list[list[ObservationResult]]:
     """Observe and execute ``sizes.n_demos`` demonstrations for seeds ``seed … seed+n_seeds−1``.
 
-    ``demonstrator`` (:data:`DEMONSTRATORS`): ``"reference"`` (default) demonstrates with the
-    reference reaching controller and executes with it on the estimated hand; ``"learned"``
-    demonstrates and executes (the learned force and the straight baseline) on seed ``s``'s
-    trained reaching policy (:func:`analysis.experiments.demonstrations.trained_policy`, Fig 16's
-    ``--quick`` policy if ``sizes.quick_policy``, trained once per process). The parameter
-    draws are the same for both. ``internal_model`` (:data:`INTERNAL_MODELS`): the covert
-    rehearsals on the internal model's reference controller (default) or on the same trained
-    policy (``"policy"``; :class:`ObservationExperiment` ``internal_policy``).
+    ``demonstrator`` (:data:`DEMONSTRATORS`): ``"learned"`` (default) demonstrates and executes
+    (the learned force, the prior and the straight baseline) on seed ``s``'s trained reaching
+    policy (:func:`analysis.experiments.demonstrations.trained_policy`, Fig 16's ``--quick``
+    policy if ``sizes.quick_policy``, trained once per process); ``"reference"`` demonstrates
+    with the reference reaching controller and executes with it on the estimated hand. The
+    parameter draws are the same for both. ``internal_model`` (:data:`INTERNAL_MODELS`): the
+    covert rehearsals on the internal model's reference controller (default) or on the agent's
+    internal copy of the trained policy (``"policy"``: a second instance, its own arm and
+    network, :func:`~analysis.experiments.demonstrations.trained_policy` ``role="internal"``;
+    :class:`ObservationExperiment` ``internal_policy``).
+
+    ``learner_type``: the planner learner's class (a control such as
+    :class:`NonLearningPlanner`; it shares the agent's trained readouts).
 
     Returns ``results[s][i]``. Results are kept for the process (Figs 18 and 19 share one run);
     primitives and the forward model are fitted once per seed and shared by every condition.
@@ -754,27 +848,29 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     config = ObservationConfig() if config is None else config
     check_choice("run_set", "demonstrator", demonstrator, DEMONSTRATORS)
     check_choice("run_set", "internal_model", internal_model, INTERNAL_MODELS)
-    key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator, internal_model)
+    key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator, internal_model,
+           f"{learner_type.__module__}.{learner_type.__qualname__}")
     return STORE.get("observation.run_set", key, lambda: _run_set(
-        seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model))
+        seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model, learner_type))
 
 
-def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model):
+def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model,
+             learner_type=PlannerLearner):
     """:func:`run_set`'s runs, made afresh."""
     out = []
     for s in range(seed, seed + sizes.n_seeds):
         prims, forward = agent_parts(s, sizes.n_reaches)
-        policy = None   # trained before the experiment seeds Brian2
-        if demonstrator == "learned" or internal_model == "policy":
-            policy = trained_policy(s, sizes.quick_policy)
+        # trained before the experiment seeds Brian2; the covert copy is a plant of its own
+        policy = trained_policy(s, sizes.quick_policy) if demonstrator == "learned" else None
+        internal = (trained_policy(s, sizes.quick_policy, role="internal")
+                    if internal_model == "policy" else None)
         ex = ObservationExperiment(
             s, noise_sd=noise_sd, n_labels=n_labels, config=config,
-            n_reaches=sizes.n_reaches, prims=prims, forward=forward,
-            policy=policy if demonstrator == "learned" else None,
-            internal_policy=policy if internal_model == "policy" else None)
+            n_reaches=sizes.n_reaches, prims=prims, forward=forward, policy=policy,
+            internal_policy=internal, learner_type=learner_type)
         demos = demonstration_set(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
                                   config=config, demonstrator=demonstrator, policy=policy)
         seen = _seen_objects(s, demos, sizes.n_views)
-        out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals, int(k))
+        out.append([ex.run(d, sizes.n_trials, sizes.n_rehearsals, int(k), sizes.grid)
                     for d, k in zip(demos, seen)])
     return out

@@ -1,11 +1,14 @@
 """Fig 19: the trajectory executed after observational learning (paper §5.7).
 
 The same runs as Fig 18 (:func:`analysis.experiments.observation.run_set`): after observation, one
-1500 ms execution trial with the real arm, the forward model for state estimation and the learned
-higher-order force; the baseline is the same reach with the force off (straight reach).
+1500 ms execution trial from the perceived start to the perceived object with the learned
+higher-order force; the controls are the same reach with the learner's initial parameters (the
+prior, along the chosen direction) and with the force off (the straight reach of the executing
+plant: the trained policy's own by default).
 
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
-(blue squares) and the baseline (the same reach with the force off).
+(blue squares), the prior-only path (dashed) and the baseline (the same reach with the force
+off).
 
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """

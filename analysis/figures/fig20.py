@@ -46,7 +46,9 @@ def plot(conditions):
 @reproduction("fig20", "Observational learning under perception noise and map size", order=20,
               settings=SETTINGS,
               headline=tuple(f"executed_deviation_cm_by_noise.{s}" for s in NOISES)
-              + tuple(f"executed_deviation_cm_by_map.{n}" for n in MAP_SIZES))
+              + tuple(f"executed_deviation_cm_by_map.{n}" for n in MAP_SIZES)
+              + (("noise_monotone", "==", True), "prior_only_deviation_cm",
+                 "executed_to_prior_only", "converged_fraction"))
 def run(ctx):
     options = setting_options(ctx)
     conditions = simulate(ctx)

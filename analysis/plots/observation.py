@@ -113,19 +113,25 @@ def plot_observation(results, time_s, samples_per_block: int, floor=None):
 
 
 def plot_executions(runs):
-    """One panel per run: demonstrated, executed and baseline (force off) paths."""
+    """One panel per run: demonstrated, executed, prior-only (the learner's initial
+    parameters) and baseline (force off) paths."""
     import matplotlib.pyplot as plt
 
     cols = min(4, len(runs))
     rows = int(np.ceil(len(runs) / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
     for ax, r in zip(axes.flat, runs):
-        plot_paths(r.demonstrated, [("executed", r.executed, "s-"),
-                                    ("baseline (force off)", r.baseline, "-")], ax=ax)
+        others = [("executed", r.executed, "s-"), ("baseline (force off)", r.baseline, "-")]
+        if r.prior_only is not None:
+            others.append(("prior only", r.prior_only, "--"))
+        plot_paths(r.demonstrated, others, ax=ax)
         f = r.demonstrated_force
+        prior = ("" if r.prior_only is None else
+                 f" / prior {executed_deviation_cm(r.prior_only, r.demonstrated):.1f}")
         ax.set_title(f"{f.direction} F0={f.f0:.0f} N k={f.decay:.1f}/s: "
                      f"{executed_deviation_cm(r.executed, r.demonstrated):.1f} vs "
-                     f"{executed_deviation_cm(r.baseline, r.demonstrated):.1f} cm", fontsize=8)
+                     f"{executed_deviation_cm(r.baseline, r.demonstrated):.1f}{prior} cm",
+                     fontsize=7)
     for ax in list(axes.flat)[len(runs):]:
         ax.axis("off")
     fig.tight_layout()

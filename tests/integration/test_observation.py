@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from analysis.experiments.observation import (SIZES, agent_parts, agent_state_estimation,
-                                              demonstration_set, rehearsal_sets, run_set)
-from analysis.metrics.observation import (demonstration_metrics, executed_deviation_cm,
-                                          sse_per_trial)
+from analysis.experiments.observation import (SIZES, NonLearningPlanner, agent_parts,
+                                              agent_state_estimation, rehearsal_sets, run_set)
+from analysis.metrics.observation import (baseline_rule_fraction, demonstration_metrics,
+                                          executed_deviation_cm, sse_per_trial)
 from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig, motor_torque
 from spiking_obs.errors import ConfigError
@@ -25,24 +25,61 @@ pytestmark = pytest.mark.cython
 
 @pytest.fixture(scope="module")
 def quick_run():
-    """The quick run of fig18/fig19 (seed 0, one demonstration, 4 trials), shared with them."""
+    """The quick run of fig18/fig19 (seed 0, one demonstration by the trained policy, the
+    default), shared with them."""
     import brian2
 
     brian2.prefs.codegen.target = "cython"
     return run_set(0, QUICK)[0][0]
 
 
-def test_observation_never_moves_the_real_arm(quick_run):
+@pytest.fixture(scope="module")
+def stub_run(quick_run):
+    """The same demonstration watched by a learner that never steps (it shares the agent's
+    trained readouts, so only its observation trials and executions run)."""
+    return run_set(0, QUICK, learner_type=NonLearningPlanner)[0][0]
+
+
+def observation_failures(m) -> list[str]:
+    """What an observation run misses of the learning criteria (issue 21's targets per
+    demonstration): executed ≤ 0.6 × the prior executed, the F0 error ≤ 0.5 × the prior's, the
+    decay error ≤ 0.7 × the prior's, the baseline rule."""
+    out = []
+    if not m["executed_deviation_cm"] <= 0.6 * m["prior_only_deviation_cm"]:
+        out.append("executed vs prior only")
+    if not m["f0_error_n"] <= 0.5 * m["prior_f0_error_n"]:
+        out.append("F0 error vs prior")
+    if not m["decay_error_per_s"] <= 0.7 * m["prior_decay_error_per_s"]:
+        out.append("decay error vs prior")
+    if not baseline_rule_fraction([m["executed_deviation_cm"]],
+                                  [m["baseline_deviation_cm"]]) == 1.0:
+        out.append("baseline rule")
+    return out
+
+
+def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stub_run):
+    real, stub = (demonstration_metrics(r, 9) for r in (quick_run, stub_run))
+    # the control executes its prior: the same path as the prior-only execution, bit for bit
+    assert stub_run.learned_force == stub_run.prior_force == quick_run.prior_force
+    np.testing.assert_array_equal(stub_run.executed, stub_run.prior_only)
+    assert observation_failures(real) == [], real
+    assert {"executed vs prior only", "F0 error vs prior"} <= set(observation_failures(stub))
+
+
+def test_observation_never_moves_the_executing_plant(quick_run):
     r = quick_run
-    start = demonstration_set(agent_parts(0, QUICK.n_reaches)[0], 1, 0)[0].states[0]
-    # every recorded state of every observation trial is the start state, bit for bit
-    assert r.arm_states.shape == (QUICK.n_trials, ObservationConfig().n_steps, 4)
-    assert np.array_equal(r.arm_states, np.broadcast_to(start, r.arm_states.shape))
+    # the executing plant's own state (the trained policy's arm), read before and after every
+    # covert run of the observation phase (direction, rehearsals, trials, references), is one
+    # state, bit for bit
+    # trial 1, the rehearsals (unless an earlier run of this agent trained the readout), the
+    # other trials, the two references
+    assert r.plant_states.shape[1:] == (2, 4)
+    assert r.plant_states.shape[0] >= QUICK.n_trials + 2
+    assert r.plant_unchanged
+    assert np.array_equal(r.plant_states, np.broadcast_to(r.plant_states[0, 0],
+                                                          r.plant_states.shape))
     assert demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
-    # ... nor did any of the planner's training rehearsals
     assert r.n_rehearsals >= QUICK.n_rehearsals
-    assert np.array_equal(r.rehearsal_arm_hand,
-                          np.broadcast_to(r.rehearsal_arm_hand[0], r.rehearsal_arm_hand.shape))
     # ... while the internal arm did rehearse a reach (its hand estimate crossed the workspace)
     travel = np.linalg.norm(r.covert_hand[-1, -1] - r.covert_hand[-1, 0])
     assert travel > 0.5 * np.linalg.norm(r.demonstrated[-1] - r.demonstrated[0])
@@ -161,24 +198,56 @@ def test_bad_config_names_the_parameter(field, value):
         ObservationConfig(**{field: value})
 
 
-def test_the_floor_reference_is_the_internal_model_rehearsing_the_demonstrated_force(quick_run):
+def test_the_true_parameters_reference_is_the_internal_model_rehearsing_them(quick_run):
     """The reference labels against a NumPy re-simulation of the internal model written here
-    (forward model on the mean rates → map label → reaching + demonstrated force → arm step),
-    and the floor below the straight reach's SSE."""
+    (forward model on the mean rates → map label → reaching + demonstrated force → arm step,
+    from the perceived start posture to the perceived object); the grid's minimum well below the
+    straight reach's SSE."""
     r, config = quick_run, ObservationConfig()
     prims, forward = agent_parts(0, QUICK.n_reaches)
     models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm, forward)
-    demo = demonstration_set(prims, 1, 0)[0]
-    y, labels = demo.states[0].copy(), []
+    y, labels = r.percept.start_state.copy(), []
     for k in range(config.n_steps):
         hand = models.forward.predict(y[None, :2], noise=False)[0]
         labels.append(int(models.som.label(hand[None])[0]))
-        tau = motor_torque(prims, y[:2], hand, demo.target, demo.force, k * config.period,
-                           config.reach)
+        tau = motor_torque(prims, y[:2], hand, r.percept.target, r.demonstrated_force,
+                           k * config.period, config.reach)
         y = prims.arm.step(y, tau, config.period)
     np.testing.assert_array_equal(r.reference_labels, labels)
     m = demonstration_metrics(r, 9)
-    # measured quick seeds 0–2: floor 2.7, 6.1, 3.5 against the straight reach's 17.0, 39.2,
-    # 25.0; with the true hand's labels 0.4, 0.7, 0.3 (perception is most of the floor)
-    assert m["sse_floor"] < 0.4 * m["sse_first"]
-    assert m["sse_floor_true_hand"] < 0.5 * m["sse_floor"]
+    assert r.sse_grid.shape == QUICK.grid
+    assert m["sse_grid_min"] < 0.5 * m["sse_first"]
+
+
+def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
+    """After perception, the demonstration's states, hand, target and force are NaN (or gone):
+    the learner, the rehearsals and the execution run on the percept alone and give the run's
+    own results."""
+    import dataclasses
+
+    from analysis.experiments.demonstrations import trained_policy
+    from analysis.experiments.observation import ObservationExperiment, demonstration_set
+    from spiking_obs.runtime import rng_for
+
+    prims, forward = agent_parts(0, QUICK.n_reaches)
+    policy = trained_policy(0, QUICK.quick_policy)
+    ex = ObservationExperiment(0, n_reaches=QUICK.n_reaches, prims=prims, forward=forward,
+                               policy=policy)
+    demo = demonstration_set(prims, 1, rng_for(0, "demonstrations"), policy=policy)[0]
+    percept = ex.perceive(demo)
+    # a fresh agent perceives the same demonstration the same way
+    np.testing.assert_array_equal(percept.hand, quick_run.percept.hand)
+    np.testing.assert_array_equal(percept.start_state, quick_run.percept.start_state)
+    # the perceived start and object are near, not at, the true ones (σ = 0.05 m views)
+    assert 0 < np.linalg.norm(percept.start - demo.start) < 0.05
+    assert 0 < np.linalg.norm(percept.target - demo.target) < 0.05
+    for name in ("states", "hand", "target", "start", "time"):
+        getattr(demo, name)[...] = np.nan
+    blind = dataclasses.replace(demo, force=None)
+    assert np.all(np.isnan(blind.hand)) and blind.force is None
+    out = ex.observe_and_execute(percept, QUICK.n_trials, QUICK.n_rehearsals,
+                                 quick_run.object_label_seen)
+    for key in ("executed", "prior_only", "baseline", "sse", "params"):
+        assert np.all(np.isfinite(out[key])), key
+    assert out["learned_force"].direction == quick_run.learned_force.direction
+    np.testing.assert_array_equal(out["baseline"], quick_run.baseline)

@@ -1,14 +1,12 @@
-"""Paper-size observational learning through the planning liquid (Figs 18/19: 8 demonstrations ×
-20 covert trials after 128 rehearsals each, seed 0, σ = 0.05 m, 81 labels). Marked ``long``:
-~5 minutes with Cython on 2 shared cores.
-
-Bounds sit near what was measured on seeds 0–4 (docs/observation.md), with margin: SSE 27.5 → 4.0
-(6.8×) on seed 0, settled by trial 9 at the latest (14 over seeds 0–4; falling steps), every
-direction found, the ventral stream's classes, executed deviation 2.2 cm against 15.1 cm for the
-baseline, at most 0.26 of it on every demonstration (0.31 over seeds 0–4).
+"""Paper-size observational learning (Figs 18/19: 8 demonstrations by the trained policy over
+the learner's whole range × 40 covert trials after 128 rehearsals each, σ = 0.05 m, 81 labels),
+against the controls that do not learn (issue 21's targets, docs/observation.md "Controls and
+convergence"). Marked ``long``. ``SPIKING_OBS_LONG_QUICK=1`` runs the same checks at the quick
+size, with the quick bounds (what was measured over seeds 0–4 at quick size).
 """
 
-import numpy as np
+import os
+
 import pytest
 
 from analysis.figures import fig18, fig19
@@ -16,37 +14,29 @@ from analysis.experiments.observation import SIZES, run_set
 
 pytestmark = [pytest.mark.long, pytest.mark.cython]
 
+QUICK = os.environ.get("SPIKING_OBS_LONG_QUICK", "0") == "1"
+
 
 @pytest.fixture(scope="module")
 def results():
     import brian2
 
     brian2.prefs.codegen.target = "cython"
-    return run_set(0, SIZES.paper)
+    return run_set(0, SIZES.pick(QUICK))
 
 
-def test_observation_converges_and_never_moves_the_arm(results):
+def test_observation_beats_the_prior_and_never_moves_the_plant(results):
     m = fig18.summarize(results)
-    assert m["arm_max_displacement_m"] == 0.0
-    assert m["trials_to_converge_max"] <= 14
-    assert m["sse_ratio"] >= 4.0
-    # the learner reaches the floor of the perception (the demonstrated parameters' own SSE;
-    # measured seeds 0–4: sse_last / sse_floor 1.03, 1.11, 0.95, 0.85, 1.17), which a perfect
-    # perceiver would have 33–46× below the straight reach's
-    assert m["sse_last"] <= 1.4 * m["sse_floor"]
-    assert m["sse_ratio_true_hand"] >= 25.0
-    assert m["direction_correct_fraction"] == 1.0
-    # the ventral stream's class (measured: 8 / 8 on seed 0, 195 / 200 new images on seeds 0–4)
-    assert m["object_label_agreement"] >= 0.75
+    assert m["arm_max_displacement_m"] == 0.0 and m["plant_unchanged"]
+    # issue 21's targets: F0 error ≤ 0.5 × the prior's, decay error ≤ 0.7 × the prior's
+    assert m["f0_error_n"] <= 0.5 * m["prior_f0_error_n"]
+    assert m["decay_error_per_s"] <= 0.7 * m["prior_decay_error_per_s"]
+    # convergence that can fail: within max(10 %, 0.1) of the grid's minimum by the last trial
+    assert m["converged_fraction"] >= 0.9
+    assert m["sse_last_to_grid_min"] <= 1.2
 
 
-def test_execution_within_half_the_baseline_on_every_demonstration(results):
+def test_execution_beats_the_prior_and_the_straight_reach(results):
     m = fig19.summarize(results)
-    assert m["within_half_baseline_fraction"] >= 0.9
-    assert m["ratio_executed_to_baseline_max"] < 0.4
-    assert m["executed_deviation_cm"] < 0.25 * m["baseline_deviation_cm"]
-    assert np.isfinite(m["executed_deviation_cm_sd"])
-    # the direction from the dorsal stream (measured seed 0: 8 / 8; quick agents: 30 of 32
-    # decided, all right), the probes only where it was ambiguous
-    assert m["direction_from_dorsal_fraction"] >= 0.75
-    assert m["direction_dorsal_correct_fraction"] >= 0.9
+    assert m["executed_deviation_cm"] <= 0.6 * m["prior_only_deviation_cm"]
+    assert m["baseline_rule_fraction"] == 1.0
