@@ -101,8 +101,10 @@ SETTINGS = {
 
 
 #: The defaults of :data:`SETTINGS`: the model demonstrates (the trained reaching policy plus the
-#: force) and the agent rehearses on its internal model's reference controller.
-DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "reference"}
+#: force) and the agent rehearses covertly on its internal copy of that policy (with the internal
+#: model's reference controller instead, the rehearsals do not reach as the policy does and the
+#: direction is often wrong: docs/learned_demonstrations.md).
+DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy"}
 
 
 def setting_options(ctx) -> dict:
@@ -775,14 +777,15 @@ class Sizes:
 
 #: Paper-size, quick and per-condition sizes, one agent seed each (``spiking-obs sweep --seeds``
 #: spreads seeds, one task per seed). Paper size: 8 demonstrations (every direction) × the
-#: paper's 40 trials. ``sweep`` (Fig 20's noise and map sweep) runs fewer demonstrations and
+#: paper's 40 trials. ``grid``: the (F0, decay) grid of ``sse_grid_min`` (each point a covert
+#: reach of the policy's internal copy by default: 10 × 8 at paper size, 8 × 6 otherwise). ``sweep`` (Fig 20's noise and map sweep) runs fewer demonstrations and
 #: trials per condition; the quick size one demonstration of 6 trials. ``n_rehearsals``: the
 #: agent's own rehearsals that train the planner, per reach and direction (96 quick, 128 at
 #: paper size: the readout's held-out error hardly changes beyond, docs/observation.md).
-SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=40, n_rehearsals=128),
+SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=40, n_rehearsals=128, grid=(10, 8)),
                   quick=Sizes(n_seeds=1, n_demos=1, n_trials=6, n_reaches=30, n_rehearsals=96,
-                              quick_policy=True),
-                  sweep=Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128))
+                              quick_policy=True, grid=(8, 6)),
+                  sweep=Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128, grid=(8, 6)))
 
 
 # What is made once and reused lives in the one store (analysis.experiments.store.STORE), under

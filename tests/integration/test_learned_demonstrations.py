@@ -1,8 +1,8 @@
-"""Demonstrations on the learned reaching policy (``demonstrator="learned"``): with no force the
-demonstrator is the trained policy's own reach, period by period; a force bends the reach its way;
-the observation experiment runs on it end to end, its covert rehearsals, execution and baseline on
-the same policy (Cython: the quick policy of Fig 16 trains in ~12 s, the quick observation run
-~60 s more)."""
+"""Demonstrations on the learned reaching policy (``demonstrator="learned"``, the default): with no
+force the demonstrator is the trained policy's own reach, period by period; a force bends the reach
+its way; the observation experiment runs on it end to end, execution and baseline on the policy,
+covert rehearsals on the agent's internal copy of it (Cython: the quick policy of Fig 16 trains in
+~12 s, twice; the quick observation run is the one test_observation.py shares)."""
 
 import numpy as np
 import pytest
@@ -50,26 +50,36 @@ def test_without_force_the_demonstration_is_the_policy_following_the_target(poli
     np.testing.assert_allclose(demo.hand[:n], followed[:n], rtol=0, atol=1e-12)
 
 
-def test_a_force_bends_the_reach_its_way(policy):
-    """Each of seed 0's 8 demonstrations (the default draws) against the same reach without
-    force: the mean displacement points along the force's primitive."""
+def test_the_demonstration_set_covers_the_learners_range(policy):
+    """Seed 0's 8 demonstrations (the default draws, the default demonstrator) against the same
+    reach without force: every direction; F0 and decay over the learner's whole range, at least
+    a third outside the middle third of each; small bends (under 2 cm) among them; a bend
+    points along the force's primitive."""
+    config = ObservationConfig()
     demos = demonstration_set(agent_parts(0, QUICK.n_reaches)[0], 8,
-                                rng_for(0, "demonstrations"), demonstrator="learned",
-                                policy=policy)
+                              rng_for(0, "demonstrations"), policy=policy)
+    assert {d.force.direction for d in demos} == {"up", "down", "left", "right"}
+    for values, (lo, hi) in (([d.force.f0 for d in demos], config.planner_f0_range),
+                             ([d.force.decay for d in demos], config.planner_decay_range)):
+        v = np.asarray(values)
+        assert np.all((v >= lo) & (v <= hi))
+        w = (hi - lo) / 3
+        assert np.mean((v < lo + w) | (v > hi - w)) >= 1 / 3
+    bends = []
     for d in demos:
         straight = demonstrate_learned(policy, d.start, d.target,
                                        HigherOrderForce(0.0, 3.0, d.force.direction))
         offset = d.hand - straight.hand
         bend = np.linalg.norm(offset, axis=1).mean()
-        along = (offset @ d.force.unit_vector).mean()
-        # measured seeds 0–2 (24 demonstrations, F0 16–30 N): bend 3.3–29 cm, the part along
-        # the force 0.35–0.95 of it (seed 0: 0.64–0.93)
-        assert bend > 0.02, (d.force, bend)
-        assert along > 0.5 * bend, (d.force, along, bend)
+        bends.append(bend)
+        if bend >= 0.02:
+            assert (offset @ d.force.unit_vector).mean() > 0.5 * bend, (d.force, bend)
+    assert min(bends) < 0.02 and max(bends) > 0.05, bends
 
 
 def test_observation_runs_on_the_learned_policy_end_to_end(policy):
-    """Demonstrations, covert rehearsals and execution all on the trained policy."""
+    """Demonstrations and execution on the trained policy, the covert rehearsals on the agent's
+    internal copy of it (the default), from the perceived start to the perceived object."""
     r = run_set(0, QUICK, demonstrator="learned", internal_model="policy")[0][0]
     prims = agent_parts(0, QUICK.n_reaches)[0]
     demo = demonstration_set(prims, 1, rng_for(0, "demonstrations"), demonstrator="learned",
@@ -78,30 +88,33 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
     # the demonstration watched is the learned policy's, the draws are the reference's
     np.testing.assert_array_equal(r.demonstrated, demo.hand[:T])
     assert r.demonstrated_force == demonstration_set(
-        prims, 1, rng_for(0, "demonstrations"))[0].force
-    assert demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
-    # the covert rehearsal of the demonstrated force is the policy's own reach (its "covert"
-    # spike draws), labelled here from the forward model and the map of the same agent
-    _, states, _ = policy.reach(demo.start, demo.target, demo.force, T,
-                                key=("covert", *reach_key(demo.start, demo.target, demo.force)))
+        prims, 1, rng_for(0, "demonstrations"), demonstrator="reference")[0].force
+    # the executing plant (the policy's arm) did not move during observation, bit for bit:
+    # the covert rehearsals ran on a plant of their own
+    internal = trained_policy(0, True, role="internal")
+    assert internal is not policy and internal.experiment.bridge is not policy.experiment.bridge
+    assert r.plant_unchanged and demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
+    # the covert rehearsal of the demonstrated force is the internal copy's reach (its "covert"
+    # spike draws) from the perceived start to the perceived object, labelled here from the
+    # forward model and the map of the same agent
+    start = policy.experiment.circuit.arm.forward_kinematics(r.percept.start_state[:2])
+    target = r.percept.target
+    _, states, _ = internal.reach(start, target, demo.force, T,
+                                  key=("covert", *reach_key(start, target, demo.force)))
     models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm,
                                     agent_parts(0, QUICK.n_reaches)[1])
     labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
     np.testing.assert_array_equal(r.reference_labels, labels)
-    # the execution and the baseline are the learned policy's reaches with the learned force
-    # and with none (recomputed here from the same stored network state)
-    for path, force in ((r.executed, r.learned_force),
+    # the execution, the prior and the baseline are the executing policy's reaches with the
+    # learned force, the prior and none (recomputed here from the same stored network state)
+    for path, force in ((r.executed, r.learned_force), (r.prior_only, r.prior_force),
                         (r.baseline, HigherOrderForce(0.0, ObservationConfig().decay_init,
                                                       r.learned_force.direction))):
         np.testing.assert_array_equal(
-            path, demonstrate_learned(policy, demo.start, demo.target, force).hand[:T])
-    # measured quick seeds 0–2: executed / baseline 1.26 / 5.87, 1.23 / 4.80, 1.57 / 7.44 cm
-    # (with the covert rehearsals on the reference controller instead: 8.0 / 5.9, 1.9 / 4.8,
-    # 6.4 / 7.4 cm, docs/learned_demonstrations.md)
+            path, demonstrate_learned(policy, start, target, force).hand[:T])
     assert r.learned_force.direction == r.demonstrated_force.direction
     m = demonstration_metrics(r, 9)
-    assert m["executed_deviation_cm"] < 0.5 * m["baseline_deviation_cm"]
-    assert m["sse_floor_true_hand"] < 1.0
+    assert m["sse_true_parameters_true_hand"] < 1.0
 
 
 def test_readouts_learned_from_covert_rehearsals_are_kept_per_internal_model(policy):
