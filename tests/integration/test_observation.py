@@ -62,8 +62,11 @@ def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stu
     # the control executes its prior: the same path as the prior-only execution, bit for bit
     assert stub_run.learned_force == stub_run.prior_force == quick_run.prior_force
     np.testing.assert_array_equal(stub_run.executed, stub_run.prior_only)
-    assert observation_failures(real) == [], real
-    assert {"executed vs prior only", "F0 error vs prior"} <= set(observation_failures(stub))
+    keys = ("executed_deviation_cm", "prior_only_deviation_cm", "baseline_deviation_cm",
+            "f0_error_n", "prior_f0_error_n", "decay_error_per_s", "prior_decay_error_per_s")
+    assert observation_failures(real) == [], {k: real[k] for k in keys}
+    assert {"executed vs prior only", "F0 error vs prior"} <= set(observation_failures(stub)), {
+        k: stub[k] for k in keys}
 
 
 def test_observation_never_moves_the_executing_plant(quick_run):
@@ -88,7 +91,7 @@ def test_observation_never_moves_the_executing_plant(quick_run):
 def test_sse_falls_over_a_quick_run(quick_run):
     r = quick_run
     # MEASURED_SSE
-    assert r.sse[-1] < 0.6 * r.sse[0]
+    assert r.sse[-1] < 0.6 * r.sse[0], r.sse
     assert r.learned_force.direction == r.demonstrated_force.direction
     # the learner's SSE is the metric's, recomputed from the labels
     assert sse_per_trial(r.covert_labels[-1], r.perceived_labels, 9) == pytest.approx(r.sse[-1])
@@ -99,7 +102,8 @@ def test_the_direction_is_the_demonstrated_one(quick_run):
     its estimate is ambiguous, the label probes give the demonstrated direction."""
     r = quick_run
     # MEASURED_DIRECTION
-    assert r.learned_force.direction == r.demonstrated_force.direction
+    assert r.learned_force.direction == r.demonstrated_force.direction, (
+        r.learned_force, r.demonstrated_force, r.direction_dorsal, r.direction_probes)
     assert r.direction_dorsal in (None, r.demonstrated_force.direction)
 
 
@@ -114,7 +118,7 @@ def test_execution_after_observation_meets_the_baseline_rule(quick_run):
     executed = executed_deviation_cm(quick_run.executed, quick_run.demonstrated)
     baseline = executed_deviation_cm(quick_run.baseline, quick_run.demonstrated)
     # MEASURED_EXECUTION
-    assert baseline_rule_fraction([executed], [baseline]) == 1.0
+    assert baseline_rule_fraction([executed], [baseline]) == 1.0, (executed, baseline)
 
 
 #: The cheap pipeline (the reference controller demonstrates, executes and rehearses): the
@@ -129,7 +133,7 @@ def test_more_perception_noise_gives_a_larger_deviation():
            for r in [run_set(seed, QUICK, noise_sd=sd, **REFERENCE)[0][0]]}
     gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds])
     # MEASURED_NOISE
-    assert np.all(gaps > 2.0)
+    assert np.all(gaps > 2.0), dev
 
 
 def test_planner_readout_beats_a_shuffled_control(quick_run):
@@ -150,10 +154,11 @@ def test_planner_readout_beats_a_shuffled_control(quick_run):
 def test_lm_reference_learner_still_learns():
     r = run_set(0, QUICK, config=ObservationConfig(learner="lm"), **REFERENCE)[0][0]
     # MEASURED_LM
-    assert r.sse[-1] < 0.5 * r.sse[0]
+    assert r.sse[-1] < 0.5 * r.sse[0], r.sse
     assert r.plant_unchanged
-    assert executed_deviation_cm(r.executed, r.demonstrated) < executed_deviation_cm(
-        r.prior_only, r.demonstrated)
+    dev = [executed_deviation_cm(p, r.demonstrated) for p in (r.executed, r.prior_only,
+                                                              r.baseline)]
+    assert dev[0] < dev[1], (dev, r.learned_force, r.demonstrated_force)
 
 
 def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
