@@ -105,7 +105,8 @@ def trials_to_converge(sse, floor: float, relative: float = 0.1,
     if s.size == 0 or not np.all(np.isfinite(s)) or np.any(s < 0):
         raise ConfigError(f"trials_to_converge: expected a non-empty sequence of finite SSEs >= 0, "
                           f"got {s.tolist()}")
-    outside = np.flatnonzero(s > convergence_bound(floor, relative, absolute))
+    # SSEs are sums of block means (tenths of node spacings²): compare past rounding
+    outside = np.flatnonzero(s > convergence_bound(floor, relative, absolute) + 1e-9)
     if outside.size and outside[-1] == s.size - 1:
         return None
     return int(outside[-1] + 2) if outside.size else 1

@@ -53,6 +53,8 @@ def test_trials_to_converge_by_hand():
     # a small floor: the absolute 0.1 is the larger tolerance
     assert convergence_bound(0.2) == pytest.approx(0.3)
     assert trials_to_converge([2.0, 0.29, 0.3], 0.2) == 2
+    # at the bound, past rounding: 0.7 + 0.1 is not exactly 0.8 in floating point
+    assert trials_to_converge([2.0, 0.8], 0.7) == 2
     assert trials_to_converge([9.0, 5.0, 1.0], 1.0, relative=5.0) == 2   # bound 6
     with pytest.raises(ConfigError):
         trials_to_converge([], 1.0)

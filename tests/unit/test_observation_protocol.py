@@ -4,8 +4,11 @@ the parameter grid, the percept, and the plant check."""
 import numpy as np
 import pytest
 
-from analysis.experiments.observation import (ObservationResult, demonstration_forces,
-                                              parameter_grid)
+from analysis.experiments.observation import (
+    ObservationResult,
+    demonstration_forces,
+    parameter_grid,
+)
 from circuits.observation import ObservationConfig, Percept
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import HigherOrderForce
@@ -37,8 +40,8 @@ def test_the_grid_spans_the_learners_range():
 
 
 def test_a_percept_refuses_what_was_not_perceived():
-    ok = dict(hand=np.zeros((150, 2)), labels=np.zeros(150, int), start=np.zeros(2),
-              start_state=np.zeros(4), target=np.ones(2))
+    ok = {"hand": np.zeros((150, 2)), "labels": np.zeros(150, int), "start": np.zeros(2),
+          "start_state": np.zeros(4), "target": np.ones(2)}
     assert len(Percept(**ok).key) == 16
     for name in ("hand", "start", "start_state", "target"):
         bad = dict(ok, **{name: np.full_like(ok[name], np.nan)})
