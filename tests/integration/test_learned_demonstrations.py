@@ -19,7 +19,7 @@ from spiking_obs.runtime import rng_for
 
 QUICK = SIZES.quick
 
-pytestmark = pytest.mark.cython
+pytestmark = [pytest.mark.cython, pytest.mark.timeout(1800)]   # the shared quick run
 
 
 @pytest.fixture(scope="module")

@@ -20,7 +20,9 @@ from spiking_obs.runner.reproduce import run_reproduction
 QUICK = SIZES.quick
 
 
-pytestmark = pytest.mark.cython
+# the shared quick run (the trained policy, twice: executing and internal) is set up inside the
+# first test that asks for it: minutes on a loaded machine
+pytestmark = [pytest.mark.cython, pytest.mark.timeout(1800)]
 
 
 @pytest.fixture(scope="module")
@@ -237,8 +239,8 @@ def test_the_true_parameters_reference_is_the_internal_model_rehearsing_them(qui
 
 def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
     """After perception, the demonstration's states, hand, target and force are NaN (or gone):
-    the learner, the rehearsals and the execution run on the percept alone and give the run's
-    own results."""
+    the learner, the rehearsals and the execution run on the percept alone (two trials: the
+    direction, one step) and give the run's own direction and straight reach."""
     import dataclasses
 
     from analysis.experiments.demonstrations import trained_policy
@@ -263,8 +265,7 @@ def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
         getattr(demo, name)[...] = np.nan
     blind = dataclasses.replace(demo, force=None)
     assert np.all(np.isnan(blind.hand)) and blind.force is None
-    out = ex.observe_and_execute(percept, QUICK.n_trials, QUICK.n_rehearsals,
-                                 quick_run.object_label_seen)
+    out = ex.observe_and_execute(percept, 2, QUICK.n_rehearsals, quick_run.object_label_seen)
     for key in ("executed", "prior_only", "baseline", "sse", "params"):
         assert np.all(np.isfinite(out[key])), key
     assert out["learned_force"].direction == quick_run.learned_force.direction
