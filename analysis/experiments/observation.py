@@ -4,26 +4,30 @@ For one seed, :class:`ObservationExperiment` fits the agent (motor primitives, f
 observation model at perception noise σ, symbolic map of ``n_labels``), builds the covert pathway
 (:mod:`circuits.observation`) into **one** Brian2 ``Network`` and, per demonstration:
 
-1. **observation** — ``n_trials`` covert trials of 1500 ms: the real arm is frozen (its state at
-   every control period is recorded), the demonstration is perceived (observation model →
-   egocentric estimate → SOM labels), the internal arm copies rehearse candidate higher-order
-   forces; by default the planning liquid (:class:`circuits.observation.PlannerLearner`, its
-   readout trained first on the agent's own rehearsals) reads the covert and the perceived
-   labels and updates ``(F0, decay)``; the direction comes from the dorsal stream watching the
-   perceived demonstration in trial 1 (its readout trained on the agent's own covert movements
-   of that trial; the label probes of trial 1 when its estimate is ambiguous), the object class
-   from the ventral stream (:func:`recognise_objects`) (``learner="lm"``: the NumPy reference
-   :class:`circuits.observation.HigherOrderLearner`, the probes' direction);
-2. **execution** — one 1500 ms trial with the real arm under the learned force and the forward
-   model for state estimation, and one with the force off (the straight-reach baseline).
+1. **perception** — :meth:`ObservationExperiment.perceive`: the demonstrated hand path, its start
+   at rest and the object, seen from the demonstrator's side with noise σ
+   (:class:`circuits.observation.Percept`). Nothing else of the demonstration reaches the agent;
+2. **observation** — ``n_trials`` covert trials of 1500 ms: the executing plant stays still (its
+   state is logged around every covert run), internal copies rehearse candidate higher-order
+   forces from the perceived start posture to the perceived object (the internal model's arm
+   copies, or the agent's internal copy of the trained policy); the planning liquid
+   (:class:`circuits.observation.PlannerLearner`, its readout trained first on the agent's own
+   rehearsals) reads the covert and the perceived labels and updates ``(F0, decay)``; the
+   direction comes from the dorsal stream (the label probes of trial 1 when it is ambiguous),
+   the object class from the ventral stream (:func:`recognise_objects`) (``learner="lm"``: the
+   NumPy reference :class:`circuits.observation.HigherOrderLearner`);
+3. **references** (analysis only, after the learner has finished) — the true parameters and a
+   grid of parameters rehearsed covertly (``sse_true_parameters``, ``sse_grid_min``);
+4. **execution** — the learned parameters, the prior (the learner's initial parameters along the
+   chosen direction) and the straight reach (force off), each one 1500 ms trial on the
+   executing plant.
 
 Demonstrations (:func:`demonstration_set`) are made by the model itself with known parameters
-``(F0, decay, direction)``: :func:`spiking_obs.motor.force.demonstrate` (the reference reaching
-controller plus the force, on the same arm and primitives; ``demonstrator="reference"``, the
-default) or :func:`analysis.experiments.demonstrations.demonstrate_learned` (the trained spiking
-reaching policy plus the force; ``demonstrator="learned"``, which also executes on it), toward an
-object of a known class, seen from the demonstrator's side (the observation model's allocentric
-frame, Gaussian noise σ).
+``(F0, decay, direction)`` over the learner's whole range:
+:func:`analysis.experiments.demonstrations.demonstrate_learned` (the trained spiking reaching
+policy plus the force; ``demonstrator="learned"``, the default, which also executes on it) or
+:func:`spiking_obs.motor.force.demonstrate` (the reference reaching controller plus the force;
+``demonstrator="reference"``), toward an object of a known class.
 """
 
 from __future__ import annotations
