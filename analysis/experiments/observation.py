@@ -795,7 +795,8 @@ SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=40, n_rehearsals=12
 # What is made once and reused lives in the one store (analysis.experiments.store.STORE), under
 # these kinds: "observation.agent" (an agent's primitives and forward model), "observation.run_set"
 # (a set of runs, shared by Figs 18 and 19), "observation.planner_readout" (what an agent learned
-# from its own rehearsals of one reach and direction: every noise condition reuses it),
+# from its own rehearsals of one perceived reach and direction: a run of the same percept, e.g. a
+# control learner's, reuses it; another noise condition perceives another start and retrains),
 # "observation.dorsal_readout" (likewise for the dorsal stream) and "observation.objects".
 
 
