@@ -136,7 +136,9 @@ def test_more_perception_noise_gives_a_larger_deviation():
            for seed in seeds for sd in (0.01, 0.3)
            for r in [run_set(seed, QUICK, noise_sd=sd, **REFERENCE)[0][0]]}
     gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds])
-    # MEASURED_NOISE
+    # measured seed 0 (the reference pipeline, a weak force): 4.57 → 9.04 cm (gap 4.5; at
+    # σ = 0.3 m the perceived start alone is ~7 cm off per axis); seed 1 not measured after
+    # issue 21 (before it: gaps 8.1, 12.5)
     assert np.all(gaps > 2.0), dev
 
 
