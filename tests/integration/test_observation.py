@@ -45,8 +45,8 @@ def stub_run(quick_run):
 def observation_failures(m) -> list[str]:
     """What an observation run misses of the quick-size learning criteria: executed ≤ 0.9 × the
     prior executed, the F0 error ≤ 0.7 × the prior's, the decay error ≤ 0.9 × the prior's
-    (measured quick seeds 0, 1, weak, fast forces of 9.1 N, 6.2 /s and 12.1 N, 6.8 /s: 0.63,
-    0.89; 0.49, 0.02; 0.65, 0.88; the paper-size targets of issue 21 are 0.6, 0.5, 0.7 of the
+    (measured quick seeds 0, 1, 2, weak, fast forces of 9.1 N, 6.2 /s, 12.1 N, 6.8 /s, 16.3 N,
+    7.4 /s: 0.63, 0.89, 0.77; 0.49, 0.02, 0.33; 0.65, 0.88, 0.54; the paper-size targets of issue 21 are 0.6, 0.5, 0.7 of the
     means, tests/long). A learner that keeps its prior scores exactly 1, 1, 1."""
     out = []
     if not m["executed_deviation_cm"] <= 0.9 * m["prior_only_deviation_cm"]:
