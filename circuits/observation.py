@@ -300,7 +300,7 @@ class StateEstimation:
         return self.observation.observe(views).mean(axis=0)
 
     def perceive_demonstration(self, hand_demonstrator, object_demonstrator, arm,
-                               smoothing: int = 1, rest_views: int = 20) -> "Percept":
+                               smoothing: int = 1, rest_views: int = 20) -> Percept:
         """Everything the agent takes from watching a demonstration (:class:`Percept`): the
         perceived hand path and its labels (:meth:`perceive`), the start of the hand from
         ``rest_views`` views of it at rest before it moves, the object's position from as many

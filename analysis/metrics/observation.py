@@ -397,5 +397,5 @@ def condition_summary(conditions, noises, map_sizes, reference=("noise", 0.05)) 
            for k in ("prior_only_deviation_cm", "converged_fraction", "f0_error_n",
                      "decay_error_per_s")
            for kind, values in (("noise", noises), ("map", map_sizes))},
-        **(controls[reference] if reference in controls else {}),
+        **controls.get(reference, {}),
     }
