@@ -31,6 +31,7 @@ from brian2 import Network, NetworkOperation, SpikeMonitor, StateMonitor, ms, se
 
 from analysis.experiments.demonstrations import make_demonstrations
 from analysis.experiments.sizes import SizeTable
+from analysis.metrics.liquids import active_fraction, mean_rate_hz
 from circuits.dorsal import (
     DorsalConfig,
     build_dorsal_stream,
@@ -57,13 +58,16 @@ from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runtime import rng_for
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
-__all__ = ["START", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES", "Rig",
+__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES", "Rig",
            "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
            "score_dorsal", "simulate", "straight_reaches"]
 
 #: Hand start (m) of every demonstration, and the object (class k) at each target.
 START = (0.0, 0.9)
 OBJECT_TARGETS = ((-0.6, 1.4), (0.6, 1.4), (-0.7, 0.9), (0.7, 0.9))
+
+#: The liquids whose rates fig17 reports (rows of ``liquid_rates``: Hz, active fraction).
+RATE_LIQUIDS = ("attractor", "planner", "dorsal")
 
 #: The control period: the watcher writes the demonstration, monitors sample, every 10 ms.
 CONTROL = 10 * ms
@@ -246,11 +250,22 @@ def probe_attractor(rig: Rig, tests, duration=None) -> dict:
             sel = np.asarray(rig.spikes.t[:] >= t0)
             out["raster_i"] = np.asarray(rig.spikes.i[:])[sel]
             out["raster_t"] = np.asarray((rig.spikes.t[:][sel] - t0) / second)
+            span = float(rig.net.t / second) - float(t0 / second)
+            out["liquid_rates"] = [_rates(rig.spikes, rig.circuit.substrate[name], t0, span)
+                                   for name in ("attractor", "planner")]
     res = {k: np.asarray(v) for k, v in out.items()}
     res["test_forces"] = np.array(tests, dtype=float)
     res["attractor_start"] = rig.circuit.attractor.start
     res["attractor_size"] = rig.circuit.attractor.size
     return res
+
+
+def _rates(monitor, handle, t0, span: float) -> tuple:
+    """Mean rate (Hz) and active fraction of one liquid from ``t0`` over ``span`` s."""
+    i, t = handle.spikes(monitor)
+    t = np.asarray((t - t0) / second)
+    return (mean_rate_hz(i, t, handle.size, 0.0, span),
+            active_fraction(i, t, handle.size, 0.0, span))
 
 
 def watch_demonstrations(rig: Rig, demos, som=None, n_guesses: int = 1) -> list:
@@ -260,6 +275,7 @@ def watch_demonstrations(rig: Rig, demos, som=None, n_guesses: int = 1) -> list:
     c = rig.circuit and rig.config
     guess_rng = rng_for(rig.seed, "fig17", "guesses")
     rows = []
+    rig.first_watch = float(rig.net.t / second)
     for i, demo in enumerate(demos):
         hand = demo.hand[:rig.n]
         labels = som.label(hand) if som is not None else None
@@ -280,26 +296,34 @@ def _split(rows, test_ids, seed):
     return train, test, perm
 
 
-def score_planner(demos, rows, test_ids, config: HigherOrderConfig, seed: int,
+def score_planner(demos, rows, folds, config: HigherOrderConfig, seed: int,
                   from_block: int = 2) -> dict:
-    """Planner MLP ``features per block → (F0, k)`` on the training demonstrations (and on
-    shuffled targets); each held-out demonstration's estimate is the mean over its blocks from
-    ``from_block`` on. Returns truth and estimates in N and 1/s."""
+    """Planner MLP ``features per block → (F0, k)``, cross-validated: for each fold of ``folds``
+    (sets of demonstration indices) a readout trained on the other demonstrations (and one on
+    their shuffled targets) estimates the fold's demonstrations; each estimate is the mean over
+    the demonstration's blocks from ``from_block`` on (and over its guesses). Returns truth and
+    estimates in N and 1/s for every demonstration of the folds, in order."""
     c = config
     norm = np.array([[c.normalise_f0(d.force.f0), c.normalise_decay(d.force.decay)]
                      for d in demos])
-    train, test, perm = _split(rows, test_ids, seed)
-    feats = [planner_features(r[1]) for r in train]
-    nb = feats[0].shape[0]
-    x = np.concatenate(feats)
     lo, hi = c.decay_range
     scale, offset = np.array([c.force_scale, hi - lo]), np.array([0.0, lo])
-    out = {"planner_truth": norm[[r[0] for r in test]] * scale + offset}
-    for tag, idx in (("", [r[0] for r in train]), ("_shuffled", [train[p][0] for p in perm])):
-        ro = fit_planner_readout(x, np.repeat(norm[idx], nb, axis=0), seed=int(seed))
-        est = np.array([ro.predict(planner_features(r[1]) / TRACE_SCALE)[from_block:].mean(0)
-                        for r in test])
-        out[f"planner_estimate{tag}"] = np.clip(est, 0, 1) * scale + offset
+    ids = sorted(set().union(*folds))
+    est = {"": {}, "_shuffled": {}}
+    for fold in folds:
+        train, test, perm = _split(rows, fold, seed)
+        feats = [planner_features(r[1]) for r in train]
+        nb = feats[0].shape[0]
+        x = np.concatenate(feats)
+        for tag, idx in (("", [r[0] for r in train]), ("_shuffled", [train[p][0] for p in perm])):
+            ro = fit_planner_readout(x, np.repeat(norm[idx], nb, axis=0), seed=int(seed))
+            for r in test:
+                est[tag].setdefault(r[0], []).append(
+                    ro.predict(planner_features(r[1]) / TRACE_SCALE)[from_block:].mean(0))
+    out = {"planner_truth": norm[ids] * scale + offset, "planner_ids": np.array(ids)}
+    for tag, by_demo in est.items():
+        e = np.array([np.mean(by_demo[i], axis=0) for i in ids])
+        out[f"planner_estimate{tag}"] = np.clip(e, 0, 1) * scale + offset
     return out
 
 
@@ -360,20 +384,23 @@ def simulate(seed: int, sizes: HigherOrderSizes, config: HigherOrderConfig | Non
                       rng=rng_for(int(seed), "fig17", "som")).fit(
         np.concatenate([d.hand for d in demos]))
     rows = watch_demonstrations(rig, demos, som, sizes.n_guesses)
-    test_ids = set(range(len(demos) - sizes.n_test_demos, len(demos)))
-    result.update(score_planner(demos, rows, test_ids, config, seed))
+    folds = [set(range(k, min(k + sizes.n_test_demos, len(demos))))
+             for k in range(0, len(demos), sizes.n_test_demos)]
+    result.update(score_planner(demos, rows, folds, config, seed))
     # the dorsal stream sees demonstrations along every primitive
     rig_d = Rig(seed, sizes.trial_s, config=False, dorsal_config=dorsal_config)
     dorsal_demos = _demonstrations(sizes.n_dorsal_demos,
                                    rng_for(int(seed), "fig17", "dorsal_demos"), prims, reach,
                                    decay_range=config.decay_range)
     d_rows = watch_demonstrations(rig_d, dorsal_demos)
+    result["liquid_rates"] = np.vstack([result["liquid_rates"], [_rates(
+        rig_d.dspikes, rig_d.dorsal.liquid, rig_d.first_watch * second, sizes.trial_s)]])
     d_test = set(range(len(dorsal_demos) - sizes.n_test_demos, len(dorsal_demos)))
     result.update(score_dorsal(dorsal_demos, d_rows, d_test, dorsal_config.force_scale, seed,
                                rig_d.n))
     result["demos"] = demos + dorsal_demos
     result["rows"] = rows      # (demo, planner states, dorsal states) per trial; not saved
-    result["test_demo_ids"] = np.array(sorted(test_ids))
+    result["test_demo_ids"] = result["planner_ids"]
     result["straight"] = straight_reaches(prims, result["demos"], reach)
     return result
 

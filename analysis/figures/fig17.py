@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.experiments.higher_order import SIZES, simulate as simulate_higher_order
+from analysis.experiments.higher_order import (RATE_LIQUIDS, SIZES,
+                                               simulate as simulate_higher_order)
 from analysis.metrics.higher_order import (attractor_metrics, demonstration_metrics,
-                                           dorsal_metrics, planner_metrics)
+                                           dorsal_metrics, liquid_rate_metrics, planner_metrics)
 from analysis.plots.higher_order import plot_higher_order
 from circuits.higher_order import HigherOrderConfig
 from spiking_obs.motor.force import DIRECTIONS
@@ -46,6 +47,7 @@ def summarize(result: dict) -> dict:
                          {tag: result[f"dorsal_estimate{tag}"]
                           for tag in ("", "_raw_grid", "_shuffled")}),
         **demonstration_metrics(result["demos"], result["straight"]),
+        **liquid_rate_metrics(dict(zip(RATE_LIQUIDS, result["liquid_rates"]))),
     }
 
 
@@ -55,7 +57,11 @@ def plot(result: dict):
 
 
 @reproduction("fig17", "Higher-order control: the attractor readout descends to zero", order=17,
-              headline=("readout_nrmse", "free_running_nrmse", "final_fraction"))
+              headline=(("readout_nrmse", "<=", 0.3), ("free_running_nrmse_worst", "<=", 0.35),
+                        ("planner_f0_r2", ">=", 0.7), ("planner_decay_r2", ">=", 0.5),
+                        "planner_f0_r2_shuffled", "planner_decay_r2_shuffled", "dorsal_error_N",
+                        "dorsal_error_N_raw_grid", "liquid_rate_hz.attractor",
+                        "liquid_rate_hz.planner", "liquid_rate_hz.dorsal"))
 def run(ctx) -> Outcome:
     """Reproduce Fig 17 (paper size, or ``ctx.quick``) for ``ctx.seed``."""
     sizes, config = SIZES.pick(ctx.quick), HigherOrderConfig()

@@ -6,34 +6,57 @@ import numpy as np
 
 from spiking_obs.substrate.readouts import nrmse
 
-__all__ = ["attractor_metrics", "planner_metrics", "dorsal_metrics", "demonstration_metrics"]
+__all__ = ["attractor_metrics", "planner_metrics", "dorsal_metrics", "demonstration_metrics",
+           "r_squared", "liquid_rate_metrics"]
 
 
 def _pooled_nrmse(truth, pred) -> float:
     return float(nrmse(np.asarray(truth).reshape(-1), np.asarray(pred).reshape(-1)))
 
 
+def r_squared(truth, estimate) -> float:
+    """Coefficient of determination ``1 − SSE / SST`` of ``estimate`` against ``truth`` (1 for a
+    perfect estimate, 0 for the truth's mean, below 0 for worse than the mean)."""
+    y, e = np.asarray(truth, float).reshape(-1), np.asarray(estimate, float).reshape(-1)
+    sst = float(np.sum((y - y.mean()) ** 2))
+    return float(1.0 - np.sum((y - e) ** 2) / sst) if sst > 0 else float("nan")
+
+
 def attractor_metrics(desired, forced, free) -> dict:
     """Teacher-forced and free-running NRMSE of the readout per 100 ms block against the desired
-    force, and the fraction of its first block the readout (and the desired force) keeps by the
-    last."""
+    force (pooled over the held-out starts, and per start with its worst), and the fraction of
+    its first block the readout (and the desired force) keeps by the last."""
+    by_start = [_pooled_nrmse(d, f) for d, f in zip(desired, free)]
     return {
         "readout_nrmse": _pooled_nrmse(desired, forced),
+        "readout_nrmse_by_start": [_pooled_nrmse(d, f) for d, f in zip(desired, forced)],
         "free_running_nrmse": _pooled_nrmse(desired, free),
+        "free_running_nrmse_by_start": by_start,
+        "free_running_nrmse_worst": float(max(by_start)),
         "final_fraction": float(np.mean(free[:, -1] / free[:, 0])),
         "desired_final_fraction": float(np.mean(desired[:, -1] / desired[:, 0])),
     }
 
 
 def planner_metrics(truth, estimates: dict) -> dict:
-    """Mean absolute error of the planner's held-out ``(F0, k)`` estimates, per ``tag`` of
-    ``estimates`` (``""``, ``"_shuffled"``)."""
+    """Mean absolute error and R² (:func:`r_squared`) of the planner's held-out ``(F0, k)``
+    estimates, per ``tag`` of ``estimates`` (``""``, ``"_shuffled"``)."""
     m = {}
     for tag, est in estimates.items():
         err = np.abs(est - truth).mean(0)
         m[f"planner_f0_error_N{tag}"] = float(err[0])
         m[f"planner_decay_error_per_s{tag}"] = float(err[1])
+        m[f"planner_f0_r2{tag}"] = r_squared(truth[:, 0], est[:, 0])
+        m[f"planner_decay_r2{tag}"] = r_squared(truth[:, 1], est[:, 1])
     return m
+
+
+def liquid_rate_metrics(rates: dict) -> dict:
+    """``liquid_rate_hz``: the mean rate (Hz) of each liquid of the experiment (``{name: Hz}``)
+    and the fraction of its neurons that fired (``liquid_active_fraction``); ``rates`` maps a
+    liquid's name to ``(rate, active fraction)``."""
+    return {"liquid_rate_hz": {k: float(v[0]) for k, v in rates.items()},
+            "liquid_active_fraction": {k: float(v[1]) for k, v in rates.items()}}
 
 
 def dorsal_metrics(truth, estimates: dict) -> dict:

@@ -13,7 +13,11 @@ from spiking_obs.motor.primitives import fit_primitives
 CONTRACT = ("readout_nrmse", "free_running_nrmse", "final_fraction",
             "planner_f0_error_N", "planner_decay_error_per_s",
             "planner_f0_error_N_shuffled", "planner_decay_error_per_s_shuffled",
-            "dorsal_nrmse", "dorsal_nrmse_raw_grid", "dorsal_nrmse_shuffled")
+            "dorsal_nrmse", "dorsal_nrmse_raw_grid", "dorsal_nrmse_shuffled",
+            "free_running_nrmse_by_start", "free_running_nrmse_worst", "planner_f0_r2",
+            "planner_decay_r2", "planner_f0_r2_shuffled", "planner_decay_r2_shuffled",
+            "dorsal_error_N", "dorsal_error_N_raw_grid", "dorsal_error_N_shuffled",
+            "liquid_rate_hz")
 
 
 def _fake_result():
@@ -36,6 +40,7 @@ def _fake_result():
         planner_estimate_shuffled=truth2 + [3.0, 1.0],
         dorsal_truth=vec, dorsal_estimate=vec + [1.0, 0.0], dorsal_estimate_raw_grid=vec * 0.5,
         dorsal_estimate_shuffled=np.zeros((2, 2)), demos=demos,
+        liquid_rates=np.array([[20.0, 0.9], [15.0, 0.8], [30.0, 1.0]]),
         straight={-1: demonstrate(prims, START, OBJECT_TARGETS[1], HigherOrderForce(0.0, 1.0, "up"))})
 
 
@@ -50,6 +55,15 @@ def test_summarize_contract_and_values():
     assert m["planner_decay_error_per_s_shuffled"] == pytest.approx(1.0)
     assert m["dorsal_error_N"] == pytest.approx(1.0)
     assert m["dorsal_error_N_shuffled"] == pytest.approx(8.0)
+    # per start: the second start's free run is half its desired force
+    half = 0.5 * r["desired"][1]
+    assert m["free_running_nrmse_by_start"][1] == pytest.approx(
+        np.sqrt(np.mean(half ** 2)) / np.std(r["desired"][1]))
+    assert m["free_running_nrmse_worst"] == max(m["free_running_nrmse_by_start"])
+    # R²: 1 − SSE/SST over the two estimates (F0 off by 1 N, spread ±2 N)
+    assert m["planner_f0_r2"] == pytest.approx(1 - 2 * 1.0 / 8.0)
+    assert m["planner_decay_r2_shuffled"] == pytest.approx(1 - 2 * 1.0 / 0.5)
+    assert m["liquid_rate_hz"] == {"attractor": 20.0, "planner": 15.0, "dorsal": 30.0}
     fig = fig17.plot(r)
     assert len(fig.axes) >= 7
 
