@@ -82,7 +82,7 @@ from spiking_obs.substrate.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, Po
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import DIRECTIONS, HigherOrderForce, check_rate_range
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
-from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
+from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DynamicSynapseConfig, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
                                 LIF_RESET, LIF_THRESHOLD, STATIC_SYNAPSE_MODEL,
                                 STATIC_SYNAPSE_ON_PRE)
 from spiking_obs.substrate.readouts import LinearReadout, NNReadout, block_average
@@ -94,6 +94,7 @@ __all__ = [
     "build_higher_order_circuit",
     "declare_higher_order_circuit",
     "fit_attractor_readout",
+    "attractor_target",
     "planner_features",
     "fit_planner_readout",
     "planner_sequence_features",
@@ -139,6 +140,18 @@ from_out : 1 (constant)
 signal = from_out * fed_back_pre + (1 - from_out) * drive_pre : 1
 I_ext_post = g_an * (inv + (1 - 2 * inv) * signal) : amp (summed)
 """
+
+
+#: Both liquids of the circuit: Maass 2002 dynamic synapses at half strength, background
+#: [12.5, 13.5] nA (0.5–1.5 mV below threshold instead of 0.5 mV below to 0.5 mV below): the
+#: liquid fires only where its inputs drive it, at ~25–30 Hz, irregularly (docs/higher_order.md
+#: §3, "The liquid regime"). The substrate's default ([13.5, 14.5] nA, full-strength synapses)
+#: with the 18 nA inputs of before made both liquids a solid block at 120–150 Hz.
+_LIQUID = LiquidConfig(synapses=DynamicSynapseConfig(weight_scale=0.5),
+                       i_background=(12.5 * nA, 13.5 * nA))
+
+#: Time constant of the attractor's readout unit (docs/higher_order.md §3).
+TAU_READOUT = 100 * ms
 
 
 @dataclass(frozen=True)
@@ -196,8 +209,8 @@ class HigherOrderConfig:
     """
 
     direction: str = "left"
-    attractor: LiquidConfig = field(default_factory=LiquidConfig)
-    planner: LiquidConfig = field(default_factory=LiquidConfig)
+    attractor: LiquidConfig = field(default_factory=lambda: _LIQUID)
+    planner: LiquidConfig = field(default_factory=lambda: _LIQUID)
     force_scale: float = 20.0
     decay_range: tuple = (1.5, 6.0)
     input_gain: Any = quantity_field(4 * nA)
@@ -212,10 +225,10 @@ class HigherOrderConfig:
     som_side: int = 9
     n_per_dim: int = 10
     p_input: float = 0.2
-    input_weight: Any = quantity_field(18 * nA)
-    tau_readout: Any = quantity_field(20 * ms)
+    input_weight: Any = quantity_field(2 * nA)
+    tau_readout: Any = quantity_field(TAU_READOUT)
     ridge_alpha: float = 1.0
-    loop_gain: float = 0.85
+    loop_gain: float = 1.0
 
     def __post_init__(self):
         if self.direction not in DIRECTIONS:
@@ -240,6 +253,10 @@ class HigherOrderConfig:
         check_probability(self, "p_input", self.p_input)
         check_quantity(self, "input_weight", self.input_weight, amp)
         check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
+        if float(self.tau_readout / second) * self.decay_range[1] >= 1.0:
+            raise ConfigError(f"HigherOrderConfig.tau_readout: must be below 1 / the fastest decay "
+                              f"({1e3 / self.decay_range[1]:.0f} ms; the readout's target "
+                              f"teacher · (1 − k τ) must stay positive), got {self.tau_readout}")
         check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
         check_number(self, "loop_gain", self.loop_gain, low=0.0, high=1.0, low_open=True)
 
@@ -337,7 +354,9 @@ class HigherOrderCircuit:
         self.unit.decay_teach = force.decay * Hz
         self.unit.onset = onset
         self.unit.closed = 1.0 if closed else 0.0
-        self.unit.out = self.unit.out_bias[:] if not closed else c.normalise_f0(force.f0)
+        # both modes start the readout at the start value (a slow unit would otherwise spend its
+        # first τ_readout rising to it while the teacher already decays)
+        self.unit.out = c.normalise_f0(force.f0)
 
     # -- readout ------------------------------------------------------------------------------
     def set_weights(self, readout: LinearReadout) -> None:
@@ -472,6 +491,24 @@ def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng=N
     analog.inv = np.concatenate(inv)
     analog.from_out = np.concatenate(from_out)
     return HigherOrderCircuit(c, part, unit, readout, analog)
+
+
+def attractor_target(teacher, decay: float, config: HigherOrderConfig | None = None
+                     ) -> np.ndarray:
+    """What the readout unit's input must be for its output to equal ``teacher``.
+
+    The unit low-passes its input (``τ dout/dt = in − out``, ``τ`` =
+    :attr:`HigherOrderConfig.tau_readout`), so the input that makes ``out`` follow
+    ``teacher = F0 exp(−k t)`` is ``teacher + τ d teacher/dt = teacher · (1 − k τ)``. Fitting the
+    ridge readout to the teacher itself (as before) makes the output lag it by ``τ``; free
+    running, that lag is a loop gain of ``1 / (1 − k τ)`` per step too high, which a
+    ``loop_gain`` below 1 had to cancel, and then cancelled for one decay rate only
+    (docs/higher_order.md §3). With this target a loop gain of 1 follows every decay rate that
+    the decay train tells the liquid.
+    """
+    c = HigherOrderConfig() if config is None else config
+    k = check_number("attractor_target", "decay", decay, low=0.0)
+    return np.asarray(teacher, float) * (1.0 - k * float(c.tau_readout / second))
 
 
 def fit_attractor_readout(states, targets, alpha: float = 1.0, skip: int = 3) -> LinearReadout:

@@ -41,10 +41,13 @@ from circuits.dorsal import (
 from circuits.higher_order import (
     TRACE_SCALE,
     HigherOrderConfig,
+    attractor_target,
     build_higher_order_circuit,
     fit_attractor_readout,
     fit_planner_readout,
+    fit_planner_sequence_readout,
     planner_features,
+    planner_sequence_features,
 )
 from circuits.state_estimation import SymbolicMap, SymbolicMapConfig
 from spiking_obs.motor.force import (
@@ -229,7 +232,7 @@ def train_attractor(rig: Rig, f0s, decays, labels=None) -> None:
                 _, st, tr = rig.run_trial(HigherOrderForce(f0, k, c.direction), closed=False,
                                           object_label=int(label))
                 x.append(st["attractor"])
-                y.append(tr["teacher"])
+                y.append(attractor_target(tr["teacher"], k, c))
     rig.circuit.set_weights(fit_attractor_readout(x, y, alpha=c.ridge_alpha))
 
 
@@ -297,33 +300,47 @@ def _split(rows, test_ids, seed):
 
 
 def score_planner(demos, rows, folds, config: HigherOrderConfig, seed: int,
-                  from_block: int = 2) -> dict:
-    """Planner MLP ``features per block → (F0, k)``, cross-validated: for each fold of ``folds``
-    (sets of demonstration indices) a readout trained on the other demonstrations (and one on
-    their shuffled targets) estimates the fold's demonstrations; each estimate is the mean over
-    the demonstration's blocks from ``from_block`` on (and over its guesses). Returns truth and
-    estimates in N and 1/s for every demonstration of the folds, in order."""
+                  from_block: int = 2, sequence_alpha: float = 10.0) -> dict:
+    """The planner's readouts of the demonstrator's ``(F0, k)``, cross-validated: for each fold
+    of ``folds`` (sets of demonstration indices), readouts trained on the other demonstrations
+    (and on their shuffled targets) estimate the fold's demonstrations.
+
+    * ``planner_estimate``: the paper's readout, an MLP ``features per block → (F0, k)``
+      (:func:`~circuits.higher_order.planner_features`); a demonstration's estimate is the mean
+      over its blocks from ``from_block`` on (and over its guesses);
+    * ``planner_sequence_estimate``: a ridge readout (α = ``sequence_alpha``) of the whole
+      movement's block means (:func:`~circuits.higher_order.planner_sequence_features`), one row
+      per watched movement, as the observation experiment reads its planner.
+
+    Returns truth and estimates in N and 1/s for every demonstration of the folds, in order
+    (``planner_ids``)."""
     c = config
     norm = np.array([[c.normalise_f0(d.force.f0), c.normalise_decay(d.force.decay)]
                      for d in demos])
     lo, hi = c.decay_range
     scale, offset = np.array([c.force_scale, hi - lo]), np.array([0.0, lo])
     ids = sorted(set().union(*folds))
-    est = {"": {}, "_shuffled": {}}
+    est = {f"{kind}{tag}": {} for kind in ("", "_sequence") for tag in ("", "_shuffled")}
     for fold in folds:
         train, test, perm = _split(rows, fold, seed)
         feats = [planner_features(r[1]) for r in train]
         nb = feats[0].shape[0]
         x = np.concatenate(feats)
+        seq = np.array([planner_sequence_features(r[1]) for r in train])
         for tag, idx in (("", [r[0] for r in train]), ("_shuffled", [train[p][0] for p in perm])):
             ro = fit_planner_readout(x, np.repeat(norm[idx], nb, axis=0), seed=int(seed))
+            ridge = fit_planner_sequence_readout(seq, norm[idx], alpha=sequence_alpha)
             for r in test:
                 est[tag].setdefault(r[0], []).append(
                     ro.predict(planner_features(r[1]) / TRACE_SCALE)[from_block:].mean(0))
+                est[f"_sequence{tag}"].setdefault(r[0], []).append(
+                    ridge.predict(planner_sequence_features(r[1])[None])[0])
     out = {"planner_truth": norm[ids] * scale + offset, "planner_ids": np.array(ids)}
-    for tag, by_demo in est.items():
+    for key, by_demo in est.items():
         e = np.array([np.mean(by_demo[i], axis=0) for i in ids])
-        out[f"planner_estimate{tag}"] = np.clip(e, 0, 1) * scale + offset
+        kind, tag = ("_sequence", key[len("_sequence"):]) if key.startswith("_sequence") \
+            else ("", key)
+        out[f"planner{kind}_estimate{tag}"] = np.clip(e, 0, 1) * scale + offset
     return out
 
 

@@ -39,8 +39,8 @@ class LiquidSizes:
     n_pairs: int
 
 
-SIZES = {"paper": LiquidSizes(t_on=0.5, t_after=0.3, distances=(0.0, 0.05, 0.1, 0.2, 0.4),
-                              n_pairs=3),
+SIZES = {"paper": LiquidSizes(t_on=0.5, t_after=0.3, distances=(0.0, 0.1, 0.2, 0.4),
+                              n_pairs=2),
          "quick": LiquidSizes(t_on=0.3, t_after=0.3, distances=(0.0, 0.1, 0.4), n_pairs=2)}
 
 

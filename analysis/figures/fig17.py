@@ -43,6 +43,10 @@ def summarize(result: dict) -> dict:
         **attractor_metrics(result["desired"], result["forced"], result["free"]),
         **planner_metrics(result["planner_truth"],
                           {tag: result[f"planner_estimate{tag}"] for tag in ("", "_shuffled")}),
+        **({} if "planner_sequence_estimate" not in result else planner_metrics(
+            result["planner_truth"], {tag: result[f"planner_sequence_estimate{tag}"]
+                                      for tag in ("", "_shuffled")},
+            prefix="planner_sequence")),
         **dorsal_metrics(result["dorsal_truth"],
                          {tag: result[f"dorsal_estimate{tag}"]
                           for tag in ("", "_raw_grid", "_shuffled")}),
@@ -59,7 +63,8 @@ def plot(result: dict):
 @reproduction("fig17", "Higher-order control: the attractor readout descends to zero", order=17,
               headline=(("readout_nrmse", "<=", 0.3), ("free_running_nrmse_worst", "<=", 0.35),
                         ("planner_f0_r2", ">=", 0.7), ("planner_decay_r2", ">=", 0.5),
-                        "planner_f0_r2_shuffled", "planner_decay_r2_shuffled", "dorsal_error_N",
+                        "planner_f0_r2_shuffled", "planner_decay_r2_shuffled",
+                        "planner_sequence_f0_r2", "planner_sequence_decay_r2", "dorsal_error_N",
                         "dorsal_error_N_raw_grid", "liquid_rate_hz.attractor",
                         "liquid_rate_hz.planner", "liquid_rate_hz.dorsal"))
 def run(ctx) -> Outcome:

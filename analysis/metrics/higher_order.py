@@ -38,16 +38,17 @@ def attractor_metrics(desired, forced, free) -> dict:
     }
 
 
-def planner_metrics(truth, estimates: dict) -> dict:
+def planner_metrics(truth, estimates: dict, prefix: str = "planner") -> dict:
     """Mean absolute error and R² (:func:`r_squared`) of the planner's held-out ``(F0, k)``
-    estimates, per ``tag`` of ``estimates`` (``""``, ``"_shuffled"``)."""
+    estimates, per ``tag`` of ``estimates`` (``""``, ``"_shuffled"``), named
+    ``f"{prefix}_f0_r2{tag}"`` etc."""
     m = {}
     for tag, est in estimates.items():
         err = np.abs(est - truth).mean(0)
-        m[f"planner_f0_error_N{tag}"] = float(err[0])
-        m[f"planner_decay_error_per_s{tag}"] = float(err[1])
-        m[f"planner_f0_r2{tag}"] = r_squared(truth[:, 0], est[:, 0])
-        m[f"planner_decay_r2{tag}"] = r_squared(truth[:, 1], est[:, 1])
+        m[f"{prefix}_f0_error_N{tag}"] = float(err[0])
+        m[f"{prefix}_decay_error_per_s{tag}"] = float(err[1])
+        m[f"{prefix}_f0_r2{tag}"] = r_squared(truth[:, 0], est[:, 0])
+        m[f"{prefix}_decay_r2{tag}"] = r_squared(truth[:, 1], est[:, 1])
     return m
 
 

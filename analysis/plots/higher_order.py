@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 from brian2 import second
 
+from analysis.metrics.higher_order import r_squared
 from analysis.plots.common import get_axes
 
 __all__ = ["plot_attractor_blocks", "plot_demonstrations", "plot_planner", "plot_dorsal",
@@ -67,7 +68,9 @@ def plot_planner(truth, estimate, shuffled, axes=None):
         ax.plot([lo, hi], [lo, hi], "k:", lw=0.8)
         ax.set_xlabel(f"demonstrated {name}")
         ax.set_ylabel("estimate")
-        ax.set_title(f"planning liquid: {name.split(' (')[0]}, held out", fontsize="small")
+        r2 = [r_squared(truth[:, k], e[:, k]) for e in (estimate, shuffled)]
+        ax.set_title(f"planning liquid: {name.split(' (')[0]}, held out; R² {r2[0]:.2f} "
+                     f"(shuffled {r2[1]:.2f})", fontsize="small")
         ax.legend(fontsize="x-small")
     return axes
 
@@ -115,8 +118,8 @@ def plot_higher_order(result: dict, metrics: dict, straight=None):
     bottom = fig.add_subplot(grid[1, 0], sharex=top)
     plot_attractor_blocks(result["desired"][0], result["free"][0], ax=bottom,
                           forced=result["forced"][0])
-    bottom.set_title(f"free-running NRMSE {metrics['free_running_nrmse']:.2f}, final fraction "
-                     f"{metrics['final_fraction']:.2f}", fontsize="small")
+    bottom.set_title(f"teacher forced NRMSE {metrics['readout_nrmse']:.2f}, free running "
+                     f"{metrics['free_running_nrmse_by_start'][0]:.2f}", fontsize="small")
     ax = fig.add_subplot(grid[2, 0])
     for k in range(len(result["free"])):
         ax.plot(np.arange(1, result["free"].shape[1] + 1), result["free"][k], "o-", ms=3,
@@ -125,7 +128,8 @@ def plot_higher_order(result: dict, metrics: dict, straight=None):
                 color=ax.lines[-1].get_color(), lw=0.8)
     ax.set_xlabel("time (100 ms blocks)")
     ax.set_ylabel("force / force_scale")
-    ax.set_title("every held-out start value (free running; dashed: desired)", fontsize="small")
+    ax.set_title(f"every held-out start (free running; dashed: desired); worst NRMSE "
+                 f"{metrics['free_running_nrmse_worst']:.2f}", fontsize="small")
     ax.legend(fontsize="x-small")
     plot_demonstrations(result["demos"], ax=fig.add_subplot(grid[0:2, 1]), straight=straight)
     plot_planner(result["planner_truth"], result["planner_estimate"],
@@ -139,5 +143,8 @@ def plot_higher_order(result: dict, metrics: dict, straight=None):
                 ax=ax, ms=1)
     ax.axhline(result["attractor_size"] - 0.5, color="0.5", lw=0.6)
     ax.set_ylabel("neuron (attractor | planner)")
-    ax.set_title("both liquids, first free-running trial", fontsize="small")
+    rates = metrics.get("liquid_rate_hz", {})
+    ax.set_title("both liquids, first free-running trial: "
+                 + ", ".join(f"{k} {rates[k]:.0f} Hz" for k in ("attractor", "planner")
+                             if k in rates), fontsize="small")
     return fig
