@@ -31,7 +31,8 @@ During training ``closed = 0`` (the analog input is the expected decaying force,
 after training ``closed = 1``: the readout, scaled by :attr:`HigherOrderConfig.loop_gain` (< 1, so
 that the loop contracts), is fed back as the analog input through the analog ``Synapses`` (a
 summed variable onto ``I_ext``), no Python copy. The readout then descends to
-zero on its own (Fig 17). Its output, ``force = force_scale · max(out, 0)`` (N), modulates the
+zero on its own (Fig 17), at the decay rate the decay train gives (the readout is fitted to
+:func:`attractor_target`, the input that makes the unit's low-passed output follow the teacher). Its output, ``force = force_scale · max(out, 0)`` (N), modulates the
 primitive the circuit belongs to (:attr:`HigherOrderConfig.direction`).
 
 **Planning liquid** (``planner``, the paper's second liquid). Inputs: the attractor's readout
@@ -164,7 +165,8 @@ class HigherOrderConfig:
         The primitive this circuit modulates (``up``, ``down``, ``left``, ``right``; default
         ``left``, the paper's Fig 4B example).
     attractor, planner : LiquidConfig
-        The two liquids, 5 × 5 × 5 each (paper §4.6), Maass 2002 dynamic synapses.
+        The two liquids, 5 × 5 × 5 each (paper §4.6), Maass 2002 dynamic synapses at half
+        strength, background [12.5, 13.5] nA (``_LIQUID``).
     force_scale : float
         Force (N) that the normalised drive value 1 stands for (default 20 N, the largest start
         force of the demonstrations).
@@ -193,19 +195,19 @@ class HigherOrderConfig:
     p_input : float
         Connection probability of every Poisson input onto each neuron of its liquid (0.2).
     input_weight : Quantity (current)
-        PSC amplitude of the input synapses onto excitatory neurons (18 nA, Maass 2002; half onto
-        inhibitory ones).
+        PSC amplitude of the input synapses onto excitatory neurons (2 nA; half onto inhibitory
+        ones). Maass 2002's 18 nA from 25–45 input rows drove every neuron to 120–150 Hz.
     tau_readout : Quantity (time)
-        Time constant of the attractor's readout unit (20 ms, as the distance readout): it
-        smooths the spike noise that the feedback would otherwise recirculate.
+        Time constant of the attractor's readout unit (100 ms). Free running, a fitted gain off
+        by δ changes the loop's decay rate by δ / τ: the slow unit keeps a few per cent of
+        fitting error from setting the decay. Must stay below ``1 / max(decay_range)``.
     ridge_alpha : float
         L2 penalty of the attractor readout (1.0).
     loop_gain : float
-        Gain of the fed-back readout in the free-running loop, in (0, 1] (0.85): the drive is
-        ``loop_gain · clip(out, 0, 1.5)``. Teacher forcing fits a readout that reproduces its
-        analog input, so the loop's gain is close to 1 and its fitting error decides whether it
-        descends, stalls or runs away to the clip; a gain below 1 makes the loop contract, so
-        the readout descends to zero whatever the small error (docs/higher_order.md §3).
+        Gain of the fed-back readout in the free-running loop, in (0, 1] (1): the drive is
+        ``loop_gain · clip(out, 0, 1.5)``. The readout is fitted to :func:`attractor_target`, so
+        the teacher trajectory solves the closed loop at gain 1; a gain below 1 adds a decay of
+        ``(1 − gain) / tau_readout`` to every start (docs/higher_order.md §3).
     """
 
     direction: str = "left"

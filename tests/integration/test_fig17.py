@@ -75,9 +75,10 @@ def test_fig17_quick_reproduction(tmp_path):
     run_reproduction("fig17", tmp_path, seed=0, quick=True)
     m = json.loads((tmp_path / "fig17.json").read_text())
     metrics = m.get("metrics", m)
-    # quick, seeds 0-4: final_fraction 0.07-0.20, free-running NRMSE 0.34-0.55, readout 0.26-0.48
-    assert metrics["final_fraction"] < 0.35
-    assert metrics["free_running_nrmse"] < 0.75
-    assert metrics["readout_nrmse"] < 0.6
+    # quick, seed 0 (docs/higher_order.md §5): readout 0.07, free running per start 0.32, 0.06,
+    # attractor / planner 30 / 24 Hz
+    assert metrics["readout_nrmse"] < 0.2
+    assert metrics["free_running_nrmse_worst"] < 0.5
+    assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["dorsal_error_N"] < metrics["dorsal_error_N_shuffled"]
     assert (tmp_path / "fig17.png").exists() and (tmp_path / "fig17.npz").exists()

@@ -1,5 +1,6 @@
-"""The higher-order circuit in Brian2: the attractor readout descends to zero on its own, and the
-dorsal stream's readout beats a shuffled control (quick sizes, numpy target)."""
+"""The higher-order circuit in Brian2: the free-running attractor readout follows the desired force
+(an untrained one does not), and the dorsal stream's readout beats a shuffled control (quick
+sizes, numpy target)."""
 
 import numpy as np
 import pytest
@@ -11,6 +12,10 @@ from circuits.higher_order import build_higher_order_circuit
 from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       demonstrate)
 from spiking_obs.motor.primitives import fit_primitives
+from spiking_obs.substrate.readouts import nrmse
+
+#: Free-running NRMSE bound of the 0.6 s probe (measured in docs/higher_order.md §6).
+FREE_NRMSE_BOUND = 0.5
 
 
 def test_fixed_names_and_ports():
@@ -38,32 +43,46 @@ def attractor_rig():
     return rig
 
 
-def test_attractor_descends_to_zero_free_running(attractor_rig):
-    """Bounds from seeds 0-4 of this set-up (0.6 s trials, loop gain 0.85): first block
-    0.44-0.52, last/first 0.004-0.29, largest rise of the 3-block mean -0.014 (it never rose),
-    teacher-forced r 0.86-0.98; desired last/first 0.11."""
+def test_free_running_readout_follows_the_desired_force(attractor_rig):
+    """Bounds from seed 1 of this set-up (0.6 s trials, trained under label 0 only): see the
+    printed values in docs/higher_order.md §6."""
     res = probe_attractor(attractor_rig, [(14.0, 4.5)])
     free, desired = res["free"][0], res["desired"][0]
     # the loop runs on its own readout: the analog input *is* the fed-back readout
     gain = attractor_rig.config.loop_gain
     assert res["free_drive"][0][0] == pytest.approx(gain * 14.0 / 20.0, rel=0.05)
-    # it descends from the start force towards zero, as the desired force does, never rising
-    assert free[0] > 0.35
+    # it follows the desired force block by block, descending from the start force
+    assert nrmse(desired, free) < FREE_NRMSE_BOUND, (free, desired)
     assert free[-1] < 0.45 * free[0]
-    assert free[3:].mean() < 0.6 * free[:3].mean()
-    assert np.all(np.diff(np.convolve(free, np.ones(3) / 3, "valid")) < 0.02)
-    # the teacher-forced readout follows the desired force
-    assert np.corrcoef(res["forced"][0], desired)[0, 1] > 0.75
+    assert nrmse(desired, res["forced"][0]) < 0.3
+
+
+def test_an_untrained_readout_falls_to_zero_and_fails(attractor_rig):
+    """The control: with the readout's weights zeroed the unit only relaxes from the start value
+    to 0 (in ~τ_readout), which fails the bound the trained readout meets."""
+    rig = attractor_rig
+    w = np.asarray(rig.circuit.readout_synapses.w_ro[:]).copy()
+    b = float(rig.circuit.unit.out_bias[0])
+    try:
+        rig.circuit.readout_synapses.w_ro = 0.0
+        rig.circuit.unit.out_bias = 0.0
+        res = probe_attractor(rig, [(14.0, 4.5)])
+    finally:
+        rig.circuit.readout_synapses.w_ro = w
+        rig.circuit.unit.out_bias = b
+    assert nrmse(res["desired"][0], res["free"][0]) > FREE_NRMSE_BOUND
 
 
 def test_online_readout_is_the_fitted_ridge(attractor_rig):
-    """Brian2's readout unit computes w·trace + b of the fitted readout (low-passed, 20 ms)."""
+    """Brian2's readout unit computes w·trace + b of the fitted readout (low-passed)."""
+    import brian2
+
     rig = attractor_rig
     t0, st, tr = rig.run_trial(HigherOrderForce(10.0, 3.0, rig.config.direction), closed=False)
     w = np.asarray(rig.circuit.readout_synapses.w_ro[:])
     b = float(rig.circuit.unit.out_bias[0])
     offline = st["attractor"] @ w + b
-    a = np.exp(-1.0 / 2.0)                  # 10 ms samples through the 20 ms unit
+    a = np.exp(-10 * brian2.ms / rig.config.tau_readout)     # 10 ms samples through the unit
     low = np.empty_like(offline)
     low[0] = tr["out"][0]
     for k in range(1, len(offline)):
