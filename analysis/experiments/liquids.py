@@ -39,7 +39,7 @@ class LiquidSizes:
     n_pairs: int
 
 
-SIZES = {"paper": LiquidSizes(t_on=0.5, t_after=0.3, distances=(0.0, 0.1, 0.2, 0.4),
+SIZES = {"paper": LiquidSizes(t_on=0.4, t_after=0.25, distances=(0.0, 0.2, 0.4),
                               n_pairs=2),
          "quick": LiquidSizes(t_on=0.3, t_after=0.3, distances=(0.0, 0.1, 0.4), n_pairs=2)}
 
@@ -162,7 +162,9 @@ def probe_liquid(probe: _Probe, sizes: LiquidSizes, seed: int) -> dict:
     d_max = max(sizes.distances)
     memory = memory_ms(np.mean(after[d_max], axis=0), np.mean(after[0.0], axis=0))
     out = {"rate_hz": float(np.mean(rates)), "active_fraction": float(np.mean(actives)),
-           "isi_cv": float(np.nanmedian(cvs)), **curve, "memory_ms": memory}
+           "isi_cv": float(np.nanmedian(cvs)), **curve, "memory_ms": memory,
+           "after_differ": np.mean(after[d_max], axis=0).tolist(),
+           "after_same": np.mean(after[0.0], axis=0).tolist()}
     out["regime"] = liquid_regime(out["rate_hz"], out["isi_cv"], out["separation"], memory)
     return out
 

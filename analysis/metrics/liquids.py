@@ -9,8 +9,8 @@ Separation (Maass et al. 2002, their Fig 2): the distance ``‖x_u(t) − x_v(t)
 liquid states for two inputs ``u``, ``v``, averaged over the trial, grows with the distance
 ``d(u, v)`` of the inputs; the curve starts at the *noise floor*, the distance for the same
 input with its noise redrawn (Poisson spikes and initial potentials). A liquid "separates" when
-the curve rises above the floor. Its *memory* is how long the state distance stays above the
-floor after the two inputs have become the same again.
+the curve rises above the floor. Its *memory* is how long the excess of the state distance over the floor lasts after the
+two inputs have become the same again (:func:`memory_ms`).
 
 Everything here works on arrays (spike indices and times, sampled states); the experiment that
 drives the liquids is :mod:`analysis.experiments.liquids`.
@@ -109,7 +109,7 @@ def separation_curve(pairs: dict) -> dict:
             "noise_floor": floor, "separation": float(sep)}
 
 
-def memory_ms(differ, same, dt_ms: float = 10.0, margin: float = 1.5) -> float:
+def memory_ms(differ, same, dt_ms: float = 10.0) -> float:
     """How long (ms) two trials' states stay apart after their inputs have become the same.
 
     Parameters
@@ -121,30 +121,35 @@ def memory_ms(differ, same, dt_ms: float = 10.0, margin: float = 1.5) -> float:
         The same for two trials whose inputs were always the same (their noise redrawn).
     dt_ms : float
         Sample period (10 ms).
-    margin : float
-        ``differ`` counts as apart while above ``margin ×`` the mean of ``same``.
 
     Returns
     -------
     float
-        Time of the first sample at or below the threshold (the whole window if it never
-        falls).
+        The time the excess ``differ − mean(same)`` takes to fall to ``1/e`` of its value at
+        the switch (first sample at or below; the whole window if it never falls; 0 if there
+        is no excess). A liquid state that is only the 30 ms filter of its input forgets in
+        about that filter's time constant plus the membrane's; recurrence that carries the
+        input makes it longer.
     """
     differ, same = np.asarray(differ, float), np.asarray(same, float)
-    threshold = float(margin) * float(np.mean(same))
-    below = np.flatnonzero(differ <= threshold)
+    floor = float(np.mean(same))
+    excess = differ - floor
+    if excess.size == 0 or excess[0] <= 0:
+        return 0.0
+    below = np.flatnonzero(excess <= excess[0] / np.e)
     return float((below[0] if below.size else differ.size) * float(dt_ms))
 
 
 def liquid_regime(rate_hz: float, cv: float, separation: float, memory: float,
                   state_tau_ms: float = 30.0) -> str:
-    """``"liquid"`` (separates its inputs and remembers them past three state-filter time
-    constants), ``"rate code"`` (separates, no memory past that: a filtered copy of the input,
-    or clock-like firing), ``"saturated"`` (separates nothing) or ``"silent"``."""
+    """Our verdict (docs/model.md §3): ``"silent"``; ``"noise-dominated"`` (the state for the
+    largest input distance lies less than 20 % above the noise floor); ``"liquid"`` (irregular
+    firing, ISI CV > 0.2, and a memory longer than twice the state filter's time constant:
+    recurrence carries the input); else ``"rate code"`` (a filtered copy of its input)."""
     if not rate_hz > 0:
         return "silent"
-    if not separation > 0.5:
-        return "saturated"
-    if memory > 3 * state_tau_ms and cv > 0.2:
+    if not separation > 0.2:
+        return "noise-dominated"
+    if memory > 2 * state_tau_ms and cv > 0.2:
         return "liquid"
     return "rate code"

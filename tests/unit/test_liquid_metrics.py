@@ -58,11 +58,12 @@ def test_identical_inputs_give_the_noise_floor_and_a_silent_liquid_separates_not
 def test_memory_is_the_time_the_states_stay_apart():
     t = np.arange(50) * 10.0                  # ms
     same = np.ones(50)
-    fading = 1.0 + 9.0 * np.exp(-t / 100.0)   # falls to 1.5 at 100 ln 18 = 289 ms
-    assert memory_ms(fading, same) == pytest.approx(290.0)
+    fading = 1.0 + 9.0 * np.exp(-t / 100.0)   # the excess falls to 1/e at 100 ms
+    assert memory_ms(fading + 1e-9, same) == pytest.approx(110.0)
+    assert memory_ms(1.0 + 9.0 * np.exp(-t / 30.0) + 1e-9, same) == pytest.approx(40.0)
     assert memory_ms(same, same) == 0.0
     assert memory_ms(np.full(50, 5.0), same) == 500.0
-    assert liquid_regime(20.0, 0.8, 2.0, 290.0) == "liquid"
-    assert liquid_regime(20.0, 0.05, 2.0, 290.0) == "rate code"
+    assert liquid_regime(20.0, 0.8, 2.0, 110.0) == "liquid"
+    assert liquid_regime(20.0, 0.05, 2.0, 110.0) == "rate code"
     assert liquid_regime(20.0, 0.8, 2.0, 40.0) == "rate code"
-    assert liquid_regime(130.0, 0.4, 0.1, 40.0) == "saturated"
+    assert liquid_regime(130.0, 0.4, 0.1, 40.0) == "noise-dominated"
