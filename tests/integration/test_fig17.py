@@ -75,8 +75,8 @@ def test_fig17_quick_reproduction(tmp_path):
     run_reproduction("fig17", tmp_path, seed=0, quick=True)
     m = json.loads((tmp_path / "fig17.json").read_text())
     metrics = m.get("metrics", m)
-    # quick, seed 0 (docs/higher_order.md §5): readout 0.07, free running per start 0.32, 0.06,
-    # attractor / planner 30 / 24 Hz
+    # quick, seeds 0-2 (docs/higher_order.md §5): readout 0.04-0.09, worst free-running start
+    # 0.26-0.32, attractor / planner 26-31 / 23-26 Hz
     assert metrics["readout_nrmse"] < 0.2
     assert metrics["free_running_nrmse_worst"] < 0.5
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
