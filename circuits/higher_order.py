@@ -197,6 +197,8 @@ class HigherOrderConfig:
     input_weight : Quantity (current)
         PSC amplitude of the input synapses onto excitatory neurons (2 nA; half onto inhibitory
         ones). Maass 2002's 18 nA from 25–45 input rows drove every neuron to 120–150 Hz.
+    planner_input_weight : Quantity (current) or None
+        The same for the Poisson inputs onto the planner (``None``: ``input_weight``).
     tau_readout : Quantity (time)
         Time constant of the attractor's readout unit (100 ms). Free running, a fitted gain off
         by δ changes the loop's decay rate by δ / τ: the slow unit keeps a few per cent of
@@ -228,6 +230,7 @@ class HigherOrderConfig:
     n_per_dim: int = 10
     p_input: float = 0.2
     input_weight: Any = quantity_field(2 * nA)
+    planner_input_weight: Any = None
     tau_readout: Any = quantity_field(TAU_READOUT)
     ridge_alpha: float = 1.0
     loop_gain: float = 1.0
@@ -254,6 +257,8 @@ class HigherOrderConfig:
             check_quantity(self, name, getattr(self, name), Hz, nonnegative=True)
         check_probability(self, "p_input", self.p_input)
         check_quantity(self, "input_weight", self.input_weight, amp)
+        if self.planner_input_weight is not None:
+            check_quantity(self, "planner_input_weight", self.planner_input_weight, amp)
         check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
         if float(self.tau_readout / second) * self.decay_range[1] >= 1.0:
             raise ConfigError(f"HigherOrderConfig.tau_readout: must be below 1 / the fastest decay "
@@ -405,11 +410,12 @@ def _declare(b: SubstrateBuilder, c: HigherOrderConfig) -> SubstrateBuilder:
     b.add_poisson_events("decay", c.n_start, rest)
     b.add_poisson_events("object", c.n_classes * c.n_per_class, rest)
     b.add_population_code("som", PopulationCodeConfig(n_dims=2, n_per_dim=c.n_per_dim))
-    kw = dict(p=c.p_input, weight=c.input_weight)
     for source, targets in (("start", ("attractor", "planner")), ("decay", ("attractor",)),
                             ("object", ("attractor", "planner")), ("som", ("planner",))):
         for target in targets:
-            b.connect(source, target, **kw)
+            w = c.input_weight if target == "attractor" or c.planner_input_weight is None \
+                else c.planner_input_weight
+            b.connect(source, target, p=c.p_input, weight=w)
     return b
 
 
