@@ -82,3 +82,18 @@ def test_fig17_quick_reproduction(tmp_path):
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["dorsal_error_N"] < metrics["dorsal_error_N_shuffled"]
     assert (tmp_path / "fig17.png").exists() and (tmp_path / "fig17.npz").exists()
+
+
+@pytest.mark.long
+def test_fig17_paper_size_attractor_and_rates(tmp_path):
+    """Paper size, seed 0 (docs/higher_order.md §5): readout 0.13, worst free-running start 0.42
+    (the issue's target 0.35 is not met), attractor / planner 24 / 21 Hz, the sequence readout's
+    decay R² 0.56 against shuffled −0.30."""
+    from spiking_obs.runner.reproduce import run_reproduction
+
+    run_reproduction("fig17", tmp_path, seed=0, quick=False)
+    metrics = json.loads((tmp_path / "fig17.json").read_text())["metrics"]
+    assert metrics["readout_nrmse"] < 0.25
+    assert metrics["free_running_nrmse_worst"] < 0.6
+    assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
+    assert metrics["planner_sequence_decay_r2"] > metrics["planner_sequence_decay_r2_shuffled"]
