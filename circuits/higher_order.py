@@ -31,7 +31,8 @@ During training ``closed = 0`` (the analog input is the expected decaying force,
 after training ``closed = 1``: the readout, scaled by :attr:`HigherOrderConfig.loop_gain` (< 1, so
 that the loop contracts), is fed back as the analog input through the analog ``Synapses`` (a
 summed variable onto ``I_ext``), no Python copy. The readout then descends to
-zero on its own (Fig 17). Its output, ``force = force_scale · max(out, 0)`` (N), modulates the
+zero on its own (Fig 17), at the decay rate the decay train gives (the readout is fitted to
+:func:`attractor_target`, the input that makes the unit's low-passed output follow the teacher). Its output, ``force = force_scale · max(out, 0)`` (N), modulates the
 primitive the circuit belongs to (:attr:`HigherOrderConfig.direction`).
 
 **Planning liquid** (``planner``, the paper's second liquid). Inputs: the attractor's readout
@@ -82,7 +83,7 @@ from spiking_obs.substrate.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, Po
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import DIRECTIONS, HigherOrderForce, check_rate_range
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
-from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
+from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DynamicSynapseConfig, DYNAMIC_SYNAPSE_ON_PRE, LIF_EQUATIONS,
                                 LIF_RESET, LIF_THRESHOLD, STATIC_SYNAPSE_MODEL,
                                 STATIC_SYNAPSE_ON_PRE)
 from spiking_obs.substrate.readouts import LinearReadout, NNReadout, block_average
@@ -94,6 +95,7 @@ __all__ = [
     "build_higher_order_circuit",
     "declare_higher_order_circuit",
     "fit_attractor_readout",
+    "attractor_target",
     "planner_features",
     "fit_planner_readout",
     "planner_sequence_features",
@@ -141,6 +143,18 @@ I_ext_post = g_an * (inv + (1 - 2 * inv) * signal) : amp (summed)
 """
 
 
+#: Both liquids of the circuit: Maass 2002 dynamic synapses at half strength, background
+#: [12.5, 13.5] nA (0.5–1.5 mV below threshold instead of 0.5 mV below to 0.5 mV below): the
+#: liquid fires only where its inputs drive it, at ~25–30 Hz, irregularly (docs/higher_order.md
+#: §3, "The liquid regime"). The substrate's default ([13.5, 14.5] nA, full-strength synapses)
+#: with the 18 nA inputs of before made both liquids a solid block at 120–150 Hz.
+_LIQUID = LiquidConfig(synapses=DynamicSynapseConfig(weight_scale=0.5),
+                       i_background=(12.5 * nA, 13.5 * nA))
+
+#: Time constant of the attractor's readout unit (docs/higher_order.md §3).
+TAU_READOUT = 100 * ms
+
+
 @dataclass(frozen=True)
 class HigherOrderConfig:
     """The higher-order control circuit.
@@ -151,7 +165,8 @@ class HigherOrderConfig:
         The primitive this circuit modulates (``up``, ``down``, ``left``, ``right``; default
         ``left``, the paper's Fig 4B example).
     attractor, planner : LiquidConfig
-        The two liquids, 5 × 5 × 5 each (paper §4.6), Maass 2002 dynamic synapses.
+        The two liquids, 5 × 5 × 5 each (paper §4.6), Maass 2002 dynamic synapses at half
+        strength, background [12.5, 13.5] nA (``_LIQUID``).
     force_scale : float
         Force (N) that the normalised drive value 1 stands for (default 20 N, the largest start
         force of the demonstrations).
@@ -180,24 +195,26 @@ class HigherOrderConfig:
     p_input : float
         Connection probability of every Poisson input onto each neuron of its liquid (0.2).
     input_weight : Quantity (current)
-        PSC amplitude of the input synapses onto excitatory neurons (18 nA, Maass 2002; half onto
-        inhibitory ones).
+        PSC amplitude of the input synapses onto excitatory neurons (2 nA; half onto inhibitory
+        ones). Maass 2002's 18 nA from 25–45 input rows drove every neuron to 120–150 Hz.
+    planner_input_weight : Quantity (current) or None
+        The same for the Poisson inputs onto the planner (``None``: ``input_weight``).
     tau_readout : Quantity (time)
-        Time constant of the attractor's readout unit (20 ms, as the distance readout): it
-        smooths the spike noise that the feedback would otherwise recirculate.
+        Time constant of the attractor's readout unit (100 ms). Free running, a fitted gain off
+        by δ changes the loop's decay rate by δ / τ: the slow unit keeps a few per cent of
+        fitting error from setting the decay. Must stay below ``1 / max(decay_range)``.
     ridge_alpha : float
         L2 penalty of the attractor readout (1.0).
     loop_gain : float
-        Gain of the fed-back readout in the free-running loop, in (0, 1] (0.85): the drive is
-        ``loop_gain · clip(out, 0, 1.5)``. Teacher forcing fits a readout that reproduces its
-        analog input, so the loop's gain is close to 1 and its fitting error decides whether it
-        descends, stalls or runs away to the clip; a gain below 1 makes the loop contract, so
-        the readout descends to zero whatever the small error (docs/higher_order.md §3).
+        Gain of the fed-back readout in the free-running loop, in (0, 1] (1): the drive is
+        ``loop_gain · clip(out, 0, 1.5)``. The readout is fitted to :func:`attractor_target`, so
+        the teacher trajectory solves the closed loop at gain 1; a gain below 1 adds a decay of
+        ``(1 − gain) / tau_readout`` to every start (docs/higher_order.md §3).
     """
 
     direction: str = "left"
-    attractor: LiquidConfig = field(default_factory=LiquidConfig)
-    planner: LiquidConfig = field(default_factory=LiquidConfig)
+    attractor: LiquidConfig = field(default_factory=lambda: _LIQUID)
+    planner: LiquidConfig = field(default_factory=lambda: _LIQUID)
     force_scale: float = 20.0
     decay_range: tuple = (1.5, 6.0)
     input_gain: Any = quantity_field(4 * nA)
@@ -212,10 +229,11 @@ class HigherOrderConfig:
     som_side: int = 9
     n_per_dim: int = 10
     p_input: float = 0.2
-    input_weight: Any = quantity_field(18 * nA)
-    tau_readout: Any = quantity_field(20 * ms)
+    input_weight: Any = quantity_field(2 * nA)
+    planner_input_weight: Any = None
+    tau_readout: Any = quantity_field(TAU_READOUT)
     ridge_alpha: float = 1.0
-    loop_gain: float = 0.85
+    loop_gain: float = 1.0
 
     def __post_init__(self):
         if self.direction not in DIRECTIONS:
@@ -239,7 +257,13 @@ class HigherOrderConfig:
             check_quantity(self, name, getattr(self, name), Hz, nonnegative=True)
         check_probability(self, "p_input", self.p_input)
         check_quantity(self, "input_weight", self.input_weight, amp)
+        if self.planner_input_weight is not None:
+            check_quantity(self, "planner_input_weight", self.planner_input_weight, amp)
         check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
+        if float(self.tau_readout / second) * self.decay_range[1] >= 1.0:
+            raise ConfigError(f"HigherOrderConfig.tau_readout: must be below 1 / the fastest decay "
+                              f"({1e3 / self.decay_range[1]:.0f} ms; the readout's target "
+                              f"teacher · (1 − k τ) must stay positive), got {self.tau_readout}")
         check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
         check_number(self, "loop_gain", self.loop_gain, low=0.0, high=1.0, low_open=True)
 
@@ -337,7 +361,9 @@ class HigherOrderCircuit:
         self.unit.decay_teach = force.decay * Hz
         self.unit.onset = onset
         self.unit.closed = 1.0 if closed else 0.0
-        self.unit.out = self.unit.out_bias[:] if not closed else c.normalise_f0(force.f0)
+        # both modes start the readout at the start value (a slow unit would otherwise spend its
+        # first τ_readout rising to it while the teacher already decays)
+        self.unit.out = c.normalise_f0(force.f0)
 
     # -- readout ------------------------------------------------------------------------------
     def set_weights(self, readout: LinearReadout) -> None:
@@ -384,11 +410,12 @@ def _declare(b: SubstrateBuilder, c: HigherOrderConfig) -> SubstrateBuilder:
     b.add_poisson_events("decay", c.n_start, rest)
     b.add_poisson_events("object", c.n_classes * c.n_per_class, rest)
     b.add_population_code("som", PopulationCodeConfig(n_dims=2, n_per_dim=c.n_per_dim))
-    kw = dict(p=c.p_input, weight=c.input_weight)
     for source, targets in (("start", ("attractor", "planner")), ("decay", ("attractor",)),
                             ("object", ("attractor", "planner")), ("som", ("planner",))):
         for target in targets:
-            b.connect(source, target, **kw)
+            w = c.input_weight if target == "attractor" or c.planner_input_weight is None \
+                else c.planner_input_weight
+            b.connect(source, target, p=c.p_input, weight=w)
     return b
 
 
@@ -472,6 +499,24 @@ def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng=N
     analog.inv = np.concatenate(inv)
     analog.from_out = np.concatenate(from_out)
     return HigherOrderCircuit(c, part, unit, readout, analog)
+
+
+def attractor_target(teacher, decay: float, config: HigherOrderConfig | None = None
+                     ) -> np.ndarray:
+    """What the readout unit's input must be for its output to equal ``teacher``.
+
+    The unit low-passes its input (``τ dout/dt = in − out``, ``τ`` =
+    :attr:`HigherOrderConfig.tau_readout`), so the input that makes ``out`` follow
+    ``teacher = F0 exp(−k t)`` is ``teacher + τ d teacher/dt = teacher · (1 − k τ)``. Fitting the
+    ridge readout to the teacher itself (as before) makes the output lag it by ``τ``; free
+    running, that lag is a loop gain of ``1 / (1 − k τ)`` per step too high, which a
+    ``loop_gain`` below 1 had to cancel, and then cancelled for one decay rate only
+    (docs/higher_order.md §3). With this target a loop gain of 1 follows every decay rate that
+    the decay train tells the liquid.
+    """
+    c = HigherOrderConfig() if config is None else config
+    k = check_number("attractor_target", "decay", decay, low=0.0)
+    return np.asarray(teacher, float) * (1.0 - k * float(c.tau_readout / second))
 
 
 def fit_attractor_readout(states, targets, alpha: float = 1.0, skip: int = 3) -> LinearReadout:

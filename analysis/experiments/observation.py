@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import brian2
 import numpy as np
-from brian2 import Network, ms, second
+from brian2 import Network, ms, nA, second
 
 from analysis.experiments.demonstrations import (
     DEMONSTRATORS,
@@ -82,6 +82,7 @@ from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.settings import Setting
 from spiking_obs.runtime import rng_for
 from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
+from spiking_obs.substrate.liquid import LiquidConfig
 
 __all__ = ["DEMONSTRATION_REACHES", "demonstration_set", "ObservationExperiment",
            "ObservationResult", "Sizes", "SIZES", "agent_parts", "run_set", "rehearsal_sets",
@@ -300,10 +301,19 @@ def agent_state_estimation(seed: int, noise_sd: float, n_labels: int, n_reaches:
                                   map_rng=rng_for(seed, "observation", "map", n_labels))
 
 
+#: The planning liquid Figs 18–20 were measured with: the substrate's liquid, 18 nA inputs, a
+#: 20 ms readout. Fig 17's circuit has since been tuned out of its solid-block regime
+#: (:class:`circuits.higher_order.HigherOrderConfig`, docs/higher_order.md); the observation
+#: experiment keeps the measured copies until its protocol has been re-measured on the new ones.
+MEASURED_PLANNER = dict(attractor=LiquidConfig(), planner=LiquidConfig(), input_weight=18 * nA,
+                        tau_readout=20 * ms, loop_gain=0.85)
+
+
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
     """The higher-order circuit whose planning liquid the experiment copies: start forces up to
-    the rehearsals' largest, the map's side."""
-    return HigherOrderConfig(force_scale=config.planner_f0_range[1], som_side=side)
+    the rehearsals' largest, the map's side, the liquid of :data:`MEASURED_PLANNER`."""
+    return HigherOrderConfig(force_scale=config.planner_f0_range[1], som_side=side,
+                             **MEASURED_PLANNER)
 
 
 class ObservationExperiment:

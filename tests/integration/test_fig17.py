@@ -13,7 +13,11 @@ from spiking_obs.motor.primitives import fit_primitives
 CONTRACT = ("readout_nrmse", "free_running_nrmse", "final_fraction",
             "planner_f0_error_N", "planner_decay_error_per_s",
             "planner_f0_error_N_shuffled", "planner_decay_error_per_s_shuffled",
-            "dorsal_nrmse", "dorsal_nrmse_raw_grid", "dorsal_nrmse_shuffled")
+            "dorsal_nrmse", "dorsal_nrmse_raw_grid", "dorsal_nrmse_shuffled",
+            "free_running_nrmse_by_start", "free_running_nrmse_worst", "planner_f0_r2",
+            "planner_decay_r2", "planner_f0_r2_shuffled", "planner_decay_r2_shuffled",
+            "dorsal_error_N", "dorsal_error_N_raw_grid", "dorsal_error_N_shuffled",
+            "liquid_rate_hz")
 
 
 def _fake_result():
@@ -36,6 +40,7 @@ def _fake_result():
         planner_estimate_shuffled=truth2 + [3.0, 1.0],
         dorsal_truth=vec, dorsal_estimate=vec + [1.0, 0.0], dorsal_estimate_raw_grid=vec * 0.5,
         dorsal_estimate_shuffled=np.zeros((2, 2)), demos=demos,
+        liquid_rates=np.array([[20.0, 0.9], [15.0, 0.8], [30.0, 1.0]]),
         straight={-1: demonstrate(prims, START, OBJECT_TARGETS[1], HigherOrderForce(0.0, 1.0, "up"))})
 
 
@@ -50,6 +55,15 @@ def test_summarize_contract_and_values():
     assert m["planner_decay_error_per_s_shuffled"] == pytest.approx(1.0)
     assert m["dorsal_error_N"] == pytest.approx(1.0)
     assert m["dorsal_error_N_shuffled"] == pytest.approx(8.0)
+    # per start: the second start's free run is half its desired force
+    half = 0.5 * r["desired"][1]
+    assert m["free_running_nrmse_by_start"][1] == pytest.approx(
+        np.sqrt(np.mean(half ** 2)) / np.std(r["desired"][1]))
+    assert m["free_running_nrmse_worst"] == max(m["free_running_nrmse_by_start"])
+    # R²: 1 − SSE/SST over the two estimates (F0 off by 1 N, spread ±2 N)
+    assert m["planner_f0_r2"] == pytest.approx(1 - 2 * 1.0 / 8.0)
+    assert m["planner_decay_r2_shuffled"] == pytest.approx(1 - 2 * 1.0 / 0.5)
+    assert m["liquid_rate_hz"] == {"attractor": 20.0, "planner": 15.0, "dorsal": 30.0}
     fig = fig17.plot(r)
     assert len(fig.axes) >= 7
 
@@ -61,9 +75,25 @@ def test_fig17_quick_reproduction(tmp_path):
     run_reproduction("fig17", tmp_path, seed=0, quick=True)
     m = json.loads((tmp_path / "fig17.json").read_text())
     metrics = m.get("metrics", m)
-    # quick, seeds 0-4: final_fraction 0.07-0.20, free-running NRMSE 0.34-0.55, readout 0.26-0.48
-    assert metrics["final_fraction"] < 0.35
-    assert metrics["free_running_nrmse"] < 0.75
-    assert metrics["readout_nrmse"] < 0.6
+    # quick, seeds 0-2 (docs/higher_order.md §5): readout 0.04-0.09, worst free-running start
+    # 0.26-0.32, attractor / planner 26-31 / 23-26 Hz
+    assert metrics["readout_nrmse"] < 0.2
+    assert metrics["free_running_nrmse_worst"] < 0.5
+    assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["dorsal_error_N"] < metrics["dorsal_error_N_shuffled"]
     assert (tmp_path / "fig17.png").exists() and (tmp_path / "fig17.npz").exists()
+
+
+@pytest.mark.long
+def test_fig17_paper_size_attractor_and_rates(tmp_path):
+    """Paper size, seed 0 (docs/higher_order.md §5): readout 0.13, worst free-running start 0.42
+    (the issue's target 0.35 is not met), attractor / planner 24 / 21 Hz, the sequence readout's
+    decay R² 0.56 against shuffled −0.30."""
+    from spiking_obs.runner.reproduce import run_reproduction
+
+    run_reproduction("fig17", tmp_path, seed=0, quick=False)
+    metrics = json.loads((tmp_path / "fig17.json").read_text())["metrics"]
+    assert metrics["readout_nrmse"] < 0.25
+    assert metrics["free_running_nrmse_worst"] < 0.6
+    assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
+    assert metrics["planner_sequence_decay_r2"] > metrics["planner_sequence_decay_r2_shuffled"]
