@@ -208,7 +208,8 @@ def _config_classes():
     """Every public frozen dataclass of the engine and the circuits that is a configuration."""
     not_configs = {"Movements", "ObjectImageSet", "LiquidHandle", "Reproduction", "BasisFields",
                    "PrimitiveSet", "Outcome", "TrainingBlock", "BasisSearch",
-                   "ForceProfile", "Demonstration", "ReachingSizes", "SizeTable"}   # not configs
+                   "ForceProfile", "Demonstration", "ReachingSizes", "SizeTable",
+                   "Percept"}   # not configs
     modules = ["spiking_obs.substrate.encoders", "spiking_obs.substrate.liquid.config",
                "spiking_obs.substrate.equations",
                "spiking_obs.motor.primitives", "spiking_obs.motor.trajectories", "circuits.reward",

@@ -16,7 +16,7 @@ def test_a_reaching_policy_round_trips(tmp_path):
     from spiking_obs.substrate.liquid import LiquidConfig
 
     config = ReachingConfig(distance=DistanceConfig(liquid=LiquidConfig(shape=(3, 3, 3))),
-                            max_trials=7)
+                            gain=7.0)
     circuit = build_reaching_circuit(config, seed=3)
     rng = np.random.default_rng(0)
     n = circuit.distance.n_neurons
