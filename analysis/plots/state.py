@@ -19,17 +19,23 @@ def _xy(points) -> np.ndarray:
     return np.asarray(points, dtype=float).reshape(-1, 2)
 
 
+def _workspace_axes(ax, legend: bool = True):
+    """Label ``ax`` as the workspace (x, y in m, equal aspect), with a legend if ``legend``."""
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="box")
+    if legend:
+        ax.legend(loc="best", fontsize="small")
+    return ax
+
+
 def plot_positions(actual, predicted, ax=None, **kwds):
     """Actual (red crosses) vs predicted (blue circles) hand positions (m), as in paper Fig. 12."""
     ax = get_axes(ax)
     a, p = _xy(actual), _xy(predicted)
     ax.plot(a[:, 0], a[:, 1], "x", color="tab:red", label="actual", **kwds)
     ax.plot(p[:, 0], p[:, 1], "o", mfc="none", color="tab:blue", label="forward model", **kwds)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal", adjustable="box")
-    ax.legend(loc="best", fontsize="small")
-    return ax
+    return _workspace_axes(ax)
 
 
 def plot_trajectory_pair(true_xy, perceived_xy, ax=None, **kwds):
@@ -38,11 +44,7 @@ def plot_trajectory_pair(true_xy, perceived_xy, ax=None, **kwds):
     t, p = _xy(true_xy), _xy(perceived_xy)
     ax.plot(t[:, 0], t[:, 1], "-", color="k", lw=1.5, label="demonstrated")
     ax.plot(p[:, 0], p[:, 1], ".", color="tab:blue", ms=3, label="perceived", **kwds)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal", adjustable="box")
-    ax.legend(loc="best", fontsize="small")
-    return ax
+    return _workspace_axes(ax)
 
 
 def plot_som_labels(prototypes, training_xy, ax=None, **kwds):
@@ -51,10 +53,7 @@ def plot_som_labels(prototypes, training_xy, ax=None, **kwds):
     w, x = _xy(prototypes), _xy(training_xy)
     ax.plot(x[:, 0], x[:, 1], "+", color="k", ms=3, alpha=0.4, label="training positions")
     ax.plot(w[:, 0], w[:, 1], "o", mfc="none", color="tab:red", label="labels", **kwds)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_aspect("equal", adjustable="box")
-    return ax
+    return _workspace_axes(ax, legend=False)
 
 
 def plot_energy_grids(grids, orientations, axes=None, **kwds):
