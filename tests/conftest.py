@@ -8,6 +8,23 @@ matplotlib.use("Agg")
 import brian2  # noqa: E402
 import pytest  # noqa: E402
 
+#: Modules in the order the parallel suite starts them (pytest-xdist ``--dist loadfile
+#: --no-loadscope-reorder``, Makefile): longest first, so that no slow module starts last and
+#: runs alone (longest-processing-time-first scheduling). A worker takes two modules at the start,
+#: so each of the two slowest is paired with a short one. Measured wall times (s, warm cache,
+#: 2 workers): docs/performance.md, "Whole reproductions".
+SLOW_FIRST = ("test_observation.py", "test_observation_reference.py", "test_layout.py",
+              "test_config.py", "test_notebooks.py", "test_higher_order.py",
+              "test_standalone.py", "test_state_figures.py", "test_learning_figures.py",
+              "test_sweep_runs.py", "test_learned_demonstrations.py", "test_reaching.py",
+              "test_distance.py", "test_brian2_plant.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Start the slow modules first (:data:`SLOW_FIRST`); the rest keep their order."""
+    rank = {name: i for i, name in enumerate(SLOW_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
 
 @pytest.fixture(autouse=True)
 def brian2_defaults(request):

@@ -39,7 +39,7 @@ from spiking_obs.motor.force import (
     ReferenceReachConfig,
     demonstrate,
 )
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import frozen_gc, rng_for
 
 __all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key",
            "DURATION_PERIODS", "DEMONSTRATORS", "make_demonstrations", "check_demonstrator",
@@ -117,7 +117,8 @@ class LearnedPolicy:
         onset = ctl.onset_period()
         dt = self.experiment.config.control_period_s
         try:
-            exp.network.run((onset + n + 1) * dt * second, namespace={})
+            with frozen_gc():
+                exp.network.run((onset + n + 1) * dt * second, namespace={})
         finally:
             ctl.finish()
         states = np.vstack([exp.bridge.history()["y"][onset:], exp.bridge.state])

@@ -59,7 +59,7 @@ from spiking_obs.motor.force import (
 )
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
 __all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES", "Rig",
@@ -201,7 +201,8 @@ class Rig:
             self.circuit.start_trial(force, t0, closed=closed, object_label=object_label)
         if watch is not None:
             self.watcher.watch(*watch, t0)
-        self.net.run(trial, namespace={}, **run_report())
+        with frozen_gc():
+            self.net.run(trial, namespace={}, **run_report())
         self.watcher.stop()
         states, traces = {}, {}
         if self.circuit is not None:

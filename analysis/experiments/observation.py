@@ -80,7 +80,7 @@ from spiking_obs.runner.progress import run_report
 from spiking_obs.motor.force import HigherOrderForce, ReferenceReachConfig
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.settings import Setting
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
 from spiking_obs.substrate.liquid import LiquidConfig
 
@@ -417,7 +417,8 @@ class ObservationExperiment:
         return states
 
     def _trial(self) -> None:
-        self.network.run(self.config.trial_duration * second, namespace={}, **run_report())
+        with frozen_gc():
+            self.network.run(self.config.trial_duration * second, namespace={}, **run_report())
 
     @property
     def plant(self):
@@ -434,9 +435,11 @@ class ObservationExperiment:
 
     def _logged(self, covert_run):
         """Run ``covert_run()`` and log the executing plant's state before and after it
-        (:attr:`_plant_log`, copies); returns what it returns."""
+        (:attr:`_plant_log`, copies); returns what it returns. Its ``run()`` calls skip the
+        full garbage collection of the objects that exist now (:func:`frozen_gc`)."""
         before = np.array(self.plant.state, dtype=float, copy=True)
-        out = covert_run()
+        with frozen_gc():
+            out = covert_run()
         self._plant_log.append((before, np.array(self.plant.state, dtype=float, copy=True)))
         return out
 

@@ -1,8 +1,8 @@
 """Demonstrations on the learned reaching policy (``demonstrator="learned"``, the default): with no
 force the demonstrator is the trained policy's own reach, period by period; a force bends the reach
-its way; the observation experiment runs on it end to end, execution and baseline on the policy,
-covert rehearsals on the agent's internal copy of it (Cython: the quick policy of Fig 16 trains in
-~12 s, twice; the quick observation run is the one test_observation.py shares)."""
+its way; readouts are kept per internal model (Cython: the quick policy of Fig 16 trains in ~12 s).
+The observation experiment's end-to-end run on the policy is in test_observation.py, on the quick
+run that module shares."""
 
 import numpy as np
 import pytest
@@ -11,8 +11,7 @@ from analysis.experiments.demonstrations import (DURATION_PERIODS, demonstrate_l
                                                  reach_key, trained_policy)
 from analysis.experiments.observation import (DEMONSTRATION_REACHES, SIZES,
                                               ObservationExperiment, agent_parts,
-                                              agent_state_estimation, demonstration_set, run_set)
-from analysis.metrics.observation import demonstration_metrics, executed_deviation_cm
+                                              demonstration_set)
 from circuits.observation import ObservationConfig
 from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runtime import rng_for
@@ -75,46 +74,6 @@ def test_the_demonstration_set_covers_the_learners_range(policy):
         if bend >= 0.02:
             assert (offset @ d.force.unit_vector).mean() > 0.5 * bend, (d.force, bend)
     assert min(bends) < 0.02 and max(bends) > 0.05, bends
-
-
-def test_observation_runs_on_the_learned_policy_end_to_end(policy):
-    """Demonstrations and execution on the trained policy, the covert rehearsals on the agent's
-    internal copy of it (the default), from the perceived start to the perceived object."""
-    r = run_set(0, QUICK, demonstrator="learned", internal_model="policy")[0][0]
-    prims = agent_parts(0, QUICK.n_reaches)[0]
-    demo = demonstration_set(prims, 1, rng_for(0, "demonstrations"), demonstrator="learned",
-                               policy=policy)[0]
-    T = r.demonstrated.shape[0]
-    # the demonstration watched is the learned policy's, the draws are the reference's
-    np.testing.assert_array_equal(r.demonstrated, demo.hand[:T])
-    assert r.demonstrated_force == demonstration_set(
-        prims, 1, rng_for(0, "demonstrations"), demonstrator="reference")[0].force
-    # the executing plant (the policy's arm) did not move during observation, bit for bit:
-    # the covert rehearsals ran on a plant of their own
-    internal = trained_policy(0, True, role="internal")
-    assert internal is not policy and internal.experiment.bridge is not policy.experiment.bridge
-    assert r.plant_unchanged and demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
-    # the covert rehearsal of the demonstrated force is the internal copy's reach (its "covert"
-    # spike draws) from the perceived start to the perceived object, labelled here from the
-    # forward model and the map of the same agent
-    start = policy.experiment.circuit.arm.forward_kinematics(r.percept.start_state[:2])
-    target = r.percept.target
-    _, states, _ = internal.reach(start, target, demo.force, T,
-                                  key=("covert", *reach_key(start, target, demo.force)))
-    models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm,
-                                    agent_parts(0, QUICK.n_reaches)[1])
-    labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
-    np.testing.assert_array_equal(r.reference_labels, labels)
-    # the execution, the prior and the baseline are the executing policy's reaches with the
-    # learned force, the prior and none (recomputed here from the same stored network state)
-    for path, force in ((r.executed, r.learned_force), (r.prior_only, r.prior_force),
-                        (r.baseline, HigherOrderForce(0.0, ObservationConfig().decay_init,
-                                                      r.learned_force.direction))):
-        np.testing.assert_array_equal(
-            path, demonstrate_learned(policy, start, target, force).hand[:T])
-    assert r.learned_force.direction == r.demonstrated_force.direction
-    m = demonstration_metrics(r, 9)
-    assert m["sse_true_parameters_true_hand"] < 1.0
 
 
 def test_readouts_learned_from_covert_rehearsals_are_kept_per_internal_model(policy):

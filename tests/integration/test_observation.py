@@ -1,21 +1,28 @@
-"""Observational learning at quick size through the planning liquid: the arm stays still, the
-SSE falls, the executed path beats the straight reach, perception noise costs accuracy, the
-planner's readout beats a shuffled control; fig18/fig19/fig20 write their contract (Cython
-target: the planning liquid's copies are 4000 neurons; the cache makes later runs cheap)."""
+"""Observational learning at quick size through the planning liquid, on the learned policy (the
+default pipeline): the arm stays still, the SSE falls, the executed path beats the straight
+reach and a learner that never steps fails, the planner's readout beats a shuffled control, the
+run is the policy's end to end; fig18/fig19 write their contract (Cython target: the planning
+liquid's copies are 4000 neurons; every test shares the module's quick run). The reference
+pipeline's tests (noise, LM learner, fig20): test_observation_reference.py."""
 
 import json
 
 import numpy as np
 import pytest
 
+from analysis.experiments.demonstrations import demonstrate_learned, reach_key, trained_policy
 from analysis.experiments.observation import (SIZES, NonLearningPlanner, agent_parts,
-                                              agent_state_estimation, rehearsal_sets, run_set)
+                                              agent_state_estimation, demonstration_set,
+                                              rehearsal_sets, run_set)
 from analysis.metrics.observation import (demonstration_metrics,
                                           executed_deviation_cm, sse_per_trial)
 from circuits.higher_order import fit_planner_sequence_readout
-from circuits.observation import ObservationConfig, motor_torque
+from circuits.observation import ObservationConfig
 from spiking_obs.errors import ConfigError
+from spiking_obs.motor.force import HigherOrderForce
+from spiking_obs.runner.export import read_spikes, validate_nwb
 from spiking_obs.runner.reproduce import run_reproduction
+from spiking_obs.runtime import rng_for
 
 QUICK = SIZES.quick
 
@@ -125,23 +132,6 @@ def test_execution_after_observation_beats_the_prior(quick_run):
     assert executed < 0.9 * prior, (executed, prior, baseline)
 
 
-#: The cheap pipeline (the reference controller demonstrates, executes and rehearses): the
-#: tests of the noise, of the LM learner and of Fig 20's contract run on it.
-REFERENCE = {"demonstrator": "reference", "internal_model": "reference"}
-
-
-def test_more_perception_noise_gives_a_larger_deviation():
-    seeds = (0, 1)     # two seeds keep the default suite within its budget
-    dev = {(seed, sd): executed_deviation_cm(r.executed, r.demonstrated)
-           for seed in seeds for sd in (0.01, 0.3)
-           for r in [run_set(seed, QUICK, noise_sd=sd, **REFERENCE)[0][0]]}
-    gaps = np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds])
-    # measured seed 0 (the reference pipeline, a weak force): 4.57 → 9.04 cm (gap 4.5; at
-    # σ = 0.3 m the perceived start alone is ~7 cm off per axis); seed 1 not measured after
-    # issue 21 (before it: gaps 8.1, 12.5)
-    assert np.all(gaps > 2.0), dev
-
-
 def test_planner_readout_beats_a_shuffled_control(quick_run):
     """The planning liquid's readout, fitted on the agent's own rehearsals, estimates the start
     force and impulse of held-out rehearsals better than a readout fitted on shuffled targets."""
@@ -157,30 +147,55 @@ def test_planner_readout_beats_a_shuffled_control(quick_run):
     assert np.all(err["fit"] < 0.75 * err["shuffled"]), err
 
 
-@pytest.fixture(scope="module")
-def lm_run():
-    """The quick run of the LM learner on the reference pipeline (seed 0, σ = 0.05 m)."""
-    import brian2
+def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
+    """Demonstrations and execution on the trained policy, the covert rehearsals on the agent's
+    internal copy of it (the default), from the perceived start to the perceived object (the
+    shared quick run is that run: ``run_set``'s defaults)."""
+    r = quick_run
+    assert r is run_set(0, QUICK, demonstrator="learned", internal_model="policy")[0][0]
+    policy = trained_policy(0, QUICK.quick_policy)
+    prims = agent_parts(0, QUICK.n_reaches)[0]
+    demo = demonstration_set(prims, 1, rng_for(0, "demonstrations"), demonstrator="learned",
+                               policy=policy)[0]
+    T = r.demonstrated.shape[0]
+    # the demonstration watched is the learned policy's, the draws are the reference's
+    np.testing.assert_array_equal(r.demonstrated, demo.hand[:T])
+    assert r.demonstrated_force == demonstration_set(
+        prims, 1, rng_for(0, "demonstrations"), demonstrator="reference")[0].force
+    # the executing plant (the policy's arm) did not move during observation, bit for bit:
+    # the covert rehearsals ran on a plant of their own
+    internal = trained_policy(0, True, role="internal")
+    assert internal is not policy and internal.experiment.bridge is not policy.experiment.bridge
+    assert r.plant_unchanged and demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
+    # the covert rehearsal of the demonstrated force is the internal copy's reach (its "covert"
+    # spike draws) from the perceived start to the perceived object, labelled here from the
+    # forward model and the map of the same agent
+    start = policy.experiment.circuit.arm.forward_kinematics(r.percept.start_state[:2])
+    target = r.percept.target
+    _, states, _ = internal.reach(start, target, demo.force, T,
+                                  key=("covert", *reach_key(start, target, demo.force)))
+    models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm,
+                                    agent_parts(0, QUICK.n_reaches)[1])
+    labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
+    np.testing.assert_array_equal(r.reference_labels, labels)
+    # the execution, the prior and the baseline are the executing policy's reaches with the
+    # learned force, the prior and none (recomputed here from the same stored network state)
+    for path, force in ((r.executed, r.learned_force), (r.prior_only, r.prior_force),
+                        (r.baseline, HigherOrderForce(0.0, ObservationConfig().decay_init,
+                                                      r.learned_force.direction))):
+        np.testing.assert_array_equal(
+            path, demonstrate_learned(policy, start, target, force).hand[:T])
+    assert r.learned_force.direction == r.demonstrated_force.direction
+    m = demonstration_metrics(r, 9)
+    assert m["sse_true_parameters_true_hand"] < 1.0
 
-    brian2.prefs.codegen.target = "cython"
-    return run_set(0, QUICK, config=ObservationConfig(learner="lm"), **REFERENCE)[0][0]
-
-
-def test_lm_reference_learner_still_learns(lm_run):
-    r = lm_run
-    # measured seed 0 (the reference demonstrator's weak force, 9.1 N, 6.2 /s, up; a 3.0 cm
-    # bend): SSE 3.8 (straight), 8.9 (the probe's 20 N), 7.3, 6.4, 5.2, 3.8; learned 10.8 N,
-    # 3.9 /s but `right`; executed 5.35, prior only 10.05, straight 2.96 cm
-    assert r.sse[-1] < 0.5 * r.sse[1], r.sse
-    assert r.plant_unchanged
-    dev = [executed_deviation_cm(p, r.demonstrated) for p in (r.executed, r.prior_only,
-                                                              r.baseline)]
-    assert dev[0] < 0.7 * dev[1], (dev, r.learned_force, r.demonstrated_force)
 
 
 def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
     for fig in ("fig18", "fig19"):
-        run_reproduction(fig, tmp_path, seed=0, quick=True, target="cython")
+        paths = run_reproduction(fig, tmp_path, seed=0, quick=True, target="cython",
+                                 export=("nwb",))
+        assert validate_nwb(paths["nwb"]) == [] and read_spikes(paths["nwb"]), fig
     m18 = json.loads((tmp_path / "fig18.json").read_text())["metrics"]
     controls = ("prior_only_deviation_cm", "f0_error_n", "decay_error_per_s",
                 "prior_f0_error_n", "prior_decay_error_per_s", "sse_true_parameters",
@@ -206,18 +221,6 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
             m19["executed_deviation_cm"])
 
 
-def test_fig20_quick_writes_its_contract(tmp_path):
-    run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython", settings=REFERENCE)
-    m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
-    for key in ("prior_only_deviation_cm", "f0_error_n", "sse_grid_min", "converged_fraction",
-                "prior_only_deviation_cm_by_noise", "converged_fraction_by_map"):
-        assert key in m
-    assert set(m["executed_deviation_cm_by_noise"]) == {"0.01", "0.05", "0.1", "0.3"}
-    assert set(m["executed_deviation_cm_by_map"]) == {"25", "81", "144"}
-    by_noise = m["executed_deviation_cm_by_noise"]
-    assert by_noise["0.3"] > by_noise["0.01"]   # the same runs as the noise test's seed 0
-
-
 @pytest.mark.parametrize("field, value", [("trial_duration", 0.0), ("samples_per_block", 7),
                                           ("f0_bounds", (5.0, 1.0)), ("smoothing", 0),
                                           ("learner", "gradient"), ("planner_window", 2.0),
@@ -229,37 +232,13 @@ def test_bad_config_names_the_parameter(field, value):
         ObservationConfig(**{field: value})
 
 
-def test_the_true_parameters_reference_is_the_internal_model_rehearsing_them(lm_run):
-    """The reference labels of the reference pipeline against a NumPy re-simulation of the
-    internal model written here (forward model on the mean rates → map label → reaching +
-    demonstrated force → arm step, from the perceived start posture to the perceived object);
-    the grid of the chosen direction. (The policy pipeline's reference:
-    test_learned_demonstrations.py.)"""
-    r, config = lm_run, ObservationConfig()
-    prims, forward = agent_parts(0, QUICK.n_reaches)
-    models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm, forward)
-    y, labels = r.percept.start_state.copy(), []
-    for k in range(config.n_steps):
-        hand = models.forward.predict(y[None, :2], noise=False)[0]
-        labels.append(int(models.som.label(hand[None])[0]))
-        tau = motor_torque(prims, y[:2], hand, r.percept.target, r.demonstrated_force,
-                           k * config.period, config.reach)
-        y = prims.arm.step(y, tau, config.period)
-    np.testing.assert_array_equal(r.reference_labels, labels)
-    m = demonstration_metrics(r, 9)
-    assert r.sse_grid.shape == QUICK.grid and np.all(r.sse_grid >= 0)
-    assert m["sse_grid_min"] == float(r.sse_grid.min())
-
-
 def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
     """After perception, the demonstration's states, hand, target and force are NaN (or gone):
     the learner, the rehearsals and the execution run on the percept alone (two trials: the
     direction, one step) and give the run's own direction and straight reach."""
     import dataclasses
 
-    from analysis.experiments.demonstrations import trained_policy
-    from analysis.experiments.observation import ObservationExperiment, demonstration_set
-    from spiking_obs.runtime import rng_for
+    from analysis.experiments.observation import ObservationExperiment
 
     prims, forward = agent_parts(0, QUICK.n_reaches)
     policy = trained_policy(0, QUICK.quick_policy)

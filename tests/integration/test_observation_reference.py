@@ -1,0 +1,106 @@
+"""Observational learning at quick size on the cheap reference pipeline (the reference
+controller demonstrates, executes and rehearses): perception noise costs accuracy, the LM
+reference learner learns, its true-parameters reference is the internal model rehearsing them,
+and fig20 writes its contract. Split from test_observation.py (the learned-policy pipeline) so
+that the two slow modules run on different workers; the noise test and Fig 20 share runs here."""
+
+import json
+
+import numpy as np
+import pytest
+
+from analysis.experiments.observation import SIZES, agent_parts, agent_state_estimation, run_set
+from analysis.metrics.observation import demonstration_metrics, executed_deviation_cm
+from circuits.observation import ObservationConfig, motor_torque
+from spiking_obs.runner.export import read_spikes, validate_nwb
+from spiking_obs.runner.reproduce import run_reproduction
+
+QUICK = SIZES.quick
+
+pytestmark = [pytest.mark.cython, pytest.mark.timeout(1800)]
+
+
+#: The cheap pipeline (the reference controller demonstrates, executes and rehearses): the
+#: tests of the noise, of the LM learner and of Fig 20's contract run on it.
+REFERENCE = {"demonstrator": "reference", "internal_model": "reference"}
+
+
+def noise_gaps(seeds) -> tuple[np.ndarray, dict]:
+    """The executed deviation at σ = 0.3 m minus that at σ = 0.01 m, per seed (cm)."""
+    dev = {(seed, sd): executed_deviation_cm(r.executed, r.demonstrated)
+           for seed in seeds for sd in (0.01, 0.3)
+           for r in [run_set(seed, QUICK, noise_sd=sd, **REFERENCE)[0][0]]}
+    return np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds]), dev
+
+
+def test_more_perception_noise_gives_a_larger_deviation():
+    """Seed 0: the runs Fig 20's contract test reuses (same module), so it costs nothing extra;
+    seeds 0–2 in the ``long`` variant."""
+    gaps, dev = noise_gaps((0,))
+    # measured seed 0 (the reference pipeline, a weak force): 4.57 → 9.04 cm (gap 4.5; at
+    # σ = 0.3 m the perceived start alone is ~7 cm off per axis); seed 1 not measured after
+    # issue 21 (before it: gaps 8.1, 12.5)
+    assert np.all(gaps > 2.0), dev
+
+
+@pytest.mark.long
+def test_more_perception_noise_gives_a_larger_deviation_over_seeds():
+    gaps, dev = noise_gaps((0, 1, 2))
+    assert np.all(gaps > 2.0), dev
+
+
+@pytest.fixture(scope="module")
+def lm_run():
+    """The quick run of the LM learner on the reference pipeline (seed 0, σ = 0.05 m)."""
+    import brian2
+
+    brian2.prefs.codegen.target = "cython"
+    return run_set(0, QUICK, config=ObservationConfig(learner="lm"), **REFERENCE)[0][0]
+
+
+def test_lm_reference_learner_still_learns(lm_run):
+    r = lm_run
+    # measured seed 0 (the reference demonstrator's weak force, 9.1 N, 6.2 /s, up; a 3.0 cm
+    # bend): SSE 3.8 (straight), 8.9 (the probe's 20 N), 7.3, 6.4, 5.2, 3.8; learned 10.8 N,
+    # 3.9 /s but `right`; executed 5.35, prior only 10.05, straight 2.96 cm
+    assert r.sse[-1] < 0.5 * r.sse[1], r.sse
+    assert r.plant_unchanged
+    dev = [executed_deviation_cm(p, r.demonstrated) for p in (r.executed, r.prior_only,
+                                                              r.baseline)]
+    assert dev[0] < 0.7 * dev[1], (dev, r.learned_force, r.demonstrated_force)
+
+
+def test_the_true_parameters_reference_is_the_internal_model_rehearsing_them(lm_run):
+    """The reference labels of the reference pipeline against a NumPy re-simulation of the
+    internal model written here (forward model on the mean rates → map label → reaching +
+    demonstrated force → arm step, from the perceived start posture to the perceived object);
+    the grid of the chosen direction. (The policy pipeline's reference: the end-to-end test of
+    test_observation.py.)"""
+    r, config = lm_run, ObservationConfig()
+    prims, forward = agent_parts(0, QUICK.n_reaches)
+    models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm, forward)
+    y, labels = r.percept.start_state.copy(), []
+    for k in range(config.n_steps):
+        hand = models.forward.predict(y[None, :2], noise=False)[0]
+        labels.append(int(models.som.label(hand[None])[0]))
+        tau = motor_torque(prims, y[:2], hand, r.percept.target, r.demonstrated_force,
+                           k * config.period, config.reach)
+        y = prims.arm.step(y, tau, config.period)
+    np.testing.assert_array_equal(r.reference_labels, labels)
+    m = demonstration_metrics(r, 9)
+    assert r.sse_grid.shape == QUICK.grid and np.all(r.sse_grid >= 0)
+    assert m["sse_grid_min"] == float(r.sse_grid.min())
+
+
+def test_fig20_quick_writes_its_contract(tmp_path):
+    paths = run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython",
+                             settings=REFERENCE, export=("nwb",))
+    assert validate_nwb(paths["nwb"]) == [] and read_spikes(paths["nwb"])
+    m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
+    for key in ("prior_only_deviation_cm", "f0_error_n", "sse_grid_min", "converged_fraction",
+                "prior_only_deviation_cm_by_noise", "converged_fraction_by_map"):
+        assert key in m
+    assert set(m["executed_deviation_cm_by_noise"]) == {"0.01", "0.05", "0.1", "0.3"}
+    assert set(m["executed_deviation_cm_by_map"]) == {"25", "81", "144"}
+    by_noise = m["executed_deviation_cm_by_noise"]
+    assert by_noise["0.3"] > by_noise["0.01"]   # the same runs as the noise test's seed 0
