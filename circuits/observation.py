@@ -44,7 +44,7 @@ Parts
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from brian2 import Clock, NetworkOperation, second
@@ -54,7 +54,9 @@ from circuits.state_estimation import (ForwardModel, ForwardModelConfig, JointCo
                                        SymbolicMapConfig, encode_joint_angles, reach_movements)
 from circuits.dorsal import fit_dorsal_readout
 from circuits.higher_order import fit_planner_sequence_readout, planner_sequence_features
-from spiking_obs.config import check_array, check_int, check_number
+from spiking_obs.config import (check_array, check_int, check_number, choice, declared, integer,
+                                nested, number, validate_fields)
+from spiking_obs.motor.force import check_rate_range
 from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
@@ -63,12 +65,102 @@ from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS
 from spiking_obs.runtime import rng_for
 
-__all__ = ["ObservationConfig", "StateEstimation", "train_state_estimation", "motor_torque",
+__all__ = ["ObservationConfig", "PlannerLearnerConfig", "DorsalDirectionConfig", "StateEstimation",
+           "train_state_estimation", "motor_torque",
            "InternalArmModel", "HigherOrderLearner", "PlannerLearner", "CovertPlanner",
            "CovertDorsal", "dorsal_rehearsal_forces", "fit_dorsal_direction_readout",
            "dorsal_direction",
            "PERCEIVED", "SILENT", "ObservationPathway", "Percept",
            "build_observation_pathway"]
+
+
+@dataclass(frozen=True)
+class PlannerLearnerConfig:
+    """The spiking higher-order learner (``ObservationConfig.learner="planner"``).
+
+    Attributes
+    ----------
+    copies : int
+        Copies of the planning liquid simulated side by side (32): the rehearsals of one run.
+    window : float
+        The part of a covert trial (s) the planning liquid reads (0.8: the force has fallen to
+        below a fifth of its start by then for every decay of the rehearsal range but the
+        slowest; the rest of the path is the reaching controller's). At most
+        ``ObservationConfig.trial_duration``.
+    f0_range, decay_range : (float, float)
+        Where the agent's own training rehearsals draw ``F0`` (N) and ``decay`` (1/s): wider than
+        any demonstration, inside ``ObservationConfig.f0_bounds`` / ``decay_bounds``.
+    rate : float
+        η of the update ``u ← u + η (readout(perceived) − readout(covert))`` (1: step by the
+        whole difference the readout sees).
+    max_step : float
+        Largest change of a normalised target in one trial (0.25).
+    anneal : float or None
+        The step size falls as ``η_k = rate / (1 + (k − 1) / anneal)`` over the planner's steps
+        ``k = 1, 2, …`` (trial 2 takes step 1): 2 (trials) — the first step is whole, the tenth
+        a sixth. Why: each step is the difference of two readouts of spiking copies, so it
+        carries their spike noise; a constant rate keeps the parameters wandering about the
+        solution by that noise for ever, a falling one (a Robbins–Monro schedule) averages it
+        out and lets them settle. ``None``: a constant rate.
+    min_step : float
+        A step smaller than this on both normalised targets (0.01: 0.4 N of start force,
+        0.27 N·s of impulse) is not taken: the readouts no longer tell the perceived from the
+        covert labels by more than a label-invisible change.
+    alpha : float
+        Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
+    """
+
+    copies: int = integer(32, minimum=2)
+    window: float = number(0.8, low=0.0, low_open=True)
+    f0_range: tuple[float, float] = declared((5.0, 40.0), check_rate_range)
+    decay_range: tuple[float, float] = declared((1.5, 7.5), check_rate_range)
+    rate: float = number(1.0, low=0.0, low_open=True)
+    max_step: float = number(0.25, low=0.0, low_open=True)
+    anneal: float | None = number(2.0, low=0.0, low_open=True, optional=True)
+    min_step: float = number(0.01, low=0.0)
+    alpha: float = number(100.0, low=0.0)
+
+    def __post_init__(self):
+        validate_fields(self)
+
+
+@dataclass(frozen=True)
+class DorsalDirectionConfig:
+    """The force's direction from the dorsal stream (``ObservationConfig.direction_source=
+    "dorsal"``: :class:`CovertDorsal`, :func:`dorsal_direction`).
+
+    Attributes
+    ----------
+    rehearsals : int
+        The agent's own rehearsals in trial 1 that train the dorsal readout, random ``F0`` and
+        ``decay`` (the planner's rehearsal ranges), the four directions in turn (16); the
+        straight reach and the four probes of the trial train it too.
+    watchers : int
+        Copies of the dorsal stream that watch the perceived demonstration (4): the estimate is
+        their mean (each copy's inputs are Poisson: more copies, less noise).
+    from_sample : int
+        The first 10 ms state sample of the planner's window that trains and reads the dorsal
+        readout (10: the first 100 ms carry no bend yet). Inside the planner's window.
+    min_force, margin : float
+        The dorsal estimate is *ambiguous* (the probes decide) when its projection on the best
+        direction is below ``min_force`` (N) or exceeds the second best by less than
+        ``margin`` (N).
+    """
+
+    rehearsals: int = integer(16, minimum=4)
+    watchers: int = integer(4, minimum=1)
+    from_sample: int = integer(10, minimum=0)
+    min_force: float = number(5.0, low=0.0)
+    margin: float = number(2.0, low=0.0)
+
+    def __post_init__(self):
+        validate_fields(self)
+
+    @property
+    def copies(self) -> int:
+        """Copies of the dorsal stream: the straight reach, the four probes, the rehearsals and
+        the watchers (25)."""
+        return 1 + len(DIRECTIONS) + self.rehearsals + self.watchers
 
 
 @dataclass(frozen=True)
@@ -110,33 +202,8 @@ class ObservationConfig:
         perceived and of the covert labels (:class:`PlannerLearner`). ``"lm"``: the NumPy
         reference, a Levenberg–Marquardt fit of ``(F0, decay)`` on the label residuals
         (:class:`HigherOrderLearner`).
-    planner_copies : int
-        Copies of the planning liquid simulated side by side (32): the rehearsals of one run.
-    planner_window : float
-        The part of a covert trial (s) the planning liquid reads (0.8: the force has fallen to
-        below a fifth of its start by then for every decay of the rehearsal range but the
-        slowest; the rest of the path is the reaching controller's).
-    planner_f0_range, planner_decay_range : (float, float)
-        Where the agent's own training rehearsals draw ``F0`` (N) and ``decay`` (1/s): wider than
-        any demonstration, inside ``f0_bounds`` / ``decay_bounds``.
-    planner_rate : float
-        η of the update ``u ← u + η (readout(perceived) − readout(covert))`` (1: step by the
-        whole difference the readout sees).
-    planner_max_step : float
-        Largest change of a normalised target in one trial (0.25).
-    planner_anneal : float or None
-        The step size falls as ``η_k = planner_rate / (1 + (k − 1) / planner_anneal)`` over the
-        planner's steps ``k = 1, 2, …`` (trial 2 takes step 1): 2 (trials) — the first step
-        is whole, the tenth a sixth. Why: each step is the difference of two readouts of
-        spiking copies, so it carries their spike noise; a constant rate keeps the parameters
-        wandering about the solution by that noise for ever, a falling one (a Robbins–Monro
-        schedule) averages it out and lets them settle. ``None``: a constant rate.
-    planner_min_step : float
-        A step smaller than this on both normalised targets (0.01: 0.4 N of start force,
-        0.27 N·s of impulse) is not taken: the readouts no longer tell the perceived from the
-        covert labels by more than a label-invisible change.
-    planner_alpha : float
-        Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
+    planner : PlannerLearnerConfig
+        The planner learner's liquid copies, window, rehearsal ranges and update rule.
     direction_source : str
         Where the planner learner takes the force's direction from: ``"dorsal"`` (default) — the
         dorsal stream's estimate of the demonstration's extra force (:class:`CovertDorsal`,
@@ -144,20 +211,8 @@ class ObservationConfig:
         trial 1, with the probes' choice as the fallback when the estimate is ambiguous;
         ``"probes"``: the label probes of trial 1 (:class:`HigherOrderLearner`). The ``"lm"``
         learner always uses the probes.
-    dorsal_rehearsals : int
-        The agent's own rehearsals in trial 1 that train the dorsal readout, random ``F0`` and
-        ``decay`` (the planner's rehearsal ranges), the four directions in turn (16); the
-        straight reach and the four probes of the trial train it too.
-    dorsal_watchers : int
-        Copies of the dorsal stream that watch the perceived demonstration (4): the estimate is
-        their mean (each copy's inputs are Poisson: more copies, less noise).
-    dorsal_from_sample : int
-        The first 10 ms state sample of the planner's window that trains and reads the dorsal
-        readout (10: the first 100 ms carry no bend yet).
-    dorsal_min_force, dorsal_margin : float
-        The dorsal estimate is *ambiguous* (the probes decide) when its projection on the best
-        direction is below ``dorsal_min_force`` (N) or exceeds the second best by less than
-        ``dorsal_margin`` (N).
+    dorsal : DorsalDirectionConfig
+        The dorsal direction's rehearsals, watchers and ambiguity thresholds.
     smoothing : int
         The perceived trajectory the agent keeps is the centred moving average of its views over
         this many control periods (5: 50 ms). Interpretation: the paper's agent keeps track of the
@@ -166,91 +221,43 @@ class ObservationConfig:
         is the simplest estimate of a smooth movement from them.
     """
 
-    trial_duration: float = 1.5
+    trial_duration: float = number(1.5, low=0.0, low_open=True)
     period: float = 0.01
-    samples_per_block: int = 10
-    reach: ReferenceReachConfig = field(default_factory=ReferenceReachConfig)
+    samples_per_block: int = integer(10)
+    reach: ReferenceReachConfig = nested(ReferenceReachConfig)  # noqa: RUF009 - a field()
     f0_init: float = 0.0
     decay_init: float = 3.5
-    probe_f0: float = 20.0
-    step_f0: float = 3.0
-    step_decay: float = 0.75
-    max_step: tuple[float, float] = (10.0, 2.0)
-    f0_bounds: tuple[float, float] = (0.0, 40.0)
-    decay_bounds: tuple[float, float] = (0.5, 15.0)
-    damping: float = 0.1
-    min_step: tuple[float, float] = (0.2, 0.05)
-    smoothing: int = 5
-    learner: str = "planner"
-    planner_copies: int = 32
-    planner_window: float = 0.8
-    planner_f0_range: tuple[float, float] = (5.0, 40.0)
-    planner_decay_range: tuple[float, float] = (1.5, 7.5)
-    planner_rate: float = 1.0
-    planner_max_step: float = 0.25
-    planner_anneal: float | None = 2.0
-    planner_min_step: float = 0.01
-    planner_alpha: float = 100.0
-    direction_source: str = "dorsal"
-    dorsal_rehearsals: int = 16
-    dorsal_watchers: int = 4
-    dorsal_from_sample: int = 10
-    dorsal_min_force: float = 5.0
-    dorsal_margin: float = 2.0
+    probe_f0: float = number(20.0, low=0.0, low_open=True)
+    step_f0: float = number(3.0, low=0.0, low_open=True)
+    step_decay: float = number(0.75, low=0.0, low_open=True)
+    max_step: tuple[float, float] = declared((10.0, 2.0), check_array, shape=(2,))
+    f0_bounds: tuple[float, float] = declared((0.0, 40.0), check_array, shape=(2,))
+    decay_bounds: tuple[float, float] = declared((0.5, 15.0), check_rate_range)
+    damping: float = number(0.1, low=0.0, low_open=True)
+    min_step: tuple[float, float] = declared((0.2, 0.05), check_array, shape=(2,))
+    smoothing: int = integer(5)
+    learner: str = choice("planner", ("planner", "lm"))
+    planner: PlannerLearnerConfig = nested(PlannerLearnerConfig)  # noqa: RUF009 - a field()
+    direction_source: str = choice("dorsal", ("dorsal", "probes"))
+    dorsal: DorsalDirectionConfig = nested(DorsalDirectionConfig)  # noqa: RUF009 - a field()
 
     def __post_init__(self):
-        if not isinstance(self.reach, ReferenceReachConfig):
-            raise ConfigError(f"ObservationConfig.reach: expected a ReferenceReachConfig, got "
-                              f"{self.reach!r}")
-        check_int(self, "smoothing", self.smoothing, minimum=1)
-        check_number(self, "trial_duration", self.trial_duration, low=0.0, low_open=True)
+        validate_fields(self)
         check_number(self, "period", self.period, low=0.0, low_open=True,
                      high=self.trial_duration)
-        check_int(self, "samples_per_block", self.samples_per_block, minimum=1)
         if self.n_steps % self.samples_per_block:
             raise ConfigError(f"ObservationConfig.samples_per_block: must divide the trial's "
                               f"{self.n_steps} control periods, got {self.samples_per_block}")
-        for name in ("probe_f0", "step_f0", "step_decay", "damping"):
-            check_number(self, name, getattr(self, name), low=0.0, low_open=True)
-        for name in ("f0_bounds", "decay_bounds", "max_step", "min_step"):
-            check_array(self, name, getattr(self, name), shape=(2,))
         if not 0 <= self.f0_bounds[0] < self.f0_bounds[1]:
             raise ConfigError(f"ObservationConfig.f0_bounds: expected 0 <= low < high (N), got "
                               f"{self.f0_bounds!r}")
-        if not 0 < self.decay_bounds[0] < self.decay_bounds[1]:
-            raise ConfigError(f"ObservationConfig.decay_bounds: expected 0 < low < high (1/s), "
-                              f"got {self.decay_bounds!r}")
         check_number(self, "f0_init", self.f0_init, low=self.f0_bounds[0], high=self.f0_bounds[1])
         check_number(self, "decay_init", self.decay_init, low=self.decay_bounds[0],
                      high=self.decay_bounds[1])
-        if self.learner not in ("planner", "lm"):
-            raise ConfigError(f"ObservationConfig.learner: expected 'planner' or 'lm', got "
-                              f"{self.learner!r}")
-        check_int(self, "planner_copies", self.planner_copies, minimum=2)
-        check_number(self, "planner_window", self.planner_window, low=0.0, low_open=True,
+        check_number(self, "planner.window", self.planner.window, low=0.0, low_open=True,
                      high=self.trial_duration)
-        check_number(self, "planner_alpha", self.planner_alpha, low=0.0)
-        for name in ("planner_rate", "planner_max_step"):
-            check_number(self, name, getattr(self, name), low=0.0, low_open=True)
-        if self.planner_anneal is not None:
-            check_number(self, "planner_anneal", self.planner_anneal, low=0.0, low_open=True)
-        check_number(self, "planner_min_step", self.planner_min_step, low=0.0)
-        for name in ("planner_f0_range", "planner_decay_range"):
-            check_array(self, name, getattr(self, name), shape=(2,))
-        if not (0 < self.planner_f0_range[0] < self.planner_f0_range[1]
-                and 0 < self.planner_decay_range[0] < self.planner_decay_range[1]):
-            raise ConfigError(f"ObservationConfig.planner_f0_range/planner_decay_range: expected "
-                              f"0 < low < high, got {self.planner_f0_range!r}, "
-                              f"{self.planner_decay_range!r}")
-        if self.direction_source not in ("dorsal", "probes"):
-            raise ConfigError(f"ObservationConfig.direction_source: expected 'dorsal' or "
-                              f"'probes', got {self.direction_source!r}")
-        check_int(self, "dorsal_rehearsals", self.dorsal_rehearsals, minimum=4)
-        check_int(self, "dorsal_watchers", self.dorsal_watchers, minimum=1)
-        check_int(self, "dorsal_from_sample", self.dorsal_from_sample, minimum=0,
+        check_int(self, "dorsal.from_sample", self.dorsal.from_sample, minimum=0,
                   maximum=self.planner_blocks * self.samples_per_block - 1)
-        for name in ("dorsal_min_force", "dorsal_margin"):
-            check_number(self, name, getattr(self, name), low=0.0)
 
     @property
     def n_steps(self) -> int:
@@ -260,13 +267,7 @@ class ObservationConfig:
     @property
     def planner_blocks(self) -> int:
         """100 ms blocks of the planner's window (8)."""
-        return int(round(self.planner_window / (self.period * self.samples_per_block)))
-
-    @property
-    def dorsal_copies(self) -> int:
-        """Copies of the dorsal stream: the straight reach, the four probes, the rehearsals and
-        the watchers (25)."""
-        return 1 + len(DIRECTIONS) + self.dorsal_rehearsals + self.dorsal_watchers
+        return int(round(self.planner.window / (self.period * self.samples_per_block)))
 
     @property
     def time(self) -> np.ndarray:
@@ -760,11 +761,11 @@ class CovertDorsal(_CovertFeed):
 
 def dorsal_rehearsal_forces(config: ObservationConfig, rng) -> list[HigherOrderForce]:
     """The forces that train the dorsal readout in trial 1 (besides the straight reach and the
-    probes): ``config.dorsal_rehearsals`` of them, the directions in turn, ``F0`` uniform and
+    probes): ``config.dorsal.rehearsals`` of them, the directions in turn, ``F0`` uniform and
     ``decay`` log-uniform in the planner's rehearsal ranges."""
-    n = config.dorsal_rehearsals
-    f0 = rng.uniform(*config.planner_f0_range, size=n)
-    decay = np.exp(rng.uniform(*np.log(config.planner_decay_range), size=n))
+    n = config.dorsal.rehearsals
+    f0 = rng.uniform(*config.planner.f0_range, size=n)
+    decay = np.exp(rng.uniform(*np.log(config.planner.decay_range), size=n))
     return [HigherOrderForce(float(a), float(b), DIRECTIONS[k % len(DIRECTIONS)])
             for k, (a, b) in enumerate(zip(f0, decay))]
 
@@ -772,10 +773,10 @@ def dorsal_rehearsal_forces(config: ObservationConfig, rng) -> list[HigherOrderF
 def fit_dorsal_direction_readout(states, forces, config: ObservationConfig, force_scale: float,
                                  seed: int = 0):
     """The dorsal readout trained on the agent's own movements: every 10 ms state of copy ``c``
-    (``states`` ``(n, n_samples, n_neurons)``, from ``config.dorsal_from_sample`` on) → the
+    (``states`` ``(n, n_samples, n_neurons)``, from ``config.dorsal.from_sample`` on) → the
     start-force vector ``F0 · d`` of the force ``forces[c]`` that made the movement
     (:func:`circuits.dorsal.fit_dorsal_readout`, one tanh layer of 30)."""
-    x = np.asarray(states, float)[:, config.dorsal_from_sample:]
+    x = np.asarray(states, float)[:, config.dorsal.from_sample:]
     y = np.array([f.f0 * f.unit_vector for f in forces])
     return fit_dorsal_readout(x.reshape(-1, x.shape[-1]), np.repeat(y, x.shape[1], axis=0),
                               force_scale, seed=seed)
@@ -785,15 +786,15 @@ def dorsal_direction(readout, states, config: ObservationConfig, force_scale: fl
                      ) -> tuple[str | None, np.ndarray]:
     """The direction the dorsal stream sees in watched ``states`` (``(n, n_samples,
     n_neurons)``): the readout's force estimate (N, (2,)), averaged over the samples from
-    ``config.dorsal_from_sample`` on and over the copies, projected on each primitive's
-    direction; the best, or ``None`` when ambiguous (``dorsal_min_force``, ``dorsal_margin``).
+    ``config.dorsal.from_sample`` on and over the copies, projected on each primitive's
+    direction; the best, or ``None`` when ambiguous (``config.dorsal.min_force``, ``margin``).
     Returns ``(direction or None, estimate)``."""
-    x = np.asarray(states, float)[:, config.dorsal_from_sample:]
+    x = np.asarray(states, float)[:, config.dorsal.from_sample:]
     est = readout.predict(x.reshape(-1, x.shape[-1])).mean(axis=0) * force_scale
     proj = np.array([est @ np.asarray(PRIMITIVE_DIRECTIONS[d], float) for d in DIRECTIONS])
     order = np.argsort(proj)[::-1]
     best, second = proj[order[0]], proj[order[1]]
-    ok = best >= config.dorsal_min_force and best - second >= config.dorsal_margin
+    ok = best >= config.dorsal.min_force and best - second >= config.dorsal.margin
     return (DIRECTIONS[order[0]] if ok else None), est
 
 
@@ -811,8 +812,8 @@ class PlannerLearner(HigherOrderLearner):
       (:meth:`update_from_planner`): ``u ← u + η_k (R(perceived) − R(covert))``. Both readouts
       carry the same bias of the readout at this point, so the difference cancels it; the step
       is zero when the liquid cannot tell the two label sequences apart. The rate ``η_k`` of
-      the ``k``-th step falls (``ObservationConfig.planner_anneal``) and a step below
-      ``planner_min_step`` is not taken, so the parameters settle.
+      the ``k``-th step falls (``PlannerLearnerConfig.anneal``) and a step below
+      ``min_step`` is not taken, so the parameters settle.
 
     The readout's target ``u`` is ``(F0 / F_max, J / J_max)`` with ``J = F0 / decay`` the
     force's impulse (N·s): the start force fixes how fast the path leaves the straight reach,
@@ -824,8 +825,8 @@ class PlannerLearner(HigherOrderLearner):
     def __init__(self, config: ObservationConfig, side: int):
         super().__init__(config, side)
         c = config
-        self._scale = np.array([c.planner_f0_range[1],
-                                c.planner_f0_range[1] / c.planner_decay_range[0]])
+        self._scale = np.array([c.planner.f0_range[1],
+                                c.planner.f0_range[1] / c.planner.decay_range[0]])
         self.readout = None
         self.steps = 0
 
@@ -850,15 +851,15 @@ class PlannerLearner(HigherOrderLearner):
         """``n`` forces along the direction, ``F0`` and ``decay`` uniform in the rehearsal
         ranges (log-uniform decay: equal weight to fast and slow)."""
         c = self.config
-        f0 = rng.uniform(*c.planner_f0_range, size=n)
-        decay = np.exp(rng.uniform(*np.log(c.planner_decay_range), size=n))
+        f0 = rng.uniform(*c.planner.f0_range, size=n)
+        decay = np.exp(rng.uniform(*np.log(c.planner.decay_range), size=n))
         return [self.force(float(a), float(b)) for a, b in zip(f0, decay)]
 
     def fit(self, features, forces) -> None:
         """Fit the readout on rehearsals: ``features`` ``(n, n_features)`` (one state sequence
         per rehearsal), the rehearsed ``forces`` (n)."""
         y = self.to_target([f.f0 for f in forces], [f.decay for f in forces])
-        self.readout = fit_planner_sequence_readout(features, y, self.config.planner_alpha)
+        self.readout = fit_planner_sequence_readout(features, y, self.config.planner.alpha)
 
     def estimate(self, features) -> np.ndarray:
         """The readout's target estimate from copies' ``features`` ``(n, n_features)``: the
@@ -874,19 +875,19 @@ class PlannerLearner(HigherOrderLearner):
         if sse < self.best[0]:
             self.best = (sse, self.f0, self.decay)
         step = np.clip(self.rate() * (np.asarray(est_perceived) - np.asarray(est_covert)),
-                       -self.config.planner_max_step, self.config.planner_max_step)
+                       -self.config.planner.max_step, self.config.planner.max_step)
         self.steps += 1
-        if np.all(np.abs(step) < self.config.planner_min_step):
+        if np.all(np.abs(step) < self.config.planner.min_step):
             return sse                            # too small to show in the labels: keep
         self.f0, self.decay = self.from_target(self.to_target(self.f0, self.decay) + step)
         return sse
 
     def rate(self) -> float:
-        """η of the next step (``planner_rate``, falling with the steps taken so far)."""
+        """η of the next step (``PlannerLearnerConfig.rate``, falling with the steps taken so far)."""
         c = self.config
-        if c.planner_anneal is None:
-            return float(c.planner_rate)
-        return float(c.planner_rate / (1.0 + self.steps / c.planner_anneal))
+        if c.planner.anneal is None:
+            return float(c.planner.rate)
+        return float(c.planner.rate / (1.0 + self.steps / c.planner.anneal))
 
 
 # --------------------------------------------------------------------------------- pathway

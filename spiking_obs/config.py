@@ -39,6 +39,7 @@ __all__ = [
     "check_delay",
     "check_sequence",
     "check_array",
+    "check_instance",
     "config_from_dict",
     "field_name",
     "quantity_field",
@@ -48,6 +49,7 @@ __all__ = [
     "declared",
     "quantity",
     "probability",
+    "nested",
     "validate_fields",
 ]
 
@@ -218,6 +220,15 @@ def check_array(owner, field: str, value, shape: tuple | None = None) -> np.ndar
     return arr
 
 
+def check_instance(owner, field: str, value, cls: type) -> Any:
+    """``value`` must be a ``cls`` (a nested configuration)."""
+    if not isinstance(value, cls):
+        article = "an" if cls.__name__[0] in "AEIOU" else "a"
+        raise ConfigError(f"{field_name(owner, field)}: expected {article} {cls.__name__}, got "
+                          f"{value!r}")
+    return value
+
+
 def check_delay(owner, field: str, value, dt) -> Quantity:
     """A non-negative time that is a whole multiple of the simulation step ``dt``."""
     check_quantity(owner, field, value, second, nonnegative=True)
@@ -243,11 +254,17 @@ def config_from_dict(cls: type[T], mapping: Mapping[str, Any]) -> T:
     kwargs = {}
     for key, val in mapping.items():
         ftype = fields[key].type
-        target = ftype if isinstance(ftype, type) else None
+        target = ftype if isinstance(ftype, type) else _nested_class(fields[key])
         if isinstance(val, Mapping) and target is not None and dataclasses.is_dataclass(target):
             val = config_from_dict(target, val)
         kwargs[key] = val
     return cls(**kwargs)
+
+
+def _nested_class(f: dataclasses.Field) -> type | None:
+    """The class a :func:`nested` field holds (its annotation may be a string)."""
+    check, kwargs = f.metadata.get("check", (None, {}))
+    return kwargs.get("cls") if check is check_instance else None
 
 
 # --------------------------------------------------------------------------- declared fields
@@ -293,6 +310,13 @@ def quantity(default, unit, *, positive: bool = False, nonnegative: bool = False
 def probability(default: float):
     """A probability field in [0, 1] (:func:`check_probability`)."""
     return declared(default, check_probability)
+
+
+def nested(cls: type, factory=None):
+    """A field holding a ``cls`` (a nested configuration; default ``factory()``, or ``cls()``),
+    checked by :func:`check_instance`."""
+    return dataclasses.field(default_factory=cls if factory is None else factory,
+                             metadata={"check": (check_instance, {"cls": cls})})
 
 
 def validate_fields(config) -> None:

@@ -194,7 +194,7 @@ def demonstration_set(prims, n: int, rng, *, f0_range=None, decay_range=None,
     """``n`` demonstrations of the observation experiment: reaches of
     :data:`DEMONSTRATION_REACHES` in turn, each direction of a reach in turn (eight
     demonstrations hold every direction), ``F0`` and ``decay`` over the learner's whole
-    admissible range (default ``config.planner_f0_range``, ``planner_decay_range``: 5–40 N,
+    admissible range (default ``config.planner.f0_range``, ``decay_range``: 5–40 N,
     1.5–7.5 /s) by thirds (:func:`demonstration_forces`), object classes in turn, made by
     :func:`analysis.experiments.demonstrations.make_demonstrations`.
 
@@ -211,8 +211,8 @@ def demonstration_set(prims, n: int, rng, *, f0_range=None, decay_range=None,
     n = check_int("demonstration_set", "n", n, minimum=1)
     check_demonstrator("demonstration_set", demonstrator, policy)
     config = ObservationConfig() if config is None else config
-    f0_range = config.planner_f0_range if f0_range is None else f0_range
-    decay_range = config.planner_decay_range if decay_range is None else decay_range
+    f0_range = config.planner.f0_range if f0_range is None else f0_range
+    decay_range = config.planner.decay_range if decay_range is None else decay_range
     gen = rng_for(rng, "demonstrations")
     reach = ReferenceReachConfig(stiffness=config.reach.stiffness,
                                  max_force=config.reach.max_force,
@@ -286,8 +286,8 @@ def parameter_grid(config: ObservationConfig, shape=GRID_SHAPE) -> tuple[np.ndar
     """The grid's ``F0`` (N) and ``decay`` (1/s) values over ``config``'s rehearsal ranges (the
     learner's admissible range of parameters)."""
     n_f0, n_decay = (check_int("parameter_grid", "shape", n, minimum=2) for n in shape)
-    return (np.linspace(*config.planner_f0_range, n_f0),
-            np.geomspace(*config.planner_decay_range, n_decay))
+    return (np.linspace(*config.planner.f0_range, n_f0),
+            np.geomspace(*config.planner.decay_range, n_decay))
 
 
 def agent_state_estimation(seed: int, noise_sd: float, n_labels: int, n_reaches: int, arm,
@@ -312,7 +312,7 @@ MEASURED_PLANNER = dict(attractor=LiquidConfig(), planner=LiquidConfig(), input_
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
     """The higher-order circuit whose planning liquid the experiment copies: start forces up to
     the rehearsals' largest, the map's side, the liquid of :data:`MEASURED_PLANNER`."""
-    return HigherOrderConfig(force_scale=config.planner_f0_range[1], som_side=side,
+    return HigherOrderConfig(force_scale=config.planner.f0_range[1], som_side=side,
                              **MEASURED_PLANNER)
 
 
@@ -387,7 +387,7 @@ class ObservationExperiment:
             side = self.models.side
             bank = build_planner_bank(
                 planner_circuit_config(self.config, side),
-                self.config.planner_copies, rng=rng_for(self.seed, "observation", "planner"),
+                self.config.planner.copies, rng=rng_for(self.seed, "observation", "planner"),
                 prefix="observation_planner")
             self.planner = CovertPlanner(bank, self.pathway.internal, self.config,
                                          "observation_planner_feed", self.pathway.clock)
@@ -395,7 +395,7 @@ class ObservationExperiment:
             self._planner_active(False)
         self.dorsal = None
         if self.config.learner == "planner" and self.config.direction_source == "dorsal":
-            dbank = build_dorsal_bank(DORSAL, self.config.dorsal_copies,
+            dbank = build_dorsal_bank(DORSAL, self.config.dorsal.copies,
                                       rng=rng_for(self.seed, "observation", "dorsal"),
                                       prefix="observation_dorsal")
             self.dorsal = CovertDorsal(dbank, self.pathway.internal, self.config,
@@ -469,9 +469,9 @@ class ObservationExperiment:
         src[:len(forces)] = np.arange(len(forces))
         feed.start(src, perceived)
         self._dorsal_active(True)
-        self.network.run(c.planner_window * second, namespace={}, **run_report())
+        self.network.run(c.planner.window * second, namespace={}, **run_report())
         self._dorsal_active(False)
-        self.network.run((c.trial_duration - c.planner_window) * second, namespace={}, **run_report())
+        self.network.run((c.trial_duration - c.planner.window) * second, namespace={}, **run_report())
         return self.pathway.internal.labels(), self.pathway.internal.hands(), feed.states()
 
     def _first_trial(self, learner, start, target, perceived, perceived_labels, tag):
@@ -509,7 +509,7 @@ class ObservationExperiment:
     def _covert_run(self, start_state, target, forces, sources=None, context=None,
                     perceived=None, object_label=None, key=()):
         """One covert trial of the internal model rehearsing ``forces``; with ``sources``, the
-        planning liquid's copies read their labels during the first ``planner_window``
+        planning liquid's copies read their labels during the first ``planner.window``
         (``context``: per copy the ``(F0, decay)`` its start-force and attractor inputs carry).
         Returns the covert labels, hands and the copies' features (or ``None``)."""
         c = self.config
@@ -521,9 +521,9 @@ class ObservationExperiment:
                              rng_for(self.seed, "planner-trial", *key))
             self.planner.start(sources, perceived)
             self._planner_active(True)
-            self.network.run(c.planner_window * second, namespace={}, **run_report())
+            self.network.run(c.planner.window * second, namespace={}, **run_report())
             self._planner_active(False)
-            t = (c.trial_duration - c.planner_window) * second
+            t = (c.trial_duration - c.planner.window) * second
         if t > 0 * second:
             self.network.run(t, namespace={}, **run_report())
         internal = self.pathway.internal
@@ -531,10 +531,10 @@ class ObservationExperiment:
         return internal.labels(), internal.hands(), feats
 
     def _rehearse(self, learner, start, target, n_rehearsals, perceived, object_label, key):
-        """The agent's own training rehearsals along the learner's direction (``planner_copies``
+        """The agent's own training rehearsals along the learner's direction (``planner.copies``
         per run); fits the planner's readout. Returns ``(readout, n_rehearsals, (features,
         targets))``."""
-        m = self.config.planner_copies
+        m = self.config.planner.copies
         # the draws depend on what is rehearsed (the seed, reach, direction, counts), not on
         # a repr of the configuration
         what = (*(float(v) for v in np.round(start, 9)),
@@ -578,7 +578,7 @@ class ObservationExperiment:
         ``object_label``: the class the higher-order pathway receives (the ventral stream's)."""
         c = self.config
         seen = int(object_label)
-        T, m = c.n_steps, c.planner_copies
+        T, m = c.n_steps, c.planner.copies
         perceived, perceived_labels = percept.hand, percept.labels
         learner = self.learner_type(c, self.models.side)
         rec = {k: [] for k in ("covert_labels", "covert_hand", "sse", "params",

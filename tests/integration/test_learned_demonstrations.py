@@ -59,8 +59,8 @@ def test_the_demonstration_set_covers_the_learners_range(policy):
     demos = demonstration_set(agent_parts(0, QUICK.n_reaches)[0], 8,
                               rng_for(0, "demonstrations"), policy=policy)
     assert {d.force.direction for d in demos} == {"up", "down", "left", "right"}
-    for values, (lo, hi) in (([d.force.f0 for d in demos], config.planner_f0_range),
-                             ([d.force.decay for d in demos], config.planner_decay_range)):
+    for values, (lo, hi) in (([d.force.f0 for d in demos], config.planner.f0_range),
+                             ([d.force.decay for d in demos], config.planner.decay_range)):
         v = np.asarray(values)
         assert np.all((v >= lo) & (v <= hi))
         w = (hi - lo) / 3

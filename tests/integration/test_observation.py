@@ -14,6 +14,7 @@ from analysis.metrics.observation import (demonstration_metrics,
                                           executed_deviation_cm, sse_per_trial)
 from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig, motor_torque
+from spiking_obs.config import config_from_dict
 from spiking_obs.errors import ConfigError
 from spiking_obs.runner.reproduce import run_reproduction
 
@@ -220,13 +221,18 @@ def test_fig20_quick_writes_its_contract(tmp_path):
 
 @pytest.mark.parametrize("field, value", [("trial_duration", 0.0), ("samples_per_block", 7),
                                           ("f0_bounds", (5.0, 1.0)), ("smoothing", 0),
-                                          ("learner", "gradient"), ("planner_window", 2.0),
-                                          ("planner_copies", 1), ("direction_source", "gaze"),
-                                          ("dorsal_watchers", 0), ("dorsal_from_sample", 80),
-                                          ("planner_anneal", 0.0), ("planner_min_step", -0.1)])
+                                          ("learner", "gradient"), ("planner.window", 2.0),
+                                          ("planner.copies", 1), ("direction_source", "gaze"),
+                                          ("dorsal.watchers", 0), ("dorsal.from_sample", 80),
+                                          ("planner.anneal", 0.0), ("planner.min_step", -0.1)])
 def test_bad_config_names_the_parameter(field, value):
-    with pytest.raises(ConfigError, match=field):
-        ObservationConfig(**{field: value})
+    group, _, name = field.rpartition(".")
+    owner = {"planner": "PlannerLearnerConfig", "dorsal": "DorsalDirectionConfig"}.get(group)
+    with pytest.raises(ConfigError) as err:
+        config_from_dict(ObservationConfig, {group: {name: value}} if group else {field: value})
+    message = str(err.value)
+    assert message.startswith((f"ObservationConfig.{field}: ", f"{owner}.{name}: ")), message
+    assert repr(value) in message, message
 
 
 def test_the_true_parameters_reference_is_the_internal_model_rehearsing_them(lm_run):

@@ -6,7 +6,8 @@ import pytest
 from brian2 import Hz, mV, ms, nA, second
 
 from spiking_obs.config import (check_choice, check_delay, check_int, check_number, check_probability,
-                                check_quantity, config_from_dict, quantity_field)
+                                check_quantity, config_from_dict, nested, quantity_field,
+                                validate_fields)
 from spiking_obs.errors import ConfigError, SpikingObsError
 
 
@@ -99,3 +100,19 @@ def test_quantity_field_gives_each_instance_the_default():
         @dataclasses.dataclass(frozen=True)
         class Plain:  # what quantity_field exists to avoid
             tau: object = 30 * ms
+
+
+@dataclasses.dataclass(frozen=True)
+class Holder:
+    # a string annotation, as under `from __future__ import annotations`
+    inner: "Inner" = nested(Inner)  # noqa: RUF009 - a field()
+
+    def __post_init__(self):
+        validate_fields(self)
+
+
+def test_a_nested_field_defaults_to_its_class_refuses_others_and_reads_a_mapping():
+    assert Holder().inner == Inner()
+    with pytest.raises(ConfigError, match=r"^Holder.inner: expected an Inner, got 3$"):
+        Holder(3)
+    assert config_from_dict(Holder, {"inner": {"a": 5}}) == Holder(Inner(5))

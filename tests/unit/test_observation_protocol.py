@@ -16,7 +16,7 @@ from spiking_obs.motor.force import HigherOrderForce
 
 def test_demonstration_draws_cover_the_whole_range_by_thirds():
     config = ObservationConfig()
-    (lo_f, hi_f), (lo_k, hi_k) = config.planner_f0_range, config.planner_decay_range
+    (lo_f, hi_f), (lo_k, hi_k) = config.planner.f0_range, config.planner.decay_range
     draws = np.array(demonstration_forces(12, np.random.default_rng(0), (lo_f, hi_f),
                                           (lo_k, hi_k)))
     f0, decay = draws.T

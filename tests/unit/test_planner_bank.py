@@ -5,7 +5,7 @@ import pytest
 from brian2 import Network, second
 
 from circuits.higher_order import HigherOrderConfig, build_higher_order_circuit, build_planner_bank
-from circuits.observation import ObservationConfig, PlannerLearner
+from circuits.observation import ObservationConfig, PlannerLearner, PlannerLearnerConfig
 from spiking_obs.errors import ConfigError
 
 
@@ -58,7 +58,7 @@ def test_planner_learner_targets_round_trip_and_step():
     assert learner.to_target(learner.f0, learner.decay) == pytest.approx(
         learner.to_target(20.0, 3.5) + [0.05, 0.0])
     learner.update_from_planner(labels, labels, bias + [1.0, 0.0], bias)
-    assert learner.f0 == pytest.approx(20.0 + 40.0 * (0.05 + config.planner_max_step))
+    assert learner.f0 == pytest.approx(20.0 + 40.0 * (0.05 + config.planner.max_step))
 
 
 def test_planner_sequence_features_are_block_means_in_order():
@@ -74,7 +74,7 @@ def test_planner_sequence_features_are_block_means_in_order():
 
 
 def test_planner_steps_fall_as_robbins_monro_and_small_steps_are_not_taken():
-    config = ObservationConfig(planner_anneal=2.0, planner_min_step=0.01)
+    config = ObservationConfig(planner=PlannerLearnerConfig(anneal=2.0, min_step=0.01))
     learner = PlannerLearner(config, 9)
     learner.direction, learner.f0, learner.decay = "up", 20.0, 3.5
     labels = np.zeros((1, config.n_steps), dtype=int)
@@ -93,7 +93,7 @@ def test_planner_steps_fall_as_robbins_monro_and_small_steps_are_not_taken():
     learner.update_from_planner(labels, labels, [0.03, -0.03], [0.0, 0.0])
     assert (learner.f0, learner.decay) == before
     assert learner.to_target(*before) == pytest.approx(u)
-    constant = PlannerLearner(ObservationConfig(planner_anneal=None), 9)
+    constant = PlannerLearner(ObservationConfig(planner=PlannerLearnerConfig(anneal=None)), 9)
     constant.direction, constant.f0, constant.decay = "up", 20.0, 3.5
     for _ in range(3):
         constant.update_from_planner(labels, labels, diff, [0.0, 0.0])

@@ -26,20 +26,36 @@ def _changed(value):
         return tuple(_changed(v) for v in value)
     if value is None:
         return 1.0
-    if dataclasses.is_dataclass(value):
-        f = dataclasses.fields(value)[0]
-        return dataclasses.replace(value, **{f.name: _changed(getattr(value, f.name))})
     raise AssertionError(f"no alternative for {value!r}")
+
+
+def _with(config, path, value):
+    """A copy of ``config`` with the (dotted, nested) field ``path`` set, unvalidated."""
+    name, _, rest = path.partition(".")
+    other = object.__new__(type(config))                     # skip validation: keys only
+    for g in dataclasses.fields(config):
+        object.__setattr__(other, g.name, getattr(config, g.name))
+    inner = getattr(config, name)
+    object.__setattr__(other, name, _with(inner, rest, value) if rest else value)
+    return other
+
+
+def _leaves(config, prefix=""):
+    """The dotted paths of every field of ``config``, nested configs' fields included."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value):
+            yield from _leaves(value, f"{prefix}{f.name}.")
+        else:
+            yield f"{prefix}{f.name}", value
 
 
 def test_every_field_of_a_config_is_part_of_its_key():
     base = ObservationConfig()
-    for f in dataclasses.fields(base):
-        other = object.__new__(ObservationConfig)            # skip validation: keys only
-        for g in dataclasses.fields(base):
-            object.__setattr__(other, g.name, getattr(base, g.name))
-        object.__setattr__(other, f.name, _changed(getattr(base, f.name)))
-        assert key_of(other) != key_of(base), f.name
+    paths = [path for path, _ in _leaves(base)]
+    assert {"planner.copies", "planner.alpha", "dorsal.margin", "reach.stiffness"} <= set(paths)
+    for path, value in _leaves(base):
+        assert key_of(_with(base, path, _changed(value))) != key_of(base), path
     assert key_of(ObservationConfig()) == key_of(base)
 
 
