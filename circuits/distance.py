@@ -49,14 +49,14 @@ Examples
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from brian2 import NeuronGroup, Synapses, amp, ms, nA, second
 
 from spiking_obs.config import check_number
-from spiking_obs.config import number, probability, quantity, validate_fields
+from spiking_obs.config import nested, number, probability, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
 from spiking_obs.substrate.equations import DynamicSynapseConfig
@@ -135,7 +135,7 @@ class DistanceConfig:
         saturated size matter (docs/reaching.md). None: equal weights.
     """
 
-    liquid: LiquidConfig = field(default_factory=lambda: LiquidConfig(
+    liquid: LiquidConfig = nested(LiquidConfig, lambda: LiquidConfig(  # noqa: RUF009
         shape=(5, 5, 8), synapses=DynamicSynapseConfig(weight_scale=0.25)))
     input_gain: Any = quantity(4 * nA, amp, positive=True)
     gain_spread: float = number(0.75, low=0.0, high=1.0)
@@ -148,9 +148,6 @@ class DistanceConfig:
 
     def __post_init__(self):
         validate_fields(self)
-        if not isinstance(self.liquid, LiquidConfig):
-            raise ConfigError(f"DistanceConfig.liquid: expected a LiquidConfig, got {self.liquid!r}")
-
         if self.input_fraction == 0:
             raise ConfigError("DistanceConfig.input_fraction: must be > 0, got 0")
         try:

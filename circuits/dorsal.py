@@ -24,14 +24,14 @@ Ports (Brian2 objects, named ``f"{prefix}_<part>"``, default prefix ``"dorsal"``
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from brian2 import nA
+from brian2 import amp, nA
 
-from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
-                                quantity_field)
+from spiking_obs.config import (check_int, check_number, nested, number, probability, quantity,
+                                validate_fields)
 from spiking_obs.substrate.encoders import GridInputConfig, grid_rates
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
@@ -65,25 +65,16 @@ class DorsalConfig:
         Force (N) mapped onto the readout's unit output (20 N).
     """
 
-    grid: GridInputConfig = field(default_factory=lambda: GridInputConfig(
+    grid: GridInputConfig = nested(GridInputConfig, lambda: GridInputConfig(  # noqa: RUF009
         bounds=((-1.2, 1.2), (0.3, 1.8))))
-    liquid: LiquidConfig = field(default_factory=lambda: LiquidConfig(
+    liquid: LiquidConfig = nested(LiquidConfig, lambda: LiquidConfig(  # noqa: RUF009
         synapses=DynamicSynapseConfig(weight_scale=0.5)))
-    p_input: float = 0.3
-    input_weight: Any = quantity_field(12 * nA)
-    force_scale: float = 20.0
+    p_input: float = probability(0.3)
+    input_weight: Any = quantity(12 * nA, amp)
+    force_scale: float = number(20.0, low=0.0, low_open=True)
 
     def __post_init__(self):
-        if not isinstance(self.grid, GridInputConfig):
-            raise ConfigError(f"DorsalConfig.grid: expected a GridInputConfig, got {self.grid!r}")
-        if not isinstance(self.liquid, LiquidConfig):
-            raise ConfigError(f"DorsalConfig.liquid: expected a LiquidConfig, got "
-                              f"{self.liquid!r}")
-        check_probability(self, "p_input", self.p_input)
-        from brian2 import amp
-
-        check_quantity(self, "input_weight", self.input_weight, amp)
-        check_number(self, "force_scale", self.force_scale, low=0.0, low_open=True)
+        validate_fields(self)
 
 
 class DorsalStream:

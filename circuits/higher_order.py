@@ -70,14 +70,14 @@ analog inputs are untouched.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from brian2 import Hz, NeuronGroup, Synapses, amp, mV, ms, nA, second
 
-from spiking_obs.config import (check_int, check_number, check_probability, check_quantity,
-                                quantity_field)
+from spiking_obs.config import (check_int, check_number, check_quantity, choice, declared,
+                                integer, nested, number, probability, quantity, validate_fields)
 from spiking_obs.substrate.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, PoissonEventConfig,
                                   PopulationCodeConfig, population_rates)
 from spiking_obs.errors import ConfigError
@@ -212,60 +212,35 @@ class HigherOrderConfig:
         ``(1 − gain) / tau_readout`` to every start (docs/higher_order.md §3).
     """
 
-    direction: str = "left"
-    attractor: LiquidConfig = field(default_factory=lambda: _LIQUID)
-    planner: LiquidConfig = field(default_factory=lambda: _LIQUID)
-    force_scale: float = 20.0
-    decay_range: tuple = (1.5, 6.0)
-    input_gain: Any = quantity_field(4 * nA)
-    gain_spread: float = 0.75
-    input_fraction: float = 0.25
-    n_start: int = 10
-    start_rate: Any = quantity_field(100 * Hz)
-    n_classes: int = 4
-    n_per_class: int = 5
-    label_rate: Any = quantity_field(100 * Hz)
-    base_rate: Any = quantity_field(2 * Hz)
-    som_side: int = 9
-    n_per_dim: int = 10
-    p_input: float = 0.2
-    input_weight: Any = quantity_field(2 * nA)
-    planner_input_weight: Any = None
-    tau_readout: Any = quantity_field(TAU_READOUT)
-    ridge_alpha: float = 1.0
-    loop_gain: float = 1.0
+    direction: str = choice("left", DIRECTIONS)
+    attractor: LiquidConfig = nested(LiquidConfig, lambda: _LIQUID)  # noqa: RUF009 - a field()
+    planner: LiquidConfig = nested(LiquidConfig, lambda: _LIQUID)  # noqa: RUF009 - a field()
+    force_scale: float = number(20.0, low=0.0, low_open=True)
+    decay_range: tuple = declared((1.5, 6.0), check_rate_range)
+    input_gain: Any = quantity(4 * nA, amp, positive=True)
+    gain_spread: float = number(0.75, low=0.0, high=1.0)
+    input_fraction: float = number(0.25, low=0.0, high=0.5, low_open=True)  # two disjoint halves
+    n_start: int = integer(10)
+    start_rate: Any = quantity(100 * Hz, Hz, nonnegative=True)
+    n_classes: int = integer(4)
+    n_per_class: int = integer(5)
+    label_rate: Any = quantity(100 * Hz, Hz, nonnegative=True)
+    base_rate: Any = quantity(2 * Hz, Hz, nonnegative=True)
+    som_side: int = integer(9)
+    n_per_dim: int = integer(10)
+    p_input: float = probability(0.2)
+    input_weight: Any = quantity(2 * nA, amp)
+    planner_input_weight: Any = quantity(None, amp, optional=True)  # noqa: RUF009
+    tau_readout: Any = quantity(TAU_READOUT, second, positive=True)
+    ridge_alpha: float = number(1.0, low=0.0)
+    loop_gain: float = number(1.0, low=0.0, high=1.0, low_open=True)
 
     def __post_init__(self):
-        if self.direction not in DIRECTIONS:
-            raise ConfigError(f"HigherOrderConfig.direction: expected one of {list(DIRECTIONS)}, "
-                              f"got {self.direction!r}")
-        for name in ("attractor", "planner"):
-            if not isinstance(getattr(self, name), LiquidConfig):
-                raise ConfigError(f"HigherOrderConfig.{name}: expected a LiquidConfig, got "
-                                  f"{getattr(self, name)!r}")
-        check_number(self, "force_scale", self.force_scale, low=0.0, low_open=True)
-        check_rate_range(self, "decay_range", self.decay_range)
-        check_quantity(self, "input_gain", self.input_gain, amp, positive=True)
-        check_number(self, "gain_spread", self.gain_spread, low=0.0, high=1.0)
-        check_probability(self, "input_fraction", self.input_fraction)
-        if not 0 < self.input_fraction <= 0.5:
-            raise ConfigError(f"HigherOrderConfig.input_fraction: must lie in (0, 0.5] (two "
-                              f"disjoint halves), got {self.input_fraction!r}")
-        for name in ("n_start", "n_classes", "n_per_class", "som_side", "n_per_dim"):
-            check_int(self, name, getattr(self, name), minimum=1)
-        for name in ("start_rate", "label_rate", "base_rate"):
-            check_quantity(self, name, getattr(self, name), Hz, nonnegative=True)
-        check_probability(self, "p_input", self.p_input)
-        check_quantity(self, "input_weight", self.input_weight, amp)
-        if self.planner_input_weight is not None:
-            check_quantity(self, "planner_input_weight", self.planner_input_weight, amp)
-        check_quantity(self, "tau_readout", self.tau_readout, second, positive=True)
+        validate_fields(self)
         if float(self.tau_readout / second) * self.decay_range[1] >= 1.0:
             raise ConfigError(f"HigherOrderConfig.tau_readout: must be below 1 / the fastest decay "
                               f"({1e3 / self.decay_range[1]:.0f} ms; the readout's target "
                               f"teacher · (1 − k τ) must stay positive), got {self.tau_readout}")
-        check_number(self, "ridge_alpha", self.ridge_alpha, low=0.0)
-        check_number(self, "loop_gain", self.loop_gain, low=0.0, high=1.0, low_open=True)
 
     def normalise_f0(self, f0: float) -> float:
         """Start force (N) as a fraction of :attr:`force_scale`, checked to lie in [0, 1]."""

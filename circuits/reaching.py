@@ -59,7 +59,7 @@ import numpy as np
 from brian2 import Clock, defaultclock, ms, second
 
 from spiking_obs.learning.actor_critic import ActorCritic, ActorCriticConfig, build_actor_critic
-from spiking_obs.config import check_quantity, choice, declared, number, validate_fields
+from spiking_obs.config import check_quantity, choice, declared, nested, number, validate_fields
 from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.motor.arm import TwoLinkArm
@@ -175,7 +175,7 @@ class ReachingConfig:
         mean of ``f (A − π)`` over the block's periods. Learning stays once per block.
     """
 
-    distance: DistanceConfig = field(default_factory=DistanceConfig)
+    distance: DistanceConfig = nested(DistanceConfig)  # noqa: RUF009 - a field()
     gain: float = number(150.0, low=0.0, low_open=True)
     endpoint_damping: float = number(15.0, low=0.0)
     joint_damping: float = number(4.0, low=0.0)
@@ -193,9 +193,6 @@ class ReachingConfig:
     reevaluate: str = choice("always", ("block", "online", "always"))
 
     def __post_init__(self):
-        if not isinstance(self.distance, DistanceConfig):
-            raise ConfigError(f"ReachingConfig.distance: expected a DistanceConfig, got "
-                              f"{self.distance!r}")
         validate_fields(self)
         _periods("ReachingConfig", "block", self.block, self.control_period)
         _periods("ReachingConfig", "settle", self.settle, self.control_period)

@@ -60,7 +60,7 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -69,7 +69,7 @@ from brian2 import amp
 
 from spiking_obs.learning.actor_critic import ActorCriticConfig, build_actor_critic, synapses_to_matrix
 from spiking_obs.config import check_int, check_number
-from spiking_obs.config import integer, number, quantity, validate_fields
+from spiking_obs.config import integer, nested, number, quantity, validate_fields
 from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import ColumnConfig, Substrate, SubstrateBuilder
@@ -155,7 +155,7 @@ class RewardConfig:
     event_rate: Any = quantity(100 * Hz, Hz, positive=True)
     baseline_rate: Any = quantity(2 * Hz, Hz, nonnegative=True)
     input_weight: Any = quantity(3 * nA, amp)
-    column: ColumnConfig = field(default_factory=ColumnConfig)
+    column: ColumnConfig = nested(ColumnConfig)  # noqa: RUF009 - a field()
     block_duration: Any = quantity(100 * ms, second, positive=True)
     sample_interval: Any = quantity(10 * ms, second, positive=True)
     gamma: Any = None
@@ -175,8 +175,6 @@ class RewardConfig:
         if not self.event_rate > self.baseline_rate:
             raise ConfigError(f"RewardConfig.event_rate: must exceed baseline_rate="
                               f"{self.baseline_rate!r}, got {self.event_rate!r}")
-        if not isinstance(self.column, ColumnConfig):
-            raise ConfigError(f"RewardConfig.column: expected a ColumnConfig, got {self.column!r}")
         ratio = float(self.block_duration / self.sample_interval)
         if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
             raise ConfigError(f"RewardConfig.sample_interval: must divide block_duration="

@@ -40,12 +40,12 @@ space with a minimum-jerk time course, converted to joint angles by
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from spiking_obs.config import check_array, check_int, check_number, check_sequence
-from spiking_obs.config import integer, number, validate_fields
+from spiking_obs.config import integer, nested, number, validate_fields
 from spiking_obs.substrate.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
                                   population_rates)
 from spiking_obs.errors import ConfigError
@@ -419,7 +419,7 @@ class ForwardModelConfig:
         Adam's initial step size.
     """
 
-    code: JointCodeConfig = field(default_factory=JointCodeConfig)
+    code: JointCodeConfig = nested(JointCodeConfig)  # noqa: RUF009 - a field()
     hidden: tuple[int, ...] = (30, 30)
     max_iter: int = integer(100, minimum=1)
     alpha: float = number(1e-4, low=0.0)
@@ -427,9 +427,6 @@ class ForwardModelConfig:
 
     def __post_init__(self):
         validate_fields(self)
-        if not isinstance(self.code, JointCodeConfig):
-            raise ConfigError(f"ForwardModelConfig.code: expected a JointCodeConfig, got "
-                              f"{self.code!r}")
         object.__setattr__(self, "hidden", _check_hidden(self, self.hidden))
 
 
@@ -519,7 +516,7 @@ class ObservationModelConfig:
         Adam's initial step size.
     """
 
-    frame: ObservationFrame = field(default_factory=ObservationFrame)
+    frame: ObservationFrame = nested(ObservationFrame)  # noqa: RUF009 - a field()
     noise_sd: float = number(0.005, low=0.0)
     hidden: tuple[int, ...] = (30, 30)
     max_iter: int = integer(100, minimum=1)
@@ -528,9 +525,6 @@ class ObservationModelConfig:
 
     def __post_init__(self):
         validate_fields(self)
-        if not isinstance(self.frame, ObservationFrame):
-            raise ConfigError(f"ObservationModelConfig.frame: expected an ObservationFrame, got "
-                              f"{self.frame!r}")
         object.__setattr__(self, "hidden", _check_hidden(self, self.hidden))
 
 

@@ -38,7 +38,7 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -47,7 +47,7 @@ from scipy import ndimage, signal
 
 from spiking_obs.config import (check_int, check_number, check_quantity,
                                 check_sequence)
-from spiking_obs.config import integer, number, probability, quantity, validate_fields
+from spiking_obs.config import integer, nested, number, probability, quantity, validate_fields
 from spiking_obs.substrate.encoders import PoissonEventConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, Substrate, SubstrateBuilder
@@ -307,8 +307,8 @@ class VentralNetworkConfig:
         Ridge penalty of the one-vs-rest linear-regression readout.
     """
 
-    front: VentralConfig = field(default_factory=VentralConfig)
-    liquid: LiquidConfig = field(default_factory=LiquidConfig)
+    front: VentralConfig = nested(VentralConfig)  # noqa: RUF009 - a field()
+    liquid: LiquidConfig = nested(LiquidConfig)  # noqa: RUF009 - a field()
     input_p: float = probability(0.1)
     input_weight: Any = quantity(3 * nA, amp)
     presentation: Any = quantity(150 * ms, second, positive=True)
@@ -318,12 +318,6 @@ class VentralNetworkConfig:
 
     def __post_init__(self):
         validate_fields(self)
-        if not isinstance(self.front, VentralConfig):
-            raise ConfigError(f"VentralNetworkConfig.front: expected a VentralConfig, got "
-                              f"{self.front!r}")
-        if not isinstance(self.liquid, LiquidConfig):
-            raise ConfigError(f"VentralNetworkConfig.liquid: expected a LiquidConfig, got "
-                              f"{self.liquid!r}")
         for name in ("presentation", "gap"):
             value = getattr(self, name)
             steps = float(value / SAMPLE_PERIOD)

@@ -301,10 +301,12 @@ def _optional(check):
     return optional
 
 
-def quantity(default, unit, *, positive: bool = False, nonnegative: bool = False):
-    """A Brian2-quantity field with the dimensions of ``unit`` (:func:`check_quantity`)."""
-    return declared(default, check_quantity, unit=unit, positive=positive,
-                    nonnegative=nonnegative)
+def quantity(default, unit, *, positive: bool = False, nonnegative: bool = False,
+             optional: bool = False):
+    """A Brian2-quantity field with the dimensions of ``unit`` (:func:`check_quantity`);
+    ``optional``: ``None`` is accepted too."""
+    return declared(default, _optional(check_quantity) if optional else check_quantity,
+                    unit=unit, positive=positive, nonnegative=nonnegative)
 
 
 def probability(default: float):

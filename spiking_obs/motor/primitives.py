@@ -47,7 +47,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spiking_obs.config import check_choice, check_int, check_number
+from spiking_obs.config import (check_choice, check_int, check_number, choice, nested, number,
+                                validate_fields)
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, Workspace
@@ -316,19 +317,13 @@ class SamplingDomain:
         Samples with ``|sin q2|`` below this are rejected (near-singular; eq 7 undefined).
     """
 
-    kind: str = "workspace"
-    workspace: Workspace = DEFAULT_WORKSPACE
-    elbow_up: bool | None = True
-    min_abs_sin_q2: float = 0.2
+    kind: str = choice("workspace", ("workspace", "joint"))
+    workspace: Workspace = nested(Workspace, lambda: DEFAULT_WORKSPACE)  # noqa: RUF009
+    elbow_up: bool | None = choice(True, (True, False, None))
+    min_abs_sin_q2: float = number(0.2, low=0.0, high=1.0, high_open=True)
 
     def __post_init__(self):
-        check_choice(self, "kind", self.kind, ("workspace", "joint"))
-        if not isinstance(self.workspace, Workspace):
-            raise ConfigError(f"SamplingDomain.workspace: expected a Workspace, "
-                              f"got {self.workspace!r}")
-        check_choice(self, "elbow_up", self.elbow_up, (True, False, None))
-        check_number(self, "min_abs_sin_q2", self.min_abs_sin_q2, low=0.0, high=1.0,
-                     high_open=True)
+        validate_fields(self)
 
     def sample(self, arm: TwoLinkArm, n: int, rng: np.random.Generator) -> np.ndarray:
         """``n`` joint configurations (rad), shape ``(n, 2)``, drawn with ``rng``."""

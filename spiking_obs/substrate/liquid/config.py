@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -15,15 +15,33 @@ from brian2 import (
 
 from spiking_obs.config import (
     check_int,
-    check_number,
-    check_probability,
     check_quantity,
-    quantity_field,
+    declared,
+    field_name,
+    integer,
+    nested,
+    number,
+    probability,
+    quantity,
+    validate_fields,
 )
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.equations import (
     DynamicSynapseConfig,
 )
+
+
+def _check_background(owner, field: str, value) -> None:
+    """``(low, high)`` currents with ``low <= high``, or ``None``."""
+    if value is None:
+        return
+    if not isinstance(value, (tuple, list)) or len(value) != 2:
+        raise ConfigError(f"{field_name(owner, field)}: expected (low, high) currents or None, "
+                          f"got {value!r}")
+    check_quantity(owner, f"{field}[0]", value[0], amp)
+    check_quantity(owner, f"{field}[1]", value[1], amp)
+    if value[1] < value[0]:
+        raise ConfigError(f"{field_name(owner, field)}: need low <= high, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -44,11 +62,12 @@ class LiquidConfig:
     """
 
     shape: tuple[int, int, int] = (5, 5, 5)
-    inhibitory_fraction: float = 0.2
-    synapses: DynamicSynapseConfig = field(default_factory=DynamicSynapseConfig)
-    i_background: tuple | None = None
+    inhibitory_fraction: float = probability(0.2)
+    synapses: DynamicSynapseConfig = nested(DynamicSynapseConfig)  # noqa: RUF009 - a field()
+    i_background: tuple | None = declared(None, _check_background)
 
     def __post_init__(self):
+        validate_fields(self)
         if not isinstance(self.shape, (tuple, list)) or len(self.shape) != 3:
             raise ConfigError(f"LiquidConfig.shape: expected three integers, got {self.shape!r}")
         for k, s in enumerate(self.shape):
@@ -60,11 +79,6 @@ class LiquidConfig:
                 f"LiquidConfig.shape: {self.shape} is {n} neurons, more than the "
                 f"{MAX_LIQUID_NEURONS} a liquid may have (λ-connectivity draws from N×N distance "
                 f"arrays, ~{_PAIR_BYTES} bytes a pair: {_PAIR_BYTES * n * n / 1e9:.3g} GB here)")
-        check_probability(self, "inhibitory_fraction", self.inhibitory_fraction)
-        if not isinstance(self.synapses, DynamicSynapseConfig):
-            raise ConfigError(f"LiquidConfig.synapses: expected a DynamicSynapseConfig, got "
-                              f"{self.synapses!r}")
-        _check_background(self, self.i_background)
 
     @property
     def size(self) -> int:
@@ -114,23 +128,16 @@ class ColumnConfig:
         ``None`` uses the substrate's LIF range.
     """
 
-    n_layers: int = 10
-    width: int = 10
-    layer_delay: Any = quantity_field(5 * ms)
-    p_connect: float = 1.0
-    weight: Any = None
-    weight_cv: float = 0.2
-    i_background: tuple | None = quantity_field((13.0 * nA, 13.5 * nA))
+    n_layers: int = integer(10)
+    width: int = integer(10)
+    layer_delay: Any = quantity(5 * ms, second, nonnegative=True)
+    p_connect: float = probability(1.0)
+    weight: Any = quantity(None, amp, optional=True)
+    weight_cv: float = number(0.2, low=0.0)
+    i_background: tuple | None = declared((13.0 * nA, 13.5 * nA), _check_background)
 
     def __post_init__(self):
-        check_int(self, "n_layers", self.n_layers, minimum=1)
-        check_int(self, "width", self.width, minimum=1)
-        check_quantity(self, "layer_delay", self.layer_delay, second, nonnegative=True)
-        check_probability(self, "p_connect", self.p_connect)
-        if self.weight is not None:
-            check_quantity(self, "weight", self.weight, amp)
-        check_number(self, "weight_cv", self.weight_cv, low=0.0)
-        _check_background(self, self.i_background)
+        validate_fields(self)
 
     @property
     def size(self) -> int:
@@ -141,17 +148,3 @@ class ColumnConfig:
     def synapse_weight(self):
         """The mean weight in force (``weight`` or ``50 nA / width``)."""
         return 50 * nA / self.width if self.weight is None else self.weight
-
-
-def _check_background(owner, value) -> None:
-    if value is None:
-        return
-    if not isinstance(value, (tuple, list)) or len(value) != 2:
-        raise ConfigError(f"{type(owner).__name__}.i_background: expected (low, high) currents or "
-                          f"None, got {value!r}")
-    check_quantity(owner, "i_background[0]", value[0], amp)
-    check_quantity(owner, "i_background[1]", value[1], amp)
-    if value[1] < value[0]:
-        raise ConfigError(f"{type(owner).__name__}.i_background: need low <= high, got {value!r}")
-
-
