@@ -253,12 +253,11 @@ class JointCodeConfig:
 
     n_per_dim: int = integer(10, minimum=2)
     dev: float = number(DEFAULT_DEV, low=0.0, low_open=True)
-    noise_sd: float = float(np.sqrt(2.0))
+    noise_sd: float = number(float(np.sqrt(2.0)), low=0.0)
     joint_range: tuple = JOINT_RANGE
 
     def __post_init__(self):
         validate_fields(self)
-        check_number(self, "noise_sd", self.noise_sd, low=0.0)
         rng_ = check_array(self, "joint_range", self.joint_range, (2, 2))
         if np.any(rng_[:, 1] <= rng_[:, 0]):
             raise ConfigError(f"JointCodeConfig.joint_range: expected ((low1, high1), "
@@ -601,7 +600,7 @@ class SymbolicMapConfig:
     """
 
     n_labels: int = integer(81, minimum=1)
-    sigma: float | None = None
+    sigma: float | None = number(None, low=0.0, low_open=True, optional=True)
     learning_rate: float = number(0.5, low=0.0, low_open=True)
     n_iterations: int = integer(10000, minimum=1)
 
@@ -611,8 +610,6 @@ class SymbolicMapConfig:
         if side * side != self.n_labels:
             raise ConfigError(f"SymbolicMapConfig.n_labels: must be a perfect square (a side × "
                               f"side map), got {self.n_labels}")
-        if self.sigma is not None:
-            check_number(self, "sigma", self.sigma, low=0.0, low_open=True)
 
     @property
     def side(self) -> int:

@@ -61,8 +61,8 @@ import numpy as np
 from brian2 import Clock, NeuronGroup, Synapses
 
 from spiking_obs import recording
-from spiking_obs.config import check_choice, check_int, check_number
-from spiking_obs.config import integer, number, validate_fields
+from spiking_obs.config import check_int, check_number
+from spiking_obs.config import choice, integer, number, validate_fields
 from spiking_obs.errors import ConfigError
 
 __all__ = ["ActorCriticConfig", "ActorCritic", "build_actor_critic", "matrix_to_synapses",
@@ -244,7 +244,7 @@ class ActorCriticConfig:
     actor_critic: int = 0
     opponents: tuple | None = None
     inhibition: float = number(0.0, low=0.0)
-    rectified_critic: bool = False
+    rectified_critic: bool = choice(False, (True, False))
 
     def __post_init__(self):
         validate_fields(self)
@@ -252,7 +252,6 @@ class ActorCriticConfig:
             check_number(self, f"gamma[{k}]" if isinstance(self.gamma, tuple) else "gamma", g,
                          low=0.0, high=1.0)
         check_int(self, "actor_critic", self.actor_critic, minimum=0, maximum=self.n_critics - 1)
-        check_choice(self, "rectified_critic", self.rectified_critic, (True, False))
         if self.opponents is not None and not _actor_indices(self.opponents, self.n_actors):
             raise ConfigError(f"ActorCriticConfig.opponents: expected {self.n_actors} actor "
                               f"indices in [-1, {self.n_actors - 1}], got {self.opponents!r}")

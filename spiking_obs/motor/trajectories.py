@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spiking_obs.config import check_int, check_number
+from spiking_obs.config import check_int, check_number, number, validate_fields
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 
 __all__ = [
@@ -67,14 +67,12 @@ class Workspace:
         Points must have ``y >= y_min`` (m): in front of the body.
     """
 
-    r_min: float = 0.6
-    r_max: float = 1.7
-    y_min: float = 0.3
+    r_min: float = number(0.6, low=0.0)
+    r_max: float = number(1.7, low=0.0, low_open=True)
+    y_min: float = number(0.3)
 
     def __post_init__(self):
-        check_number(self, "r_min", self.r_min, low=0.0)
-        check_number(self, "r_max", self.r_max, low=0.0, low_open=True)
-        check_number(self, "y_min", self.y_min)
+        validate_fields(self)
         if self.r_max <= self.r_min:
             raise ConfigError(f"Workspace.r_max: must exceed r_min={self.r_min}, got {self.r_max}")
 

@@ -312,12 +312,11 @@ class PopulationCodeConfig:
     n_dims: int = integer(2, minimum=1)
     n_per_dim: int = integer(10, minimum=1)
     dev: float = number(DEFAULT_DEV, low=0.0, low_open=True)
-    noise_sd: float = float(np.sqrt(2.0))
+    noise_sd: float = number(float(np.sqrt(2.0)), low=0.0)
     tunings: tuple | None = None
 
     def __post_init__(self):
         validate_fields(self)
-        check_number(self, "noise_sd", self.noise_sd, low=0.0)
         if self.tunings is not None:
             t = _check_tunings(self.tunings, self.n_per_dim, "PopulationCodeConfig")
             object.__setattr__(self, "tunings", tuple(float(x) for x in t))

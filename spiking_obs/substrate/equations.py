@@ -71,13 +71,13 @@ II        0.32   0.144    0.06     -19       0.1    0.8 ms
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from brian2 import Hz, Mohm, amp, mV, ms, nA, ohm, second, volt
 
-from spiking_obs.config import check_delay, check_number, check_probability, check_quantity, quantity_field
-from spiking_obs.config import number, quantity, validate_fields
+from spiking_obs.config import check_delay, check_number, check_probability, check_quantity
+from spiking_obs.config import nested, number, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 
 __all__ = [
@@ -185,31 +185,23 @@ class LIFConfig:
         Time constant of the liquid-state ``trace``, 30 ms.
     """
 
-    tau_m: object = quantity_field(30 * ms)
-    v_rest: object = quantity_field(0 * mV)
-    v_thresh: object = quantity_field(15 * mV)
-    v_reset: object = quantity_field(13.5 * mV)
-    v_init_low: object = quantity_field(13.5 * mV)
-    v_init_high: object = quantity_field(15 * mV)
-    refractory_exc: object = quantity_field(3 * ms)
-    refractory_inh: object = quantity_field(2 * ms)
+    tau_m: object = quantity(30 * ms, second, positive=True)
+    v_rest: object = quantity(0 * mV, volt)
+    v_thresh: object = quantity(15 * mV, volt)
+    v_reset: object = quantity(13.5 * mV, volt)
+    v_init_low: object = quantity(13.5 * mV, volt)
+    v_init_high: object = quantity(15 * mV, volt)
+    refractory_exc: object = quantity(3 * ms, second, nonnegative=True)
+    refractory_inh: object = quantity(2 * ms, second, nonnegative=True)
     r_in: object = quantity(1 * Mohm, ohm, positive=True)
-    i_background_low: object = quantity_field(13.5 * nA)
-    i_background_high: object = quantity_field(14.5 * nA)
-    tau_exc: object = quantity_field(3 * ms)
-    tau_inh: object = quantity_field(6 * ms)
-    tau_state: object = quantity_field(30 * ms)
+    i_background_low: object = quantity(13.5 * nA, amp)
+    i_background_high: object = quantity(14.5 * nA, amp)
+    tau_exc: object = quantity(3 * ms, second, positive=True)
+    tau_inh: object = quantity(6 * ms, second, positive=True)
+    tau_state: object = quantity(30 * ms, second, positive=True)
 
     def __post_init__(self):
         validate_fields(self)
-        for f in ("tau_m", "tau_exc", "tau_inh", "tau_state"):
-            check_quantity(self, f, getattr(self, f), second, positive=True)
-        for f in ("refractory_exc", "refractory_inh"):
-            check_quantity(self, f, getattr(self, f), second, nonnegative=True)
-        for f in ("v_rest", "v_thresh", "v_reset", "v_init_low", "v_init_high"):
-            check_quantity(self, f, getattr(self, f), volt)
-        for f in ("i_background_low", "i_background_high"):
-            check_quantity(self, f, getattr(self, f), amp)
         if not self.v_reset < self.v_thresh:
             raise ConfigError(f"LIFConfig.v_reset: must be below v_thresh={self.v_thresh!r}, got "
                               f"{self.v_reset!r}")
@@ -295,10 +287,10 @@ class DynamicSynapseConfig:
         Allow a neuron to connect to itself (False).
     """
 
-    ee: SynapseTypeConfig = field(default_factory=_ee)
-    ei: SynapseTypeConfig = field(default_factory=_ei)
-    ie: SynapseTypeConfig = field(default_factory=_ie)
-    ii: SynapseTypeConfig = field(default_factory=_ii)
+    ee: SynapseTypeConfig = nested(SynapseTypeConfig, _ee)  # noqa: RUF009 - a field()
+    ei: SynapseTypeConfig = nested(SynapseTypeConfig, _ei)  # noqa: RUF009 - a field()
+    ie: SynapseTypeConfig = nested(SynapseTypeConfig, _ie)  # noqa: RUF009 - a field()
+    ii: SynapseTypeConfig = nested(SynapseTypeConfig, _ii)  # noqa: RUF009 - a field()
     lam: float = number(2.0, low=0.0, low_open=True)
     parameter_cv: float = number(0.5, low=0.0)
     amplitude_cv: float = number(1.0, low=0.0)
@@ -307,10 +299,6 @@ class DynamicSynapseConfig:
 
     def __post_init__(self):
         validate_fields(self)
-        for t in CONNECTION_TYPES:
-            if not isinstance(getattr(self, t), SynapseTypeConfig):
-                raise ConfigError(f"DynamicSynapseConfig.{t}: expected a SynapseTypeConfig, got "
-                                  f"{getattr(self, t)!r}")
         for t in ("ee", "ei"):
             if getattr(self, t).A < 0 * nA:
                 raise ConfigError(f"DynamicSynapseConfig.{t}.A: an excitatory synapse needs A >= 0,"
