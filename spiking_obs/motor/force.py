@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spiking_obs.config import check_choice, check_int, check_number
+from spiking_obs.config import check_choice, check_int, check_number, number, validate_fields
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS, PrimitiveSet
 
@@ -205,16 +205,13 @@ class ReferenceReachConfig:
         Control period (s), default 0.01.
     """
 
-    stiffness: float = 40.0
-    max_force: float = 30.0
-    duration: float = 1.5
-    dt: float = 0.01
+    stiffness: float = number(40.0, low=0.0, low_open=True)
+    max_force: float = number(30.0, low=0.0, low_open=True)
+    duration: float = number(1.5, low=0.0, low_open=True)
+    dt: float = number(0.01, low=0.0, low_open=True)
 
     def __post_init__(self):
-        check_number(self, "stiffness", self.stiffness, low=0.0, low_open=True)
-        check_number(self, "max_force", self.max_force, low=0.0, low_open=True)
-        check_number(self, "duration", self.duration, low=0.0, low_open=True)
-        check_number(self, "dt", self.dt, low=0.0, low_open=True)
+        validate_fields(self)
         if self.dt > self.duration:
             raise ConfigError(f"ReferenceReachConfig.dt: must be <= duration={self.duration}, "
                               f"got {self.dt}")
