@@ -42,7 +42,6 @@ __all__ = [
     "check_instance",
     "config_from_dict",
     "field_name",
-    "quantity_field",
     "number",
     "integer",
     "choice",
@@ -54,15 +53,6 @@ __all__ = [
 ]
 
 T = TypeVar("T")
-
-
-def quantity_field(value):
-    """A dataclass field defaulting to ``value``, a Brian2 quantity.
-
-    Quantities are numpy arrays underneath (mutable, unhashable), so dataclasses refuse them as
-    plain defaults; a default factory returning the same value is the usual way round.
-    """
-    return dataclasses.field(default_factory=lambda: value)
 
 
 def field_name(owner: Any, field: str) -> str:
@@ -270,7 +260,10 @@ def _nested_class(f: dataclasses.Field) -> type | None:
 # --------------------------------------------------------------------------- declared fields
 def declared(default, check, **kwargs):
     """A dataclass field with ``default`` whose value :func:`validate_fields` passes through
-    ``check(owner, name, value, **kwargs)`` (one of the ``check_*`` helpers)."""
+    ``check(owner, name, value, **kwargs)`` (one of the ``check_*`` helpers).
+
+    A Brian2 quantity is a numpy array underneath (mutable, unhashable), so dataclasses refuse it
+    as a plain default: it becomes a default factory returning the same value."""
     meta = {"check": (check, kwargs)}
     if isinstance(default, (list, dict, set, Quantity)):
         return dataclasses.field(default_factory=lambda: default, metadata=meta)

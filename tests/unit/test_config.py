@@ -6,7 +6,7 @@ import pytest
 from brian2 import Hz, mV, ms, nA, second
 
 from spiking_obs.config import (check_choice, check_delay, check_int, check_number, check_probability,
-                                check_quantity, config_from_dict, nested, quantity_field,
+                                check_quantity, config_from_dict, nested, quantity,
                                 validate_fields)
 from spiking_obs.errors import ConfigError, SpikingObsError
 
@@ -90,15 +90,20 @@ def test_config_from_dict_nested_and_unknown_keys():
 
 @dataclasses.dataclass(frozen=True)
 class WithQuantity:
-    tau: object = quantity_field(30 * ms)
+    tau: object = quantity(30 * ms, second, positive=True)
+
+    def __post_init__(self):
+        validate_fields(self)
 
 
-def test_quantity_field_gives_each_instance_the_default():
+def test_a_quantity_field_gives_each_instance_the_default_and_checks_it():
     assert WithQuantity().tau == 30 * ms
     assert WithQuantity(tau=5 * ms).tau == 5 * ms
+    with pytest.raises(ConfigError, match=r"WithQuantity.tau: expected a time"):
+        WithQuantity(tau=5 * mV)
     with pytest.raises(ValueError, match="mutable default"):
         @dataclasses.dataclass(frozen=True)
-        class Plain:  # what quantity_field exists to avoid
+        class Plain:  # what quantity() (a default factory) avoids
             tau: object = 30 * ms
 
 
