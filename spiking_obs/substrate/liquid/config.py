@@ -132,7 +132,7 @@ class ColumnConfig:
     width: int = integer(10)
     layer_delay: Any = quantity(5 * ms, second, nonnegative=True)
     p_connect: float = probability(1.0)
-    weight: Any = quantity(None, amp, optional=True)
+    weight: Any = quantity(None, amp, optional=True)  # noqa: RUF009
     weight_cv: float = number(0.2, low=0.0)
     i_background: tuple | None = declared((13.0 * nA, 13.5 * nA), _check_background)
 
