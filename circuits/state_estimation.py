@@ -40,12 +40,12 @@ space with a minimum-jerk time course, converted to joint angles by
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from spiking_obs.config import check_array, check_int, check_number, check_sequence
-from spiking_obs.config import integer, number, validate_fields
+from spiking_obs.config import integer, nested, number, validate_fields
 from spiking_obs.substrate.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
                                   population_rates)
 from spiking_obs.errors import ConfigError
@@ -253,12 +253,11 @@ class JointCodeConfig:
 
     n_per_dim: int = integer(10, minimum=2)
     dev: float = number(DEFAULT_DEV, low=0.0, low_open=True)
-    noise_sd: float = float(np.sqrt(2.0))
+    noise_sd: float = number(float(np.sqrt(2.0)), low=0.0)
     joint_range: tuple = JOINT_RANGE
 
     def __post_init__(self):
         validate_fields(self)
-        check_number(self, "noise_sd", self.noise_sd, low=0.0)
         rng_ = check_array(self, "joint_range", self.joint_range, (2, 2))
         if np.any(rng_[:, 1] <= rng_[:, 0]):
             raise ConfigError(f"JointCodeConfig.joint_range: expected ((low1, high1), "
@@ -419,7 +418,7 @@ class ForwardModelConfig:
         Adam's initial step size.
     """
 
-    code: JointCodeConfig = field(default_factory=JointCodeConfig)
+    code: JointCodeConfig = nested(JointCodeConfig)  # noqa: RUF009 - a field()
     hidden: tuple[int, ...] = (30, 30)
     max_iter: int = integer(100, minimum=1)
     alpha: float = number(1e-4, low=0.0)
@@ -427,9 +426,6 @@ class ForwardModelConfig:
 
     def __post_init__(self):
         validate_fields(self)
-        if not isinstance(self.code, JointCodeConfig):
-            raise ConfigError(f"ForwardModelConfig.code: expected a JointCodeConfig, got "
-                              f"{self.code!r}")
         object.__setattr__(self, "hidden", _check_hidden(self, self.hidden))
 
 
@@ -519,7 +515,7 @@ class ObservationModelConfig:
         Adam's initial step size.
     """
 
-    frame: ObservationFrame = field(default_factory=ObservationFrame)
+    frame: ObservationFrame = nested(ObservationFrame)  # noqa: RUF009 - a field()
     noise_sd: float = number(0.005, low=0.0)
     hidden: tuple[int, ...] = (30, 30)
     max_iter: int = integer(100, minimum=1)
@@ -528,9 +524,6 @@ class ObservationModelConfig:
 
     def __post_init__(self):
         validate_fields(self)
-        if not isinstance(self.frame, ObservationFrame):
-            raise ConfigError(f"ObservationModelConfig.frame: expected an ObservationFrame, got "
-                              f"{self.frame!r}")
         object.__setattr__(self, "hidden", _check_hidden(self, self.hidden))
 
 
@@ -607,7 +600,7 @@ class SymbolicMapConfig:
     """
 
     n_labels: int = integer(81, minimum=1)
-    sigma: float | None = None
+    sigma: float | None = number(None, low=0.0, low_open=True, optional=True)
     learning_rate: float = number(0.5, low=0.0, low_open=True)
     n_iterations: int = integer(10000, minimum=1)
 
@@ -617,8 +610,6 @@ class SymbolicMapConfig:
         if side * side != self.n_labels:
             raise ConfigError(f"SymbolicMapConfig.n_labels: must be a perfect square (a side × "
                               f"side map), got {self.n_labels}")
-        if self.sigma is not None:
-            check_number(self, "sigma", self.sigma, low=0.0, low_open=True)
 
     @property
     def side(self) -> int:

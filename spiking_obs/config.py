@@ -39,28 +39,20 @@ __all__ = [
     "check_delay",
     "check_sequence",
     "check_array",
+    "check_instance",
     "config_from_dict",
     "field_name",
-    "quantity_field",
     "number",
     "integer",
     "choice",
     "declared",
     "quantity",
     "probability",
+    "nested",
     "validate_fields",
 ]
 
 T = TypeVar("T")
-
-
-def quantity_field(value):
-    """A dataclass field defaulting to ``value``, a Brian2 quantity.
-
-    Quantities are numpy arrays underneath (mutable, unhashable), so dataclasses refuse them as
-    plain defaults; a default factory returning the same value is the usual way round.
-    """
-    return dataclasses.field(default_factory=lambda: value)
 
 
 def field_name(owner: Any, field: str) -> str:
@@ -218,6 +210,15 @@ def check_array(owner, field: str, value, shape: tuple | None = None) -> np.ndar
     return arr
 
 
+def check_instance(owner, field: str, value, cls: type) -> Any:
+    """``value`` must be a ``cls`` (a nested configuration)."""
+    if not isinstance(value, cls):
+        article = "an" if cls.__name__[0] in "AEIOU" else "a"
+        raise ConfigError(f"{field_name(owner, field)}: expected {article} {cls.__name__}, got "
+                          f"{value!r}")
+    return value
+
+
 def check_delay(owner, field: str, value, dt) -> Quantity:
     """A non-negative time that is a whole multiple of the simulation step ``dt``."""
     check_quantity(owner, field, value, second, nonnegative=True)
@@ -243,17 +244,26 @@ def config_from_dict(cls: type[T], mapping: Mapping[str, Any]) -> T:
     kwargs = {}
     for key, val in mapping.items():
         ftype = fields[key].type
-        target = ftype if isinstance(ftype, type) else None
+        target = ftype if isinstance(ftype, type) else _nested_class(fields[key])
         if isinstance(val, Mapping) and target is not None and dataclasses.is_dataclass(target):
             val = config_from_dict(target, val)
         kwargs[key] = val
     return cls(**kwargs)
 
 
+def _nested_class(f: dataclasses.Field) -> type | None:
+    """The class a :func:`nested` field holds (its annotation may be a string)."""
+    check, kwargs = f.metadata.get("check", (None, {}))
+    return kwargs.get("cls") if check is check_instance else None
+
+
 # --------------------------------------------------------------------------- declared fields
 def declared(default, check, **kwargs):
     """A dataclass field with ``default`` whose value :func:`validate_fields` passes through
-    ``check(owner, name, value, **kwargs)`` (one of the ``check_*`` helpers)."""
+    ``check(owner, name, value, **kwargs)`` (one of the ``check_*`` helpers).
+
+    A Brian2 quantity is a numpy array underneath (mutable, unhashable), so dataclasses refuse it
+    as a plain default: it becomes a default factory returning the same value."""
     meta = {"check": (check, kwargs)}
     if isinstance(default, (list, dict, set, Quantity)):
         return dataclasses.field(default_factory=lambda: default, metadata=meta)
@@ -284,15 +294,24 @@ def _optional(check):
     return optional
 
 
-def quantity(default, unit, *, positive: bool = False, nonnegative: bool = False):
-    """A Brian2-quantity field with the dimensions of ``unit`` (:func:`check_quantity`)."""
-    return declared(default, check_quantity, unit=unit, positive=positive,
-                    nonnegative=nonnegative)
+def quantity(default, unit, *, positive: bool = False, nonnegative: bool = False,
+             optional: bool = False):
+    """A Brian2-quantity field with the dimensions of ``unit`` (:func:`check_quantity`);
+    ``optional``: ``None`` is accepted too."""
+    return declared(default, _optional(check_quantity) if optional else check_quantity,
+                    unit=unit, positive=positive, nonnegative=nonnegative)
 
 
 def probability(default: float):
     """A probability field in [0, 1] (:func:`check_probability`)."""
     return declared(default, check_probability)
+
+
+def nested(cls: type, factory=None):
+    """A field holding a ``cls`` (a nested configuration; default ``factory()``, or ``cls()``),
+    checked by :func:`check_instance`."""
+    return dataclasses.field(default_factory=cls if factory is None else factory,
+                             metadata={"check": (check_instance, {"cls": cls})})
 
 
 def validate_fields(config) -> None:
