@@ -57,8 +57,8 @@ from circuits.higher_order import fit_planner_sequence_readout, planner_sequence
 from spiking_obs.config import check_array, check_int, check_number
 from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError
-from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
-                                      reference_activations)
+from spiking_obs.motor.force import (DIRECTIONS, ForceProfile, HigherOrderForce,
+                                      ReferenceReachConfig, reference_activations)
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS
 from spiking_obs.runtime import rng_for
@@ -947,12 +947,14 @@ class ObservationPathway:
         self.internal.operation.active = True
         self.internal.start(start_state, target, forces, on_trial_end)
 
-    def execute(self, start_state, target, force: HigherOrderForce, rng=None) -> None:
+    def execute(self, start_state, target, force, rng=None) -> None:
         """Set up an execution trial: the real arm at ``start_state`` reaching ``target`` with
-        ``force``; ``rng`` draws the proprioceptive code's rate noise (eq 12) of this trial."""
-        if not isinstance(force, HigherOrderForce):
-            raise ConfigError(f"ObservationPathway.execute.force: expected a HigherOrderForce, "
-                              f"got {force!r}")
+        ``force`` (a :class:`~spiking_obs.motor.force.HigherOrderForce` or a recorded
+        :class:`~spiking_obs.motor.force.ForceProfile`, e.g. the attractor's readout); ``rng``
+        draws the proprioceptive code's rate noise (eq 12) of this trial."""
+        if not isinstance(force, (HigherOrderForce, ForceProfile)):
+            raise ConfigError(f"ObservationPathway.execute.force: expected a HigherOrderForce or "
+                              f"a ForceProfile, got {force!r}")
         self.internal.operation.active = False
         self.bridge.frozen = False
         self.bridge.reset(start_state)

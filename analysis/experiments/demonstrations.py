@@ -41,7 +41,7 @@ from spiking_obs.motor.force import (
 )
 from spiking_obs.runtime import rng_for
 
-__all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key",
+__all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",
            "DURATION_PERIODS", "DEMONSTRATORS", "make_demonstrations", "check_demonstrator",
            "learned_policy", "POLICY_ROLES"]
 
@@ -149,7 +149,9 @@ def _point_key(p) -> str:
     return f"{p[0]:.9g},{p[1]:.9g}"
 
 
-def _force_key(force) -> str:
+def force_key(force) -> str:
+    """The key of a force (``None``, an analytic force: its parameters; a recorded profile such
+    as the attractor's: a digest of its magnitudes) in the keys of the draws that use it."""
     if force is None:
         return "none"
     if isinstance(force, HigherOrderForce):
@@ -161,7 +163,7 @@ def _force_key(force) -> str:
 def reach_key(start, target, force) -> tuple:
     """The key of a reach (start, target, force) that seeds its spike draws: the same reach
     draws the same spikes in every figure and condition."""
-    return (_point_key(start), _point_key(target), _force_key(force))
+    return (_point_key(start), _point_key(target), force_key(force))
 
 
 def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_label: int = -1,

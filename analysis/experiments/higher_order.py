@@ -186,16 +186,19 @@ class Rig:
         self.net = Network(*objs, op, name="fig17_net")
         self._reset_rng = rng_for(self.seed, "fig17", "reset")
 
-    def run_trial(self, force=None, closed=False, object_label=None, watch=None, duration=None):
+    def run_trial(self, force=None, closed=False, object_label=None, watch=None, duration=None,
+                  reset_rng=None):
         """One trial (``duration`` s, default the rig's trial): fresh liquids, the circuit set for
         ``force`` (teacher forcing or free running), optionally watching ``watch = (labels,
         hand)``. Returns ``(t0, states, traces)``: liquid states (10 ms samples) per liquid name,
-        the unit's traces."""
+        the unit's traces. ``reset_rng``: the generator of the fresh liquids' potentials (default
+        the rig's own, drawn from in trial order; a keyed one makes the trial independent of
+        what ran before)."""
         trial = self.trial if duration is None else duration * second
         n = int(round(float(trial / CONTROL)))
         parts = [p for p in (self.circuit, self.dorsal) if p is not None]
         for p in parts:
-            p.substrate.reset_state(self._reset_rng)
+            p.substrate.reset_state(self._reset_rng if reset_rng is None else reset_rng)
         t0 = self.net.t
         if self.circuit is not None:
             self.circuit.start_trial(force, t0, closed=closed, object_label=object_label)

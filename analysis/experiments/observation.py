@@ -20,7 +20,11 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
    grid of parameters rehearsed covertly (``sse_true_parameters``, ``sse_grid_min``);
 4. **execution** — the learned parameters, the prior (the learner's initial parameters along the
    chosen direction) and the straight reach (force off), each one 1500 ms trial on the
-   executing plant.
+   executing plant. The higher-order force of the first two is the trained attractor liquid's
+   readout (:mod:`analysis.experiments.attractor`): run free for the learned (or prior)
+   ``(F0, decay)`` in a Brian2 run of its own, recorded per control period, replayed along the
+   chosen direction (:class:`spiking_obs.motor.force.AttractorForce`); the same execution with
+   the analytic ``F0 exp(−decay t)`` is a reference (``executed_analytic``, analysis only).
 
 Demonstrations (:func:`demonstration_set`) are made by the model itself with known parameters
 ``(F0, decay, direction)`` over the learner's whole range:
@@ -38,10 +42,17 @@ import brian2
 import numpy as np
 from brian2 import Network, ms, nA, second
 
+from analysis.experiments.attractor import (
+    ATTRACTOR_SIZES,
+    AttractorSizes,
+    TrainedAttractor,
+    trained_attractor,
+)
 from analysis.experiments.demonstrations import (
     DEMONSTRATORS,
     check_demonstrator,
     demonstrate_learned,
+    force_key,
     learned_policy,
     make_demonstrations,
     reach_key,
@@ -76,9 +87,14 @@ from circuits.visual import (
 )
 from spiking_obs.config import check_choice, check_int
 from spiking_obs.errors import ConfigError
-from spiking_obs.runner.progress import run_report
-from spiking_obs.motor.force import HigherOrderForce, ReferenceReachConfig
+from spiking_obs.motor.force import (
+    AttractorForce,
+    ForceProfile,
+    HigherOrderForce,
+    ReferenceReachConfig,
+)
 from spiking_obs.motor.primitives import fit_primitives
+from spiking_obs.runner.progress import run_report
 from spiking_obs.runner.settings import Setting
 from spiking_obs.runtime import rng_for
 from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
@@ -265,6 +281,9 @@ class ObservationResult:
     object_label_seen: int | None = None   # the class the higher-order pathway received
     reference_labels: np.ndarray | None = None   # (T,) covert labels of the demonstrated force
     true_hand_labels: np.ndarray | None = None   # (T,) the map's labels of the true hand path
+    executed_force: AttractorForce | None = None   # the attractor's force executed (learned)
+    prior_only_force: AttractorForce | None = None   # the attractor's force of the prior
+    executed_analytic: np.ndarray | None = None  # (T, 2) m the learned analytic force executed
 
     @property
     def plant_unchanged(self) -> bool:
@@ -346,12 +365,23 @@ class ObservationExperiment:
         policy's plant between runs, and the internal copies follow it
         (:attr:`circuits.observation.InternalArmModel.rehearse`). Default ``None``: the
         internal model's reference controller.
+    attractor : analysis.experiments.attractor.TrainedAttractor, optional
+        The agent's trained attractor liquid: the higher-order force of every execution is its
+        readout, recorded free running for the executed parameters and replayed
+        (:meth:`attractor_force`; :func:`run_set` always gives one). Default ``None``: the
+        analytic force (for tests of the observation alone; no figure executes so).
     """
 
     def __init__(self, seed: int, *, noise_sd: float = 0.05, n_labels: int = 81,
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
-                 forward=None, policy=None, internal_policy=None, learner_type=PlannerLearner):
+                 forward=None, policy=None, internal_policy=None, learner_type=PlannerLearner,
+                 attractor: TrainedAttractor | None = None):
         self.seed = int(seed)
+        if attractor is not None and not isinstance(attractor, TrainedAttractor):
+            raise ConfigError(f"ObservationExperiment.attractor: expected a TrainedAttractor "
+                              f"(analysis.experiments.attractor.trained_attractor) or None, got "
+                              f"{attractor!r}")
+        self.attractor = attractor
         if not (isinstance(learner_type, type) and issubclass(learner_type, PlannerLearner)):
             raise ConfigError(f"ObservationExperiment.learner_type: expected PlannerLearner or "
                               f"a subclass, got {learner_type!r}")
@@ -691,9 +721,22 @@ class ObservationExperiment:
                             self.models.side, self.config.samples_per_block)
         return sse.reshape(len(f0), len(decay)), f0, decay
 
-    def execute(self, percept: Percept, force: HigherOrderForce) -> np.ndarray:
+    def attractor_force(self, percept: Percept, force: HigherOrderForce,
+                        object_label: int) -> HigherOrderForce | AttractorForce:
+        """The higher-order force an execution of ``force``'s parameters applies: the trained
+        attractor's readout run free for its ``(F0, decay)`` and the object class
+        ``object_label``, recorded over a trial (:meth:`analysis.experiments.attractor.
+        TrainedAttractor.force`, its draws keyed by the seed and the percept), to be replayed
+        along ``force.direction``; ``force`` itself without an :attr:`attractor`."""
+        if self.attractor is None:
+            return force
+        return self.attractor.force(force, object_label, self.config.n_steps,
+                                    self.config.period, key=(percept.key,))
+
+    def execute(self, percept: Percept, force: HigherOrderForce | ForceProfile) -> np.ndarray:
         """One execution trial from the perceived start posture to the perceived object; the
-        real hand path (T, 2) m.
+        real hand path (T, 2) m. ``force``: the higher-order force applied (an
+        :class:`~spiking_obs.motor.force.AttractorForce` record, or an analytic force).
 
         The rate noise of the proprioceptive code comes from a generator keyed by the seed, the
         percept and the force, so a trial does not depend on what ran before it. With a
@@ -707,7 +750,7 @@ class ObservationExperiment:
                 percept.start_state[:2])
             return demonstrate_learned(self.policy, start, percept.target, force,
                                        n_periods=T).hand[:T]
-        key = (percept.key, f"{force.direction}:{force.f0:.9g}:{force.decay:.9g}")
+        key = (percept.key, force_key(force))
         self.pathway.execute(percept.start_state, percept.target, force,
                              rng=rng_for(self.seed, "execution", *key))
         self._trial()
@@ -720,7 +763,8 @@ class ObservationExperiment:
         direction) and the straight reach (force off). Nothing but ``percept`` and the seen
         ``object_label`` of the demonstration reaches it."""
         obs = self._observe(percept, n_trials, n_rehearsals, object_label)
-        obs.update(self._executions(percept, obs["learned_force"], obs["prior_force"]))
+        obs.update(self._executions(percept, obs["learned_force"], obs["prior_force"],
+                                    object_label))
         return obs
 
     def _observe(self, percept: Percept, n_trials: int, n_rehearsals: int,
@@ -730,12 +774,28 @@ class ObservationExperiment:
         return self.observe(percept, n_trials)
 
     def _executions(self, percept: Percept, learned: HigherOrderForce,
-                    prior: HigherOrderForce) -> dict:
-        """The learned parameters, the prior and the straight reach executed."""
+                    prior: HigherOrderForce, object_label: int) -> dict:
+        """The learned parameters, the prior and the straight reach executed; the first two
+        with the attractor's force (:meth:`attractor_force`), the straight reach with the force
+        off (F0 = 0)."""
         straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
-        return {"executed": self.execute(percept, learned),
-                "prior_only": self.execute(percept, prior),
-                "baseline": self.execute(percept, straight)}
+        executed = self.attractor_force(percept, learned, object_label)
+        prior_only = self.attractor_force(percept, prior, object_label)
+        out = {"executed": self.execute(percept, executed),
+               "prior_only": self.execute(percept, prior_only),
+               "baseline": self.execute(percept, straight)}
+        if self.attractor is not None:
+            out.update(executed_force=executed, prior_only_force=prior_only)
+        return out
+
+    def analytic_reference(self, percept: Percept, learned: HigherOrderForce) -> dict:
+        """The execution of the learned parameters with the analytic force ``F0 exp(−decay t)``
+        instead of the attractor's (``executed_analytic``): an analysis reference, run after
+        the agent's executions (``{}`` without an :attr:`attractor`: then the execution is
+        this one)."""
+        if self.attractor is None:
+            return {}
+        return {"executed_analytic": self.execute(percept, learned)}
 
     def run(self, demo, n_trials: int, n_rehearsals: int = 96,
             object_label: int | None = None, grid=GRID_SHAPE) -> ObservationResult:
@@ -752,7 +812,8 @@ class ObservationExperiment:
         reference = self.covert_reference(demo, percept)
         sse_grid, grid_f0, grid_decay = self.covert_grid(percept, learned.direction, grid)
         obs.update(self._plant_record())
-        obs.update(self._executions(percept, learned, obs["prior_force"]))
+        obs.update(self._executions(percept, learned, obs["prior_force"], seen))
+        obs.update(self.analytic_reference(percept, learned))
         truth = self.models.som.label(demo.hand[:self.config.n_steps])
         return ObservationResult(demonstrated=demo.hand[:self.config.n_steps],
                                  demonstrated_force=demo.force, learned_force=learned,
@@ -788,6 +849,7 @@ class Sizes:
     n_views: int = 10
     quick_policy: bool = False    # a learned demonstrator or internal model: Fig 16's --quick policy
     grid: tuple = GRID_SHAPE      # the (F0, decay) grid of sse_grid_min
+    attractor: AttractorSizes = ATTRACTOR_SIZES.paper   # the executing attractor's training
 
 
 #: Paper-size, quick and per-condition sizes, one agent seed each (``spiking-obs sweep --seeds``
@@ -797,9 +859,11 @@ class Sizes:
 #: trials per condition; the quick size one demonstration of 6 trials. ``n_rehearsals``: the
 #: agent's own rehearsals that train the planner, per reach and direction (96 quick, 128 at
 #: paper size: the readout's held-out error hardly changes beyond, docs/observation.md).
+#: ``attractor``: the training of the attractor that produces the executed force, once per agent
+#: (:data:`analysis.experiments.attractor.ATTRACTOR_SIZES`; paper size everywhere but quick).
 SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=40, n_rehearsals=128, grid=(10, 8)),
                   quick=Sizes(n_seeds=1, n_demos=1, n_trials=6, n_reaches=30, n_rehearsals=96,
-                              quick_policy=True, grid=(8, 6)),
+                              quick_policy=True, grid=(8, 6), attractor=ATTRACTOR_SIZES.quick),
                   sweep=Sizes(n_seeds=1, n_demos=4, n_trials=8, n_rehearsals=128, grid=(8, 6)))
 
 
@@ -883,10 +947,12 @@ def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_mod
         policy = trained_policy(s, sizes.quick_policy) if demonstrator == "learned" else None
         internal = (trained_policy(s, sizes.quick_policy, role="internal")
                     if internal_model == "policy" else None)
+        # the force every execution applies: once per agent, before the experiment seeds Brian2
+        attractor = trained_attractor(s, config, sizes.attractor)
         ex = ObservationExperiment(
             s, noise_sd=noise_sd, n_labels=n_labels, config=config,
             n_reaches=sizes.n_reaches, prims=prims, forward=forward, policy=policy,
-            internal_policy=internal, learner_type=learner_type)
+            internal_policy=internal, learner_type=learner_type, attractor=attractor)
         demos = demonstration_set(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
                                   config=config, demonstrator=demonstrator, policy=policy)
         seen = _seen_objects(s, demos, sizes.n_views)

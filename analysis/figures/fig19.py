@@ -4,11 +4,16 @@ The same runs as Fig 18 (:func:`analysis.experiments.observation.run_set`): afte
 1500 ms execution trial from the perceived start to the perceived object with the learned
 higher-order force; the controls are the same reach with the learner's initial parameters (the
 prior, along the chosen direction) and with the force off (the straight reach of the executing
-plant: the trained policy's own by default).
+plant: the trained policy's own by default). The executed higher-order force (learned and prior)
+is the trained attractor liquid's readout, run free for those parameters and recorded, then
+replayed (:mod:`analysis.experiments.attractor`); ``executed_deviation_cm_analytic`` is the same
+execution with the analytic force ``F0 exp(−decay t)`` (a reference), ``attractor_force_nrmse``
+the readout against that analytic force (per 100 ms block, as Fig 17).
 
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
-(blue squares), the prior-only path (dashed) and the baseline (the same reach with the force
-off).
+(blue squares), the prior-only path (dashed), the baseline (the same reach with the force
+off) and the execution with the analytic force (dotted); under each, the attractor's force
+against the analytic and the demonstrated ones.
 
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
@@ -33,8 +38,8 @@ def simulate(ctx) -> list:
 
 
 def summarize(results) -> dict:
-    """``executed_deviation_cm`` and ``baseline_deviation_cm`` per demonstration and mean; where
-    the direction came from."""
+    """``executed_deviation_cm`` and ``baseline_deviation_cm`` per demonstration and mean; the
+    attractor's force against the analytic one; where the direction came from."""
     return execution_summary(results)
 
 
@@ -47,7 +52,8 @@ def plot(results):
               settings=SETTINGS,
               headline=("executed_deviation_cm", "prior_only_deviation_cm",
                         "baseline_deviation_cm", "executed_to_prior_only",
-                        "baseline_rule_fraction"))
+                        "baseline_rule_fraction", "attractor_force_nrmse",
+                        "executed_deviation_cm_analytic", "executed_to_analytic"))
 def run(ctx):
     options = setting_options(ctx)
     results = simulate(ctx)
@@ -57,6 +63,9 @@ def run(ctx):
         arrays[f"executed_{i}"] = r.executed
         arrays[f"baseline_{i}"] = r.baseline
         arrays[f"prior_only_{i}"] = r.prior_only
+        if r.executed_force is not None:
+            arrays[f"executed_analytic_{i}"] = r.executed_analytic
+            arrays[f"attractor_force_{i}"] = r.executed_force.magnitudes
     sizes = SIZES.pick(ctx.quick)
     return Outcome(figure=plot(results), metrics={**summarize(results), **options}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,

@@ -2,7 +2,9 @@
 
 For perception noise σ = 0.01, 0.05, 0.1, 0.3 m (81 labels) and map sizes 25, 81, 144 (σ = 0.05),
 the agent observes and executes the same demonstrations (:func:`run_set`, fewer demonstrations
-and trials per condition than Figs 18/19: ``SIZES.pick(quick, sweep=True)``). Figure: the
+and trials per condition than Figs 18/19: ``SIZES.pick(quick, sweep=True)``), executing with the
+attractor's recorded force as Fig 19 does (``attractor_force_nrmse`` and
+``executed_deviation_cm_analytic`` of the σ = 0.05, 81-label condition). Figure: the
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
 
@@ -48,7 +50,8 @@ def plot(conditions):
               headline=tuple(f"executed_deviation_cm_by_noise.{s}" for s in NOISES)
               + tuple(f"executed_deviation_cm_by_map.{n}" for n in MAP_SIZES)
               + (("noise_monotone", "==", True), "prior_only_deviation_cm",
-                 "executed_to_prior_only", "converged_fraction"))
+                 "executed_to_prior_only", "converged_fraction", "attractor_force_nrmse",
+                 "executed_deviation_cm_analytic"))
 def run(ctx):
     options = setting_options(ctx)
     conditions = simulate(ctx)

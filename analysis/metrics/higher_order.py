@@ -4,14 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from spiking_obs.substrate.readouts import nrmse
+from spiking_obs.substrate.readouts import block_average, nrmse
 
 __all__ = ["attractor_metrics", "planner_metrics", "dorsal_metrics", "demonstration_metrics",
-           "r_squared", "liquid_rate_metrics"]
+           "r_squared", "liquid_rate_metrics", "block_nrmse"]
 
 
 def _pooled_nrmse(truth, pred) -> float:
     return float(nrmse(np.asarray(truth).reshape(-1), np.asarray(pred).reshape(-1)))
+
+
+def block_nrmse(desired, produced, samples_per_block: int = 10) -> float:
+    """NRMSE of a produced force against the desired one as Fig 17 measures its readout: both
+    averaged per 100 ms block (``samples_per_block`` control periods of 10 ms; a partial last
+    block dropped), pooled over the blocks (and over leading axes, e.g. several starts). Units
+    cancel (N or normalised force alike)."""
+    d = block_average(np.asarray(desired, float), samples_per_block, axis=-1, drop_partial=True)
+    p = block_average(np.asarray(produced, float), samples_per_block, axis=-1, drop_partial=True)
+    return _pooled_nrmse(d, p)
 
 
 def r_squared(truth, estimate) -> float:

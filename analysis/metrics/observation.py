@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from analysis.metrics.higher_order import block_nrmse
 from circuits.state_estimation import label_agreement
 from spiking_obs.config import check_int, check_number
 from spiking_obs.errors import ConfigError
@@ -27,7 +28,7 @@ __all__ = ["learning_summary", "execution_summary", "condition_summary",
            "sse_per_trial", "trials_to_converge", "convergence_bound", "baseline_rule_fraction", "CONTROLS",
            "control_metrics", "label_agreement",
            "path_distance_cm", "executed_deviation_cm", "perceived_deviation_cm",
-           "max_displacement_m"]
+           "max_displacement_m", "attractor_metrics", "attractor_force_nrmse"]
 
 
 def label_grid(labels, side: int) -> np.ndarray:
@@ -262,6 +263,43 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
     return out
 
 
+def attractor_force_nrmse(result, samples_per_block: int = 10) -> float | None:
+    """``attractor_force_nrmse`` of one demonstration: the attractor's readout force that its
+    execution applied (``result.executed_force``, N per control period) against the analytic
+    force of the learned parameters at the same times, ``F0 exp(−decay t)``
+    (:func:`analysis.metrics.higher_order.block_nrmse`: per 100 ms block, as Fig 17);
+    ``None`` for a result executed without the attractor."""
+    f = result.executed_force
+    if f is None:
+        return None
+    t = f.dt * np.arange(len(f.magnitudes))
+    return block_nrmse(result.learned_force.magnitude(t), f.magnitudes, samples_per_block)
+
+
+def attractor_metrics(results) -> dict:
+    """The attractor force of execution over ``results[s][i]`` (fig19.json, fig20.json):
+    ``attractor_force_nrmse`` (:func:`attractor_force_nrmse`), ``executed_deviation_cm_analytic``
+    (the same execution with the analytic force: the reference), each as the mean, ``_sd`` and
+    ``_per_seed_demo``, and ``executed_to_analytic`` (mean executed deviation with the
+    attractor's force over the mean with the analytic force). ``None`` where the runs were
+    executed without the attractor."""
+    per = [[{"attractor_force_nrmse": attractor_force_nrmse(r),
+             "executed_deviation_cm_analytic": (
+                 None if r.executed_analytic is None
+                 else executed_deviation_cm(r.executed_analytic, r.demonstrated)),
+             "executed_deviation_cm": executed_deviation_cm(r.executed, r.demonstrated)}
+            for r in runs] for runs in results]
+    flat = [m for runs in per for m in runs]
+    out = {}
+    for k in ("attractor_force_nrmse", "executed_deviation_cm_analytic"):
+        out[k], out[f"{k}_sd"] = _mean_sd(m[k] for m in flat)
+        out[f"{k}_per_seed_demo"] = [[m[k] for m in runs] for runs in per]
+    ana = out["executed_deviation_cm_analytic"]
+    out["executed_to_analytic"] = (
+        None if not ana else float(np.mean([m["executed_deviation_cm"] for m in flat]) / ana))
+    return out
+
+
 def object_metrics(results) -> dict:
     """The ventral stream's recognition of the demonstrations' objects over
     ``results[seed][demo]``: ``object_label_agreement`` (the fraction whose seen class is the
@@ -358,6 +396,7 @@ def execution_summary(results) -> dict:
         "within_half_baseline_fraction": float(np.mean(ex <= 0.5 * base)),
         "baseline_rule_fraction": baseline_rule_fraction(ex, base),
         **control_metrics(results),
+        **attractor_metrics(results),
         **direction_metrics(results),
         **object_metrics(results),
     }
@@ -398,4 +437,5 @@ def condition_summary(conditions, noises, map_sizes, reference=("noise", 0.05)) 
                      "decay_error_per_s")
            for kind, values in (("noise", noises), ("map", map_sizes))},
         **controls.get(reference, {}),
+        **(attractor_metrics(conditions[reference]) if reference in conditions else {}),
     }

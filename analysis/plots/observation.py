@@ -114,16 +114,25 @@ def plot_observation(results, time_s, samples_per_block: int, floor=None):
 
 def plot_executions(runs):
     """One panel per run: demonstrated, executed, prior-only (the learner's initial
-    parameters) and baseline (force off) paths."""
+    parameters) and baseline (force off) paths, and the execution with the analytic force (the
+    reference); under it, where the execution applied the attractor's readout, that force (N)
+    against the analytic force of the learned parameters and the demonstrated force."""
     import matplotlib.pyplot as plt
 
     cols = min(4, len(runs))
     rows = int(np.ceil(len(runs) / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
-    for ax, r in zip(axes.flat, runs):
+    forces = any(r.executed_force is not None for r in runs)
+    per = 2 if forces else 1
+    fig, axes = plt.subplots(per * rows, cols, figsize=(3.6 * cols, (3.4 + 2.0 * (per - 1)) * rows),
+                             squeeze=False,
+                             gridspec_kw={"height_ratios": [3.4, 2.0][:per] * rows})
+    for j, r in enumerate(runs):
+        ax = axes[per * (j // cols), j % cols]
         others = [("executed", r.executed, "s-"), ("baseline (force off)", r.baseline, "-")]
         if r.prior_only is not None:
             others.append(("prior only", r.prior_only, "--"))
+        if r.executed_analytic is not None:
+            others.append(("executed, analytic force", r.executed_analytic, ":"))
         plot_paths(r.demonstrated, others, ax=ax)
         f = r.demonstrated_force
         prior = ("" if r.prior_only is None else
@@ -132,10 +141,30 @@ def plot_executions(runs):
                      f"{executed_deviation_cm(r.executed, r.demonstrated):.1f} vs "
                      f"{executed_deviation_cm(r.baseline, r.demonstrated):.1f}{prior} cm",
                      fontsize=7)
-    for ax in list(axes.flat)[len(runs):]:
-        ax.axis("off")
+        if forces:
+            _plot_forces(axes[per * (j // cols) + 1, j % cols], r)
+    for k in range(len(runs), rows * cols):
+        for i in range(per):
+            axes[per * (k // cols) + i, k % cols].axis("off")
     fig.tight_layout()
     return fig
+
+
+def _plot_forces(ax, r) -> None:
+    """The attractor's readout force the execution applied, the analytic force of the learned
+    parameters and the demonstrated force (N) against time from onset."""
+    if r.executed_force is None:
+        ax.axis("off")
+        return
+    f = r.executed_force
+    t = f.dt * np.arange(len(f.magnitudes))
+    ax.step(t, f.magnitudes, where="post", label="attractor readout (executed)")
+    ax.plot(t, r.learned_force.magnitude(t), "--", label="analytic, learned")
+    ax.plot(t, r.demonstrated_force.magnitude(t), ":", color="C3", label="demonstrated")
+    ax.set_xlabel("time from onset (s)", fontsize=7)
+    ax.set_ylabel("force (N)", fontsize=7)
+    ax.tick_params(labelsize=6)
+    ax.legend(fontsize=6)
 
 
 def plot_conditions(conditions, summary: dict, noises, map_sizes):

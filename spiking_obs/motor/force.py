@@ -42,6 +42,7 @@ __all__ = [
     "DIRECTIONS",
     "HigherOrderForce",
     "ForceProfile",
+    "AttractorForce",
     "ReferenceReachConfig",
     "Demonstration",
     "reference_activations",
@@ -184,6 +185,47 @@ class ForceProfile:
         a = np.zeros(len(DIRECTIONS))
         a[DIRECTIONS.index(self.direction)] = self.magnitude(float(t))
         return a
+
+
+class AttractorForce(ForceProfile):
+    """The higher-order force the attractor liquid's readout produced for start force ``f0`` (N)
+    and decay rate ``decay`` (1/s), recorded then replayed along ``direction``.
+
+    ``magnitudes[k]`` (N, ≥ 0) is the readout's force in control period ``k`` from movement onset
+    (:meth:`ForceProfile.magnitude`: held over ``[k·dt, (k+1)·dt)``, the last value after): the
+    readout unit's normalised output scaled back to newtons (``force_scale · clip(out, 0, 1.5)``,
+    :mod:`circuits.higher_order`). Why recorded then replayed: the attractor has no arm feedback
+    (its inputs are the start force, the decay rate, the object label and its own readout), so its
+    output does not depend on the reach and can be run in a Brian2 run of its own first
+    (:mod:`analysis.experiments.attractor`); coupling it live to the arm in one Network is issue 24
+    §3. :attr:`analytic` is the force it stands for, ``f0 · exp(−decay · t)`` (the teacher of its
+    training; a reference in the metrics, never applied by an execution).
+
+    Parameters
+    ----------
+    magnitudes : array_like (n,)
+        The recorded readout force per control period (N).
+    f0, decay : float
+        The parameters the attractor was driven with (N ≥ 0; 1/s > 0), as learned.
+    direction : str
+        The primitive it is applied along (:data:`DIRECTIONS`).
+    dt : float
+        Control period (s), default 0.01.
+    """
+
+    def __init__(self, magnitudes, f0: float, decay: float, direction: str, dt: float = 0.01):
+        super().__init__(magnitudes, direction, dt)
+        self.f0 = check_number(self, "f0", f0, low=0.0)
+        self.decay = check_number(self, "decay", decay, low=0.0, low_open=True)
+
+    @property
+    def analytic(self) -> HigherOrderForce:
+        """The analytic force of the same parameters (the attractor's teacher; a reference)."""
+        return HigherOrderForce(self.f0, self.decay, self.direction)
+
+    def __repr__(self) -> str:
+        return (f"AttractorForce(f0={self.f0:.4g}, decay={self.decay:.4g}, "
+                f"direction={self.direction!r}, {len(self.magnitudes)} periods)")
 
 
 @dataclass(frozen=True)

@@ -116,6 +116,46 @@ def test_the_ventral_stream_names_the_object(quick_run):
     assert quick_run.object_label_seen == quick_run.object_label
 
 
+def test_execution_replays_the_attractor_force_never_the_analytic_one(quick_run, monkeypatch):
+    """Issue 24 §1: the run's executions (learned, prior) applied the attractor's recorded
+    readout. Executed again by a fresh agent with the analytic force made to raise for any
+    non-zero start force (the straight baseline is the force off, F0 = 0), they run, give the
+    run's own paths, and the executed path still beats the prior-only one. (Not the straight
+    reach: quick seed 0's demonstration is a weak, fast force that bends the reach by 1.8 cm,
+    and its execution, analytic force or not, ends farther from it than the straight reach.)"""
+    from analysis.experiments.attractor import trained_attractor
+    from analysis.experiments.demonstrations import trained_policy
+    from analysis.experiments.observation import ObservationExperiment
+    from spiking_obs.motor.force import AttractorForce, HigherOrderForce
+
+    r = quick_run
+    assert isinstance(r.executed_force, AttractorForce)
+    assert r.executed_force.analytic == r.learned_force
+    assert r.prior_only_force.analytic == r.prior_force
+    prims, forward = agent_parts(0, QUICK.n_reaches)
+    ex = ObservationExperiment(0, n_reaches=QUICK.n_reaches, prims=prims, forward=forward,
+                               policy=trained_policy(0, QUICK.quick_policy),
+                               attractor=trained_attractor(0, ObservationConfig(),
+                                                           QUICK.attractor))
+    analytic = HigherOrderForce.activations
+
+    def zero_only(self, t):
+        if self.f0 > 0:
+            raise AssertionError("the analytic force was evaluated during the execution")
+        return analytic(self, t)
+
+    monkeypatch.setattr(HigherOrderForce, "activations", zero_only)
+    out = ex._executions(r.percept, r.learned_force, r.prior_force, r.object_label_seen)
+    monkeypatch.undo()
+    for key in ("executed", "prior_only", "baseline"):
+        np.testing.assert_array_equal(out[key], getattr(r, key), err_msg=key)
+    executed, prior = (executed_deviation_cm(p, r.demonstrated) for p in (out["executed"],
+                                                                          out["prior_only"]))
+    assert executed < prior
+    # the analytic reference is another force, so another path
+    assert not np.array_equal(r.executed_analytic, r.executed)
+
+
 def test_execution_after_observation_beats_the_prior(quick_run):
     executed, prior, baseline = (executed_deviation_cm(p, quick_run.demonstrated) for p in (
         quick_run.executed, quick_run.prior_only, quick_run.baseline))
@@ -198,10 +238,15 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
     m19 = json.loads((tmp_path / "fig19.json").read_text())["metrics"]
     assert m19["executed_deviation_cm"] < m19["prior_only_deviation_cm"]
     for key in ("prior_only_deviation_cm", "f0_error_n", "sse_grid_min", "converged_fraction",
-                "baseline_rule_fraction"):
+                "baseline_rule_fraction", "attractor_force_nrmse",
+                "executed_deviation_cm_analytic", "executed_to_analytic"):
         assert key in m19
+    assert m19["executed_deviation_cm_analytic"] == pytest.approx(
+        executed_deviation_cm(quick_run.executed_analytic, quick_run.demonstrated))
     with np.load(tmp_path / "fig19.npz") as z:
         assert z["time_s"].shape == (150,)
+        np.testing.assert_array_equal(z["attractor_force_0"],
+                                      quick_run.executed_force.magnitudes)
         assert executed_deviation_cm(z["executed_0"], z["demonstrated_0"]) == pytest.approx(
             m19["executed_deviation_cm"])
 
@@ -210,7 +255,8 @@ def test_fig20_quick_writes_its_contract(tmp_path):
     run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython", settings=REFERENCE)
     m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
     for key in ("prior_only_deviation_cm", "f0_error_n", "sse_grid_min", "converged_fraction",
-                "prior_only_deviation_cm_by_noise", "converged_fraction_by_map"):
+                "prior_only_deviation_cm_by_noise", "converged_fraction_by_map",
+                "attractor_force_nrmse", "executed_deviation_cm_analytic"):
         assert key in m
     assert set(m["executed_deviation_cm_by_noise"]) == {"0.01", "0.05", "0.1", "0.3"}
     assert set(m["executed_deviation_cm_by_map"]) == {"25", "81", "144"}
