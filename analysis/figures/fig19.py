@@ -70,5 +70,6 @@ def run(ctx):
     return Outcome(figure=plot(results), metrics={**summarize(results), **options}, paper=PAPER,
                    params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
                            "n_trials": sizes.n_trials, "noise_sd": 0.05, "n_labels": 81,
+                           "attractor_training": vars(sizes.attractor),
                            **options, "arrays_seed": ctx.seed, "target": ctx.target},
                    arrays=arrays)

@@ -63,5 +63,6 @@ def run(ctx):
     return Outcome(figure=plot(conditions), metrics={**summarize(conditions), **options},
                    paper=PAPER, params={"n_seeds": sizes.n_seeds, "n_demos": sizes.n_demos,
                                         "n_trials": sizes.n_trials, "target": ctx.target,
+                                        "attractor_training": vars(sizes.attractor),
                                         **options},
                    arrays=arrays)

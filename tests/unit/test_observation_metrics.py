@@ -80,3 +80,40 @@ def test_max_displacement():
     moved = still.copy()
     moved[2, 4] += [0.3, 0.4]
     assert max_displacement_m(moved) == pytest.approx(0.5)
+
+
+def test_attractor_metrics_by_hand():
+    """``attractor_force_nrmse`` is Fig 17's block NRMSE of the replayed record against the
+    analytic force of the learned parameters; ``executed_deviation_cm_analytic`` the reference
+    execution's deviation; their means over seeds and demonstrations."""
+    from types import SimpleNamespace
+
+    from analysis.metrics.higher_order import block_nrmse
+    from analysis.metrics.observation import attractor_force_nrmse, attractor_metrics
+    from spiking_obs.motor.force import AttractorForce, HigherOrderForce
+
+    learned = HigherOrderForce(20.0, 4.0, "up")
+    t = 0.01 * np.arange(150)
+    exact = AttractorForce(learned.magnitude(t), 20.0, 4.0, "up")
+    slow = AttractorForce(20.0 * np.exp(-2.0 * t), 20.0, 4.0, "up")
+    demo = np.zeros((150, 2))
+    runs = [SimpleNamespace(executed_force=f, learned_force=learned, demonstrated=demo,
+                            executed=demo + [0.0, dy], executed_analytic=demo + [0.0, 0.01])
+            for f, dy in ((exact, 0.02), (slow, 0.04))]
+    assert attractor_force_nrmse(runs[0]) == pytest.approx(0.0, abs=1e-12)
+    blocks = (lambda v: v.reshape(15, 10).mean(axis=1))
+    d, p = blocks(learned.magnitude(t)), blocks(slow.magnitudes)
+    want = np.sqrt(np.mean((d - p) ** 2)) / np.std(d)
+    assert attractor_force_nrmse(runs[1]) == pytest.approx(want)
+    assert block_nrmse(learned.magnitude(t), slow.magnitudes) == pytest.approx(want)
+    m = attractor_metrics([runs])
+    assert m["attractor_force_nrmse"] == pytest.approx(want / 2)
+    assert m["attractor_force_nrmse_per_seed_demo"] == [[pytest.approx(0.0, abs=1e-12),
+                                                          pytest.approx(want)]]
+    assert m["executed_deviation_cm_analytic"] == pytest.approx(1.0)
+    assert m["executed_to_analytic"] == pytest.approx(3.0)
+    # runs executed without the attractor have no such metrics
+    bare = SimpleNamespace(executed_force=None, executed_analytic=None, learned_force=learned,
+                           demonstrated=demo, executed=demo)
+    m = attractor_metrics([[bare]])
+    assert m["attractor_force_nrmse"] is None and m["executed_to_analytic"] is None
