@@ -60,10 +60,12 @@ class AttractorSizes:
         check_number(self, "trial_s", self.trial_s, low=0.1)
 
 
-#: Paper size: a 5 × 4 grid × 4 classes, 1.5 s trials (80 trials, Fig 17's paper grid); quick:
-#: 3 × 2 × 4 classes, 1 s trials (24 trials, ~30 s on the shared cores).
+#: Paper size: a 5 × 4 grid × 4 classes (80 trials, Fig 17's paper grid); quick: 3 × 2 × 4
+#: classes (24 trials, ~45 s on the shared cores). Trials of 1.5 s, the length of the record an
+#: execution replays: trained on 1 s trials, the quick readout was never fitted to the last
+#: third of the record and settled at 1–2 N there instead of falling to zero (quick seeds 0, 1).
 ATTRACTOR_SIZES = SizeTable(paper=AttractorSizes(n_f0=5, n_decay=4, trial_s=1.5),
-                            quick=AttractorSizes(n_f0=3, n_decay=2, trial_s=1.0))
+                            quick=AttractorSizes(n_f0=3, n_decay=2, trial_s=1.5))
 
 
 def attractor_circuit_config(config) -> HigherOrderConfig:

@@ -106,10 +106,15 @@ def test_observation_runs_on_the_learned_policy_end_to_end(policy):
     labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
     np.testing.assert_array_equal(r.reference_labels, labels)
     # the execution, the prior and the baseline are the executing policy's reaches with the
-    # learned force, the prior and none (recomputed here from the same stored network state)
-    for path, force in ((r.executed, r.learned_force), (r.prior_only, r.prior_force),
+    # attractor's force of the learned parameters, of the prior and none; the analytic
+    # reference the reach with the learned analytic force (recomputed here from the same stored
+    # network state)
+    assert r.executed_force.analytic == r.learned_force
+    assert r.prior_only_force.analytic == r.prior_force
+    for path, force in ((r.executed, r.executed_force), (r.prior_only, r.prior_only_force),
                         (r.baseline, HigherOrderForce(0.0, ObservationConfig().decay_init,
-                                                      r.learned_force.direction))):
+                                                      r.learned_force.direction)),
+                        (r.executed_analytic, r.learned_force)):
         np.testing.assert_array_equal(
             path, demonstrate_learned(policy, start, target, force).hand[:T])
     assert r.learned_force.direction == r.demonstrated_force.direction
