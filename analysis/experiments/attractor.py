@@ -26,6 +26,7 @@ teacher of the training and the reference of the metrics (``attractor_force_nrms
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import brian2
@@ -66,6 +67,30 @@ class AttractorSizes:
 #: third of the record and settled at 1–2 N there instead of falling to zero (quick seeds 0, 1).
 ATTRACTOR_SIZES = SizeTable(paper=AttractorSizes(n_f0=5, n_decay=4, trial_s=1.5),
                             quick=AttractorSizes(n_f0=3, n_decay=2, trial_s=1.5))
+
+
+@contextmanager
+def _own_draws(seed: int | None):
+    """Brian2 seeded with ``seed`` (``None``: left as it is) inside the block; afterwards
+    numpy's global generator is given back as it was and Brian2's Cython buffers of random
+    numbers are refilled from it, so the caller draws after the block what it would have drawn
+    had the block not run (up to the discarded rest of a buffer).
+
+    Why not ``Device.get_random_state`` / ``set_random_state``: with the Cython target they save
+    the buffers' *pointers*, and restoring one after the block refilled (freed) that buffer makes
+    the next refill free it again (a crash, "double free or corruption", on a quick fig19)."""
+    state = np.random.get_state()
+    try:
+        if seed is not None:
+            brian2.seed(int(seed))
+        yield
+    finally:
+        np.random.set_state(state)
+        device = brian2.get_device()
+        for name in ("rand_buffer_index", "randn_buffer_index"):
+            index = getattr(device, name, None)
+            if index is not None:
+                index[:] = 0          # the next draw refills the buffer from numpy's state
 
 
 def attractor_circuit_config(config) -> HigherOrderConfig:
@@ -109,15 +134,12 @@ class TrainedAttractor:
         self.f0s = tuple(float(v) for v in f0s)
         self.decays = tuple(float(v) for v in decays)
         self.trial_s = float(trial_s)
-        state = brian2.get_device().get_random_state()
-        try:
+        # the Rig seeds Brian2 with the seed; whoever runs next draws what it would have drawn
+        with _own_draws(None):
             self.rig = Rig(self.seed, self.trial_s, config, dorsal_config=False)
             train_attractor(self.rig, self.f0s, self.decays)
             # every record starts from this state (time, liquids, spikes in flight, monitors)
             self.rig.net.store("trained")
-        finally:
-            # the training seeds Brian2: whoever runs next draws what it would have drawn
-            brian2.get_device().set_random_state(state)
 
     def store_key(self) -> tuple:
         """What the trained readout depends on (the store's key)."""
@@ -139,20 +161,15 @@ class TrainedAttractor:
 
         Every record starts from the trained network's stored state and draws its potentials
         and spikes from generators keyed by the seed and ``key``, so it does not depend on what
-        ran before it; Brian2's generator is given back as it was (the caller's draws are
-        unchanged)."""
+        ran before it; numpy's generator is given back as it was (:func:`_own_draws`)."""
         n = check_int("TrainedAttractor.record", "n_steps", n_steps, minimum=1)
         f, k = self.inputs(f0, decay)
-        state = brian2.get_device().get_random_state()
-        try:
-            self.rig.net.restore("trained")
-            brian2.seed(int(rng_for(self.seed, "attractor-record", *key).integers(2**31)))
+        self.rig.net.restore("trained")
+        with _own_draws(rng_for(self.seed, "attractor-record", *key).integers(2**31)):
             _, _, traces = self.rig.run_trial(
                 HigherOrderForce(f, k, self.config.direction), closed=True,
                 object_label=object_label, duration=n * 0.01,
                 reset_rng=rng_for(self.seed, "attractor-record", "reset", *key))
-        finally:
-            brian2.get_device().set_random_state(state)
         out = np.asarray(traces["out"], float)
         if out.shape != (n,):
             raise ConfigError(f"TrainedAttractor.record: recorded {out.shape} readout samples, "
