@@ -61,20 +61,20 @@ class AttractorSizes:
         check_number(self, "trial_s", self.trial_s, low=0.1)
 
 
-#: Paper size: a 5 × 4 grid × 4 classes (80 trials, Fig 17's paper grid); quick: 3 × 2 × 4
-#: classes (24 trials, ~45 s on the shared cores). Trials of 1.5 s, the length of the record an
-#: execution replays: trained on 1 s trials, the quick readout was never fitted to the last
-#: third of the record and settled at 1–2 N there instead of falling to zero (quick seeds 0, 1).
+#: Paper size: a 5 × 4 grid × 4 classes, 1.5 s trials (80 trials, Fig 17's paper grid); quick:
+#: 3 × 2 × 4 classes, 1 s trials (24 trials, ~30 s on the shared cores). Quick trials of 1.5 s
+#: (the length of the record) did no better on quick seeds 0–2: ``attractor_force_nrmse``
+#: 0.67 ± 0.09 against 0.52 ± 0.14, executed / analytic 1.38 against 1.32 (docs/observation.md).
 ATTRACTOR_SIZES = SizeTable(paper=AttractorSizes(n_f0=5, n_decay=4, trial_s=1.5),
-                            quick=AttractorSizes(n_f0=3, n_decay=2, trial_s=1.5))
+                            quick=AttractorSizes(n_f0=3, n_decay=2, trial_s=1.0))
 
 
 @contextmanager
 def _own_draws(seed: int | None):
     """Brian2 seeded with ``seed`` (``None``: left as it is) inside the block; afterwards
     numpy's global generator is given back as it was and Brian2's Cython buffers of random
-    numbers are refilled from it, so the caller draws after the block what it would have drawn
-    had the block not run (up to the discarded rest of a buffer).
+    numbers are refilled from it, so what the caller draws next does not depend on what the
+    block drew (it skips the rest of the buffer it would have used).
 
     Why not ``Device.get_random_state`` / ``set_random_state``: with the Cython target they save
     the buffers' *pointers*, and restoring one after the block refilled (freed) that buffer makes
