@@ -41,8 +41,14 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import AttractorForce, HigherOrderForce
 from spiking_obs.runtime import rng_for
 
-__all__ = ["AttractorSizes", "ATTRACTOR_SIZES", "attractor_circuit_config", "training_grid",
-           "TrainedAttractor", "trained_attractor"]
+__all__ = [
+    "ATTRACTOR_SIZES",
+    "AttractorSizes",
+    "TrainedAttractor",
+    "attractor_circuit_config",
+    "trained_attractor",
+    "training_grid",
+]
 
 
 @dataclass(frozen=True)

@@ -6,8 +6,12 @@ reach replays the record without ever evaluating the analytic force, and it bend
 import numpy as np
 import pytest
 
-from analysis.experiments.attractor import (ATTRACTOR_SIZES, TrainedAttractor,
-                                            attractor_circuit_config, training_grid)
+from analysis.experiments.attractor import (
+    ATTRACTOR_SIZES,
+    TrainedAttractor,
+    attractor_circuit_config,
+    training_grid,
+)
 from circuits.observation import ObservationConfig
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import AttractorForce, HigherOrderForce, demonstrate
