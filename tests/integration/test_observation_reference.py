@@ -98,7 +98,8 @@ def test_fig20_quick_writes_its_contract(tmp_path):
     assert validate_nwb(paths["nwb"]) == [] and read_spikes(paths["nwb"])
     m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
     for key in ("prior_only_deviation_cm", "f0_error_n", "sse_grid_min", "converged_fraction",
-                "prior_only_deviation_cm_by_noise", "converged_fraction_by_map"):
+                "prior_only_deviation_cm_by_noise", "converged_fraction_by_map",
+                "attractor_force_nrmse", "executed_deviation_cm_analytic"):
         assert key in m
     assert set(m["executed_deviation_cm_by_noise"]) == {"0.01", "0.05", "0.1", "0.3"}
     assert set(m["executed_deviation_cm_by_map"]) == {"25", "81", "144"}
