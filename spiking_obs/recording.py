@@ -19,6 +19,7 @@ and Brian2; the NWB side is in :mod:`spiking_obs.runner.export`.
 from __future__ import annotations
 
 import contextlib
+import itertools
 from collections.abc import Iterator
 from typing import Any
 
@@ -27,12 +28,14 @@ import numpy as np
 __all__ = ["Session", "session", "active"]
 
 _ACTIVE: list[Session] = []
+_NUMBERS = itertools.count()
 
 
 class Session:
     """The substrates, arm histories and block ends of one run (see the module docstring)."""
 
     def __init__(self):
+        self.number = next(_NUMBERS)    # this process's sessions in turn (the store's key)
         self.substrates: list[tuple[Any, Any]] = []    # (substrate, its SpikeMonitor)
         self.arm: list[dict[str, np.ndarray]] = []     # history chunks of every bridge
         self.bridges: list[Any] = []

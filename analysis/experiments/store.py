@@ -7,7 +7,11 @@ content, and objects that name their own key (a ``store_key()`` method). An obje
 cannot take apart is refused with a :class:`~spiking_obs.errors.ConfigError` rather than keyed by
 its identity, so a key never silently ignores a dependency.
 
-Values live for the process (:data:`STORE`). A trained artefact can also persist on disk
+Values live for the process (:data:`STORE`), apart per recording session: inside a
+``reproduce --export nwb`` (:func:`spiking_obs.recording.session`), :meth:`Store.get` makes its
+values afresh and keeps them for that session, so an exported figure's NWB file holds the spikes
+of its own runs, never an empty record because an earlier figure of the same process already ran
+them (Fig 19 after Fig 18: the cost of an export is its runs). A trained artefact can also persist on disk
 (:meth:`Store.persistent`) under a key that includes :func:`code_digest`, the digest of the
 package sources, so a code change never reuses an old artefact.
 """
@@ -24,6 +28,7 @@ from typing import Any, TypeVar
 import numpy as np
 from brian2 import Quantity
 
+from spiking_obs import recording
 from spiking_obs.errors import ConfigError
 
 __all__ = ["Store", "STORE", "key_of", "code_digest"]
@@ -93,12 +98,14 @@ class Store:
         env = os.environ.get("SPIKING_OBS_STORE")
         self.directory = Path(directory) if directory is not None else (
             Path(env) if env else None)
-        self._values: dict[tuple[str, str], Any] = {}
+        self._values: dict[tuple, Any] = {}   # (kind, key digest[, session number]) -> value
 
     def get(self, kind: str, key: tuple, make: Callable[[], T]) -> T:
         """The value of ``kind`` under ``key`` (a tuple of what it depends on), made by
-        ``make()`` the first time."""
-        slot = (kind, key_of(*key))
+        ``make()`` the first time (the first time in the open recording session, if any: the
+        module docstring)."""
+        session = recording.active()
+        slot = (kind, key_of(*key), None if session is None else session.number)
         if slot not in self._values:
             self._values[slot] = make()
         return self._values[slot]
@@ -127,7 +134,7 @@ class Store:
 
     def values(self, kind: str) -> list:
         """Every value of ``kind`` made so far, in the order they were made."""
-        return [v for (k, _), v in self._values.items() if k == kind]
+        return [v for (k, *_), v in self._values.items() if k == kind]
 
     def clear(self, kind: str | None = None) -> None:
         """Forget the values of ``kind`` (every kind if ``None``); files on disk stay."""

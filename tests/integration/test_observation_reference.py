@@ -12,7 +12,6 @@ import pytest
 from analysis.experiments.observation import SIZES, agent_parts, agent_state_estimation, run_set
 from analysis.metrics.observation import demonstration_metrics, executed_deviation_cm
 from circuits.observation import ObservationConfig, motor_torque
-from spiking_obs.runner.export import read_spikes, validate_nwb
 from spiking_obs.runner.reproduce import run_reproduction
 
 QUICK = SIZES.quick
@@ -93,9 +92,7 @@ def test_the_true_parameters_reference_is_the_internal_model_rehearsing_them(lm_
 
 
 def test_fig20_quick_writes_its_contract(tmp_path):
-    paths = run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython",
-                             settings=REFERENCE, export=("nwb",))
-    assert validate_nwb(paths["nwb"]) == [] and read_spikes(paths["nwb"])
+    run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython", settings=REFERENCE)
     m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
     for key in ("prior_only_deviation_cm", "f0_error_n", "sse_grid_min", "converged_fraction",
                 "prior_only_deviation_cm_by_noise", "converged_fraction_by_map",

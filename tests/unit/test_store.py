@@ -84,6 +84,23 @@ def test_values_are_made_once_per_key():
     assert store.values("k") == [] and store.values("other") == [3]
 
 
+def test_an_export_session_never_reuses_a_value_made_outside_it():
+    """An NWB export records the runs it makes: a run stored before ``--export nwb`` (or in
+    another export) is made again inside the session, once, and the old value stays outside."""
+    from spiking_obs import recording
+
+    store, calls = Store(), []
+    make = (lambda: calls.append(1) or len(calls))
+    assert store.get("k", (1,), make) == 1
+    with recording.session():
+        assert store.get("k", (1,), make) == 2
+        assert store.get("k", (1,), make) == 2
+    with recording.session():
+        assert store.get("k", (1,), make) == 3
+    assert store.get("k", (1,), make) == 1
+    assert store.values("k") == [1, 2, 3]
+
+
 def test_persistent_artefacts_are_reused_across_stores_and_not_across_code(tmp_path,
                                                                           monkeypatch):
     calls = []
