@@ -215,6 +215,13 @@ def _add_intervals(pynwb, nwb, intervals: Mapping[str, Mapping[str, Any]]) -> No
             raise ConfigError(f"export intervals[{name!r}]: expected start_time <= stop_time (s) "
                               f"and columns of one value per interval, got {start.shape} starts, "
                               f"{stop.shape} stops, columns {({k: v.shape for k, v in extra.items()})}")
+        order = np.argsort(start, kind="stable")   # NWB: intervals in ascending start time
+        if np.any(order != np.arange(start.size)):
+            # a network restored to an earlier time, or two networks of one run, record
+            # overlapping times: the rows go in time order and keep their recorded index
+            # (what a "trial" column of another table refers to)
+            start, stop = start[order], stop[order]
+            extra = {"recorded_index": order, **{k: v[order] for k, v in extra.items()}}
         if name == "trials":
             for col in extra:
                 nwb.add_trial_column(name=col, description=f"{col} of each trial")

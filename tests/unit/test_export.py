@@ -141,6 +141,21 @@ def test_a_lab_file_has_units_columns_intervals_and_the_arm_and_is_valid(tmp_pat
         assert nwb.acquisition["arm_joint_speeds"].data.shape == (21, 2)
 
 
+def test_intervals_recorded_out_of_time_order_are_written_in_order_and_keep_their_index(tmp_path):
+    """Two networks of one run (or a restored one) record trials whose times go back: the file
+    holds them in ascending start time, valid, with the index each had in the record."""
+    trials = {"start_time": [1.0, 2.0, 0.5, 1.5], "stop_time": [2.0, 3.0, 1.5, 2.5],
+              "total_reward": [1.0, 0.0, 2.0, 3.0]}
+    path = write_nwb(tmp_path / "two.nwb", {"intervals": {"trials": trials, "rewards": trials}},
+                     record={"id": "figX"})
+    assert validate_nwb(path) == []
+    with pynwb.NWBHDF5IO(str(path), "r") as io:
+        table = io.read().trials.to_dataframe()
+        assert table.start_time.tolist() == [0.5, 1.0, 1.5, 2.0]
+        assert table.recorded_index.tolist() == [2, 0, 3, 1]
+        assert table.total_reward.tolist() == [2.0, 1.0, 3.0, 0.0]
+
+
 def test_to_neo_gives_spike_trains_for_elephant(tmp_path):
     neo = pytest.importorskip("neo")
     elephant = pytest.importorskip("elephant")
