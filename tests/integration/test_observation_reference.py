@@ -24,28 +24,33 @@ pytestmark = [pytest.mark.cython, pytest.mark.timeout(1800)]
 REFERENCE = {"demonstrator": "reference", "internal_model": "reference"}
 
 
-def noise_gaps(seeds) -> tuple[np.ndarray, dict]:
-    """The executed deviation at σ = 0.3 m minus that at σ = 0.01 m, per seed (cm)."""
-    dev = {(seed, sd): executed_deviation_cm(r.executed, r.demonstrated)
-           for seed in seeds for sd in (0.01, 0.3)
-           for r in [run_set(seed, QUICK, noise_sd=sd, **REFERENCE)[0][0]]}
-    return np.array([dev[s, 0.3] - dev[s, 0.01] for s in seeds]), dev
+def noise_gaps(seeds) -> dict:
+    """The executed deviation at σ = 0.3 m minus that at σ = 0.01 m, per seed (cm), of the
+    execution (the attractor's force) and of its analytic-force reference (perception alone)."""
+    runs = {(seed, sd): run_set(seed, QUICK, noise_sd=sd, **REFERENCE)[0][0]
+            for seed in seeds for sd in (0.01, 0.3)}
+    dev = {(k, attr): executed_deviation_cm(getattr(r, attr), r.demonstrated)
+           for k, r in runs.items() for attr in ("executed", "executed_analytic")}
+    return {attr: np.array([dev[(s, 0.3), attr] - dev[(s, 0.01), attr] for s in seeds])
+            for attr in ("executed", "executed_analytic")} | {"dev": dev}
 
 
 def test_more_perception_noise_gives_a_larger_deviation():
     """Seed 0: the runs Fig 20's contract test reuses (same module), so it costs nothing extra;
     seeds 0–2 in the ``long`` variant."""
-    gaps, dev = noise_gaps((0,))
-    # measured seed 0 (the reference pipeline, a weak force): 4.57 → 9.04 cm (gap 4.5; at
-    # σ = 0.3 m the perceived start alone is ~7 cm off per axis); seed 1 not measured after
-    # issue 21 (before it: gaps 8.1, 12.5)
-    assert np.all(gaps > 2.0), dev
+    gaps = noise_gaps((0,))
+    # measured seed 0 (the reference pipeline, a weak force): with the attractor's force
+    # 8.06 → 9.33 cm (gap 1.28: the attractor's own error, 8.06 against 4.57 cm at σ = 0.01,
+    # hides part of the perception's); with the analytic force 4.57 → 9.04 cm (gap 4.5; at
+    # σ = 0.3 m the perceived start alone is ~7 cm off per axis)
+    assert np.all(gaps["executed"] > 0.5), gaps
+    assert np.all(gaps["executed_analytic"] > 2.0), gaps
 
 
 @pytest.mark.long
 def test_more_perception_noise_gives_a_larger_deviation_over_seeds():
-    gaps, dev = noise_gaps((0, 1, 2))
-    assert np.all(gaps > 2.0), dev
+    gaps = noise_gaps((0, 1, 2))
+    assert np.all(gaps["executed"] > 0.5) and np.all(gaps["executed_analytic"] > 2.0), gaps
 
 
 @pytest.fixture(scope="module")
