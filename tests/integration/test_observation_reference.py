@@ -49,6 +49,8 @@ def test_more_perception_noise_gives_a_larger_deviation():
 
 @pytest.mark.long
 def test_more_perception_noise_gives_a_larger_deviation_over_seeds():
+    # measured seeds 0, 1, 2 (session 7): gaps 1.28, 12.4, 20.1 cm with the attractor's force,
+    # 4.47, 13.4, 19.6 cm with the analytic force (seed 0, a weak force, is the low one)
     gaps = noise_gaps((0, 1, 2))
     assert np.all(gaps["executed"] > 0.5) and np.all(gaps["executed_analytic"] > 2.0), gaps
 
