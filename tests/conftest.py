@@ -11,8 +11,9 @@ import pytest  # noqa: E402
 #: Modules in the order the parallel suite starts them (pytest-xdist ``--dist loadfile
 #: --no-loadscope-reorder``, Makefile): longest first, so that no slow module starts last and
 #: runs alone (longest-processing-time-first scheduling). A worker takes two modules at the start,
-#: so each of the two slowest is paired with a short one. Measured wall times (s, warm cache,
-#: 2 workers): docs/performance.md, "Whole reproductions".
+#: so each of the two slowest is paired with a short one. Measured (warm cache, 2 idle workers,
+#: session 7): test_observation.py's shared quick run 164 s, test_observation_reference.py's
+#: fig20 and noise tests 66 + 48 s, the quick notebooks 34 s and less, every other test < 20 s.
 SLOW_FIRST = ("test_observation.py", "test_observation_reference.py", "test_layout.py",
               "test_config.py", "test_notebooks.py", "test_higher_order.py",
               "test_standalone.py", "test_state_figures.py", "test_learning_figures.py",

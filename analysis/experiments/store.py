@@ -11,7 +11,9 @@ Values live for the process (:data:`STORE`), apart per recording session: inside
 ``reproduce --export nwb`` (:func:`spiking_obs.recording.session`), :meth:`Store.get` makes its
 values afresh and keeps them for that session, so an exported figure's NWB file holds the spikes
 of its own runs, never an empty record because an earlier figure of the same process already ran
-them (Fig 19 after Fig 18: the cost of an export is its runs). A trained artefact can also persist on disk
+them (Fig 19 after Fig 18). That includes trained parts kept here (policies, the attractor,
+readouts): an export trains them again, so every network it runs carries the export's monitors;
+the cost of an export is its runs and their training. A trained artefact can also persist on disk
 (:meth:`Store.persistent`) under a key that includes :func:`code_digest`, the digest of the
 package sources, so a code change never reuses an old artefact.
 """
