@@ -102,6 +102,8 @@ __all__ = [
     "fit_planner_sequence_readout",
     "PlannerBank",
     "build_planner_bank",
+    "AttractorBank",
+    "build_attractor_bank",
     "TRACE_SCALE",
 ]
 
@@ -596,8 +598,12 @@ def fit_planner_sequence_readout(features, targets, alpha: float = 100.0) -> Lin
 # --------------------------------------------------------------------------------- planner bank
 #: The bank's analog input: the attractor's readout of the rehearsed force, ``f0_an`` (normalised
 #: start force) decaying at ``k_an`` from ``onset_an``, clipped as the circuit clips its feedback.
+# ``linked = 0``: the analytic target ``f0 exp(−k t)``; ``linked = 1``: ``attr_in``, the linked
+# AttractorBank's readout (a summed variable its link synapses write every step).
 _BANK_ANALOG = """
-u_an = clip(f0_an * exp(-k_an * (t - onset_an)) * int(t >= onset_an), 0, drive_clip) : 1
+u_an = clip((1 - linked) * f0_an * exp(-k_an * (t - onset_an)) * int(t >= onset_an) + linked * attr_in, 0, drive_clip) : 1
+attr_in : 1
+linked : 1 (shared)
 I_ext = g_an * (inv + (1 - 2 * inv) * u_an) : amp
 g_an : amp (constant)
 inv : 1 (constant)
@@ -711,9 +717,11 @@ class PlannerBank:
         return np.array(self.neurons.trace_[:], copy=True).reshape(self.n_copies, self.size)
 
 
-def _planner_structure(circuit: HigherOrderCircuit) -> dict:
-    """The planner's neurons, synapses and input rows, cut out of a built circuit."""
-    sub, h = circuit.substrate, circuit.planner
+def _liquid_structure(circuit: HigherOrderCircuit, name: str, inputs: tuple,
+                      from_out: float) -> dict:
+    """Liquid ``name``'s neurons, internal synapses, the input rows ``inputs`` and its analog
+    gains (the analog synapses whose ``from_out`` is ``from_out``), cut out of a built circuit."""
+    sub, h = circuit.substrate, circuit.substrate[name]
     a, b = h.start, h.stop
     n = sub.neurons
     dyn = sub.dynamic_synapses
@@ -721,19 +729,18 @@ def _planner_structure(circuit: HigherOrderCircuit) -> dict:
     keep = (di >= a) & (di < b) & (dj >= a) & (dj < b)
     ins = sub.input_synapses
     ii, ij = np.asarray(ins.i[:]), np.asarray(ins.j[:])
-    rows = {k: (circuit.substrate.input(k).start, circuit.substrate.input(k).stop)
-            for k in ("start", "object", "som")}
     row_map = np.full(len(sub.inputs), -1)
     layout, pos = {}, 0
-    for k, (r0, r1) in rows.items():
+    for k in inputs:
+        r0, r1 = sub.input(k).start, sub.input(k).stop
         row_map[r0:r1] = np.arange(pos, pos + r1 - r0)
         layout[k] = (pos, pos + r1 - r0)
         pos += r1 - r0
     ikeep = (ij >= a) & (ij < b) & (row_map[ii] >= 0)
     an = circuit.analog_synapses
-    aj, from_out = np.asarray(an.j[:]), np.asarray(an.from_out[:])
+    aj = np.asarray(an.j[:])
     g_an, inv = np.zeros(b - a), np.zeros(b - a)
-    sel = (from_out == 1.0) & (aj >= a) & (aj < b)
+    sel = (np.asarray(an.from_out[:]) == from_out) & (aj >= a) & (aj < b)
     g_an[aj[sel] - a] = np.asarray(an.g_an_[:])[sel]
     inv[aj[sel] - a] = np.asarray(an.inv[:])[sel]
     return {
@@ -751,25 +758,12 @@ def _planner_structure(circuit: HigherOrderCircuit) -> dict:
     }
 
 
-def build_planner_bank(config: HigherOrderConfig | None = None, n_copies: int = 16, *, rng,
-                       prefix: str = "planner_bank") -> PlannerBank:
-    """``n_copies`` copies of the planning liquid of ``build_higher_order_circuit(config,
-    rng=rng)`` (the same structure), as four merged Brian2 objects named ``f"{prefix}_neurons"``,
-    ``_inputs``, ``_dynamic``, ``_input`` (never runs anything).
-
-    ``rng`` (a Generator or an int seed) is the circuit's structure source; the inputs' eq-12
-    noise comes from a generator derived from it.
-    """
-    config = HigherOrderConfig() if config is None else config
-    m = check_int("build_planner_bank", "n_copies", n_copies, minimum=1)
-    gen = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "higher_order")
-    proto = build_higher_order_circuit(config, rng=gen, prefix=f"{prefix}_proto")
-    st = _planner_structure(proto)
-    for o in proto.objects:
-        o._network = "structure only"     # read, never run: no "unused object" warning
-    noise = rng_for(int(gen.integers(2**63)), "planner-bank-noise")
+def _tile_liquid(st: dict, m: int, analog: str, prefix: str) -> tuple:
+    """``m`` copies of the liquid structure ``st`` (:func:`_liquid_structure`) as four merged
+    Brian2 objects: neurons (the LIF equations with ``analog``'s ``I_ext``), their Poisson
+    inputs, the dynamic synapses and the input synapses (no synapse between copies)."""
     n, rows = st["size"], st["rows"]
-    eqs = LIF_EQUATIONS.replace("I_ext : amp\n", "") + _BANK_ANALOG
+    eqs = LIF_EQUATIONS.replace("I_ext : amp\n", "") + analog
     neurons = NeuronGroup(m * n, eqs, threshold=LIF_THRESHOLD, reset=LIF_RESET,
                           refractory="tau_refrac", method="exponential_euler",
                           name=f"{prefix}_neurons", namespace={})
@@ -780,12 +774,8 @@ def build_planner_bank(config: HigherOrderConfig | None = None, n_copies: int = 
     neurons.g_an_[:] = np.tile(st["analog"]["g_an"], m)
     neurons.inv = np.tile(st["analog"]["inv"], m)
     neurons.drive_clip = DRIVE_CLIP
-    neurons.k_an = 1 * Hz
     inputs = NeuronGroup(m * rows, INPUT_EQUATIONS, threshold=INPUT_THRESHOLD,
                          name=f"{prefix}_inputs", namespace={})
-    inputs.rate_base = float(config.base_rate / Hz) * Hz
-    inputs.rate_base_[np.concatenate([np.arange(st["layout"]["som"][0], st["layout"]["som"][1])
-                                      + c * rows for c in range(m)])] = 0.0
 
     def tile(spec, n_pre, n_post):
         off = np.arange(m)[:, None]
@@ -806,4 +796,202 @@ def build_planner_bank(config: HigherOrderConfig | None = None, n_copies: int = 
     input_syn.connect(i=i, j=j)
     for k in ("w", "exc_syn", "delay"):
         getattr(input_syn, k + "_")[:] = np.tile(st["input"][k], m)
+    return neurons, inputs, dynamic, input_syn
+
+
+def _unbuilt(circuit: HigherOrderCircuit) -> None:
+    """Mark a prototype circuit as read, never run (no "unused object" warning)."""
+    for o in circuit.objects:
+        o._network = "structure only"
+
+
+def build_planner_bank(config: HigherOrderConfig | None = None, n_copies: int = 16, *, rng,
+                       prefix: str = "planner_bank") -> PlannerBank:
+    """``n_copies`` copies of the planning liquid of ``build_higher_order_circuit(config,
+    rng=rng)`` (the same structure), as four merged Brian2 objects named ``f"{prefix}_neurons"``,
+    ``_inputs``, ``_dynamic``, ``_input`` (never runs anything).
+
+    ``rng`` (a Generator or an int seed) is the circuit's structure source; the inputs' eq-12
+    noise comes from a generator derived from it. The analog input is the analytic target until
+    an :class:`AttractorBank` is linked to the bank (:meth:`AttractorBank.link`).
+    """
+    config = HigherOrderConfig() if config is None else config
+    m = check_int("build_planner_bank", "n_copies", n_copies, minimum=1)
+    gen = rng if isinstance(rng, np.random.Generator) else rng_for(rng, "higher_order")
+    proto = build_higher_order_circuit(config, rng=gen, prefix=f"{prefix}_proto")
+    st = _liquid_structure(proto, "planner", ("start", "object", "som"), from_out=1.0)
+    _unbuilt(proto)
+    noise = rng_for(int(gen.integers(2**63)), "planner-bank-noise")
+    neurons, inputs, dynamic, input_syn = _tile_liquid(st, m, _BANK_ANALOG, prefix)
+    neurons.k_an = 1 * Hz
+    inputs.rate_base = float(config.base_rate / Hz) * Hz
+    inputs.rate_base_[np.concatenate([np.arange(*st["layout"]["som"]) + c * st["rows"]
+                                      for c in range(m)])] = 0.0
     return PlannerBank(config, m, neurons, inputs, dynamic, input_syn, st["layout"], noise)
+
+
+# The attractor bank's readout units, one row per copy, free running (closed loop) only.
+_BANK_UNIT = """
+dout/dt = (out_in + out_bias - out) / tau_readout : 1
+out_in : 1
+out_bias : 1 (shared, constant)
+tau_readout : second (shared, constant)
+loop_gain : 1 (shared, constant)
+drive_clip : 1 (shared, constant)
+force_scale : 1 (shared, constant)
+fed_back = clip(out, 0, drive_clip) : 1
+drive = loop_gain * fed_back : 1
+force = force_scale * fed_back : 1
+"""
+_BANK_DRIVE = """
+I_ext = g_an * (inv + (1 - 2 * inv) * drive_in) : amp
+drive_in : 1
+g_an : amp (constant)
+inv : 1 (constant)
+drive_clip : 1 (shared, constant)
+"""
+
+
+class AttractorBank:
+    """``n_copies`` copies of a trained circuit's attractor liquid and its readout unit, running
+    free (the readout fed back as the liquid's analog drive, as in Fig 17 after training), side
+    by side in merged Brian2 objects; :meth:`link` feeds each copy's readout to the same copy of
+    a :class:`PlannerBank` as its analog input (paper Fig 9: the planning liquid reads "the
+    readout trained by the attractor circuit that outputs the decreasing force").
+
+    Every copy has the trained circuit's attractor structure and readout weights, so it is that
+    attractor, told its own ``(F0, decay)`` by its start-force and decay trains
+    (:meth:`start_trial`), with its own input spikes and starting potentials.
+
+    Attributes
+    ----------
+    config : HigherOrderConfig
+        The trained circuit's.
+    n_copies, size : int
+    neurons, inputs, unit : brian2.NeuronGroup
+        The liquids, their Poisson inputs, the readout units (``out``, ``force`` N).
+    dynamic_synapses, input_synapses, readout_synapses, drive_synapses : brian2.Synapses
+    link_synapses : brian2.Synapses or None
+        Unit → linked planner copy (:meth:`link`).
+    """
+
+    def __init__(self, config, n_copies, parts: dict, layout):
+        self.config, self.n_copies = config, int(n_copies)
+        for k, v in parts.items():
+            setattr(self, k, v)
+        self.size = len(self.neurons) // self.n_copies
+        self._layout = layout
+        self._rows = sum(b - a for a, b in layout.values())
+        self.link_synapses = None
+
+    @property
+    def objects(self) -> list:
+        """Every Brian2 object of the bank (and its link), for a ``Network``."""
+        objs = [self.neurons, self.inputs, self.dynamic_synapses, self.input_synapses,
+                self.unit, self.readout_synapses, self.drive_synapses]
+        return objs + ([self.link_synapses] if self.link_synapses is not None else [])
+
+    @property
+    def active(self) -> bool:
+        return bool(self.neurons.active)
+
+    @active.setter
+    def active(self, value: bool) -> None:
+        for o in self.objects:
+            o.active = bool(value)
+
+    def link(self, planner: PlannerBank, prefix: str) -> None:
+        """Feed copy ``c``'s readout (``clip(out, 0, DRIVE_CLIP)``) to copy ``c`` of ``planner``
+        as its analog input, in place of the analytic target (``Synapses`` named
+        ``f"{prefix}_link"``; call once, before the ``Network`` is made)."""
+        if not isinstance(planner, PlannerBank) or planner.n_copies != self.n_copies:
+            raise ConfigError(f"AttractorBank.link.planner: expected a PlannerBank of "
+                              f"{self.n_copies} copies, got {planner!r}")
+        if self.link_synapses is not None:
+            raise ConfigError("AttractorBank.link: the bank is already linked to a planner")
+        syn = Synapses(self.unit, planner.neurons, "attr_in_post = fed_back_pre : 1 (summed)",
+                       name=f"{prefix}_link", namespace={})
+        j = np.arange(len(planner.neurons), dtype=np.int32)
+        syn.connect(i=(j // planner.size).astype(np.int32), j=j)
+        planner.neurons.linked = 1.0
+        self.link_synapses = syn
+
+    def _block_rows(self, name: str) -> np.ndarray:
+        a, b = self._layout[name]
+        return (np.arange(self.n_copies)[:, None] * self._rows + np.arange(a, b)[None]).ravel()
+
+    def start_trial(self, f0, decay, object_label, rng) -> None:
+        """Fresh liquids (potentials drawn by ``rng``, the same for every copy), the readouts at
+        their start values, and each copy's start-force and decay trains for start force ``f0``
+        (N) and rate ``decay`` (1/s) (scalars or ``(n_copies,)``; clipped into ``[0,
+        force_scale]`` and ``decay_range``, the range the trains code), the object class
+        ``object_label`` (``None``: none)."""
+        c, m = self.config, self.n_copies
+        f0 = np.broadcast_to(np.asarray(f0, float), (m,))
+        decay = np.broadcast_to(np.asarray(decay, float), (m,))
+        if not np.all(np.isfinite(f0 + decay)):
+            raise ConfigError(f"AttractorBank.start_trial: expected finite start forces and "
+                              f"decay rates, got {f0!r}, {decay!r}")
+        u = np.clip(f0, 0.0, c.force_scale) / c.force_scale
+        lo, hi = c.decay_range
+        v_k = (np.clip(decay, lo, hi) - lo) / (hi - lo)
+        gen = rng_for(rng, "attractor-bank-reset")
+        self.neurons.v = np.tile(gen.uniform(13.5, 15.0, size=self.size), m) * mV
+        self.neurons.I_exc = 0 * amp
+        self.neurons.I_inh = 0 * amp
+        self.neurons.trace = 0
+        self.dynamic_synapses.u = 0
+        self.dynamic_synapses.x_res = 1
+        self.unit.out = u
+        rate = float(c.start_rate / Hz)
+        self.inputs.rate_base_[self._block_rows("start")] = np.repeat(u * rate, c.n_start)
+        self.inputs.rate_base_[self._block_rows("decay")] = np.repeat(
+            rate * (0.1 + 0.9 * v_k), c.n_start)
+        obj = np.full((m, c.n_classes * c.n_per_class), float(c.base_rate / Hz))
+        if object_label is not None:
+            k = check_int("AttractorBank.start_trial", "object_label", object_label, minimum=0,
+                          maximum=c.n_classes - 1)
+            obj[:, k * c.n_per_class:(k + 1) * c.n_per_class] = float(c.label_rate / Hz)
+        self.inputs.rate_base_[self._block_rows("object")] = obj.ravel()
+
+    def forces(self) -> np.ndarray:
+        """Each copy's readout force now (N, ``(n_copies,)``)."""
+        return np.array(self.unit.force_[:], copy=True)
+
+
+def build_attractor_bank(circuit: HigherOrderCircuit, n_copies: int = 16, *,
+                         prefix: str = "attractor_bank") -> AttractorBank:
+    """``n_copies`` free-running copies of ``circuit``'s trained attractor (its structure and
+    installed readout weights, :meth:`HigherOrderCircuit.set_weights`), as seven merged Brian2
+    objects named ``f"{prefix}_neurons"``, ``_inputs``, ``_dynamic``, ``_input``, ``_unit``,
+    ``_readout``, ``_drive`` (never runs anything)."""
+    if not isinstance(circuit, HigherOrderCircuit) or not circuit.fitted:
+        raise ConfigError(f"build_attractor_bank.circuit: expected a HigherOrderCircuit with "
+                          f"fitted readout weights, got {circuit!r}")
+    m = check_int("build_attractor_bank", "n_copies", n_copies, minimum=1)
+    c = circuit.config
+    st = _liquid_structure(circuit, "attractor", ("start", "decay", "object"), from_out=0.0)
+    neurons, inputs, dynamic, input_syn = _tile_liquid(st, m, _BANK_DRIVE, prefix)
+    inputs.rate_base = float(c.base_rate / Hz) * Hz
+    n = st["size"]
+    unit = NeuronGroup(m, _BANK_UNIT, method="exact", name=f"{prefix}_unit", namespace={})
+    unit.tau_readout = c.tau_readout
+    unit.loop_gain = c.loop_gain
+    unit.drive_clip = DRIVE_CLIP
+    unit.force_scale = c.force_scale
+    unit.out_bias = float(circuit.unit.out_bias_[0])
+    w = np.asarray(circuit.readout_synapses.w_ro_[:], float)
+    rows = np.asarray(circuit.readout_synapses.i[:])   # indices into the attractor liquid
+    readout = Synapses(neurons, unit, _READOUT_SYNAPSES, name=f"{prefix}_readout", namespace={})
+    i = np.arange(m * n, dtype=np.int32)
+    readout.connect(i=i, j=(i // n).astype(np.int32))
+    weights = np.zeros(n)
+    weights[rows] = w
+    readout.w_ro = np.tile(weights, m)
+    drive = Synapses(unit, neurons, "drive_in_post = drive_pre : 1 (summed)",
+                     name=f"{prefix}_drive", namespace={})
+    drive.connect(i=(i // n).astype(np.int32), j=i)
+    parts = dict(neurons=neurons, inputs=inputs, dynamic_synapses=dynamic,
+                 input_synapses=input_syn, unit=unit, readout_synapses=readout,
+                 drive_synapses=drive)
+    return AttractorBank(c, m, parts, st["layout"])

@@ -62,7 +62,7 @@ from analysis.experiments.sizes import SizeTable
 from analysis.experiments.store import STORE
 from analysis.metrics.observation import sse_per_trial
 from circuits.dorsal import DorsalConfig, build_dorsal_bank
-from circuits.higher_order import HigherOrderConfig, build_planner_bank
+from circuits.higher_order import HigherOrderConfig, build_attractor_bank, build_planner_bank
 from circuits.observation import (
     PERCEIVED,
     CovertDorsal,
@@ -409,10 +409,12 @@ class ObservationExperiment:
         # with: readouts are cached per internal model (the policy object is one per process)
         internal = "reference" if self.internal_policy is None else (
             "policy", self.internal_policy.store_key())
-        self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config, internal)
+        # ... and on the attractor whose readout the planning liquid reads
+        self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config, internal,
+                             None if attractor is None else attractor.store_key())
         self.pathway = build_observation_pathway(self.prims, self.models, self.config)
         objects = list(self.pathway.objects)
-        self.planner = None
+        self.planner = self.attractor_bank = None
         if self.config.learner == "planner":
             side = self.models.side
             bank = build_planner_bank(
@@ -422,6 +424,16 @@ class ObservationExperiment:
             self.planner = CovertPlanner(bank, self.pathway.internal, self.config,
                                          "observation_planner_feed", self.pathway.clock)
             objects += [*bank.objects, self.planner.operation]
+            # the planning liquid's analog input: the trained attractor's readout, one
+            # free-running copy per planner copy (issue 24 §2; without an attractor the
+            # analytic target F0 exp(-k t), a stand-in)
+            self.attractor_bank = None
+            if attractor is not None:
+                self.attractor_bank = build_attractor_bank(
+                    attractor.rig.circuit, self.config.planner.copies,
+                    prefix="observation_attractor")
+                self.attractor_bank.link(bank, "observation_attractor")
+                objects += self.attractor_bank.objects
             self._planner_active(False)
         self.dorsal = None
         if self.config.learner == "planner" and self.config.direction_source == "dorsal":
@@ -481,6 +493,8 @@ class ObservationExperiment:
     def _planner_active(self, on: bool) -> None:
         self.planner.bank.active = on
         self.planner.operation.active = on
+        if self.attractor_bank is not None:
+            self.attractor_bank.active = on
 
     def _dorsal_active(self, on: bool) -> None:
         self.dorsal.bank.active = on
@@ -552,6 +566,9 @@ class ObservationExperiment:
             bank = self.planner.bank
             bank.start_trial(context[0], context[1], object_label, self.network.t,
                              rng_for(self.seed, "planner-trial", *key))
+            if self.attractor_bank is not None:
+                self.attractor_bank.start_trial(context[0], context[1], object_label,
+                                                rng_for(self.seed, "attractor-bank-trial", *key))
             self.planner.start(sources, perceived)
             self._planner_active(True)
             self.network.run(c.planner.window * second, namespace={}, **run_report())

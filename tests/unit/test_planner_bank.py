@@ -99,3 +99,68 @@ def test_planner_steps_fall_as_robbins_monro_and_small_steps_are_not_taken():
         constant.update_from_planner(labels, labels, diff, [0.0, 0.0])
     assert constant.to_target(constant.f0, constant.decay) == pytest.approx(
         constant.to_target(20.0, 3.5) + 3 * diff)
+
+
+def _fitted_circuit(config, seed, prefix, weight):
+    """A circuit with a readout installed by hand: every attractor neuron weighs ``weight``."""
+    from types import SimpleNamespace
+    circuit = build_higher_order_circuit(config, rng=seed, prefix=prefix)
+    n = circuit.attractor.size
+    circuit.set_weights(SimpleNamespace(weights=np.full(n, weight), bias=0.0))
+    return circuit
+
+
+def test_every_attractor_copy_is_the_trained_attractor():
+    from circuits.higher_order import build_attractor_bank
+    config = HigherOrderConfig(force_scale=40.0)
+    circuit = _fitted_circuit(config, 5, "test_abank_ref", 0.01)
+    bank = build_attractor_bank(circuit, 3, prefix="test_abank")
+    n = bank.size
+    h, dyn = circuit.attractor, circuit.substrate.dynamic_synapses
+    i, j = np.asarray(dyn.i[:]), np.asarray(dyn.j[:])
+    keep = (i >= h.start) & (i < h.stop) & (j >= h.start) & (j < h.stop)
+    ref = dict(zip(zip(i[keep] - h.start, j[keep] - h.start), np.asarray(dyn.A_[:])[keep]))
+    bi, bj = np.asarray(bank.dynamic_synapses.i[:]), np.asarray(bank.dynamic_synapses.j[:])
+    a = np.asarray(bank.dynamic_synapses.A_[:])
+    assert n == h.size and np.all(bi // n == bj // n)
+    for c in range(3):
+        sel = bi // n == c
+        assert dict(zip(zip(bi[sel] - c * n, bj[sel] - c * n), a[sel])) == ref
+    # every copy's readout weighs the trained weights, onto its own unit
+    w = np.asarray(bank.readout_synapses.w_ro[:])
+    assert np.all(np.asarray(bank.readout_synapses.j[:]) == np.arange(3 * n) // n)
+    assert np.allclose(w, 0.01)
+    with pytest.raises(ConfigError, match="fitted"):
+        build_attractor_bank(build_higher_order_circuit(config, rng=5, prefix="test_abank_u"), 2)
+
+
+def test_the_planners_analog_input_is_the_attractors_readout():
+    """Linked, the planning liquid's analog input is the attractor copy's readout, not the
+    analytic target: a readout of zero weights (the unit decays from its start value) and one
+    of positive weights give different inputs, and both differ from ``F0 exp(−k t)``."""
+    from brian2 import StateMonitor, ms
+    from circuits.higher_order import build_attractor_bank
+    config = HigherOrderConfig(force_scale=40.0)
+    inputs = {}
+    for weight in (0.0, 0.02):
+        tag = f"{int(weight * 100)}"
+        circuit = _fitted_circuit(config, 5, f"test_link_ref{tag}", weight)
+        att = build_attractor_bank(circuit, 2, prefix=f"test_link_a{tag}")
+        planner = build_planner_bank(config, 2, rng=1, prefix=f"test_link_p{tag}")
+        att.link(planner, f"test_link_a{tag}")
+        mon = StateMonitor(planner.neurons, "u_an", record=[0, planner.size], dt=10 * ms,
+                           name=f"test_link_mon{tag}")
+        umon = StateMonitor(att.unit, "out", record=True, dt=10 * ms, name=f"test_link_u{tag}")
+        net = Network(*att.objects, *planner.objects, mon, umon, name=f"test_link_net{tag}")
+        att.start_trial([20.0, 30.0], [3.0, 5.0], 1, rng=0)
+        planner.start_trial([20.0, 30.0], [3.0, 5.0], 1, net.t, rng=0)
+        planner.set_som_labels([0, 1])
+        net.run(0.3 * second, namespace={})
+        u = np.asarray(mon.u_an)[:, 1:]
+        # the planner reads each copy's own unit (one step later: the summed variable)
+        assert np.allclose(u, np.clip(np.asarray(umon.out)[:, 1:], 0, 1.5), atol=0.02)
+        inputs[weight] = u
+    t = np.arange(1, 30) * 0.01
+    analytic = np.array([[20.0], [30.0]]) / 40.0 * np.exp(-np.array([[3.0], [5.0]]) * t)
+    assert np.abs(inputs[0.0] - inputs[0.02]).max() > 0.05
+    assert np.abs(inputs[0.02] - analytic).max() > 0.05
