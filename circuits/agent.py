@@ -21,7 +21,8 @@ Modes (:meth:`Agent.execute`, :meth:`Agent.observe`)
 **Execution**: the arm moves under the reaching torque plus the higher-order torque.
 **Covert observation**: the bridge is frozen and *checked* every control period (a
 :class:`~spiking_obs.errors.PlantError` if the real arm's state changed at all); the same motor
-command drives an internal copy of the arm instead (:class:`InternalArm`): the distance LSM sees
+command drives an internal copy of the arm instead (the observation pathway's
+:class:`~circuits.observation.InternalArmModel`, one copy, ``driven``): the distance LSM sees
 the copy's hand, the proprioceptive code its joint angles, and the forward model and SOM turn
 its posture into the covert labels (:meth:`Agent.covert_labels`).
 
@@ -71,13 +72,14 @@ from .distance import DistanceConfig
 from .dorsal import DorsalConfig, build_dorsal_stream, declare_dorsal_stream
 from .higher_order import (DRIVE_CLIP, HigherOrderConfig, build_higher_order_circuit,
                            declare_higher_order_circuit)
-from .observation import StateEstimation, train_state_estimation
+from .observation import (InternalArmModel, ObservationConfig, StateEstimation,
+                          train_state_estimation)
 from .reaching import (ReachingConfig, ReachingController, build_reaching_circuit,
                        declare_reaching_circuit)
 from .state_estimation import JointCodeConfig, ProprioceptionCode, add_proprioception
 from .visual import VentralNetworkConfig, build_ventral_stream, declare_ventral_stream
 
-__all__ = ["AgentConfig", "Agent", "AgentController", "InternalArm", "build_agent"]
+__all__ = ["AgentConfig", "Agent", "AgentController", "build_agent"]
 
 
 @dataclass(frozen=True)
@@ -130,50 +132,17 @@ class AgentConfig:
                    ventral=VentralNetworkConfig(liquid=small), n_reaches=10)
 
 
-class InternalArm:
-    """The agent's internal copy of its arm (covert movement): state, stepping, covert labels.
-
-    Parameters
-    ----------
-    arm : TwoLinkArm
-        The plant model the copy integrates (the agent's own arm).
-    models : StateEstimation
-        Forward model (posture → hand estimate, on the code's mean rates: deterministic) and SOM.
-    period : float
-        Control period (s).
-    """
-
-    def __init__(self, arm, models: StateEstimation, period: float):
-        self.arm, self.models, self.period = arm, models, float(period)
-        self.state = np.zeros(4)
-        self.path: list[np.ndarray] = []
-        self.labels: list[int] = []
-
-    def reset(self, state) -> None:
-        self.state = np.asarray(state, dtype=float).copy()
-        self.path.clear()
-        self.labels.clear()
-
-    def label_now(self) -> int:
-        """The SOM label of the forward model's hand estimate of the copy's posture now."""
-        hand = self.models.forward.predict(self.state[None, :2], noise=False)
-        return int(self.models.som.label(hand)[0])
-
-    def step(self, tau) -> None:
-        """Advance the copy over one period with joint torque ``tau`` (N·m), held."""
-        self.state = np.asarray(self.arm.step(self.state, tau, self.period), dtype=float)
-
-
 class AgentController(ReachingController):
     """The reaching controller with the higher-order torque, state estimation and covert mode.
 
     Every control period it also writes the posture into the proprioceptive code and the SOM
     label of the forward model's estimate into the planner; in covert mode the posture, hand and
-    torque are the internal copy's (:class:`InternalArm`) and the real arm is checked still.
+    torque are the internal copy's (:class:`~circuits.observation.InternalArmModel`, driven) and
+    the real arm is checked still.
     """
 
     def __init__(self, circuit, higher_order, proprioception: ProprioceptionCode,
-                 internal: InternalArm, on_done=None):
+                 internal: InternalArmModel, on_done=None):
         super().__init__(circuit, on_done=on_done)
         self.higher_order = higher_order
         self.proprioception = proprioception
@@ -235,8 +204,6 @@ class AgentController(ReachingController):
         """Label the posture ``y`` (the copy's when covert) and tell the planner."""
         if self.covert:
             label = self.internal.label_now()
-            self.internal.path.append(self.circuit.arm.forward_kinematics(y[:2]))
-            self.internal.labels.append(label)
         else:
             hand = self.internal.models.forward.predict(np.asarray(y)[None, :2], noise=False)
             label = int(self.internal.models.som.label(hand)[0])
@@ -258,7 +225,8 @@ class Agent:
     controller : AgentController
     bridge : spiking_obs.motor.coupling.ArmBridge
         The one bridge (``reaching_arm``).
-    internal : InternalArm
+    internal : circuits.observation.InternalArmModel
+        The internal copy of the arm (one copy, driven by the controller in covert mode).
     substrate : spiking_obs.substrate.liquid.Substrate
         The merged substrate of every pathway's liquids and inputs (``.part(name)`` per pathway).
     """
@@ -272,8 +240,9 @@ class Agent:
         self.dorsal, self.ventral = dorsal, ventral
         self.state_estimation = state_estimation
         self.proprioception = proprioception
-        self.internal = InternalArm(reaching.arm, state_estimation,
-                                    config.reaching.control_period_s)
+        self.internal = InternalArmModel(
+            reaching.primitives, state_estimation,
+            ObservationConfig(period=config.reaching.control_period_s), driven=True)
         self.controller = AgentController(reaching, higher_order, proprioception, self.internal)
         self.bridge = self.controller.bridge
         self._extra: list = []
@@ -340,7 +309,7 @@ class Agent:
 
     def covert_labels(self) -> np.ndarray:
         """The covert SOM labels of the internal copy, one per control period."""
-        return np.array(self.internal.labels, dtype=int)
+        return self.internal.labels()[0]
 
     def see_hand(self, xy) -> None:
         """The demonstrator's hand (m) as the dorsal stream sees it (``None``: out of view)."""

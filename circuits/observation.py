@@ -439,6 +439,11 @@ class InternalArmModel:
     :meth:`hands`) and returns the next trial's forces (or ``None`` to rest); the copies go back to
     the start posture.
 
+    ``driven=True`` makes it the agent's one internal copy (:mod:`circuits.agent`, covert mode):
+    no operation of its own; a controller resets it (:meth:`reset`), labels it (:meth:`label_now`)
+    and steps it with its own motor command (:meth:`step`) every period. Either way the copies'
+    labels and hands are read with :meth:`labels` and :meth:`hands`.
+
     Parameters
     ----------
     prims : spiking_obs.motor.primitives.PrimitiveSet
@@ -450,13 +455,16 @@ class InternalArmModel:
     clock : brian2.Clock, optional
         The control clock (one tick per period; default: a clock of its own, ``name + "_clock"``):
         it has nothing to do between periods.
+    driven : bool
+        Stepped by a controller instead of its own operation (``operation`` is then ``None``);
+        default False.
     """
 
     def __init__(self, prims, models: StateEstimation, config: ObservationConfig,
-                 name: str = "observation_internal_model", clock: Clock | None = None):
+                 name: str = "observation_internal_model", clock: Clock | None = None,
+                 driven: bool = False):
         self.prims, self.models, self.config = prims, models, config
         self.arm = prims.arm
-        clock = Clock(config.period * second, name=f"{name}_clock") if clock is None else clock
         self.forces: list[HigherOrderForce] = []
         self.target = np.zeros(2)
         self._start = np.zeros(4)
@@ -470,9 +478,13 @@ class InternalArmModel:
         #: reach, made between runs) instead of the reference controller's.
         self.rehearse = None
         self._plan: np.ndarray | None = None
-        # order −1: the copies advance before the real arm's bridge reads the command
-        self.operation = NetworkOperation(self._tick, clock=clock, when="start", order=-1,
-                                          name=name)
+        self.operation = None
+        if not driven:
+            clock = Clock(config.period * second, name=f"{name}_clock") if clock is None \
+                else clock
+            # order −1: the copies advance before the real arm's bridge reads the command
+            self.operation = NetworkOperation(self._tick, clock=clock, when="start", order=-1,
+                                              name=name)
 
     def start(self, start_state, target, forces, on_trial_end=None) -> None:
         """Start rehearsing: every copy at ``start_state`` (4,), reaching ``target`` (m) with its
@@ -499,6 +511,30 @@ class InternalArmModel:
                 raise ConfigError(f"InternalArmModel.rehearse: expected states of shape "
                                   f"({self.config.n_steps + 1}, 4) per force, got "
                                   f"{self._plan.shape[1:]}")
+
+    # -- driven by a controller (the agent's covert mode) ---------------------------------------
+    @property
+    def state(self) -> np.ndarray:
+        """Copy 0's state ``(q1, q2, dq1, dq2)`` (rad, rad/s)."""
+        return self._states[0]
+
+    def reset(self, state) -> None:
+        """One copy at ``state`` (4,), no forces, the records cleared (``driven`` use)."""
+        self._start = np.asarray(state, dtype=float).copy()
+        self._reset(None)
+        self._states = self._start[None].copy()
+
+    def label_now(self) -> int:
+        """Estimate and label copy 0's hand now (recorded as a period of :meth:`labels`)."""
+        hands = self.models.forward.predict(self._states[:, :2], noise=False)
+        labels = self.models.som.label(hands)
+        self._hands.append(hands)
+        self._labels.append(labels)
+        return int(labels[0])
+
+    def step(self, tau) -> None:
+        """Advance copy 0 over one period with joint torque ``tau`` (N·m), held."""
+        self._states[0] = self.arm.step(self._states[0], tau, self.config.period)
 
     def finish(self) -> None:
         """End the current trial (call after the last ``run()``): hands it to the callback."""
@@ -539,11 +575,11 @@ class InternalArmModel:
 
     def labels(self) -> np.ndarray:
         """Covert labels, shape (K, T): one row per candidate, one column per control period."""
-        return np.array(self._labels, dtype=int).reshape(-1, len(self.forces)).T
+        return np.array(self._labels, dtype=int).reshape(-1, len(self._states)).T
 
     def hands(self) -> np.ndarray:
         """Forward-model hand estimates (m), shape (K, T, 2)."""
-        return np.array(self._hands).reshape(-1, len(self.forces), 2).transpose(1, 0, 2)
+        return np.array(self._hands).reshape(-1, len(self._states), 2).transpose(1, 0, 2)
 
 
 # --------------------------------------------------------------------------------- learner
