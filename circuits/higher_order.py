@@ -909,12 +909,25 @@ class AttractorBank:
                               f"{self.n_copies} copies, got {planner!r}")
         if self.link_synapses is not None:
             raise ConfigError("AttractorBank.link: the bank is already linked to a planner")
-        syn = Synapses(self.unit, planner.neurons, "attr_in_post = fed_back_pre : 1 (summed)",
+        syn = Synapses(self.unit, planner.neurons,
+                       "w_link : 1\nattr_in_post = w_link * fed_back_pre : 1 (summed)",
                        name=f"{prefix}_link", namespace={})
+        # two synapses onto every planner neuron: from its own copy's unit and from unit 0
+        # (:meth:`start_trial` weighs one of them 1, the other 0)
         j = np.arange(len(planner.neurons), dtype=np.int32)
-        syn.connect(i=(j // planner.size).astype(np.int32), j=j)
+        syn.connect(i=np.concatenate([j // planner.size, np.zeros_like(j)]).astype(np.int32),
+                    j=np.concatenate([j, j]))
         planner.neurons.linked = 1.0
         self.link_synapses = syn
+        self._share(False)
+
+    def _share(self, shared: bool) -> None:
+        """Weigh the link: every planner copy reads its own copy's unit, or (``shared``) unit 0
+        (the link's synapses are made in that order: own units first)."""
+        n = len(self.link_synapses) // 2
+        w = np.zeros(2 * n)
+        w[slice(n, None) if shared else slice(0, n)] = 1.0
+        self.link_synapses.w_link = w
 
     def _block_rows(self, name: str) -> np.ndarray:
         a, b = self._layout[name]
@@ -925,13 +938,19 @@ class AttractorBank:
         their start values, and each copy's start-force and decay trains for start force ``f0``
         (N) and rate ``decay`` (1/s) (scalars or ``(n_copies,)``; clipped into ``[0,
         force_scale]`` and ``decay_range``, the range the trains code), the object class
-        ``object_label`` (``None``: none)."""
+        ``object_label`` (``None``: none).
+
+        Copies told the same parameters all read one attractor run, copy 0's (the agent has one
+        attractor, and one ``(F0, decay)`` gives one readout): a linked planner's copies then
+        share their analog input, so a difference between them is their labels' alone."""
         c, m = self.config, self.n_copies
         f0 = np.broadcast_to(np.asarray(f0, float), (m,))
         decay = np.broadcast_to(np.asarray(decay, float), (m,))
         if not np.all(np.isfinite(f0 + decay)):
             raise ConfigError(f"AttractorBank.start_trial: expected finite start forces and "
                               f"decay rates, got {f0!r}, {decay!r}")
+        if self.link_synapses is not None:
+            self._share(bool(np.all(f0 == f0[0]) and np.all(decay == decay[0])))
         u = np.clip(f0, 0.0, c.force_scale) / c.force_scale
         lo, hi = c.decay_range
         v_k = (np.clip(decay, lo, hi) - lo) / (hi - lo)

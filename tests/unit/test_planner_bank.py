@@ -137,7 +137,8 @@ def test_every_attractor_copy_is_the_trained_attractor():
 def test_the_planners_analog_input_is_the_attractors_readout():
     """Linked, the planning liquid's analog input is the attractor copy's readout, not the
     analytic target: a readout of zero weights (the unit decays from its start value) and one
-    of positive weights give different inputs, and both differ from ``F0 exp(−k t)``."""
+    of positive weights give different inputs, and both differ from ``F0 exp(−k t)``. Copies
+    told the same parameters share copy 0's readout."""
     from brian2 import StateMonitor, ms
     from circuits.higher_order import build_attractor_bank
     config = HigherOrderConfig(force_scale=40.0)
@@ -160,6 +161,16 @@ def test_the_planners_analog_input_is_the_attractors_readout():
         # the planner reads each copy's own unit (one step later: the summed variable)
         assert np.allclose(u, np.clip(np.asarray(umon.out)[:, 1:], 0, 1.5), atol=0.02)
         inputs[weight] = u
+        # copies told the same parameters read one attractor run (copy 0's)
+        att.start_trial(25.0, 4.0, 1, rng=1)
+        planner.start_trial(25.0, 4.0, 1, net.t, rng=1)
+        n0 = len(umon.t)
+        net.run(0.1 * second, namespace={})
+        u = np.asarray(mon.u_an)[:, n0 + 1:]
+        out0 = np.clip(np.asarray(umon.out)[0, n0 + 1:], 0, 1.5)
+        assert np.allclose(u, out0[None], atol=0.02)
+        if weight > 0:   # the units differ by their liquids' spikes; the planner reads one
+            assert not np.allclose(np.asarray(umon.out)[1, n0 + 1:], out0, atol=0.02)
     t = np.arange(1, 30) * 0.01
     analytic = np.array([[20.0], [30.0]]) / 40.0 * np.exp(-np.array([[3.0], [5.0]]) * t)
     assert np.abs(inputs[0.0] - inputs[0.02]).max() > 0.05
