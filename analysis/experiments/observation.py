@@ -102,7 +102,7 @@ from spiking_obs.substrate.liquid import LiquidConfig
 
 __all__ = ["DEMONSTRATION_REACHES", "demonstration_set", "ObservationExperiment",
            "ObservationResult", "Sizes", "SIZES", "agent_parts", "run_set", "rehearsal_sets",
-           "planner_circuit_config", "DORSAL", "VENTRAL", "recognise_objects",
+           "planner_circuit_config", "PLANNER_INPUTS", "DORSAL", "VENTRAL", "recognise_objects",
            "agent_state_estimation", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
            "setting_options", "DEFAULT_OPTIONS", "NonLearningPlanner", "parameter_grid",
            "demonstration_forces", "GRID_SHAPE", "REST_VIEWS"]
@@ -110,6 +110,12 @@ __all__ = ["DEMONSTRATION_REACHES", "demonstration_set", "ObservationExperiment"
 #: What the covert rehearsals reach with: the internal model's reference controller, or the
 #: trained spiking reaching policy (``"policy"``, with the planner learner only).
 INTERNAL_MODELS = ("reference", "policy")
+
+#: What the planning liquid's analog input carries (:class:`ObservationExperiment`
+#: ``planner_input``): the trained attractor's free-running readout of the parameters a copy is
+#: told (``"attractor"``, the paper's "readout trained by the attractor circuit", default), or
+#: their analytic force ``F0 exp(−k t)`` (``"analytic"``, the stand-in of before issue 24 §2).
+PLANNER_INPUTS = ("attractor", "analytic")
 
 #: The settings Figs 18–20 accept (``spiking-obs sweep … --set demonstrator=learned --set
 #: internal_model=policy``; :func:`run_set`, docs/learned_demonstrations.md).
@@ -119,6 +125,9 @@ SETTINGS = {
     "internal_model": Setting(str, "what the covert rehearsals reach with: the reference "
                               "controller or the trained reaching policy",
                               choices=INTERNAL_MODELS),
+    "planner_input": Setting(str, "what the planning liquid's analog input carries: the "
+                             "trained attractor's readout or the analytic force F0 exp(-k t) (a "
+                             "stand-in)", choices=PLANNER_INPUTS),
 }
 
 
@@ -126,7 +135,8 @@ SETTINGS = {
 #: force) and the agent rehearses covertly on its internal copy of that policy (with the internal
 #: model's reference controller instead, the rehearsals do not reach as the policy does and the
 #: direction is often wrong: docs/learned_demonstrations.md).
-DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy"}
+DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy",
+                   "planner_input": "attractor"}
 
 
 def setting_options(ctx) -> dict:
@@ -370,18 +380,26 @@ class ObservationExperiment:
         readout, recorded free running for the executed parameters and replayed
         (:meth:`attractor_force`; :func:`run_set` always gives one). Default ``None``: the
         analytic force (for tests of the observation alone; no figure executes so).
+    planner_input : str
+        :data:`PLANNER_INPUTS`: ``"attractor"`` (default) makes the planning liquid's analog
+        input the readout of ``attractor``, one free-running copy per planner copy
+        (:class:`circuits.higher_order.AttractorBank`; copies told the same parameters share one
+        run); ``"analytic"``, or no ``attractor``, makes it ``F0 exp(−k t)``, a stand-in.
     """
 
     def __init__(self, seed: int, *, noise_sd: float = 0.05, n_labels: int = 81,
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
                  forward=None, policy=None, internal_policy=None, learner_type=PlannerLearner,
-                 attractor: TrainedAttractor | None = None):
+                 attractor: TrainedAttractor | None = None, planner_input: str = "attractor"):
         self.seed = int(seed)
         if attractor is not None and not isinstance(attractor, TrainedAttractor):
             raise ConfigError(f"ObservationExperiment.attractor: expected a TrainedAttractor "
                               f"(analysis.experiments.attractor.trained_attractor) or None, got "
                               f"{attractor!r}")
         self.attractor = attractor
+        check_choice("ObservationExperiment", "planner_input", planner_input, PLANNER_INPUTS)
+        #: the attractor the planning liquid reads (None: the analytic force, a stand-in)
+        self._planner_attractor = attractor if planner_input == "attractor" else None
         if not (isinstance(learner_type, type) and issubclass(learner_type, PlannerLearner)):
             raise ConfigError(f"ObservationExperiment.learner_type: expected PlannerLearner or "
                               f"a subclass, got {learner_type!r}")
@@ -411,7 +429,8 @@ class ObservationExperiment:
             "policy", self.internal_policy.store_key())
         # ... and on the attractor whose readout the planning liquid reads
         self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config, internal,
-                             None if attractor is None else attractor.store_key())
+                             None if self._planner_attractor is None
+                             else self._planner_attractor.store_key())
         self.pathway = build_observation_pathway(self.prims, self.models, self.config)
         objects = list(self.pathway.objects)
         self.planner = self.attractor_bank = None
@@ -428,9 +447,9 @@ class ObservationExperiment:
             # free-running copy per planner copy (issue 24 §2; without an attractor the
             # analytic target F0 exp(-k t), a stand-in)
             self.attractor_bank = None
-            if attractor is not None:
+            if self._planner_attractor is not None:
                 self.attractor_bank = build_attractor_bank(
-                    attractor.rig.circuit, self.config.planner.copies,
+                    self._planner_attractor.rig.circuit, self.config.planner.copies,
                     prefix="observation_attractor")
                 self.attractor_bank.link(bank, "observation_attractor")
                 objects += self.attractor_bank.objects
@@ -928,6 +947,7 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
             config: ObservationConfig | None = None,
             demonstrator: str = DEFAULT_OPTIONS["demonstrator"],
             internal_model: str = DEFAULT_OPTIONS["internal_model"],
+            planner_input: str = DEFAULT_OPTIONS["planner_input"],
             learner_type=PlannerLearner) -> list[list[ObservationResult]]:
     """Observe and execute ``sizes.n_demos`` demonstrations for seeds ``seed … seed+n_seeds−1``.
 
@@ -942,6 +962,9 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     network, :func:`~analysis.experiments.demonstrations.trained_policy` ``role="internal"``;
     :class:`ObservationExperiment` ``internal_policy``).
 
+    ``planner_input`` (:data:`PLANNER_INPUTS`): what the planning liquid's analog input
+    carries, the attractor's readout (default) or the analytic force.
+
     ``learner_type``: the planner learner's class (a control such as
     :class:`NonLearningPlanner`; it shares the agent's trained readouts).
 
@@ -951,14 +974,16 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     config = ObservationConfig() if config is None else config
     check_choice("run_set", "demonstrator", demonstrator, DEMONSTRATORS)
     check_choice("run_set", "internal_model", internal_model, INTERNAL_MODELS)
+    check_choice("run_set", "planner_input", planner_input, PLANNER_INPUTS)
     key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator, internal_model,
-           f"{learner_type.__module__}.{learner_type.__qualname__}")
+           planner_input, f"{learner_type.__module__}.{learner_type.__qualname__}")
     return STORE.get("observation.run_set", key, lambda: _run_set(
-        seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model, learner_type))
+        seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model, learner_type,
+        planner_input))
 
 
 def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model,
-             learner_type=PlannerLearner):
+             learner_type=PlannerLearner, planner_input="attractor"):
     """:func:`run_set`'s runs, made afresh."""
     out = []
     for s in range(seed, seed + sizes.n_seeds):
@@ -972,7 +997,8 @@ def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_mod
         ex = ObservationExperiment(
             s, noise_sd=noise_sd, n_labels=n_labels, config=config,
             n_reaches=sizes.n_reaches, prims=prims, forward=forward, policy=policy,
-            internal_policy=internal, learner_type=learner_type, attractor=attractor)
+            internal_policy=internal, learner_type=learner_type, attractor=attractor,
+            planner_input=planner_input)
         demos = demonstration_set(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
                                   config=config, demonstrator=demonstrator, policy=policy)
         seen = _seen_objects(s, demos, sizes.n_views)
