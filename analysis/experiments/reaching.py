@@ -414,20 +414,25 @@ def quick_blocks() -> list[TrainingBlock]:
     return list(SIZES.quick.blocks)
 
 
-def distance_readout(seed: int, sizes: ReachingSizes) -> dict:
+def distance_readout(seed: int, sizes: ReachingSizes, engine: str | None = None) -> dict:
     """Fig 15: the distance readout fitted with equal sample weights on ``distance_fit_s`` s,
     then the held-out signals played again through the network with the fitted weights.
 
+    ``engine``: :mod:`spiking_obs.engine`'s (default ``"runtime"``); the experiment runs inside
+    :func:`reaching_experiment` and is closed on return. On the runtime engine the replay
+    continues from the liquid's state after the training run, on the standalone engine it
+    starts from the built state (every run does).
+
     Returns the training dict of :meth:`ReachingExperiment.train_distance` plus ``experiment``
-    and ``online`` (what the Brian2 readout units output on the held-out signals)."""
+    (closed) and ``online`` (what the Brian2 readout units output on the held-out signals)."""
     # the equal-weight fit (the LSM's subtraction as the paper measures it); the reaching
     # circuit weights the near-target samples instead (DistanceConfig.near_weight)
     training = ReachingTraining(circuit=ReachingConfig(distance=DistanceConfig(near_weight=None)),
                                 distance_training=sizes.distance_fit_s)
-    session = ReachingExperiment(training, seed=seed)
-    data = session.train_distance()
-    n = data["n_train"]
-    online = session.replay_distance(data["hand"][n:], data["target"][n:])
+    with reaching_experiment(training, seed=seed, engine=engine) as session:
+        data = session.train_distance()
+        n = data["n_train"]
+        online = session.replay_distance(data["hand"][n:], data["target"][n:])
     return {**data, "experiment": session, "online": online}
 
 

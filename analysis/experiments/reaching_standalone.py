@@ -17,7 +17,7 @@ import time
 
 import brian2
 import numpy as np
-from brian2 import Network, second
+from brian2 import Network, StateMonitor, second
 
 from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment, ReachingTraining
 from circuits.reaching import REST_HAND, ReachingConfig, build_reaching_circuit, start_state
@@ -96,8 +96,12 @@ class StandaloneReachingExperiment(ReachingExperiment):
         self.loop = build_reaching_loop(self.circuit, slots=int(np.ceil(longest / period)) + 2,
                                         rules=training.rules)
         extra = monitors(self.circuit) if callable(monitors) else list(monitors)
-        self.network = Network(*self.circuit.objects, *self.loop.objects, *extra,
-                               name="reaching_network")
+        # what the Brian2 readout units output, as ReachingExperiment.replay_distance monitors it
+        self.readout_monitor = StateMonitor(
+            self.circuit.distance.readout, "out", record=[0, 2], clock=self.circuit.clock,
+            when="start", order=-1, name="reaching_readout_monitor")
+        self.network = Network(*self.circuit.objects, *self.loop.objects, self.readout_monitor,
+                               *extra, name="reaching_network")
         ac = self.circuit.actor_critic
         ac.begin_episode(learn=False, explore=False)       # every run starts from this state
         self._seeds = rng_for(self.seed, "reaching", "brian2", "runs")
@@ -124,7 +128,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
         the circuit first: a later build in this process then generates the same code and
         recompiles nothing)."""
         self.build.close()
-        self.network = self.loop = self.circuit = None
+        self.network = self.loop = self.circuit = self.readout_monitor = None
         self._keys, self._carried = {}, {}
 
     def __enter__(self):
@@ -212,5 +216,8 @@ class StandaloneReachingExperiment(ReachingExperiment):
         return self._last
 
     def replay_distance(self, hand, target) -> np.ndarray:
-        raise ConfigError("StandaloneReachingExperiment.replay_distance: not on the standalone "
-                          "engine (fig15 runs on engine='runtime')")
+        """As :meth:`ReachingExperiment.replay_distance` (one run of the distance mode on the
+        signals, the fitted readout installed), except that the run starts from the built state
+        of the liquid, not from where the previous run left it."""
+        self._distance_states(np.asarray(hand, float), np.asarray(target, float))
+        return np.asarray(self.readout_monitor.out).T[:len(hand)].copy()

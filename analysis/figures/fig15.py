@@ -5,6 +5,10 @@ liquid learns ``target - hand``; 5.5 s of held-out signals). Figure: the inputs 
 at 10 ms, offline and what the Brian2 readout units output with the fitted weights installed
 (low-passed by their 20 ms membrane, so it lags), middle; its 100 ms average against the true
 difference (bottom). Metrics: :func:`analysis.metrics.reaching.distance_metrics`.
+
+Runs on either engine (``--engine runtime|standalone``, :mod:`spiking_obs.engine`): on the
+standalone one the training run and the replay are two ``device.run`` calls of one build, and the
+replay starts from the liquid's built state rather than from the end of the training run.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ PAPER = {"claim": "the LSM can learn to calculate with high accuracy the distanc
 
 
 def simulate(ctx) -> dict:
-    return distance_readout(ctx.seed, SIZES.pick(ctx.quick))
+    return distance_readout(ctx.seed, SIZES.pick(ctx.quick), engine=ctx.engine)
 
 
 def summarize(result) -> dict:
@@ -31,7 +35,8 @@ def plot(result, metrics=None):
 
 
 @reproduction("fig15", "Hand/object distance LSM: readout of target - hand", order=15,
-              headline=("nrmse_10ms_dx", "nrmse_10ms_dy", "nrmse_100ms_dx", "nrmse_100ms_dy"))
+              headline=("nrmse_10ms_dx", "nrmse_10ms_dy", "nrmse_100ms_dx", "nrmse_100ms_dy"),
+              engines=("runtime", "standalone"))
 def run(ctx):
     result = simulate(ctx)
     metrics = summarize(result)

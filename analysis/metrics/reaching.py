@@ -59,7 +59,7 @@ def distance_metrics(res: dict) -> dict:
         "online_rmse_near_target_cm": np.asarray(near_cm).tolist(),
         "training_s": session.training.distance_training,
         "held_out_s": HELD_OUT_S,
-        "neurons": session.distance.n_neurons,
+        "neurons": int(np.shape(res["states"])[1]),
     }
 
 

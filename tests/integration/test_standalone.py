@@ -17,6 +17,7 @@ from brian2 import Network, NetworkOperation, NeuronGroup, StateMonitor, ms
 
 from analysis.experiments.reaching import (SIZES, ReachingExperiment, quick_config,
                                            reaching_experiment, train_and_follow)
+from circuits.distance import distance_training_signals
 from circuits.reaching import build_reaching_circuit
 from spiking_obs.engine import StandaloneBuild, check_engine, coupling, network_operations
 from spiking_obs.errors import ConfigError, EngineError
@@ -97,6 +98,30 @@ def test_one_trial_agrees_with_the_runtime_engine():
         assert not np.array_equal(exp.circuit.critic_weights, before)   # TD learned, carried
         assert isinstance(results[0], bool)
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+@pytest.mark.cython
+def test_distance_liquid_agrees_with_the_runtime_engine():
+    """fig15's runs (the distance mode: hand and target signals into the liquid, arm frozen):
+    the liquid has no noise, so the same signals give the same liquid states and, with a readout
+    installed, the same output of the Brian2 readout units on both engines."""
+    config = _config()
+    hand, target = distance_training_signals(0.8, np.random.default_rng(3), period=0.01)
+    runtime = ReachingExperiment(config, seed=0)
+    weights, bias = _readout(runtime.distance.n_neurons)
+    runtime._install_readout(weights, bias)
+    ref_online = runtime.replay_distance(hand, target)
+    ref_states = np.array(runtime.controller.states)
+    del runtime
+    with reaching_experiment(config, seed=0, engine="standalone") as exp:
+        exp._install_readout(weights, bias)
+        online = exp.replay_distance(hand, target)
+        states = np.asarray(exp.loop.states.trace).T[:len(hand)]
+    assert online.shape == ref_online.shape == (len(hand), 2)
+    assert states.shape == ref_states.shape and ref_states.max() > 0.5     # the liquid fired
+    assert np.max(np.abs(states - ref_states)) <= 1e-9
+    assert np.max(np.abs(online - ref_online)) <= 1e-9
+    assert np.ptp(ref_online[10:, 0]) > 0.05                              # the readout moved
 
 
 def test_quick_fig16_on_the_standalone_engine():
