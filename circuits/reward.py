@@ -555,8 +555,8 @@ class RewardPathway:
         self._pending_log = None
 
 
-def fit_rate_readouts(pathway: RewardPathway, monitor, t_start, t_stop, alpha: float = 1.0
-                      ) -> dict[str, np.ndarray]:
+def fit_rate_readouts(pathway: RewardPathway, monitor, t_start, t_stop, alpha: float = 1.0,
+                      install: bool = True) -> dict[str, np.ndarray]:
     """Fit each column's readout unit to the column's average firing rate; write the weights.
 
     The target of readout ``k`` at each 10 ms sample is the column's population rate over the
@@ -575,11 +575,15 @@ def fit_rate_readouts(pathway: RewardPathway, monitor, t_start, t_stop, alpha: f
         The window to fit on.
     alpha : float
         Ridge penalty.
+    install : bool
+        Write the weights into the pathway (False: only return them; the standalone engine
+        passes them to its next run).
 
     Returns
     -------
     dict
-        ``r2`` (n_events,) fit quality, ``scale`` (n_events,) the population rate (Hz) mapped to 1.
+        ``r2`` (n_events,) fit quality, ``scale`` (n_events,) the population rate (Hz) mapped to
+        1, ``w_ro`` (every readout synapse's weight) and ``rate_bias`` (n_events,).
     """
     cfg = pathway.config
     every = cfg.sample_interval
@@ -604,6 +608,9 @@ def fit_rate_readouts(pathway: RewardPathway, monitor, t_start, t_stop, alpha: f
         scales.append(scale)
         weights.append(ro.weights)
         biases.append(ro.bias)
-    pathway.readout_synapses.w_ro = np.concatenate(weights)
-    pathway.readout.rate_bias = np.asarray(biases)
-    return {"r2": np.asarray(r2), "scale": np.asarray(scales)}
+    w_ro, rate_bias = np.concatenate(weights), np.asarray(biases)
+    if install:
+        pathway.readout_synapses.w_ro = w_ro
+        pathway.readout.rate_bias = rate_bias
+    return {"r2": np.asarray(r2), "scale": np.asarray(scales), "w_ro": w_ro,
+            "rate_bias": rate_bias}

@@ -18,12 +18,14 @@ from brian2 import Network, SpikeMonitor, ms, second
 
 from circuits.reward import (RewardConfig, Trial, TrialConfig, build_reward_pathway,
                              fit_rate_readouts)
+from spiking_obs.engine import coupling, register
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import rng_for
 
 from .sizes import SizeTable
 
-__all__ = ["RewardSizes", "SIZES", "train_critic", "train_critics"]
+__all__ = ["RewardSizes", "SIZES", "train_critic", "train_critics", "calibration_trial",
+           "critic_result"]
 
 
 @dataclass(frozen=True)
@@ -57,10 +59,50 @@ SIZES = SizeTable(
                       calibration_blocks=5, critic_learning_rate=0.18))
 
 
+def calibration_trial(rng: np.random.Generator, config: RewardConfig, trial: TrialConfig,
+                      calibration_blocks: int) -> Trial:
+    """The readout calibration run's trial: each event on with probability 0.4 per block, every
+    column driven at least twice, no reward, no learning."""
+    events = rng.random((calibration_blocks, config.n_events)) < 0.4
+    for k in range(config.n_events):        # every column must be driven at least twice
+        events[(2 * k) % calibration_blocks, k] = True
+        events[(2 * k + 1 + config.n_events) % calibration_blocks, k] = True
+    return Trial(events=events, reward=np.zeros(calibration_blocks), learn=False,
+                 event_duration=trial.event_duration)
+
+
+def critic_result(training: dict, probe: dict, pathway, fit: dict, raster=None) -> dict:
+    """:func:`train_critic`'s dict from the training and probe histories (``RewardPathway.history``
+    of each), the pathway after the probe, the readout fit and the probe's raster ``(i, t)``."""
+    out = {
+        "output": training["output"][:, :, 0],
+        "prediction": training["prediction"][:, :, 0],
+        "delta": training["delta"][:, :, 0],
+        "reward": training["reward"][:, :, 0],
+        "features": training["features"],
+        "probe_output": probe["output"][0, :, 0],
+        "probe_prediction": probe["prediction"][0, :, 0],
+        "probe_delta": probe["delta"][0, :, 0],
+        "probe_reward": probe["reward"][0, :, 0],
+        "omit_delta": probe["delta"][1, :, 0],
+        "omit_output": probe["output"][1, :, 0],
+        "probe_prediction_per_critic": probe["prediction"][0].T,   # (n_critics, n_blocks)
+        "critic_weights": pathway.critic_weights,
+        "readout_r2": fit["r2"],
+        "column_starts": np.array([c.start for c in pathway.columns]),
+    }
+    if raster is not None:
+        out["raster_i"], out["raster_t"] = raster
+    return out
+
+
+@register("reward", "runtime")
 def train_critic(seed: int, config: RewardConfig | None = None,
                  trial: TrialConfig | None = None, n_trials: int = 30,
                  calibration_blocks: int = 10, record_raster: bool = True) -> dict:
-    """Run the Fig 11 experiment for one seed and return its per-block arrays.
+    """Run the Fig 11 experiment for one seed and return its per-block arrays (the runtime
+    engine; :func:`analysis.experiments.reward_standalone.train_critic_standalone` is the
+    standalone one).
 
     Parameters
     ----------
@@ -92,12 +134,7 @@ def train_critic(seed: int, config: RewardConfig | None = None,
     monitor = SpikeMonitor(pathway.substrate.neurons, name="reward_column_spikes")
     net = Network(pathway.objects, monitor, name="fig11_network")
 
-    events = rng.random((calibration_blocks, config.n_events)) < 0.4
-    for k in range(config.n_events):        # every column must be driven at least twice
-        events[(2 * k) % calibration_blocks, k] = True
-        events[(2 * k + 1 + config.n_events) % calibration_blocks, k] = True
-    duration = pathway.queue([Trial(events=events, reward=np.zeros(calibration_blocks),
-                                    learn=False, event_duration=trial.event_duration)])
+    duration = pathway.queue([calibration_trial(rng, config, trial, calibration_blocks)])
     net.run(duration, namespace={}, **run_report())
     fit = fit_rate_readouts(pathway, monitor, 0 * ms, duration)
     pathway.clear_history()
@@ -115,38 +152,24 @@ def train_critic(seed: int, config: RewardConfig | None = None,
     net.run(duration, namespace={}, **run_report())
     probe = pathway.history
 
-    i = np.asarray(monitor.i[:])
-    t = np.asarray(monitor.t[:] / second)
-    in_probe = (t >= float(t_probe / second)) & (
-        t < float(t_probe / second) + trial.n_blocks * float(config.block_duration / second))
-    out = {
-        "output": training["output"][:, :, 0],
-        "prediction": training["prediction"][:, :, 0],
-        "delta": training["delta"][:, :, 0],
-        "reward": training["reward"][:, :, 0],
-        "features": training["features"],
-        "probe_output": probe["output"][0, :, 0],
-        "probe_prediction": probe["prediction"][0, :, 0],
-        "probe_delta": probe["delta"][0, :, 0],
-        "probe_reward": probe["reward"][0, :, 0],
-        "omit_delta": probe["delta"][1, :, 0],
-        "omit_output": probe["output"][1, :, 0],
-        "probe_prediction_per_critic": probe["prediction"][0].T,   # (n_critics, n_blocks)
-        "critic_weights": pathway.critic_weights,
-        "readout_r2": fit["r2"],
-        "column_starts": np.array([c.start for c in pathway.columns]),
-    }
+    raster = None
     if record_raster:
-        out["raster_i"] = i[in_probe]
-        out["raster_t"] = t[in_probe] - float(t_probe / second)
-    return out
+        i = np.asarray(monitor.i[:])
+        t = np.asarray(monitor.t[:] / second)
+        in_probe = (t >= float(t_probe / second)) & (
+            t < float(t_probe / second) + trial.n_blocks * float(config.block_duration / second))
+        raster = (i[in_probe], t[in_probe] - float(t_probe / second))
+    return critic_result(training, probe, pathway, fit, raster)
 
 
-def train_critics(seed: int, sizes: RewardSizes) -> dict:
+def train_critics(seed: int, sizes: RewardSizes, engine: str | None = None) -> dict:
     """:func:`train_critic` for seeds ``seed, seed + 1, …`` (``sizes.n_seeds``; the raster of the
-    first only)."""
+    first only) on ``engine`` (:mod:`spiking_obs.engine`'s, default ``"runtime"``)."""
+    import analysis.experiments.reward_standalone  # noqa: F401  (registers "standalone")
+
+    run = coupling("reward", engine)
     config, trial = sizes.config(), sizes.trial()
     seeds = [int(seed) + k for k in range(sizes.n_seeds)]
-    runs = [train_critic(s, config, trial, sizes.n_trials, sizes.calibration_blocks,
-                         record_raster=(k == 0)) for k, s in enumerate(seeds)]
+    runs = [run(s, config, trial, sizes.n_trials, sizes.calibration_blocks,
+                record_raster=(k == 0)) for k, s in enumerate(seeds)]
     return {"sizes": sizes, "config": config, "trial": trial, "seeds": seeds, "runs": runs}

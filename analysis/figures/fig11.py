@@ -6,6 +6,11 @@ trial and after Nt trials; (b) after training, the reward (top) and the critic's
 ``P_t`` (bottom) — the neuron responds before the reward; δ per block across trials (the transfer
 of the dopamine response); δ at the reward block per trial; δ of the probe trials (omission dip);
 the liquid columns' raster of the rewarded probe trial.
+
+Runs on either engine (``--engine runtime|standalone``, :mod:`spiking_obs.engine`): on the
+standalone one the trial logic is Brian2 code (:mod:`circuits.reward_loop`) and the calibration,
+the training and the probe trials are three ``device.run`` calls of one build per seed
+(:mod:`analysis.experiments.reward_standalone`).
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ PAPER = {
 
 
 def simulate(ctx) -> dict:
-    return train_critics(ctx.seed, SIZES.pick(ctx.quick))
+    return train_critics(ctx.seed, SIZES.pick(ctx.quick), engine=ctx.engine)
 
 
 def summarize(result) -> dict:
@@ -49,7 +54,8 @@ def plot(result):
 
 @reproduction("fig11", "Dopamine-like critic neurons: reward prediction transfers to earlier "
                        "blocks", order=11, headline=("trial_block3_exceeds_half_reward.mean",
-                       "trial_block2_exceeds_half_reward.mean", "omission_delta_at_reward.mean"))
+                       "trial_block2_exceeds_half_reward.mean", "omission_delta_at_reward.mean"),
+              engines=("runtime", "standalone"))
 def run(ctx) -> Outcome:
     """Reproduce Fig 11 (paper size, or ``ctx.quick``)."""
     result = simulate(ctx)

@@ -147,16 +147,92 @@ def test_cli_engine_options(tmp_path, capsys):
     """Unsupported engines and cpp_standalone as a target are refused in one line (exit 2)."""
     from spiking_obs.runner.cli import main
 
-    for argv in (["reproduce", "fig11", "--engine", "standalone", "--out", str(tmp_path)],
-                 ["sweep", "fig11", "--engine", "standalone", "--out", str(tmp_path)]):
+    for argv in (["reproduce", "fig12", "--engine", "standalone", "--out", str(tmp_path)],
+                 ["sweep", "fig12", "--engine", "standalone", "--out", str(tmp_path)]):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "fig11" in err[0] and "standalone" in err[0]
+        assert len(err) == 1 and "fig12" in err[0] and "standalone" in err[0]
     assert main(["reproduce", "fig16", "--target", "cpp_standalone", "--quick"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--engine standalone" in err[0]
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    assert "[engine: runtime, standalone]" in next(l for l in out.splitlines()
-                                                  if l.startswith("fig16"))
-    assert "[engine: runtime only]" in next(l for l in out.splitlines() if l.startswith("fig11"))
+    for fig in ("fig11", "fig15", "fig16"):
+        assert "[engine: runtime, standalone]" in next(l for l in out.splitlines()
+                                                      if l.startswith(fig))
+    assert "[engine: runtime only]" in next(l for l in out.splitlines() if l.startswith("fig12"))
+
+
+def _deterministic_reward_config():
+    """Events drive their inputs at every step (rate · dt = 2 > rand()), nothing fires between
+    events, and the actors decide on ``u > θ`` (temperature ~0): no random draw matters."""
+    from brian2 import Hz
+
+    from circuits.reward import RewardConfig
+
+    return dataclasses.replace(RewardConfig(), event_rate=20000 * Hz, baseline_rate=0 * Hz,
+                               input_weight=0.5 * brian2.nA, actor_temperature=1e-9,
+                               critic_learning_rate=0.18)
+
+
+@pytest.mark.cython
+def test_reward_trials_agree_with_the_runtime_engine():
+    """fig11's trial logic as Brian2 code: with deterministic inputs three learning trials give
+    the runtime engine's per-block history (features, P, δ, rewards, outputs, the actors'
+    drive, probability and actions) and its learned weights."""
+    from brian2 import SpikeMonitor
+
+    from circuits.reward import TrialConfig, build_reward_pathway
+    from circuits.reward_loop import build_reward_loop
+
+    config, trial = _deterministic_reward_config(), TrialConfig(n_blocks=5)
+    trials = [trial.trial() for _ in range(3)]
+    actor_w = np.array([[1.0, 0.0, 0.0, 0.6], [0.0, 1.0, 0.0, 0.6], [0.0, 0.0, 1.0, 0.6]])
+    pathway = build_reward_pathway(config, rng=0)
+    pathway.set_weights(actor=actor_w)       # actors that act on some blocks, not on others
+    net = Network(pathway.objects, name="fig11_network")
+    net.run(pathway.queue(trials), namespace={})
+    ref, ref_critic, ref_actor = pathway.history, pathway.critic_weights, pathway.actor_weights
+    del pathway, net
+    with StandaloneBuild(f"reward-{config.n_events * config.column.size}") as build:
+        pathway = build_reward_pathway(config, rng=0)
+        pathway.set_weights(actor=actor_w)
+        loop = build_reward_loop(pathway, slots=50)         # the quick fig11's build
+        monitor = SpikeMonitor(pathway.substrate.neurons, name="reward_column_spikes")
+        build.build(Network(*loop.objects, monitor, name="fig11_network"), loop.duration(50))
+        build.run(loop.run_args(trials, seed=1))
+        got = loop.history(15, 5)
+        critic, actor = pathway.critic_weights, pathway.actor_weights
+    assert set(got) == set(ref) - {"learned"}
+    for key, values in got.items():
+        assert values.shape == ref[key].shape, key
+        assert np.allclose(values, ref[key], rtol=0, atol=1e-9), key
+    assert ref["reward"][:, 3].min() == 1.0 and ref["prediction"][-1, 2, 0] > 0.05  # it learned
+    assert ref["actions"].any() and not ref["actions"].all()
+    assert np.allclose(critic, ref_critic, rtol=0, atol=1e-9)
+    assert np.allclose(actor, ref_actor, rtol=0, atol=1e-9)
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+def test_small_fig11_on_the_standalone_engine():
+    """fig11's experiment → summarize → plot on the standalone engine at a reduced size (one
+    seed, 3 calibration blocks, 4 training trials): the calibration, training and probe runs of
+    one build, the readout fitted and the weights carried between them."""
+    from analysis.experiments.reward import SIZES as REWARD_SIZES
+    from analysis.experiments.reward import train_critics
+    from analysis.figures import fig11
+
+    sizes = dataclasses.replace(REWARD_SIZES.quick, n_trials=4, snapshots=(1, 2, 3, 4),
+                                calibration_blocks=5)
+    result = train_critics(0, sizes, engine="standalone")
+    run = result["runs"][0]
+    assert run["output"].shape == (4, sizes.n_blocks)
+    assert np.all(run["readout_r2"] > 0.9)                  # the calibration fit the columns
+    assert run["reward"][:, 3].min() == 1.0 and run["probe_reward"][3] == 1.0
+    assert run["prediction"][-1, 2] > run["prediction"][0, 2]          # the critic learned
+    assert run["omit_delta"][3] < 0 and run["omit_delta"][3] < run["probe_delta"][3]   # the dip
+    assert len(run["raster_i"]) > 0 and run["raster_t"].max() < 0.5
+    metrics = fig11.summarize(result)
+    assert np.isfinite(metrics["omission_delta_at_reward"]["mean"])
+    fig11.plot(result)
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
