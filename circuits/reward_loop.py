@@ -41,7 +41,7 @@ from spiking_obs.errors import ConfigError
 
 from .reward import RewardPathway, Trial
 
-__all__ = ["RewardLoop", "build_reward_loop"]
+__all__ = ["RewardLoop", "build_reward_loop", "SLOT_QUANTUM"]
 
 _LOOP_MODEL = """
 ticks : 1
@@ -196,16 +196,23 @@ class RewardLoop:
         return {k: v.reshape(*shape, *v.shape[1:]) for k, v in out.items()}
 
 
+#: The loop's event and reward arrays hold a multiple of this many blocks: their length is in
+#: the build's code, so the quick and the paper-size fig11 (50 and 180 blocks) share one build.
+SLOT_QUANTUM = 256
+
+
 def build_reward_loop(pathway: RewardPathway, *, slots: int) -> RewardLoop:
     """Build the Brian2 trial logic of ``pathway`` (never runs anything).
 
-    ``slots``: the most blocks a run may have. The actor-critic is put in the state an episode
+    ``slots``: the most blocks a run may have (rounded up to a multiple of
+    :data:`SLOT_QUANTUM`; :attr:`RewardLoop.slots` is the rounded value). The actor-critic is put in the state an episode
     begins in (:meth:`~spiking_obs.learning.actor_critic.ActorCritic.begin_episode`, exploring):
     every run starts from it.
     """
     if not isinstance(pathway, RewardPathway):
         raise ConfigError(f"build_reward_loop.pathway: expected a RewardPathway, got {pathway!r}")
     cfg, ac, clock = pathway.config, pathway.actor_critic, pathway.clock
+    slots = SLOT_QUANTUM * max(1, -(-int(slots) // SLOT_QUANTUM))
     arrays = {"events": TimedArray(np.zeros((slots, cfg.n_events)), dt=1 * second,
                                    name="reward_events"),
               "rewards": TimedArray(np.zeros(slots), dt=1 * second, name="reward_rewards")}

@@ -29,8 +29,10 @@ from spiking_obs.runtime import rng_for
 __all__ = ["StandaloneReachingExperiment", "LONGEST_TRIAL_S"]
 
 #: Simulated seconds the build's run lasts at least (every trial ends early, when decided): the
-#: longest followed trajectory of fig16 (17 points) takes ~25 s.
-LONGEST_TRIAL_S = 40.0
+#: longest followed trajectory of fig16 (17 points) takes ~25 s, fig15's distance training at
+#: paper size 45.5 s. The build's code depends on it, so one value lets fig15 and fig16 at both
+#: sizes share a build (a liquid of another size or seed still recompiles what depends on it).
+LONGEST_TRIAL_S = 50.0
 
 
 @register("reaching", "standalone")

@@ -197,9 +197,10 @@ def test_reward_trials_agree_with_the_runtime_engine():
     with StandaloneBuild(f"reward-{config.n_events * config.column.size}") as build:
         pathway = build_reward_pathway(config, rng=0)
         pathway.set_weights(actor=actor_w)
-        loop = build_reward_loop(pathway, slots=50)         # the quick fig11's build
+        loop = build_reward_loop(pathway, slots=15)         # fig11's build (256 slots)
         monitor = SpikeMonitor(pathway.substrate.neurons, name="reward_column_spikes")
-        build.build(Network(*loop.objects, monitor, name="fig11_network"), loop.duration(50))
+        build.build(Network(*loop.objects, monitor, name="fig11_network"),
+                    loop.duration(loop.slots))
         build.run(loop.run_args(trials, seed=1))
         got = loop.history(15, 5)
         critic, actor = pathway.critic_weights, pathway.actor_weights
