@@ -29,10 +29,11 @@ from spiking_obs.runtime import rng_for
 __all__ = ["StandaloneReachingExperiment", "LONGEST_TRIAL_S"]
 
 #: Simulated seconds the build's run lasts at least (every trial ends early, when decided): the
-#: longest followed trajectory of fig16 (17 points) takes ~25 s, fig15's distance training at
-#: paper size 45.5 s. The build's code depends on it, so one value lets fig15 and fig16 at both
-#: sizes share a build (a liquid of another size or seed still recompiles what depends on it).
-LONGEST_TRIAL_S = 50.0
+#: longest followed trajectory of fig16 (17 points) takes ~25 s, fig15's replay at paper size
+#: (its 45.5 s of distance training played again, then the 5.5 s held out) 51 s. The build's
+#: code depends on it, so one value lets fig15 and fig16 at both sizes share a build (a liquid of
+#: another size or seed still recompiles what depends on it).
+LONGEST_TRIAL_S = 60.0
 
 
 @register("reaching", "standalone")
@@ -117,6 +118,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
                     (("actor_w", ac_w), ("critic_w", cr_w))}
         self._carried: dict = {}
         self._last = None
+        self._played = None     # the distance signals of the last run, if it was a distance run
         self.simulated_s = 0.0
         self.wall_s = 0.0
         self.run_overhead_s: list[float] = []
@@ -188,6 +190,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
             seed=int(self._seeds.integers(2**31)))
         args.update(self._mode(learn=False, explore=False, reevaluate=False))
         self._execute(args)
+        self._played = (np.asarray(hand, float), np.asarray(target, float))
         return np.asarray(self.loop.states.trace).T[:len(hand)].copy()
 
     def _mode(self, *, learn: bool, explore: bool, reevaluate: bool) -> dict:
@@ -209,6 +212,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
                                                             - 1e-9)))
         args.update(self._mode(learn=train and not greedy, explore=train and not greedy,
                                reevaluate=reeval))
+        self._played = None
         self._execute(args)
         self._last = self.loop.movement(mode, targets)
         return self._last
@@ -218,8 +222,23 @@ class StandaloneReachingExperiment(ReachingExperiment):
         return self._last
 
     def replay_distance(self, hand, target) -> np.ndarray:
-        """As :meth:`ReachingExperiment.replay_distance` (one run of the distance mode on the
-        signals, the fitted readout installed), except that the run starts from the built state
-        of the liquid, not from where the previous run left it."""
-        self._distance_states(np.asarray(hand, float), np.asarray(target, float))
-        return np.asarray(self.readout_monitor.out).T[:len(hand)].copy()
+        """As :meth:`ReachingExperiment.replay_distance`: what the Brian2 readout units output on
+        the signals, one a control period.
+
+        A run starts from the built liquid state; the runtime engine's replay continues from
+        where the previous run left the liquid. So when the previous run was a distance run (as
+        in fig15, the training run), this run plays its signals again first (the liquid has no
+        noise: it reaches the same state) and returns the outputs over ``hand``/``target``; the
+        readout units alone differ there, for their first ~0.1 s (they now ran with the fitted
+        weights). Otherwise (a movement ran since, or the signals do not fit the build's arrays)
+        the replay starts from the built state.
+        """
+        hand, target = np.asarray(hand, float), np.asarray(target, float)
+        skip, played = 0, self._played
+        if played is not None and len(played[0]) + len(hand) <= self.loop.slots:
+            skip = len(played[0])
+            hand_all, target_all = np.r_[played[0], hand], np.r_[played[1], target]
+        else:
+            hand_all, target_all = hand, target
+        self._distance_states(hand_all, target_all)
+        return np.asarray(self.readout_monitor.out).T[skip:skip + len(hand)].copy()

@@ -104,24 +104,29 @@ def test_one_trial_agrees_with_the_runtime_engine():
 def test_distance_liquid_agrees_with_the_runtime_engine():
     """fig15's runs (the distance mode: hand and target signals into the liquid, arm frozen):
     the liquid has no noise, so the same signals give the same liquid states and, with a readout
-    installed, the same output of the Brian2 readout units on both engines."""
+    installed, the same output of the Brian2 readout units on both engines, also for a replay
+    that follows a distance run (the standalone run plays that run's signals again first)."""
     config = _config()
     hand, target = distance_training_signals(0.8, np.random.default_rng(3), period=0.01)
+    n = 50                              # a distance run on the first 0.5 s, the replay on the rest
     runtime = ReachingExperiment(config, seed=0)
     weights, bias = _readout(runtime.distance.n_neurons)
     runtime._install_readout(weights, bias)
-    ref_online = runtime.replay_distance(hand, target)
+    ref_first = runtime._distance_states(hand[:n], target[:n])
+    ref_online = runtime.replay_distance(hand[n:], target[n:])   # continues from that run's state
     ref_states = np.array(runtime.controller.states)
     del runtime
     with reaching_experiment(config, seed=0, engine="standalone") as exp:
         exp._install_readout(weights, bias)
-        online = exp.replay_distance(hand, target)
-        states = np.asarray(exp.loop.states.trace).T[:len(hand)]
-    assert online.shape == ref_online.shape == (len(hand), 2)
+        first = exp._distance_states(hand[:n], target[:n])
+        online = exp.replay_distance(hand[n:], target[n:])      # plays the first run again first
+        states = np.asarray(exp.loop.states.trace).T[n:len(hand)]
+    assert np.max(np.abs(first - ref_first)) <= 1e-9
+    assert online.shape == ref_online.shape == (len(hand) - n, 2)
     assert states.shape == ref_states.shape and ref_states.max() > 0.5     # the liquid fired
     assert np.max(np.abs(states - ref_states)) <= 1e-9
     assert np.max(np.abs(online - ref_online)) <= 1e-9
-    assert np.ptp(ref_online[10:, 0]) > 0.05                              # the readout moved
+    assert np.ptp(ref_online[:, 0]) > 0.05                                # the readout moved
 
 
 def test_quick_fig16_on_the_standalone_engine():
