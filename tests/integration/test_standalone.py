@@ -17,6 +17,7 @@ from brian2 import Network, NetworkOperation, NeuronGroup, StateMonitor, ms
 
 from analysis.experiments.reaching import (SIZES, ReachingExperiment, quick_config,
                                            reaching_experiment, train_and_follow)
+from circuits.distance import distance_training_signals
 from circuits.reaching import build_reaching_circuit
 from spiking_obs.engine import StandaloneBuild, check_engine, coupling, network_operations
 from spiking_obs.errors import ConfigError, EngineError
@@ -99,6 +100,35 @@ def test_one_trial_agrees_with_the_runtime_engine():
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
 
 
+@pytest.mark.cython
+def test_distance_liquid_agrees_with_the_runtime_engine():
+    """fig15's runs (the distance mode: hand and target signals into the liquid, arm frozen):
+    the liquid has no noise, so the same signals give the same liquid states and, with a readout
+    installed, the same output of the Brian2 readout units on both engines, also for a replay
+    that follows a distance run (the standalone run plays that run's signals again first)."""
+    config = _config()
+    hand, target = distance_training_signals(0.8, np.random.default_rng(3), period=0.01)
+    n = 50                              # a distance run on the first 0.5 s, the replay on the rest
+    runtime = ReachingExperiment(config, seed=0)
+    weights, bias = _readout(runtime.distance.n_neurons)
+    runtime._install_readout(weights, bias)
+    ref_first = runtime._distance_states(hand[:n], target[:n])
+    ref_online = runtime.replay_distance(hand[n:], target[n:])   # continues from that run's state
+    ref_states = np.array(runtime.controller.states)
+    del runtime
+    with reaching_experiment(config, seed=0, engine="standalone") as exp:
+        exp._install_readout(weights, bias)
+        first = exp._distance_states(hand[:n], target[:n])
+        online = exp.replay_distance(hand[n:], target[n:])      # plays the first run again first
+        states = np.asarray(exp.loop.states.trace).T[n:len(hand)]
+    assert np.max(np.abs(first - ref_first)) <= 1e-9
+    assert online.shape == ref_online.shape == (len(hand) - n, 2)
+    assert states.shape == ref_states.shape and ref_states.max() > 0.5     # the liquid fired
+    assert np.max(np.abs(states - ref_states)) <= 1e-9
+    assert np.max(np.abs(online - ref_online)) <= 1e-9
+    assert np.ptp(ref_online[:, 0]) > 0.05                                # the readout moved
+
+
 def test_quick_fig16_on_the_standalone_engine():
     """fig16's experiment → summarize → plot on the standalone engine, at a reduced size (2 s of
     distance training, at most 6 training trials): every stage runs as Brian2 code."""
@@ -122,16 +152,93 @@ def test_cli_engine_options(tmp_path, capsys):
     """Unsupported engines and cpp_standalone as a target are refused in one line (exit 2)."""
     from spiking_obs.runner.cli import main
 
-    for argv in (["reproduce", "fig11", "--engine", "standalone", "--out", str(tmp_path)],
-                 ["sweep", "fig11", "--engine", "standalone", "--out", str(tmp_path)]):
+    for argv in (["reproduce", "fig12", "--engine", "standalone", "--out", str(tmp_path)],
+                 ["sweep", "fig12", "--engine", "standalone", "--out", str(tmp_path)]):
         assert main(argv) == 2
         err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "fig11" in err[0] and "standalone" in err[0]
+        assert len(err) == 1 and "fig12" in err[0] and "standalone" in err[0]
     assert main(["reproduce", "fig16", "--target", "cpp_standalone", "--quick"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--engine standalone" in err[0]
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    assert "[engine: runtime, standalone]" in next(l for l in out.splitlines()
-                                                  if l.startswith("fig16"))
-    assert "[engine: runtime only]" in next(l for l in out.splitlines() if l.startswith("fig11"))
+    for fig in ("fig11", "fig15", "fig16"):
+        assert "[engine: runtime, standalone]" in next(l for l in out.splitlines()
+                                                      if l.startswith(fig))
+    assert "[engine: runtime only]" in next(l for l in out.splitlines() if l.startswith("fig12"))
+
+
+def _deterministic_reward_config():
+    """Events drive their inputs at every step (rate · dt = 2 > rand()), nothing fires between
+    events, and the actors decide on ``u > θ`` (temperature ~0): no random draw matters."""
+    from brian2 import Hz
+
+    from circuits.reward import RewardConfig
+
+    return dataclasses.replace(RewardConfig(), event_rate=20000 * Hz, baseline_rate=0 * Hz,
+                               input_weight=0.5 * brian2.nA, actor_temperature=1e-9,
+                               critic_learning_rate=0.18)
+
+
+@pytest.mark.cython
+def test_reward_trials_agree_with_the_runtime_engine():
+    """fig11's trial logic as Brian2 code: with deterministic inputs three learning trials give
+    the runtime engine's per-block history (features, P, δ, rewards, outputs, the actors'
+    drive, probability and actions) and its learned weights."""
+    from brian2 import SpikeMonitor
+
+    from circuits.reward import TrialConfig, build_reward_pathway
+    from circuits.reward_loop import build_reward_loop
+
+    config, trial = _deterministic_reward_config(), TrialConfig(n_blocks=5)
+    trials = [trial.trial() for _ in range(3)]
+    actor_w = np.array([[1.0, 0.0, 0.0, 0.6], [0.0, 1.0, 0.0, 0.6], [0.0, 0.0, 1.0, 0.6]])
+    pathway = build_reward_pathway(config, rng=0)
+    pathway.set_weights(actor=actor_w)       # actors that act on some blocks, not on others
+    net = Network(pathway.objects, name="fig11_network")
+    net.run(pathway.queue(trials), namespace={})
+    ref, ref_critic, ref_actor = pathway.history, pathway.critic_weights, pathway.actor_weights
+    del pathway, net
+    with StandaloneBuild(f"reward-{config.n_events * config.column.size}") as build:
+        pathway = build_reward_pathway(config, rng=0)
+        pathway.set_weights(actor=actor_w)
+        loop = build_reward_loop(pathway, slots=15)         # fig11's build (256 slots)
+        monitor = SpikeMonitor(pathway.substrate.neurons, name="reward_column_spikes")
+        build.build(Network(*loop.objects, monitor, name="fig11_network"),
+                    loop.duration(loop.slots))
+        build.run(loop.run_args(trials, seed=1))
+        got = loop.history(15, 5)
+        critic, actor = pathway.critic_weights, pathway.actor_weights
+    assert set(got) == set(ref) - {"learned"}
+    for key, values in got.items():
+        assert values.shape == ref[key].shape, key
+        assert np.allclose(values, ref[key], rtol=0, atol=1e-9), key
+    assert ref["reward"][:, 3].min() == 1.0 and ref["prediction"][-1, 2, 0] > 0.05  # it learned
+    assert ref["actions"].any() and not ref["actions"].all()
+    assert np.allclose(critic, ref_critic, rtol=0, atol=1e-9)
+    assert np.allclose(actor, ref_actor, rtol=0, atol=1e-9)
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+def test_small_fig11_on_the_standalone_engine():
+    """fig11's experiment → summarize → plot on the standalone engine at a reduced size (one
+    seed, 3 calibration blocks, 4 training trials): the calibration, training and probe runs of
+    one build, the readout fitted and the weights carried between them."""
+    from analysis.experiments.reward import SIZES as REWARD_SIZES
+    from analysis.experiments.reward import train_critics
+    from analysis.figures import fig11
+
+    sizes = dataclasses.replace(REWARD_SIZES.quick, n_trials=4, snapshots=(1, 2, 3, 4),
+                                calibration_blocks=5)
+    result = train_critics(0, sizes, engine="standalone")
+    run = result["runs"][0]
+    assert run["output"].shape == (4, sizes.n_blocks)
+    assert np.all(run["readout_r2"] > 0.9)                  # the calibration fit the columns
+    assert run["reward"][:, 3].min() == 1.0 and run["probe_reward"][3] == 1.0
+    assert run["prediction"][-1, 2] > run["prediction"][0, 2]          # the critic learned
+    assert run["omit_delta"][3] < 0 and run["omit_delta"][3] < run["probe_delta"][3]   # the dip
+    assert len(run["raster_i"]) > 0 and run["raster_t"].max() < 0.5
+    metrics = fig11.summarize(result)
+    assert np.isfinite(metrics["omission_delta_at_reward"]["mean"])
+    fig11.plot(result)
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
