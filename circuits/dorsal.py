@@ -40,8 +40,7 @@ from spiking_obs.substrate.readouts import NNReadout
 from spiking_obs.runtime import rng_for
 
 __all__ = ["DorsalConfig", "DorsalStream", "build_dorsal_stream", "declare_dorsal_stream",
-           "fit_dorsal_readout", "DorsalBank", "build_dorsal_bank",
-           "raw_grid_features"]
+           "fit_dorsal_readout", "DorsalBank", "build_dorsal_bank", "raw_grid_features"]
 
 
 @dataclass(frozen=True)

@@ -55,25 +55,10 @@ from spiking_obs.substrate.readouts import NotFittedError  # one 'not fitted' er
 from spiking_obs.runtime import rng_for
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, Workspace
 
-__all__ = [
-    "JOINT_RANGE",
-    "Movements",
-    "reach_movements",
-    "curved_reach",
-    "ObservationFrame",
-    "JointCodeConfig",
-    "encode_joint_angles",
-    "ForwardModelConfig",
-    "ForwardModel",
-    "ObservationModelConfig",
-    "ObservationModel",
-    "SymbolicMapConfig",
-    "SymbolicMap",
-    "label_agreement",
-    "ProprioceptionCode",
-    "add_proprioception",
-    "NotFittedError",
-]
+__all__ = ["JOINT_RANGE", "Movements", "reach_movements", "curved_reach", "ObservationFrame",
+           "JointCodeConfig", "encode_joint_angles", "ForwardModelConfig", "ForwardModel",
+           "ObservationModelConfig", "ObservationModel", "SymbolicMapConfig", "SymbolicMap",
+           "label_agreement", "ProprioceptionCode", "add_proprioception", "NotFittedError"]
 
 #: Range (rad) each joint angle is normalised from into [0, 1] for the population code: the joint
 #: angles the agent's reaches use (shoulder −π/2…π, elbow 0…π for the ``q2 ≥ 0`` branch over the

@@ -54,24 +54,10 @@ from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, S
 from spiking_obs.substrate.readouts import ClassifierReadout, liquid_states
 from spiking_obs.runtime import rng_for
 
-__all__ = [
-    "ORIENTATIONS",
-    "VentralConfig",
-    "gabor_kernel",
-    "sharpen",
-    "gabor_energy",
-    "pool_grid",
-    "gabor_grids",
-    "grid_rates",
-    "check_images",
-    "VentralNetworkConfig",
-    "VentralStream",
-    "build_ventral_stream",
-    "declare_ventral_stream",
-    "presentation_states",
-    "VentralClassifier",
-    "confusion_matrix",
-]
+__all__ = ["ORIENTATIONS", "VentralConfig", "gabor_kernel", "sharpen", "gabor_energy", "pool_grid",
+           "gabor_grids", "grid_rates", "check_images", "VentralNetworkConfig", "VentralStream",
+           "build_ventral_stream", "declare_ventral_stream", "presentation_states",
+           "VentralClassifier", "confusion_matrix"]
 
 #: Sampling period of the liquid state (:func:`spiking_obs.substrate.readouts.liquid_states`).
 SAMPLE_PERIOD = 10 * ms

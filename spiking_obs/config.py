@@ -30,27 +30,10 @@ from brian2.units.fundamentalunits import DIMENSIONLESS
 
 from spiking_obs.errors import ConfigError
 
-__all__ = [
-    "check_quantity",
-    "check_number",
-    "check_probability",
-    "check_int",
-    "check_choice",
-    "check_delay",
-    "check_sequence",
-    "check_array",
-    "check_instance",
-    "config_from_dict",
-    "field_name",
-    "number",
-    "integer",
-    "choice",
-    "declared",
-    "quantity",
-    "probability",
-    "nested",
-    "validate_fields",
-]
+__all__ = ["check_quantity", "check_number", "check_probability", "check_int", "check_choice",
+           "check_delay", "check_sequence", "check_array", "check_instance", "config_from_dict",
+           "field_name", "number", "integer", "choice", "declared", "quantity", "probability",
+           "nested", "validate_fields"]
 
 T = TypeVar("T")
 

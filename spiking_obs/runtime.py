@@ -18,9 +18,8 @@ import numpy as np
 
 from spiking_obs.errors import ConfigError
 
-__all__ = ["TARGETS", "ENGINES", "DEFAULT_ENGINE", "check_engine", "default_target", "set_target", "check_target",
-           "current_target", "seed_everything", "rng_for",
-           "frozen_gc"]
+__all__ = ["TARGETS", "ENGINES", "DEFAULT_ENGINE", "check_engine", "default_target", "set_target",
+           "check_target", "current_target", "seed_everything", "rng_for", "frozen_gc"]
 
 TARGETS = ("cython", "numpy")
 #: How an experiment couples network and plant (:mod:`spiking_obs.engine`): ``runtime`` (Brian2's

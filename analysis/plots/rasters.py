@@ -29,16 +29,8 @@ from spiking_obs.substrate.readouts import SAMPLES_PER_BLOCK, block_average
 
 from analysis.plots.common import get_axes, merged, time_label, to_unit
 
-__all__ = [
-    "population_rate",
-    "plot_raster",
-    "plot_rates",
-    "plot_states",
-    "plot_block_outputs",
-    "liquid_index_range",
-    "plot_liquid_raster",
-    "shade_windows",
-]
+__all__ = ["population_rate", "plot_raster", "plot_rates", "plot_states", "plot_block_outputs",
+           "liquid_index_range", "plot_liquid_raster", "shade_windows"]
 
 
 def _is_spike_monitor(obj) -> bool:

@@ -14,16 +14,9 @@ import numpy as np
 from analysis.plots.common import get_axes
 from analysis.plots.rasters import plot_raster
 
-__all__ = [
-    "BLOCK_LABEL",
-    "plot_block_response",
-    "plot_critic_snapshots",
-    "plot_reward_and_prediction",
-    "plot_delta_map",
-    "plot_delta_by_block",
-    "plot_delta_at_reward",
-    "plot_critic_training",
-]
+__all__ = ["BLOCK_LABEL", "plot_block_response", "plot_critic_snapshots",
+           "plot_reward_and_prediction", "plot_delta_map", "plot_delta_by_block",
+           "plot_delta_at_reward", "plot_critic_training"]
 
 BLOCK_LABEL = "time block (100 ms)"
 

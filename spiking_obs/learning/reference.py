@@ -40,16 +40,8 @@ import numpy as np
 from spiking_obs.config import check_number
 from spiking_obs.errors import ConfigError
 
-__all__ = [
-    "td_error",
-    "critic_update",
-    "actor_probabilities",
-    "sample_actions",
-    "actor_eligibility",
-    "actor_update",
-    "TDCritic",
-    "BlockCounter",
-]
+__all__ = ["td_error", "critic_update", "actor_probabilities", "sample_actions",
+           "actor_eligibility", "actor_update", "TDCritic", "BlockCounter"]
 
 
 def _vector(name: str, value, length: int | None = None) -> np.ndarray:

@@ -44,19 +44,9 @@ from spiking_obs.config import (
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS, PrimitiveSet
 
-__all__ = [
-    "DIRECTIONS",
-    "HigherOrderForce",
-    "ForceProfile",
-    "AttractorForce",
-    "ReferenceReachConfig",
-    "Demonstration",
-    "reference_activations",
-    "demonstrate",
-    "path_deviation",
-    "sample_forces",
-    "check_rate_range",
-]
+__all__ = ["DIRECTIONS", "HigherOrderForce", "ForceProfile", "AttractorForce",
+           "ReferenceReachConfig", "Demonstration", "reference_activations", "demonstrate",
+           "path_deviation", "sample_forces", "check_rate_range"]
 
 #: The primitives a higher-order force may act along, in :class:`PrimitiveSet` order.
 DIRECTIONS = tuple(PRIMITIVE_DIRECTIONS)

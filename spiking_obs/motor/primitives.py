@@ -60,29 +60,10 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, Workspace
 
-__all__ = [
-    "K_DISCRETE",
-    "K_ROTATIONAL",
-    "WIDTH",
-    "WIDTH_LITERAL",
-    "TORUS",
-    "WORKSPACE_BOX",
-    "PRIMITIVE_DIRECTIONS",
-    "PRIMITIVES",
-    "BasisFields",
-    "SamplingDomain",
-    "PrimitiveSet",
-    "wrap_angle",
-    "torque_to_force",
-    "fit_primitives",
-    "angular_deviation_deg",
-    "drive_arm",
-    "movement_direction_errors",
-    "joint_box",
-    "grown_domain",
-    "BasisSearch",
-    "search_basis",
-]
+__all__ = ["K_DISCRETE", "K_ROTATIONAL", "WIDTH", "WIDTH_LITERAL", "TORUS", "WORKSPACE_BOX",
+           "PRIMITIVE_DIRECTIONS", "PRIMITIVES", "BasisFields", "SamplingDomain", "PrimitiveSet",
+           "wrap_angle", "torque_to_force", "fit_primitives", "angular_deviation_deg", "drive_arm",
+           "movement_direction_errors", "joint_box", "grown_domain", "BasisSearch", "search_basis"]
 
 K_DISCRETE = ((-0.672, 0.0), (0.0, -0.908))
 """Stiffness of the discrete (convergent) basis fields (N·m/rad), paper Fig. 5."""

@@ -31,22 +31,10 @@ import numpy as np
 from spiking_obs.config import check_int, check_number, number, validate_fields
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 
-__all__ = [
-    "REACH",
-    "Workspace",
-    "DEFAULT_WORKSPACE",
-    "check_reachable",
-    "square_trajectory",
-    "training_blocks",
-    "TrainingBlock",
-    "line_template",
-    "displaced_trajectory",
-    "random_test_trajectories",
-    "random_points_trajectory",
-    "circular_trajectory",
-    "point_to_path_distances",
-    "trajectory_error",
-]
+__all__ = ["REACH", "Workspace", "DEFAULT_WORKSPACE", "check_reachable", "square_trajectory",
+           "training_blocks", "TrainingBlock", "line_template", "displaced_trajectory",
+           "random_test_trajectories", "random_points_trajectory", "circular_trajectory",
+           "point_to_path_distances", "trajectory_error"]
 
 REACH = 2.0
 """Reach of the two-link arm with ``l1 = l2 = 1 m`` (m): the error metric's normaliser."""

@@ -40,8 +40,7 @@ from spiking_obs.runner.results import atomic_path, provenance, write_json
 from spiking_obs.runtime import TARGETS
 
 __all__ = ["NotebookError", "Executed", "notebook_env", "inject_parameters", "execute_notebook",
-           "figures",
-           "render_html", "build_gallery", "make_gallery", "main"]
+           "figures", "render_html", "build_gallery", "make_gallery", "main"]
 
 #: The folder holding the packages, put first on the kernel's PYTHONPATH.
 SOURCE_ROOT = Path(__file__).resolve().parents[1]

@@ -45,9 +45,8 @@ from spiking_obs.runtime import DEFAULT_ENGINE, ENGINES, check_engine, rng_for, 
 from spiking_obs.runner.settings import Setting, validate_settings
 from spiking_obs.runner.summary import Headline, headline_record
 
-__all__ = ["Outcome", "RunContext", "Reproduction", "reproduction", "registry",
-           "run_reproduction", "refuse_engine", "size_conflict", "size_name", "FIGURE_PACKAGE",
-           "ENGINES"]
+__all__ = ["Outcome", "RunContext", "Reproduction", "reproduction", "registry", "run_reproduction",
+           "refuse_engine", "size_conflict", "size_name", "FIGURE_PACKAGE", "ENGINES"]
 
 FIGURE_PACKAGE = "analysis.figures"
 

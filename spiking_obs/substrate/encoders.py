@@ -44,23 +44,10 @@ from spiking_obs.config import integer, number, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 from spiking_obs.ranges import IndexRange
 
-__all__ = [
-    "DEFAULT_DEV",
-    "PEAK_RATE",
-    "population_rates",
-    "decode_population",
-    "default_tunings",
-    "grid_rates",
-    "INPUT_EQUATIONS",
-    "INPUT_THRESHOLD",
-    "PoissonEventConfig",
-    "PopulationCodeConfig",
-    "GridInputConfig",
-    "PoissonEventInput",
-    "PopulationCodeInput",
-    "GridInput",
-    "AnalogInput",
-]
+__all__ = ["DEFAULT_DEV", "PEAK_RATE", "population_rates", "decode_population", "default_tunings",
+           "grid_rates", "INPUT_EQUATIONS", "INPUT_THRESHOLD", "PoissonEventConfig",
+           "PopulationCodeConfig", "GridInputConfig", "PoissonEventInput", "PopulationCodeInput",
+           "GridInput", "AnalogInput"]
 
 
 #: Default selectivity of eq 12, Hz per unit of normalised input (rate is 0 at |I - T| >= 0.5).

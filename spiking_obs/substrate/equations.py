@@ -80,25 +80,10 @@ from spiking_obs.config import check_delay, check_number, check_probability, che
 from spiking_obs.config import nested, number, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 
-__all__ = [
-    "LIFConfig",
-    "SynapseTypeConfig",
-    "DynamicSynapseConfig",
-    "LIF_EQUATIONS",
-    "LIF_THRESHOLD",
-    "LIF_RESET",
-    "DYNAMIC_SYNAPSE_MODEL",
-    "DYNAMIC_SYNAPSE_ON_PRE",
-    "STATIC_SYNAPSE_MODEL",
-    "STATIC_SYNAPSE_ON_PRE",
-    "INPUT_WEIGHT_EXC",
-    "INPUT_WEIGHT_INH",
-    "CONNECTION_TYPES",
-    "lif_rate",
-    "tm_steady_state",
-    "draw_positive",
-    "draw_amplitudes",
-]
+__all__ = ["LIFConfig", "SynapseTypeConfig", "DynamicSynapseConfig", "LIF_EQUATIONS",
+           "LIF_THRESHOLD", "LIF_RESET", "DYNAMIC_SYNAPSE_MODEL", "DYNAMIC_SYNAPSE_ON_PRE",
+           "STATIC_SYNAPSE_MODEL", "STATIC_SYNAPSE_ON_PRE", "INPUT_WEIGHT_EXC", "INPUT_WEIGHT_INH",
+           "CONNECTION_TYPES", "lif_rate", "tm_steady_state", "draw_positive", "draw_amplitudes"]
 
 
 #: Maass 2002 static input synapse onto an excitatory / inhibitory neuron.

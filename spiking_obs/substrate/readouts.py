@@ -46,22 +46,9 @@ from sklearn.preprocessing import StandardScaler
 from spiking_obs.config import check_int, check_number, check_quantity
 from spiking_obs.errors import ConfigError, SpikingObsError
 
-__all__ = [
-    "TAU_STATE",
-    "SAMPLE_EVERY",
-    "SAMPLES_PER_BLOCK",
-    "ReadoutError",
-    "NotFittedError",
-    "sample_times",
-    "liquid_states",
-    "liquid_states_from_monitor",
-    "block_average",
-    "nrmse",
-    "rmse",
-    "LinearReadout",
-    "ClassifierReadout",
-    "NNReadout",
-]
+__all__ = ["TAU_STATE", "SAMPLE_EVERY", "SAMPLES_PER_BLOCK", "ReadoutError", "NotFittedError",
+           "sample_times", "liquid_states", "liquid_states_from_monitor", "block_average", "nrmse",
+           "rmse", "LinearReadout", "ClassifierReadout", "NNReadout"]
 
 #: Time constant of the exponential filter that turns spikes into the liquid state.
 TAU_STATE = 30 * ms

@@ -63,16 +63,8 @@ from spiking_obs.substrate.liquid.connectivity import (
 )
 from spiking_obs.substrate.liquid.handles import LiquidHandle, Substrate
 
-__all__ = [
-    "LiquidConfig",
-    "ColumnConfig",
-    "LiquidHandle",
-    "Substrate",
-    "SubstrateBuilder",
-    "MergedSubstrateBuilder",
-    "grid_positions",
-    "lambda_connectivity",
-    "draw_dynamic_synapses",
-]
+__all__ = ["LiquidConfig", "ColumnConfig", "LiquidHandle", "Substrate", "SubstrateBuilder",
+           "MergedSubstrateBuilder", "grid_positions", "lambda_connectivity",
+           "draw_dynamic_synapses"]
 
 
