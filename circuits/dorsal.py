@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 from brian2 import amp, nA
 
-from spiking_obs.config import (check_int, check_number, nested, number, probability, quantity,
-                                validate_fields)
+from spiking_obs.config import (check_instance, check_int, check_number, nested, number,
+                                probability, quantity, validate_fields)
 from spiking_obs.substrate.encoders import GridInputConfig, grid_rates
 from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
@@ -109,8 +109,7 @@ class DorsalStream:
 
 def _check_config(config, who: str) -> DorsalConfig:
     config = DorsalConfig() if config is None else config
-    if not isinstance(config, DorsalConfig):
-        raise ConfigError(f"{who}.config: expected a DorsalConfig, got {config!r}")
+    check_instance(who, "config", config, DorsalConfig)
     return config
 
 

@@ -59,7 +59,8 @@ import numpy as np
 from brian2 import Clock, defaultclock, ms, second
 
 from spiking_obs.learning.actor_critic import ActorCritic, ActorCriticConfig, build_actor_critic
-from spiking_obs.config import check_quantity, choice, declared, nested, number, validate_fields
+from spiking_obs.config import (check_instance, check_quantity, choice, declared, nested, number,
+                                validate_fields)
 from spiking_obs.motor.coupling import ArmBridge
 from spiking_obs.errors import ConfigError, UnreachableTargetError
 from spiking_obs.motor.arm import TwoLinkArm
@@ -345,8 +346,7 @@ class ReachingCircuit:
 
 def _check_config(config, who: str) -> ReachingConfig:
     config = ReachingConfig() if config is None else config
-    if not isinstance(config, ReachingConfig):
-        raise ConfigError(f"{who}.config: expected a ReachingConfig, got {config!r}")
+    check_instance(who, "config", config, ReachingConfig)
     return config
 
 

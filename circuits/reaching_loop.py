@@ -33,6 +33,7 @@ from __future__ import annotations
 import numpy as np
 from brian2 import StateMonitor, Synapses, TimedArray, amp, linked_var, second
 
+from spiking_obs.config import check_instance
 from spiking_obs.engine import reseed_function, stop_function
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.brian2_plant import build_plant, set_state, torque_code
@@ -317,9 +318,7 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
         controller reads them; default ``MovementRules()`` (the controller's default). They are variables of the loop, so
         another set reuses the build (``run_args`` of :func:`rule_values`).
     """
-    if not isinstance(circuit, ReachingCircuit):
-        raise ConfigError(f"build_reaching_loop.circuit: expected a ReachingCircuit, got "
-                          f"{circuit!r}")
+    check_instance("build_reaching_loop", "circuit", circuit, ReachingCircuit)
     clock = circuit.clock
     distance, ac = circuit.distance, circuit.actor_critic
     arrays = {name: TimedArray(np.zeros(slots), dt=1 * second, name=f"reaching_{name}")

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spiking_obs.config import check_array, check_int, check_number, check_sequence
+from spiking_obs.config import check_array, check_instance, check_int, check_number, check_sequence
 from spiking_obs.config import integer, nested, number, validate_fields
 from spiking_obs.substrate.encoders import (DEFAULT_DEV, PopulationCodeConfig, decode_population,
                                   population_rates)
@@ -297,8 +297,7 @@ def encode_joint_angles(q, config: JointCodeConfig = JointCodeConfig(), rng=None
         ``False`` gives the noiseless mean rates.
     """
     q = _check_xy(q, "encode_joint_angles: q", "rad")
-    if not isinstance(config, JointCodeConfig):
-        raise ConfigError(f"encode_joint_angles.config: expected a JointCodeConfig, got {config!r}")
+    check_instance("encode_joint_angles", "config", config, JointCodeConfig)
     kw = _encoder_kwargs(config)
     if not noise:
         return population_rates(config.normalise(q), rng=None, **kw)
@@ -431,8 +430,7 @@ class ForwardModel:
     """
 
     def __init__(self, config: ForwardModelConfig = ForwardModelConfig(), *, rng):
-        if not isinstance(config, ForwardModelConfig):
-            raise ConfigError(f"ForwardModel.config: expected a ForwardModelConfig, got {config!r}")
+        check_instance("ForwardModel", "config", config, ForwardModelConfig)
         self.config = config
         self._rng = rng_for(rng, "forward-model", name="ForwardModel.rng")
         self._arm = TwoLinkArm()
@@ -524,9 +522,7 @@ class ObservationModel:
     """
 
     def __init__(self, config: ObservationModelConfig = ObservationModelConfig(), *, rng):
-        if not isinstance(config, ObservationModelConfig):
-            raise ConfigError(f"ObservationModel.config: expected an ObservationModelConfig, "
-                              f"got {config!r}")
+        check_instance("ObservationModel", "config", config, ObservationModelConfig)
         self.config = config
         self._rng = rng_for(rng, "observation-model", name="ObservationModel.rng")
         self._mlp = None
@@ -615,8 +611,7 @@ class SymbolicMap:
     """
 
     def __init__(self, config: SymbolicMapConfig = SymbolicMapConfig(), *, rng):
-        if not isinstance(config, SymbolicMapConfig):
-            raise ConfigError(f"SymbolicMap.config: expected a SymbolicMapConfig, got {config!r}")
+        check_instance("SymbolicMap", "config", config, SymbolicMapConfig)
         self.config = config
         self._rng = rng_for(rng, "som", name="SymbolicMap.rng")
         self._som = None
@@ -678,8 +673,7 @@ def add_proprioception(builder, name: str = "proprioception",
     It joins the substrate's one merged input group (:class:`spiking_obs.substrate.liquid.SubstrateBuilder`);
     wrap the built handle with :class:`ProprioceptionCode` to drive it from the arm.
     """
-    if not isinstance(config, JointCodeConfig):
-        raise ConfigError(f"add_proprioception.config: expected a JointCodeConfig, got {config!r}")
+    check_instance("add_proprioception", "config", config, JointCodeConfig)
     builder.add_population_code(name, config.encoder_config())
 
 
@@ -700,9 +694,7 @@ class ProprioceptionCode:
     """
 
     def __init__(self, handle, config: JointCodeConfig = JointCodeConfig()):
-        if not isinstance(config, JointCodeConfig):
-            raise ConfigError(f"ProprioceptionCode.config: expected a JointCodeConfig, got "
-                              f"{config!r}")
+        check_instance("ProprioceptionCode", "config", config, JointCodeConfig)
         if getattr(handle, "size", None) != config.n_neurons:
             raise ConfigError(f"ProprioceptionCode.handle: expected a population-code input of "
                               f"{config.n_neurons} neurons, got {handle!r}")

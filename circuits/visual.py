@@ -45,7 +45,7 @@ import numpy as np
 from brian2 import Clock, Hz, NetworkOperation, Quantity, amp, ms, nA, second
 from scipy import ndimage, signal
 
-from spiking_obs.config import (check_int, check_number, check_quantity,
+from spiking_obs.config import (check_instance, check_int, check_number, check_quantity,
                                 check_sequence)
 from spiking_obs.config import integer, nested, number, probability, quantity, validate_fields
 from spiking_obs.substrate.encoders import PoissonEventConfig
@@ -413,8 +413,7 @@ def _declare(b: SubstrateBuilder, config: VentralNetworkConfig) -> SubstrateBuil
 
 
 def _check_config(config, who: str) -> VentralNetworkConfig:
-    if not isinstance(config, VentralNetworkConfig):
-        raise ConfigError(f"{who}.config: expected a VentralNetworkConfig, got {config!r}")
+    check_instance(who, "config", config, VentralNetworkConfig)
     return config
 
 

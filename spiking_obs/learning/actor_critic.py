@@ -61,7 +61,7 @@ import numpy as np
 from brian2 import Clock, NeuronGroup, Synapses
 
 from spiking_obs import recording
-from spiking_obs.config import check_int, check_number
+from spiking_obs.config import check_instance, check_int, check_number
 from spiking_obs.config import choice, integer, number, validate_fields
 from spiking_obs.errors import ConfigError
 
@@ -422,9 +422,7 @@ def build_actor_critic(features: NeuronGroup, feature: str, config: ActorCriticC
     -------
     ActorCritic
     """
-    if not isinstance(config, ActorCriticConfig):
-        raise ConfigError(f"build_actor_critic.config: expected an ActorCriticConfig, got "
-                          f"{config!r}")
+    check_instance("build_actor_critic", "config", config, ActorCriticConfig)
     if feature not in features.variables:
         raise ConfigError(f"build_actor_critic.feature: group {features.name!r} has no variable "
                           f"{feature!r}")

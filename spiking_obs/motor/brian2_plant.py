@@ -35,6 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 from brian2 import NeuronGroup
 
+from spiking_obs.config import check_instance
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.primitives import PrimitiveSet
@@ -80,8 +81,7 @@ arm_D : 1 (shared, constant)
 
 def plant_values(arm: TwoLinkArm) -> dict[str, float]:
     """The constants of :data:`PLANT_EQUATIONS` for ``arm`` (SI floats)."""
-    if not isinstance(arm, TwoLinkArm):
-        raise ConfigError(f"plant_values.arm: expected a TwoLinkArm, got {arm!r}")
+    check_instance("plant_values", "arm", arm, TwoLinkArm)
     b = arm.damping
     return {"arm_a": arm._a, "arm_c": arm._c, "arm_d": arm._d, "arm_l1": arm.l1,
             "arm_l2": arm.l2, "arm_b11": float(b[0, 0]), "arm_b12": float(b[0, 1]),
@@ -90,8 +90,7 @@ def plant_values(arm: TwoLinkArm) -> dict[str, float]:
 
 
 def _check_primitives(primitives) -> PrimitiveSet:
-    if not isinstance(primitives, PrimitiveSet):
-        raise ConfigError(f"torque_code.primitives: expected a PrimitiveSet, got {primitives!r}")
+    check_instance("torque_code", "primitives", primitives, PrimitiveSet)
     return primitives
 
 

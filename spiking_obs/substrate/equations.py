@@ -76,7 +76,8 @@ from dataclasses import dataclass
 import numpy as np
 from brian2 import Hz, Mohm, amp, mV, ms, nA, ohm, second, volt
 
-from spiking_obs.config import check_delay, check_number, check_probability, check_quantity
+from spiking_obs.config import (check_delay, check_instance, check_number, check_probability,
+                                check_quantity)
 from spiking_obs.config import nested, number, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 
@@ -292,9 +293,7 @@ class DynamicSynapseConfig:
             if getattr(self, t).A > 0 * nA:
                 raise ConfigError(f"DynamicSynapseConfig.{t}.A: an inhibitory synapse needs A <= 0,"
                                   f" got {getattr(self, t).A!r}")
-        if not isinstance(self.autapses, bool):
-            raise ConfigError(f"DynamicSynapseConfig.autapses: expected a bool, got "
-                              f"{self.autapses!r}")
+        check_instance("DynamicSynapseConfig", "autapses", self.autapses, bool)
 
     def check_delays(self, dt) -> None:
         """Raise :class:`ConfigError` unless every type's delay is a multiple of ``dt``."""

@@ -17,6 +17,7 @@ from brian2 import (
 
 from spiking_obs.config import (
     check_delay,
+    check_instance,
     check_int,
     check_number,
     check_probability,
@@ -89,9 +90,8 @@ class SubstrateBuilder:
         if not isinstance(prefix, str) or not prefix.isidentifier():
             raise ConfigError(f"SubstrateBuilder.prefix: expected an identifier, got {prefix!r}")
         self.prefix = prefix
-        self.lif = lif if lif is not None else LIFConfig()
-        if not isinstance(self.lif, LIFConfig):
-            raise ConfigError(f"SubstrateBuilder.lif: expected a LIFConfig, got {lif!r}")
+        self.lif = check_instance("SubstrateBuilder", "lif", LIFConfig() if lif is None else lif,
+                                  LIFConfig)
         # the seed alone fixes the structure (not the prefix): same seed → same network.
         # None is refused by rng_for (structure must be reproducible).
         self.rng = rng_for(rng, "substrate", name="SubstrateBuilder.rng")
@@ -117,9 +117,7 @@ class SubstrateBuilder:
     def add_liquid(self, name: str, config: LiquidConfig | None = None) -> SubstrateBuilder:
         """Declare a recurrent liquid (3-D grid, λ-connectivity, dynamic synapses)."""
         config = LiquidConfig() if config is None else config
-        if not isinstance(config, LiquidConfig):
-            raise ConfigError(f"add_liquid({name!r}).config: expected a LiquidConfig, got "
-                              f"{config!r}")
+        check_instance(f"add_liquid({name!r})", "config", config, LiquidConfig)
         config.synapses.check_delays(self.dt)
         self._liquids[self._new_name(name)] = config
         return self
@@ -127,9 +125,7 @@ class SubstrateBuilder:
     def add_column(self, name: str, config: ColumnConfig | None = None) -> SubstrateBuilder:
         """Declare a liquid column (feedforward layers with delays)."""
         config = ColumnConfig() if config is None else config
-        if not isinstance(config, ColumnConfig):
-            raise ConfigError(f"add_column({name!r}).config: expected a ColumnConfig, got "
-                              f"{config!r}")
+        check_instance(f"add_column({name!r})", "config", config, ColumnConfig)
         check_delay("ColumnConfig", "layer_delay", config.layer_delay, self.dt)
         self._liquids[self._new_name(name)] = config
         return self
@@ -139,26 +135,20 @@ class SubstrateBuilder:
         """Declare ``n`` Poisson event neurons (rate_on while an event window is open)."""
         n = check_int(f"add_poisson_events({name!r})", "n", n, minimum=1)
         config = PoissonEventConfig() if config is None else config
-        if not isinstance(config, PoissonEventConfig):
-            raise ConfigError(f"add_poisson_events({name!r}).config: expected a "
-                              f"PoissonEventConfig, got {config!r}")
+        check_instance(f"add_poisson_events({name!r})", "config", config, PoissonEventConfig)
         self._inputs[self._new_name(name)] = ("events", config, n)
         return self
 
     def add_population_code(self, name: str, config: PopulationCodeConfig) -> SubstrateBuilder:
         """Declare an eq-12 population-code input (``n_dims * n_per_dim`` neurons)."""
-        if not isinstance(config, PopulationCodeConfig):
-            raise ConfigError(f"add_population_code({name!r}).config: expected a "
-                              f"PopulationCodeConfig, got {config!r}")
+        check_instance(f"add_population_code({name!r})", "config", config, PopulationCodeConfig)
         self._inputs[self._new_name(name)] = ("population", config, config.size)
         return self
 
     def add_grid_input(self, name: str, config: GridInputConfig | None = None) -> SubstrateBuilder:
         """Declare a 2-D position grid input (raised rate in the cell holding a point)."""
         config = GridInputConfig() if config is None else config
-        if not isinstance(config, GridInputConfig):
-            raise ConfigError(f"add_grid_input({name!r}).config: expected a GridInputConfig, got "
-                              f"{config!r}")
+        check_instance(f"add_grid_input({name!r})", "config", config, GridInputConfig)
         self._inputs[self._new_name(name)] = ("grid", config, config.size)
         return self
 
@@ -422,9 +412,8 @@ class MergedSubstrateBuilder:
             raise ConfigError(f"MergedSubstrateBuilder.prefix: expected an identifier, got "
                               f"{prefix!r}")
         self.prefix = prefix
-        self.lif = lif if lif is not None else LIFConfig()
-        if not isinstance(self.lif, LIFConfig):
-            raise ConfigError(f"MergedSubstrateBuilder.lif: expected a LIFConfig, got {lif!r}")
+        self.lif = check_instance("MergedSubstrateBuilder", "lif",
+                                  LIFConfig() if lif is None else lif, LIFConfig)
         self.dt = dt
         self._parts: dict[str, SubstrateBuilder] = {}
         self._built = False
