@@ -93,22 +93,27 @@ def compare_bridge(seconds: float = 3.0, repeats: int = 3) -> None:
               f" median of {repeats})")
 
 
+def _bare_liquid():
+    """The distance liquid at its default size with its readout off (the liquid's own objects)."""
+    from circuits.distance import DistanceConfig, build_distance_circuit
+
+    circuit = build_distance_circuit(DistanceConfig(), rng=0)
+    circuit.set_positions((0.0, 1.0), (0.2, 1.2))
+    for obj in (circuit.readout, circuit.readout_synapses):
+        obj.active = False
+    return circuit
+
+
 def loop_floor(seconds: float = 2.0, repeats: int = 3) -> None:
     """Time the distance liquid alone, then with an empty operation on a second (10 ms) clock."""
     from brian2 import Clock, Network, NetworkOperation, defaultclock, ms, second
-
-    from circuits.distance import DistanceConfig, build_distance_circuit
 
     steps = seconds / float(defaultclock.dt / second)
     for label, extra in (("distance liquid alone (one clock)", ()),
                          ("+ an empty operation on a 10 ms clock", (NetworkOperation(
                              lambda: None, clock=Clock(dt=10 * ms, name="bench_floor_clock"),
                              name="bench_floor_op"),))):
-        circuit = build_distance_circuit(DistanceConfig(), rng=0)
-        circuit.set_positions((0.0, 1.0), (0.2, 1.2))
-        for obj in (circuit.readout, circuit.readout_synapses):
-            obj.active = False                # the liquid's own objects only
-        net = Network(*circuit.objects, *extra, name="bench_floor_network")
+        net = Network(*_bare_liquid().objects, *extra, name="bench_floor_network")
         net.run(1 * ms, namespace={})         # warm-up (compilation)
         wall, cpu = _time_runs(net, seconds, repeats)
         print(f"floor: {label}: {1e6 * wall / steps:.1f} us per step, RTF {seconds / wall:.2f} "
@@ -211,16 +216,11 @@ def standalone_floor(seconds: float = 2.0, repeats: int = 3) -> dict:
     import brian2
     from brian2 import Network, second
 
-    from circuits.distance import DistanceConfig, build_distance_circuit
     from spiking_obs.engine import StandaloneBuild
 
     with StandaloneBuild("bench-liquid", directory=tempfile.mkdtemp(prefix="bench-liquid-")) \
             as build:
-        circuit = build_distance_circuit(DistanceConfig(), rng=0)
-        circuit.set_positions((0.0, 1.0), (0.2, 1.2))
-        for obj in (circuit.readout, circuit.readout_synapses):
-            obj.active = False
-        build.build(Network(*circuit.objects, name="bench_floor_network"), seconds * second)
+        build.build(Network(*_bare_liquid().objects, name="bench_floor_network"), seconds * second)
         walls, loops = [], []
         for _ in range(repeats):
             walls.append(build.run())
@@ -233,13 +233,7 @@ def runtime_floor(seconds: float = 2.0, repeats: int = 3) -> float:
     """The distance liquid alone on one clock, runtime engine: RTF (wall)."""
     from brian2 import Network, ms
 
-    from circuits.distance import DistanceConfig, build_distance_circuit
-
-    circuit = build_distance_circuit(DistanceConfig(), rng=0)
-    circuit.set_positions((0.0, 1.0), (0.2, 1.2))
-    for obj in (circuit.readout, circuit.readout_synapses):
-        obj.active = False
-    net = Network(*circuit.objects, name="bench_floor_network")
+    net = Network(*_bare_liquid().objects, name="bench_floor_network")
     net.run(1 * ms, namespace={})
     wall, _ = _time_runs(net, seconds, repeats)
     return seconds / wall

@@ -11,7 +11,7 @@ task are :class:`ReachingTraining`; the sizes of Figs 15 and 16 are :data:`SIZES
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import brian2
 import numpy as np
@@ -20,7 +20,7 @@ from brian2 import Network, StateMonitor, second
 from circuits.distance import DistanceConfig, distance_training_signals, fit_distance_readout
 from circuits.reaching import (MovementRules, ReachingCircuit, ReachingConfig, ReachingController,
                                TrainingReport, build_reaching_circuit, check_points)
-from spiking_obs.config import check_array, choice, integer, number, validate_fields
+from spiking_obs.config import check_array, choice, integer, nested, number, validate_fields
 from spiking_obs.engine import coupling, register
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.trajectories import (TrainingBlock, Workspace, circular_trajectory,
@@ -72,7 +72,7 @@ class ReachingTraining:
         controller's, :class:`circuits.reaching.MovementRules`).
     """
 
-    circuit: ReachingConfig = field(default_factory=ReachingConfig)
+    circuit: ReachingConfig = nested(ReachingConfig)  # noqa: RUF009 - a field()
     distance_training: float = number(30.0, low=0.0, low_open=True)
     pass_streak: int = integer(3)
     pass_movement_time: float | None = number(None, low=0.0, low_open=True, optional=True)
@@ -80,13 +80,9 @@ class ReachingTraining:
     max_trials: int = integer(400)
     square_center: tuple = (0.0, 1.2)
     square_side: float = number(0.5, low=0.0, low_open=True)
-    rules: MovementRules = field(default_factory=MovementRules)
+    rules: MovementRules = nested(MovementRules)  # noqa: RUF009 - a field()
 
     def __post_init__(self):
-        for name, cls in (("circuit", ReachingConfig), ("rules", MovementRules)):
-            if not isinstance(getattr(self, name), cls):
-                raise ConfigError(f"ReachingTraining.{name}: expected a {cls.__name__}, got "
-                                  f"{getattr(self, name)!r}")
         validate_fields(self)
         check_array(self, "square_center", self.square_center, (2,))   # (x, y) m, finite
 

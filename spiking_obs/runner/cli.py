@@ -249,8 +249,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_parser = build_parser  # the old private name
-
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI and return the exit status (0 ok, 1 a run failed, 2 bad arguments)."""
