@@ -41,7 +41,7 @@ from spiking_obs.config import check_number
 from spiking_obs.errors import ConfigError
 
 __all__ = ["td_error", "critic_update", "actor_probabilities", "sample_actions",
-           "actor_eligibility", "actor_update", "TDCritic", "BlockCounter"]
+           "actor_eligibility", "actor_update", "TDCritic"]
 
 
 def _vector(name: str, value, length: int | None = None) -> np.ndarray:
@@ -239,46 +239,3 @@ class TDCritic:
         self.previous_prediction = p.copy()
         return delta
 
-
-class BlockCounter:
-    """A step counter for a network operation on ``defaultclock`` (no second clock).
-
-    Call :meth:`tick` once per simulation step; it says whether the step closes a sampling
-    interval and/or a time block.
-
-    Parameters
-    ----------
-    steps_per_sample : int
-        Simulation steps between two samples of the readouts (10 ms / dt).
-    samples_per_block : int
-        Samples per time block (100 ms / 10 ms = 10).
-
-    Examples
-    --------
-    >>> c = BlockCounter(steps_per_sample=2, samples_per_block=3)
-    >>> [c.tick() for _ in range(6)]
-    [(False, False), (True, False), (False, False), (True, False), (False, False), (True, True)]
-    """
-
-    def __init__(self, steps_per_sample: int, samples_per_block: int):
-        if int(steps_per_sample) < 1 or int(samples_per_block) < 1:
-            raise ConfigError("BlockCounter: steps_per_sample and samples_per_block must be >= 1, "
-                              f"got {steps_per_sample!r}, {samples_per_block!r}")
-        self.steps_per_sample = int(steps_per_sample)
-        self.samples_per_block = int(samples_per_block)
-        self.step = 0
-
-    @property
-    def steps_per_block(self) -> int:
-        return self.steps_per_sample * self.samples_per_block
-
-    def reset(self) -> None:
-        """Start counting from the beginning of a block."""
-        self.step = 0
-
-    def tick(self) -> tuple[bool, bool]:
-        """Advance one step; return ``(sample_now, block_ends_now)``."""
-        self.step += 1
-        sample = self.step % self.steps_per_sample == 0
-        block = self.step % self.steps_per_block == 0
-        return sample, block

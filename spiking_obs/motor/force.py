@@ -305,10 +305,6 @@ class Demonstration:
         of the direction of travel)."""
         return path_deviation(self.hand, self.start, self.target)
 
-    def force_vectors(self) -> np.ndarray:
-        """``F_h`` (N) at every time, shape ``(n + 1, 2)``."""
-        return self.force.vector(self.time)
-
 
 def path_deviation(path, start, target) -> float:
     """Signed largest perpendicular distance (m) of ``path`` from the line start → target.

@@ -456,13 +456,6 @@ class PopulationCodeInput(_InputRows):
         self._write_rates(r)
         return r
 
-    def dim_indices(self, d: int) -> np.ndarray:
-        """Local indices of dimension ``d``'s neurons."""
-        d = check_int(f"PopulationCodeInput({self.name})", "d", d, minimum=0,
-                      maximum=self.config.n_dims - 1)
-        n = self.config.n_per_dim
-        return np.arange(d * n, (d + 1) * n)
-
 
 class GridInput(_InputRows):
     """A 2-D position grid in the network: :meth:`set_point` raises the rate of one cell."""

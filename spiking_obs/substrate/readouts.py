@@ -405,11 +405,6 @@ class _Readout:
 
     # -- validation ---------------------------------------------------------------------------
     @property
-    def is_fitted(self) -> bool:
-        """Whether :meth:`fit` has been called."""
-        return self._model is not None
-
-    @property
     def n_features(self) -> int:
         """Number of state columns (neurons) the readout was fitted on."""
         self._require_fitted("n_features")

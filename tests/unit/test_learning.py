@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from spiking_obs.errors import ConfigError
-from spiking_obs.learning.reference import (BlockCounter, TDCritic, actor_eligibility, actor_probabilities,
+from spiking_obs.learning.reference import (TDCritic, actor_eligibility, actor_probabilities,
                                   actor_update, critic_update, sample_actions, td_error)
 
 
@@ -151,13 +151,3 @@ def test_actor_learns_the_correct_primitive_for_each_event():
     np.testing.assert_array_equal(w_actor.argmax(axis=1), correct)
     assert np.all((w_actor > 0.5).sum(axis=1) == 1)
 
-
-def test_block_counter_marks_samples_and_block_ends():
-    c = BlockCounter(steps_per_sample=100, samples_per_block=10)
-    ticks = [c.tick() for _ in range(2500)]
-    samples = [i for i, (s, _) in enumerate(ticks) if s]
-    blocks = [i for i, (_, b) in enumerate(ticks) if b]
-    assert samples[:2] == [99, 199] and len(samples) == 25
-    assert blocks == [999, 1999]
-    with pytest.raises(ConfigError):
-        BlockCounter(0, 10)

@@ -151,7 +151,6 @@ def test_liquid_is_silent_without_input_and_responds_to_it():
     col_i, _ = sub["col"].spikes(mon)
     assert len(liq_i) + len(col_i) == len(mon.i)
     assert len(liq_i) > 125 and np.all(liq_t >= 100 * ms)
-    assert sub["liq"].spike_counts(mon).sum() == len(liq_i)
 
 
 def test_event_travels_up_the_column_one_layer_per_delay_plus_latency():

@@ -93,16 +93,6 @@ class LiquidHandle(IndexRange):
         sel = (gi >= self.start) & (gi < self.stop)
         return gi[sel] - self.start, monitor.t[sel]
 
-    def spike_counts(self, monitor) -> np.ndarray:
-        """Spikes per neuron (local order) in a monitor."""
-        i, _ = self.spikes(monitor)
-        return np.bincount(i, minlength=self.size)
-
-    def spike_trains(self, monitor) -> dict[int, Quantity]:
-        """``{local index: spike times}`` for every neuron of this range."""
-        i, t = self.spikes(monitor)
-        return {k: t[i == k] for k in range(self.size)}
-
 
 @dataclass
 class Substrate:
