@@ -298,11 +298,8 @@ def encode_joint_angles(q, config: JointCodeConfig = JointCodeConfig(), rng=None
     """
     q = _check_xy(q, "encode_joint_angles: q", "rad")
     check_instance("encode_joint_angles", "config", config, JointCodeConfig)
-    kw = _encoder_kwargs(config)
-    if not noise:
-        return population_rates(config.normalise(q), rng=None, **kw)
-    gen = rng_for(rng, "popcode", name="encode_joint_angles.rng")
-    return population_rates(config.normalise(q), rng=gen, **kw)
+    gen = rng_for(rng, "popcode", name="encode_joint_angles.rng") if noise else None
+    return population_rates(config.normalise(q), rng=gen, **_encoder_kwargs(config))
 
 
 # --------------------------------------------------------------------------------- networks

@@ -270,10 +270,9 @@ def torque_to_force(arm: TwoLinkArm, q, tau, *, min_abs_sin_q2: float = 0.05):
                     np.stack([-J[..., 0, 1], J[..., 0, 0]], -1)], -2) / safe[..., None, None]
     if tau.ndim == q.ndim + 1:  # (..., F, 2)
         force = np.einsum("...ij,...fj->...fi", inv, tau)
-        force[~valid] = np.nan
     else:
         force = np.einsum("...ij,...j->...i", inv, tau)
-        force[~valid] = np.nan
+    force[~valid] = np.nan
     return force, valid
 
 

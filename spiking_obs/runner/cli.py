@@ -131,12 +131,8 @@ def _run_list(args) -> int:
 
 def _expand_ids(requested: list[str], known: list[str]) -> list[str]:
     """``all`` → every known id; duplicates dropped, first mention wins."""
-    ids: list[str] = []
-    for rid in requested:
-        for one in (known if rid == "all" else [rid]):
-            if one not in ids:
-                ids.append(one)
-    return ids
+    return list(dict.fromkeys(one for rid in requested
+                              for one in (known if rid == "all" else [rid])))
 
 
 def _check_out(out: str) -> str | None:

@@ -106,14 +106,7 @@ def parse_seeds(text: str, cap: int | None = MAX_SEEDS) -> list[int]:
     if cap is not None and count > cap:
         raise ConfigError(f"--seeds: {text!r} is up to {count} seeds, more than the cap of {cap} "
                           "(each seed runs every figure once); pass --yes to run them anyway")
-    seen: set[int] = set()
-    seeds: list[int] = []
-    for lo, hi in ranges:
-        for s in range(lo, hi + 1):
-            if s not in seen:
-                seen.add(s)
-                seeds.append(s)
-    return seeds
+    return list(dict.fromkeys(s for lo, hi in ranges for s in range(lo, hi + 1)))
 
 
 def setting_dir(settings: Mapping[str, Any]) -> str:
@@ -424,6 +417,16 @@ class _Bar:
             self._tqdm.close()
 
 
+def _as_completed(futures: Mapping, as_completed: Callable) -> Iterable:
+    """``(task, result)`` of each future as it completes; a lost worker is the task's error."""
+    for fut in as_completed(futures):
+        try:
+            result = fut.result()
+        except Exception as exc:  # noqa: BLE001 - a worker died (killed, out of memory, lost)
+            result = {"error": f"worker lost: {_error_text(exc)}", "wall_s": 0.0}
+        yield futures[fut], result
+
+
 def _run_local(tasks: Sequence[Task], jobs: int, cache_root: str | None) -> Iterable:
     if jobs == 1:
         for task in tasks:
@@ -438,13 +441,8 @@ def _run_local(tasks: Sequence[Task], jobs: int, cache_root: str | None) -> Iter
         names.put(k)
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_pool_worker,
                              initargs=(names, cache_root)) as pool:
-        futures = {pool.submit(execute, task): task for task in tasks}
-        for fut in as_completed(futures):
-            try:
-                result = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a worker died (killed, out of memory)
-                result = {"error": f"worker lost: {_error_text(exc)}", "wall_s": 0.0}
-            yield futures[fut], result
+        yield from _as_completed({pool.submit(execute, task): task for task in tasks},
+                                 as_completed)
 
 
 def _run_dask(tasks: Sequence[Task], jobs: int, scheduler: str | None,
@@ -462,12 +460,7 @@ def _run_dask(tasks: Sequence[Task], jobs: int, scheduler: str | None,
         futures = {client.submit(execute, task, cache_root, pure=False, retries=retries,
                                  key=f"spiking-obs-{task.label}-{time.time_ns()}"): task
                    for task in tasks}
-        for fut in as_completed(futures):
-            try:
-                result = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a worker died or the task was lost
-                result = {"error": f"worker lost: {_error_text(exc)}", "wall_s": 0.0}
-            yield futures[fut], result
+        yield from _as_completed(futures, as_completed)
     finally:
         client.close()
         if cluster is not None:
