@@ -412,11 +412,6 @@ def _declare(b: SubstrateBuilder, config: VentralNetworkConfig) -> SubstrateBuil
     return b
 
 
-def _check_config(config, who: str) -> VentralNetworkConfig:
-    check_instance(who, "config", config, VentralNetworkConfig)
-    return config
-
-
 def declare_ventral_stream(merged: MergedSubstrateBuilder,
                            config: VentralNetworkConfig = VentralNetworkConfig(), *, rng,
                            prefix: str = "ventral") -> SubstrateBuilder:
@@ -426,7 +421,7 @@ def declare_ventral_stream(merged: MergedSubstrateBuilder,
     stream to it: its structure is the one :func:`build_ventral_stream` draws alone from the
     same ``rng`` and ``prefix``. Returns the part.
     """
-    _check_config(config, "declare_ventral_stream")
+    check_instance("declare_ventral_stream", "config", config, VentralNetworkConfig)
     gen = rng_for(rng, "ventral", prefix, name="declare_ventral_stream.rng")
     return _declare(merged.part(prefix, gen), config)
 
@@ -455,7 +450,7 @@ def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), 
     -------
     VentralStream
     """
-    _check_config(config, "build_ventral_stream")
+    check_instance("build_ventral_stream", "config", config, VentralNetworkConfig)
     if clock is not None and abs(float(clock.dt / SAMPLE_PERIOD) - 1.0) > 1e-9:
         raise ConfigError(f"build_ventral_stream.clock: expected a clock of dt = 10 ms, got "
                           f"dt = {clock.dt!r}")

@@ -489,11 +489,9 @@ class _RegressionReadout(_Readout):
         x = self._check_states(states, "fit")
         y = self._check_targets(targets, x.shape[0])
         self._target_ndim = y.ndim
-        if sample_weight is None:
-            self._model = self._fit_model(self._scale_fit(x), y)
-            return self
-        w = np.asarray(sample_weight, dtype=float)
-        if w.shape != (x.shape[0],) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        w = None if sample_weight is None else np.asarray(sample_weight, dtype=float)
+        if w is not None and (w.shape != (x.shape[0],) or not np.all(np.isfinite(w))
+                              or np.any(w < 0) or w.sum() <= 0):
             raise ReadoutError(f"{type(self).__name__}.fit: sample_weight must be {x.shape[0]} "
                                f"finite non-negative values, not all 0, got shape {w.shape}")
         self._model = self._fit_model(self._scale_fit(x), y, sample_weight=w)
