@@ -52,6 +52,4 @@ def to_unit(values, unit=ms, name: str = "times") -> np.ndarray:
 
 def merged(defaults: dict, kwds: dict) -> dict:
     """``defaults`` updated by the caller's ``kwds`` (the caller wins)."""
-    out = dict(defaults)
-    out.update(kwds)
-    return out
+    return {**defaults, **kwds}
