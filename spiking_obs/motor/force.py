@@ -145,7 +145,9 @@ class ForceProfile:
     """A sampled higher-order force magnitude along one primitive (e.g. a recorded attractor
     readout): ``magnitudes[k]`` (N) holds over ``[k·dt, (k+1)·dt)``, the last value after.
 
-    Has the :meth:`activations` of :class:`HigherOrderForce`, so :func:`demonstrate` accepts it.
+    Has the :attr:`unit_vector`, :meth:`vector` and :meth:`activations` of
+    :class:`HigherOrderForce` (the same functions of :meth:`magnitude`), so :func:`demonstrate`
+    accepts it.
     """
 
     def __init__(self, magnitudes, direction: str, dt: float = 0.01):
@@ -157,9 +159,8 @@ class ForceProfile:
         self.direction = check_choice(self, "direction", direction, DIRECTIONS)
         self.dt = check_number(self, "dt", dt, low=0.0, low_open=True)
 
-    @property
-    def unit_vector(self) -> np.ndarray:
-        return np.asarray(PRIMITIVE_DIRECTIONS[self.direction], dtype=float)
+    index, unit_vector = HigherOrderForce.index, HigherOrderForce.unit_vector
+    vector, activations = HigherOrderForce.vector, HigherOrderForce.activations
 
     def magnitude(self, t):
         """The magnitude (N) in force at time(s) ``t`` (s); ConfigError for a non-finite ``t``."""
@@ -167,14 +168,6 @@ class ForceProfile:
                     len(self.magnitudes) - 1)
         m = self.magnitudes[k]
         return float(m) if np.ndim(m) == 0 else m
-
-    def vector(self, t) -> np.ndarray:
-        return np.multiply.outer(self.magnitude(t), self.unit_vector)
-
-    def activations(self, t) -> np.ndarray:
-        a = np.zeros(len(DIRECTIONS))
-        a[DIRECTIONS.index(self.direction)] = self.magnitude(float(t))
-        return a
 
 
 class AttractorForce(ForceProfile):
