@@ -148,12 +148,10 @@ CASES = {"one_liquid": build_one_liquid, "agent_merged": build_agent_merged,
          "agent_separate": build_agent_separate}
 
 
-def measure(case: str, target: str, duration, cache_root: Path, wipe: bool = True) -> dict:
+def measure(case: str, target: str, duration, cache_root: Path) -> dict:
     brian2.prefs.reset_to_defaults()
     brian2.prefs.codegen.target = target
     cache = cache_root / case
-    if wipe:
-        shutil.rmtree(cache, ignore_errors=True)
     cache.mkdir(parents=True, exist_ok=True)
     brian2.prefs.codegen.runtime.cython.cache_dir = str(cache)
     defaultclock.dt = 0.1 * ms
@@ -191,7 +189,7 @@ def main(argv=None) -> int:
     rows = []
     try:
         for case in args.cases:
-            r = measure(case, args.target, duration, root, wipe=False)
+            r = measure(case, args.target, duration, root)
             rows.append(r)
             print(f"  done {case}: {r}", file=sys.stderr, flush=True)
     finally:
