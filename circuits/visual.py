@@ -45,7 +45,7 @@ import numpy as np
 from brian2 import Clock, Hz, NetworkOperation, Quantity, amp, ms, nA, second
 from scipy import ndimage, signal
 
-from spiking_obs.config import (check_int, check_number, check_quantity,
+from spiking_obs.config import (check_instance, check_int, check_number, check_quantity,
                                 check_sequence)
 from spiking_obs.config import integer, nested, number, probability, quantity, validate_fields
 from spiking_obs.substrate.encoders import PoissonEventConfig
@@ -54,24 +54,10 @@ from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, S
 from spiking_obs.substrate.readouts import ClassifierReadout, liquid_states
 from spiking_obs.runtime import rng_for
 
-__all__ = [
-    "ORIENTATIONS",
-    "VentralConfig",
-    "gabor_kernel",
-    "sharpen",
-    "gabor_energy",
-    "pool_grid",
-    "gabor_grids",
-    "grid_rates",
-    "check_images",
-    "VentralNetworkConfig",
-    "VentralStream",
-    "build_ventral_stream",
-    "declare_ventral_stream",
-    "presentation_states",
-    "VentralClassifier",
-    "confusion_matrix",
-]
+__all__ = ["ORIENTATIONS", "VentralConfig", "gabor_kernel", "sharpen", "gabor_energy", "pool_grid",
+           "gabor_grids", "grid_rates", "check_images", "VentralNetworkConfig", "VentralStream",
+           "build_ventral_stream", "declare_ventral_stream", "presentation_states",
+           "VentralClassifier", "confusion_matrix"]
 
 #: Sampling period of the liquid state (:func:`spiking_obs.substrate.readouts.liquid_states`).
 SAMPLE_PERIOD = 10 * ms
@@ -426,12 +412,6 @@ def _declare(b: SubstrateBuilder, config: VentralNetworkConfig) -> SubstrateBuil
     return b
 
 
-def _check_config(config, who: str) -> VentralNetworkConfig:
-    if not isinstance(config, VentralNetworkConfig):
-        raise ConfigError(f"{who}.config: expected a VentralNetworkConfig, got {config!r}")
-    return config
-
-
 def declare_ventral_stream(merged: MergedSubstrateBuilder,
                            config: VentralNetworkConfig = VentralNetworkConfig(), *, rng,
                            prefix: str = "ventral") -> SubstrateBuilder:
@@ -441,7 +421,7 @@ def declare_ventral_stream(merged: MergedSubstrateBuilder,
     stream to it: its structure is the one :func:`build_ventral_stream` draws alone from the
     same ``rng`` and ``prefix``. Returns the part.
     """
-    _check_config(config, "declare_ventral_stream")
+    check_instance("declare_ventral_stream", "config", config, VentralNetworkConfig)
     gen = rng_for(rng, "ventral", prefix, name="declare_ventral_stream.rng")
     return _declare(merged.part(prefix, gen), config)
 
@@ -470,7 +450,7 @@ def build_ventral_stream(config: VentralNetworkConfig = VentralNetworkConfig(), 
     -------
     VentralStream
     """
-    _check_config(config, "build_ventral_stream")
+    check_instance("build_ventral_stream", "config", config, VentralNetworkConfig)
     if clock is not None and abs(float(clock.dt / SAMPLE_PERIOD) - 1.0) > 1e-9:
         raise ConfigError(f"build_ventral_stream.clock: expected a clock of dt = 10 ms, got "
                           f"dt = {clock.dt!r}")

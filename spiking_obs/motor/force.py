@@ -34,29 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spiking_obs.config import (
-    check_choice,
-    check_int,
-    check_number,
-    number,
-    validate_fields,
-)
+from spiking_obs.config import check_choice, check_int, check_number, number, validate_fields
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS, PrimitiveSet
 
-__all__ = [
-    "DIRECTIONS",
-    "HigherOrderForce",
-    "ForceProfile",
-    "AttractorForce",
-    "ReferenceReachConfig",
-    "Demonstration",
-    "reference_activations",
-    "demonstrate",
-    "path_deviation",
-    "sample_forces",
-    "check_rate_range",
-]
+__all__ = ["DIRECTIONS", "HigherOrderForce", "ForceProfile", "AttractorForce",
+           "ReferenceReachConfig", "Demonstration", "reference_activations", "demonstrate",
+           "path_deviation", "sample_forces", "check_rate_range"]
 
 #: The primitives a higher-order force may act along, in :class:`PrimitiveSet` order.
 DIRECTIONS = tuple(PRIMITIVE_DIRECTIONS)
@@ -161,7 +145,9 @@ class ForceProfile:
     """A sampled higher-order force magnitude along one primitive (e.g. a recorded attractor
     readout): ``magnitudes[k]`` (N) holds over ``[k·dt, (k+1)·dt)``, the last value after.
 
-    Has the :meth:`activations` of :class:`HigherOrderForce`, so :func:`demonstrate` accepts it.
+    Has the :attr:`unit_vector`, :meth:`vector` and :meth:`activations` of
+    :class:`HigherOrderForce` (the same functions of :meth:`magnitude`), so :func:`demonstrate`
+    accepts it.
     """
 
     def __init__(self, magnitudes, direction: str, dt: float = 0.01):
@@ -173,9 +159,8 @@ class ForceProfile:
         self.direction = check_choice(self, "direction", direction, DIRECTIONS)
         self.dt = check_number(self, "dt", dt, low=0.0, low_open=True)
 
-    @property
-    def unit_vector(self) -> np.ndarray:
-        return np.asarray(PRIMITIVE_DIRECTIONS[self.direction], dtype=float)
+    index, unit_vector = HigherOrderForce.index, HigherOrderForce.unit_vector
+    vector, activations = HigherOrderForce.vector, HigherOrderForce.activations
 
     def magnitude(self, t):
         """The magnitude (N) in force at time(s) ``t`` (s); ConfigError for a non-finite ``t``."""
@@ -183,14 +168,6 @@ class ForceProfile:
                     len(self.magnitudes) - 1)
         m = self.magnitudes[k]
         return float(m) if np.ndim(m) == 0 else m
-
-    def vector(self, t) -> np.ndarray:
-        return np.multiply.outer(self.magnitude(t), self.unit_vector)
-
-    def activations(self, t) -> np.ndarray:
-        a = np.zeros(len(DIRECTIONS))
-        a[DIRECTIONS.index(self.direction)] = self.magnitude(float(t))
-        return a
 
 
 class AttractorForce(ForceProfile):
@@ -314,10 +291,6 @@ class Demonstration:
         """Largest distance (m) of the path from the straight start–target line, signed (+ left
         of the direction of travel)."""
         return path_deviation(self.hand, self.start, self.target)
-
-    def force_vectors(self) -> np.ndarray:
-        """``F_h`` (N) at every time, shape ``(n + 1, 2)``."""
-        return self.force.vector(self.time)
 
 
 def path_deviation(path, start, target) -> float:

@@ -47,42 +47,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spiking_obs.config import (
-    check_choice,
-    check_int,
-    check_number,
-    choice,
-    nested,
-    number,
-    validate_fields,
-)
+from spiking_obs.config import (check_choice, check_int, check_number, choice, nested, number,
+                                validate_fields)
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, Workspace
 
-__all__ = [
-    "K_DISCRETE",
-    "K_ROTATIONAL",
-    "WIDTH",
-    "WIDTH_LITERAL",
-    "TORUS",
-    "WORKSPACE_BOX",
-    "PRIMITIVE_DIRECTIONS",
-    "PRIMITIVES",
-    "BasisFields",
-    "SamplingDomain",
-    "PrimitiveSet",
-    "wrap_angle",
-    "torque_to_force",
-    "fit_primitives",
-    "angular_deviation_deg",
-    "drive_arm",
-    "movement_direction_errors",
-    "joint_box",
-    "grown_domain",
-    "BasisSearch",
-    "search_basis",
-]
+__all__ = ["K_DISCRETE", "K_ROTATIONAL", "WIDTH", "WIDTH_LITERAL", "TORUS", "WORKSPACE_BOX",
+           "PRIMITIVE_DIRECTIONS", "PRIMITIVES", "BasisFields", "SamplingDomain", "PrimitiveSet",
+           "wrap_angle", "torque_to_force", "fit_primitives", "angular_deviation_deg", "drive_arm",
+           "movement_direction_errors", "joint_box", "grown_domain", "BasisSearch", "search_basis"]
 
 K_DISCRETE = ((-0.672, 0.0), (0.0, -0.908))
 """Stiffness of the discrete (convergent) basis fields (N·m/rad), paper Fig. 5."""
@@ -289,10 +263,9 @@ def torque_to_force(arm: TwoLinkArm, q, tau, *, min_abs_sin_q2: float = 0.05):
                     np.stack([-J[..., 0, 1], J[..., 0, 0]], -1)], -2) / safe[..., None, None]
     if tau.ndim == q.ndim + 1:  # (..., F, 2)
         force = np.einsum("...ij,...fj->...fi", inv, tau)
-        force[~valid] = np.nan
     else:
         force = np.einsum("...ij,...j->...i", inv, tau)
-        force[~valid] = np.nan
+    force[~valid] = np.nan
     return force, valid
 
 

@@ -44,23 +44,10 @@ from spiking_obs.config import integer, number, quantity, validate_fields
 from spiking_obs.errors import ConfigError
 from spiking_obs.ranges import IndexRange
 
-__all__ = [
-    "DEFAULT_DEV",
-    "PEAK_RATE",
-    "population_rates",
-    "decode_population",
-    "default_tunings",
-    "grid_rates",
-    "INPUT_EQUATIONS",
-    "INPUT_THRESHOLD",
-    "PoissonEventConfig",
-    "PopulationCodeConfig",
-    "GridInputConfig",
-    "PoissonEventInput",
-    "PopulationCodeInput",
-    "GridInput",
-    "AnalogInput",
-]
+__all__ = ["DEFAULT_DEV", "PEAK_RATE", "population_rates", "decode_population", "default_tunings",
+           "grid_rates", "INPUT_EQUATIONS", "INPUT_THRESHOLD", "PoissonEventConfig",
+           "PopulationCodeConfig", "GridInputConfig", "PoissonEventInput", "PopulationCodeInput",
+           "GridInput", "AnalogInput"]
 
 
 #: Default selectivity of eq 12, Hz per unit of normalised input (rate is 0 at |I - T| >= 0.5).
@@ -468,13 +455,6 @@ class PopulationCodeInput(_InputRows):
         r = self.rates_for(values)
         self._write_rates(r)
         return r
-
-    def dim_indices(self, d: int) -> np.ndarray:
-        """Local indices of dimension ``d``'s neurons."""
-        d = check_int(f"PopulationCodeInput({self.name})", "d", d, minimum=0,
-                      maximum=self.config.n_dims - 1)
-        n = self.config.n_per_dim
-        return np.arange(d * n, (d + 1) * n)
 
 
 class GridInput(_InputRows):

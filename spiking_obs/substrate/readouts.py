@@ -46,22 +46,9 @@ from sklearn.preprocessing import StandardScaler
 from spiking_obs.config import check_int, check_number, check_quantity
 from spiking_obs.errors import ConfigError, SpikingObsError
 
-__all__ = [
-    "TAU_STATE",
-    "SAMPLE_EVERY",
-    "SAMPLES_PER_BLOCK",
-    "ReadoutError",
-    "NotFittedError",
-    "sample_times",
-    "liquid_states",
-    "liquid_states_from_monitor",
-    "block_average",
-    "nrmse",
-    "rmse",
-    "LinearReadout",
-    "ClassifierReadout",
-    "NNReadout",
-]
+__all__ = ["TAU_STATE", "SAMPLE_EVERY", "SAMPLES_PER_BLOCK", "ReadoutError", "NotFittedError",
+           "sample_times", "liquid_states", "liquid_states_from_monitor", "block_average", "nrmse",
+           "rmse", "LinearReadout", "ClassifierReadout", "NNReadout"]
 
 #: Time constant of the exponential filter that turns spikes into the liquid state.
 TAU_STATE = 30 * ms
@@ -418,11 +405,6 @@ class _Readout:
 
     # -- validation ---------------------------------------------------------------------------
     @property
-    def is_fitted(self) -> bool:
-        """Whether :meth:`fit` has been called."""
-        return self._model is not None
-
-    @property
     def n_features(self) -> int:
         """Number of state columns (neurons) the readout was fitted on."""
         self._require_fitted("n_features")
@@ -507,11 +489,9 @@ class _RegressionReadout(_Readout):
         x = self._check_states(states, "fit")
         y = self._check_targets(targets, x.shape[0])
         self._target_ndim = y.ndim
-        if sample_weight is None:
-            self._model = self._fit_model(self._scale_fit(x), y)
-            return self
-        w = np.asarray(sample_weight, dtype=float)
-        if w.shape != (x.shape[0],) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+        w = None if sample_weight is None else np.asarray(sample_weight, dtype=float)
+        if w is not None and (w.shape != (x.shape[0],) or not np.all(np.isfinite(w))
+                              or np.any(w < 0) or w.sum() <= 0):
             raise ReadoutError(f"{type(self).__name__}.fit: sample_weight must be {x.shape[0]} "
                                f"finite non-negative values, not all 0, got shape {w.shape}")
         self._model = self._fit_model(self._scale_fit(x), y, sample_weight=w)
