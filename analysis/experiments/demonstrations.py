@@ -32,8 +32,13 @@ from analysis.experiments.store import STORE
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_choice, check_int
 from spiking_obs.errors import ConfigError
-from spiking_obs.motor.force import (Demonstration, ForceProfile, HigherOrderForce,
-                                     ReferenceReachConfig, demonstrate)
+from spiking_obs.motor.force import (
+    Demonstration,
+    ForceProfile,
+    HigherOrderForce,
+    ReferenceReachConfig,
+    demonstrate,
+)
 from spiking_obs.runtime import frozen_gc, rng_for
 
 __all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",

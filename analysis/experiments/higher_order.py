@@ -32,14 +32,31 @@ from brian2 import Network, NetworkOperation, SpikeMonitor, StateMonitor, ms, se
 from analysis.experiments.demonstrations import make_demonstrations
 from analysis.experiments.sizes import SizeTable
 from analysis.metrics.liquids import active_fraction, mean_rate_hz
-from circuits.dorsal import DorsalConfig, build_dorsal_stream, fit_dorsal_readout, raw_grid_features
-from circuits.higher_order import (TRACE_SCALE, HigherOrderConfig, attractor_target,
-                                   build_higher_order_circuit, fit_attractor_readout,
-                                   fit_planner_readout, fit_planner_sequence_readout,
-                                   planner_features, planner_sequence_features)
+from circuits.dorsal import (
+    DorsalConfig,
+    build_dorsal_stream,
+    fit_dorsal_readout,
+    raw_grid_features,
+)
+from circuits.higher_order import (
+    TRACE_SCALE,
+    HigherOrderConfig,
+    attractor_target,
+    build_higher_order_circuit,
+    fit_attractor_readout,
+    fit_planner_readout,
+    fit_planner_sequence_readout,
+    planner_features,
+    planner_sequence_features,
+)
 from circuits.state_estimation import SymbolicMap, SymbolicMapConfig
-from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
-                                     demonstrate, sample_forces)
+from spiking_obs.motor.force import (
+    DIRECTIONS,
+    HigherOrderForce,
+    ReferenceReachConfig,
+    demonstrate,
+    sample_forces,
+)
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import frozen_gc, rng_for

@@ -34,7 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spiking_obs.config import check_choice, check_int, check_number, number, validate_fields
+from spiking_obs.config import (
+    check_choice,
+    check_int,
+    check_number,
+    number,
+    validate_fields,
+)
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.primitives import PRIMITIVE_DIRECTIONS, PrimitiveSet
 

@@ -47,8 +47,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spiking_obs.config import (check_choice, check_int, check_number, choice, nested, number,
-                                validate_fields)
+from spiking_obs.config import (
+    check_choice,
+    check_int,
+    check_number,
+    choice,
+    nested,
+    number,
+    validate_fields,
+)
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE, Workspace

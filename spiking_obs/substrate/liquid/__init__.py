@@ -51,10 +51,16 @@ Ports (Brian2 objects of a :class:`Substrate`; every name is ``f"{prefix}_<part>
 """
 
 
-from spiking_obs.substrate.liquid.builder import MergedSubstrateBuilder, SubstrateBuilder
+from spiking_obs.substrate.liquid.builder import (
+    MergedSubstrateBuilder,
+    SubstrateBuilder,
+)
 from spiking_obs.substrate.liquid.config import ColumnConfig, LiquidConfig
-from spiking_obs.substrate.liquid.connectivity import (draw_dynamic_synapses, grid_positions,
-                                                       lambda_connectivity)
+from spiking_obs.substrate.liquid.connectivity import (
+    draw_dynamic_synapses,
+    grid_positions,
+    lambda_connectivity,
+)
 from spiking_obs.substrate.liquid.handles import LiquidHandle, Substrate
 
 __all__ = ["LiquidConfig", "ColumnConfig", "LiquidHandle", "Substrate", "SubstrateBuilder",

@@ -7,16 +7,35 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from brian2 import NeuronGroup, Synapses, amp, mV, second
+from brian2 import (
+    NeuronGroup,
+    Synapses,
+    amp,
+    mV,
+    second,
+)
 from brian2.groups.subgroup import Subgroup
 
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import rng_for
-from spiking_obs.substrate.encoders import (INPUT_EQUATIONS, INPUT_THRESHOLD, AnalogInput,
-                                            GridInput, PoissonEventInput, PopulationCodeInput)
-from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DYNAMIC_SYNAPSE_ON_PRE,
-                                             LIF_EQUATIONS, LIF_RESET, LIF_THRESHOLD,
-                                             STATIC_SYNAPSE_MODEL, STATIC_SYNAPSE_ON_PRE, LIFConfig)
+from spiking_obs.substrate.encoders import (
+    INPUT_EQUATIONS,
+    INPUT_THRESHOLD,
+    AnalogInput,
+    GridInput,
+    PoissonEventInput,
+    PopulationCodeInput,
+)
+from spiking_obs.substrate.equations import (
+    DYNAMIC_SYNAPSE_MODEL,
+    DYNAMIC_SYNAPSE_ON_PRE,
+    LIF_EQUATIONS,
+    LIF_RESET,
+    LIF_THRESHOLD,
+    STATIC_SYNAPSE_MODEL,
+    STATIC_SYNAPSE_ON_PRE,
+    LIFConfig,
+)
 from spiking_obs.substrate.liquid.handles import Substrate
 
 _DYNAMIC_KEYS = ("i", "j", "A", "U", "D", "F", "delay", "exc_syn")

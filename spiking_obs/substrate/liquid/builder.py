@@ -6,19 +6,51 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from brian2 import amp, defaultclock, ms, mV, nA, second
+from brian2 import (
+    amp,
+    defaultclock,
+    ms,
+    mV,
+    nA,
+    second,
+)
 
-from spiking_obs.config import (check_delay, check_instance, check_int, check_number,
-                                check_probability, check_quantity)
+from spiking_obs.config import (
+    check_delay,
+    check_instance,
+    check_int,
+    check_number,
+    check_probability,
+    check_quantity,
+)
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import rng_for
-from spiking_obs.substrate.encoders import GridInputConfig, PoissonEventConfig, PopulationCodeConfig
-from spiking_obs.substrate.equations import INPUT_WEIGHT_EXC, LIFConfig, draw_amplitudes
-from spiking_obs.substrate.liquid.assembly import (_DYNAMIC_KEYS, _STATIC_KEYS, _assemble, _pick,
-                                                   _Plan)
-from spiking_obs.substrate.liquid.config import ColumnConfig, LiquidConfig
-from spiking_obs.substrate.liquid.connectivity import (draw_dynamic_synapses, grid_positions,
-                                                       lambda_connectivity)
+from spiking_obs.substrate.encoders import (
+    GridInputConfig,
+    PoissonEventConfig,
+    PopulationCodeConfig,
+)
+from spiking_obs.substrate.equations import (
+    INPUT_WEIGHT_EXC,
+    LIFConfig,
+    draw_amplitudes,
+)
+from spiking_obs.substrate.liquid.assembly import (
+    _DYNAMIC_KEYS,
+    _STATIC_KEYS,
+    _assemble,
+    _pick,
+    _Plan,
+)
+from spiking_obs.substrate.liquid.config import (
+    ColumnConfig,
+    LiquidConfig,
+)
+from spiking_obs.substrate.liquid.connectivity import (
+    draw_dynamic_synapses,
+    grid_positions,
+    lambda_connectivity,
+)
 from spiking_obs.substrate.liquid.handles import LiquidHandle, Substrate
 
 

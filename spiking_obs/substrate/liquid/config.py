@@ -6,12 +6,29 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from brian2 import amp, ms, nA, second
+from brian2 import (
+    amp,
+    ms,
+    nA,
+    second,
+)
 
-from spiking_obs.config import (check_int, check_quantity, declared, field_name, integer, nested,
-                                number, probability, quantity, validate_fields)
+from spiking_obs.config import (
+    check_int,
+    check_quantity,
+    declared,
+    field_name,
+    integer,
+    nested,
+    number,
+    probability,
+    quantity,
+    validate_fields,
+)
 from spiking_obs.errors import ConfigError
-from spiking_obs.substrate.equations import DynamicSynapseConfig
+from spiking_obs.substrate.equations import (
+    DynamicSynapseConfig,
+)
 
 
 def _check_background(owner, field: str, value) -> None:

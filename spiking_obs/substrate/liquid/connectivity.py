@@ -5,10 +5,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from brian2 import amp, second
+from brian2 import (
+    amp,
+    second,
+)
 
-from spiking_obs.substrate.equations import (CONNECTION_TYPES, DynamicSynapseConfig,
-                                             draw_amplitudes, draw_positive)
+from spiking_obs.substrate.equations import (
+    CONNECTION_TYPES,
+    DynamicSynapseConfig,
+    draw_amplitudes,
+    draw_positive,
+)
 
 
 def grid_positions(shape: Sequence[int]) -> np.ndarray:

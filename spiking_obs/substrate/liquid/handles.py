@@ -6,16 +6,31 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from brian2 import NeuronGroup, Quantity, SpikeMonitor, StateMonitor, Synapses, amp, mV, second
+from brian2 import (
+    NeuronGroup,
+    Quantity,
+    SpikeMonitor,
+    StateMonitor,
+    Synapses,
+    amp,
+    mV,
+    second,
+)
 from brian2.groups.subgroup import Subgroup
 
-from spiking_obs.config import check_int
+from spiking_obs.config import (
+    check_int,
+)
 from spiking_obs.errors import ConfigError
 from spiking_obs.ranges import IndexRange
 from spiking_obs.runtime import rng_for
-from spiking_obs.substrate.encoders import AnalogInput
+from spiking_obs.substrate.encoders import (
+    AnalogInput,
+)
 from spiking_obs import recording
-from spiking_obs.substrate.equations import LIFConfig
+from spiking_obs.substrate.equations import (
+    LIFConfig,
+)
 
 
 @dataclass(frozen=True)
