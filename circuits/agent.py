@@ -72,8 +72,7 @@ from .distance import DistanceConfig
 from .dorsal import DorsalConfig, build_dorsal_stream, declare_dorsal_stream
 from .higher_order import (DRIVE_CLIP, HigherOrderConfig, build_higher_order_circuit,
                            declare_higher_order_circuit)
-from .observation import (InternalArmModel, ObservationConfig, StateEstimation,
-                          train_state_estimation)
+from .observation import InternalArmModel, ObservationConfig, train_state_estimation
 from .reaching import (ReachingConfig, ReachingController, build_reaching_circuit,
                        declare_reaching_circuit)
 from .state_estimation import JointCodeConfig, ProprioceptionCode, add_proprioception
