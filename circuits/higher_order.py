@@ -614,7 +614,44 @@ drive_clip : 1 (shared, constant)
 """
 
 
-class PlannerBank:
+class _Bank:
+    """What the banks of liquid copies share: switching all their objects on and off, and the
+    input rows of one named input in every copy (``n_copies`` blocks of ``_rows`` rows,
+    ``_layout``: name -> (start, stop) in a block)."""
+
+    n_copies: int
+    _rows: int
+    _layout: dict
+
+    @property
+    def objects(self) -> list:
+        raise NotImplementedError
+
+    @property
+    def active(self) -> bool:
+        return bool(self.objects[0].active)
+
+    @active.setter
+    def active(self, value: bool) -> None:
+        for o in self.objects:
+            o.active = bool(value)
+
+    def _block_rows(self, name: str) -> np.ndarray:
+        a, b = self._layout[name]
+        return (np.arange(self.n_copies)[:, None] * self._rows + np.arange(a, b)[None]).ravel()
+
+    def _set_object(self, label: int | None, who: str) -> None:
+        """Every copy's object rows: class ``label`` at ``label_rate``, the others at the
+        baseline (``None``: all at the baseline)."""
+        c = self.config
+        obj = np.full((self.n_copies, c.n_classes * c.n_per_class), float(c.base_rate / Hz))
+        if label is not None:
+            k = check_int(who, "object_label", label, minimum=0, maximum=c.n_classes - 1)
+            obj[:, k * c.n_per_class:(k + 1) * c.n_per_class] = float(c.label_rate / Hz)
+        self.inputs.rate_base_[self._block_rows("object")] = obj.ravel()
+
+
+class PlannerBank(_Bank):
     """``n_copies`` identical copies of the circuit's planning liquid, side by side in one merged
     ``NeuronGroup`` (and one group of inputs, one of dynamic synapses, one of input synapses).
 
@@ -651,18 +688,6 @@ class PlannerBank:
         """Every Brian2 object of the bank, for a ``Network``."""
         return [self.neurons, self.inputs, self.dynamic_synapses, self.input_synapses]
 
-    @property
-    def active(self) -> bool:
-        return bool(self.neurons.active)
-
-    @active.setter
-    def active(self, value: bool) -> None:
-        for o in self.objects:
-            o.active = bool(value)
-
-    def _block_rows(self, name: str) -> np.ndarray:
-        a, b = self._layout[name]
-        return (np.arange(self.n_copies)[:, None] * self._rows + np.arange(a, b)[None]).ravel()
 
     def start_trial(self, f0, decay, object_label, onset, rng) -> None:
         """Fresh liquids (every copy from the same random potentials drawn by ``rng``: the copies
@@ -689,12 +714,7 @@ class PlannerBank:
         self.neurons.onset_an = onset
         rate = float(c.start_rate / Hz)
         self.inputs.rate_base_[self._block_rows("start")] = np.repeat(u * rate, c.n_start)
-        obj = np.full((m, c.n_classes * c.n_per_class), float(c.base_rate / Hz))
-        if object_label is not None:
-            k = check_int("PlannerBank.start_trial", "object_label", object_label, minimum=0,
-                          maximum=c.n_classes - 1)
-            obj[:, k * c.n_per_class:(k + 1) * c.n_per_class] = float(c.label_rate / Hz)
-        self.inputs.rate_base_[self._block_rows("object")] = obj.ravel()
+        self._set_object(object_label, "PlannerBank.start_trial")
 
     def set_som_labels(self, labels) -> None:
         """Encode one SOM label per copy (``(n_copies,)`` ints, ``row · side + column``; eq 12
@@ -852,7 +872,7 @@ drive_clip : 1 (shared, constant)
 """
 
 
-class AttractorBank:
+class AttractorBank(_Bank):
     """``n_copies`` copies of a trained circuit's attractor liquid and its readout unit, running
     free (the readout fed back as the liquid's analog drive, as in Fig 17 after training), side
     by side in merged Brian2 objects; :meth:`link` feeds each copy's readout to the same copy of
@@ -891,15 +911,6 @@ class AttractorBank:
                 self.unit, self.readout_synapses, self.drive_synapses]
         return objs + ([self.link_synapses] if self.link_synapses is not None else [])
 
-    @property
-    def active(self) -> bool:
-        return bool(self.neurons.active)
-
-    @active.setter
-    def active(self, value: bool) -> None:
-        for o in self.objects:
-            o.active = bool(value)
-
     def link(self, planner: PlannerBank, prefix: str) -> None:
         """Feed copy ``c``'s readout (``clip(out, 0, DRIVE_CLIP)``) to copy ``c`` of ``planner``
         as its analog input, in place of the analytic target (``Synapses`` named
@@ -929,9 +940,6 @@ class AttractorBank:
         w[slice(n, None) if shared else slice(0, n)] = 1.0
         self.link_synapses.w_link = w
 
-    def _block_rows(self, name: str) -> np.ndarray:
-        a, b = self._layout[name]
-        return (np.arange(self.n_copies)[:, None] * self._rows + np.arange(a, b)[None]).ravel()
 
     def start_trial(self, f0, decay, object_label, rng) -> None:
         """Fresh liquids (potentials drawn by ``rng``, the same for every copy), the readouts at
@@ -966,12 +974,7 @@ class AttractorBank:
         self.inputs.rate_base_[self._block_rows("start")] = np.repeat(u * rate, c.n_start)
         self.inputs.rate_base_[self._block_rows("decay")] = np.repeat(
             rate * (0.1 + 0.9 * v_k), c.n_start)
-        obj = np.full((m, c.n_classes * c.n_per_class), float(c.base_rate / Hz))
-        if object_label is not None:
-            k = check_int("AttractorBank.start_trial", "object_label", object_label, minimum=0,
-                          maximum=c.n_classes - 1)
-            obj[:, k * c.n_per_class:(k + 1) * c.n_per_class] = float(c.label_rate / Hz)
-        self.inputs.rate_base_[self._block_rows("object")] = obj.ravel()
+        self._set_object(object_label, "AttractorBank.start_trial")
 
     def forces(self) -> np.ndarray:
         """Each copy's readout force now (N, ``(n_copies,)``)."""
