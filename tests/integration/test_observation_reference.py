@@ -19,9 +19,14 @@ QUICK = SIZES.quick
 pytestmark = [pytest.mark.cython, pytest.mark.timeout(1800)]
 
 
-#: The cheap pipeline (the reference controller demonstrates, executes and rehearses): the
-#: tests of the noise, of the LM learner and of Fig 20's contract run on it.
-REFERENCE = {"demonstrator": "reference", "internal_model": "reference"}
+#: The cheap pipeline (the reference controller demonstrates, executes and rehearses, and the
+#: planning liquid reads the analytic force instead of the attractor's readout): the tests of
+#: the noise, of the LM learner and of Fig 20's contract run on it. The attractor's readout as
+#: the planner's input is tested on the default pipeline (test_observation.py); here it would
+#: double the cost of every covert trial of the seven Fig 20 conditions, and these tests are of
+#: the perception noise. Executions still apply the attractor's force.
+REFERENCE = {"demonstrator": "reference", "internal_model": "reference",
+             "planner_input": "analytic"}
 
 
 def noise_gaps(seeds) -> dict:
