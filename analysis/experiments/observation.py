@@ -12,7 +12,9 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
    forces from the perceived start posture to the perceived object (the internal model's arm
    copies, or the agent's internal copy of the trained policy); the planning liquid
    (:class:`circuits.observation.PlannerLearner`, its readout trained first on the agent's own
-   rehearsals) reads the covert and the perceived labels and updates ``(F0, decay)``; the
+   rehearsals) reads the covert and the perceived labels, with the trained attractor's
+   free-running readout as its analog input (:class:`circuits.higher_order.AttractorBank`,
+   ``planner_input``), and updates ``(F0, decay)``; the
    direction comes from the dorsal stream (the label probes of trial 1 when it is ambiguous),
    the object class from the ventral stream (:func:`recognise_objects`) (``learner="lm"``: the
    NumPy reference :class:`circuits.observation.HigherOrderLearner`);
