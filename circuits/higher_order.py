@@ -895,10 +895,10 @@ class AttractorBank(_Bank):
         Unit → linked planner copy (:meth:`link`).
     """
 
-    def __init__(self, config, n_copies, parts: dict, layout):
+    def __init__(self, config, n_copies, liquid: tuple, readout: tuple, layout):
         self.config, self.n_copies = config, int(n_copies)
-        for k, v in parts.items():
-            setattr(self, k, v)
+        self.neurons, self.inputs, self.dynamic_synapses, self.input_synapses = liquid
+        self.unit, self.readout_synapses, self.drive_synapses = readout
         self.size = len(self.neurons) // self.n_copies
         self._layout = layout
         self._rows = sum(b - a for a, b in layout.values())
@@ -1013,7 +1013,5 @@ def build_attractor_bank(circuit: HigherOrderCircuit, n_copies: int = 16, *,
     drive = Synapses(unit, neurons, "drive_in_post = drive_pre : 1 (summed)",
                      name=f"{prefix}_drive", namespace={})
     drive.connect(i=(i // n).astype(np.int32), j=i)
-    parts = dict(neurons=neurons, inputs=inputs, dynamic_synapses=dynamic,
-                 input_synapses=input_syn, unit=unit, readout_synapses=readout,
-                 drive_synapses=drive)
-    return AttractorBank(c, m, parts, st["layout"])
+    return AttractorBank(c, m, (neurons, inputs, dynamic, input_syn), (unit, readout, drive),
+                         st["layout"])
