@@ -56,17 +56,16 @@ actor-critic's, on the distance features, so the event columns are not built her
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
-from brian2 import SpikeMonitor, StateMonitor, Subgroup, prefs
+from brian2 import SpikeMonitor, StateMonitor, Subgroup
 
 from spiking_obs.errors import ConfigError, PlantError
 from spiking_obs.motor.force import DIRECTIONS
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder
 from spiking_obs.motor.arm import TwoLinkArm
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import build_code, rng_for
 
 from .distance import DistanceConfig
 from .dorsal import DorsalConfig, build_dorsal_stream, declare_dorsal_stream
@@ -315,20 +314,6 @@ class Agent:
         self.dorsal.set_hand(xy)
 
 
-@contextmanager
-def _numpy_build_code():
-    """Build-time code (``Synapses.connect``) through Brian2's numpy target, then the target
-    back: those code objects run once, at build, so compiling them with Cython costs the cold
-    start ~5 s each and saves nothing; the objects' run-time code still uses the target in
-    force at ``run()``."""
-    target = prefs.codegen.target
-    prefs.codegen.target = "numpy"
-    try:
-        yield
-    finally:
-        prefs.codegen.target = target
-
-
 def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent") -> Agent:
     """Build the agent's Brian2 objects (never builds a Network, never runs).
 
@@ -347,7 +332,7 @@ def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent"
         raise ConfigError(f"build_agent.config: expected an AgentConfig, got {config!r}")
     if not isinstance(rng, (int, np.integer)):
         raise ConfigError(f"build_agent.rng: expected an int seed, got {rng!r}")
-    with _numpy_build_code():
+    with build_code():     # build-time code through the numpy target (spiking_obs.runtime)
         return _build(config, int(rng), prefix)
 
 

@@ -61,7 +61,7 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder, SubstrateBuilder
 from spiking_obs.substrate.equations import DynamicSynapseConfig
 from spiking_obs.substrate.readouts import LinearReadout
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import connect, rng_for
 
 __all__ = [
     "READOUT_UNITS",
@@ -351,7 +351,7 @@ def build_distance_circuit(config: DistanceConfig | None = None, *, rng=None,
     readout.out = [0, 0, 0, 0, config.feature_scale]
     syn = Synapses(substrate["liquid"].group, readout, model=_READOUT_SYNAPSES,
                    name=f"{prefix}_readout_weights", namespace={}, clock=clock)
-    syn.connect()
+    connect(syn)
     syn.w_ro = 0
     return DistanceCircuit(config, substrate, readout, syn, inputs)
 

@@ -87,7 +87,7 @@ from spiking_obs.substrate.equations import (DYNAMIC_SYNAPSE_MODEL, DynamicSynap
                                 LIF_RESET, LIF_THRESHOLD, STATIC_SYNAPSE_MODEL,
                                 STATIC_SYNAPSE_ON_PRE)
 from spiking_obs.substrate.readouts import LinearReadout, NNReadout, block_average
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import connect, rng_for
 
 __all__ = [
     "HigherOrderConfig",
@@ -453,7 +453,7 @@ def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng=N
     unit.drive_clip = DRIVE_CLIP
     readout = Synapses(part["attractor"].group, unit, model=_READOUT_SYNAPSES,
                        name=f"{prefix}_readout_weights", namespace={})
-    readout.connect()
+    connect(readout)
     readout.w_ro = 0
 
     # analog synapses: unit -> push/pull halves of each liquid (onto this part's rows only:
@@ -471,7 +471,7 @@ def build_higher_order_circuit(config: HigherOrderConfig | None = None, *, rng=N
             from_out.append(np.full(len(targets), use_out))
     analog = Synapses(unit, own, model=_ANALOG_SYNAPSES, name=f"{prefix}_analog", namespace={})
     jj = np.concatenate(j).astype(np.int32)
-    analog.connect(i=np.zeros_like(jj), j=jj)
+    connect(analog, i=np.zeros_like(jj), j=jj)
     analog.g_an = np.concatenate(g) * amp
     analog.inv = np.concatenate(inv)
     analog.from_out = np.concatenate(from_out)
@@ -805,7 +805,7 @@ def _tile_liquid(st: dict, m: int, analog: str, prefix: str) -> tuple:
     dynamic = Synapses(neurons, neurons, DYNAMIC_SYNAPSE_MODEL, on_pre=DYNAMIC_SYNAPSE_ON_PRE,
                        name=f"{prefix}_dynamic", namespace={})
     i, j = tile(st["dynamic"], n, n)
-    dynamic.connect(i=i, j=j)
+    connect(dynamic, i=i, j=j)
     for k in ("A", "U", "D", "F", "exc_syn", "delay"):
         getattr(dynamic, k + "_")[:] = np.tile(st["dynamic"][k], m)
     dynamic.u = 0
@@ -813,7 +813,7 @@ def _tile_liquid(st: dict, m: int, analog: str, prefix: str) -> tuple:
     input_syn = Synapses(inputs, neurons, STATIC_SYNAPSE_MODEL, on_pre=STATIC_SYNAPSE_ON_PRE,
                          name=f"{prefix}_input", namespace={})
     i, j = tile(st["input"], rows, n)
-    input_syn.connect(i=i, j=j)
+    connect(input_syn, i=i, j=j)
     for k in ("w", "exc_syn", "delay"):
         getattr(input_syn, k + "_")[:] = np.tile(st["input"][k], m)
     return neurons, inputs, dynamic, input_syn
@@ -926,8 +926,8 @@ class AttractorBank(_Bank):
         # two synapses onto every planner neuron: from its own copy's unit and from unit 0
         # (:meth:`start_trial` weighs one of them 1, the other 0)
         j = np.arange(len(planner.neurons), dtype=np.int32)
-        syn.connect(i=np.concatenate([j // planner.size, np.zeros_like(j)]).astype(np.int32),
-                    j=np.concatenate([j, j]))
+        connect(syn, i=np.concatenate([j // planner.size, np.zeros_like(j)]).astype(np.int32),
+                j=np.concatenate([j, j]))
         planner.neurons.linked = 1.0
         self.link_synapses = syn
         self._share(False)
@@ -1006,12 +1006,12 @@ def build_attractor_bank(circuit: HigherOrderCircuit, n_copies: int = 16, *,
     rows = np.asarray(circuit.readout_synapses.i[:])   # indices into the attractor liquid
     readout = Synapses(neurons, unit, _READOUT_SYNAPSES, name=f"{prefix}_readout", namespace={})
     i = np.arange(m * n, dtype=np.int32)
-    readout.connect(i=i, j=(i // n).astype(np.int32))
+    connect(readout, i=i, j=(i // n).astype(np.int32))
     weights = np.zeros(n)
     weights[rows] = w
     readout.w_ro = np.tile(weights, m)
     drive = Synapses(unit, neurons, "drive_in_post = drive_pre : 1 (summed)",
                      name=f"{prefix}_drive", namespace={})
-    drive.connect(i=(i // n).astype(np.int32), j=i)
+    connect(drive, i=(i // n).astype(np.int32), j=i)
     return AttractorBank(c, m, (neurons, inputs, dynamic, input_syn), (unit, readout, drive),
                          st["layout"])

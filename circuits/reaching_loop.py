@@ -36,6 +36,7 @@ from brian2 import StateMonitor, Synapses, TimedArray, amp, linked_var, second
 from spiking_obs.config import check_instance
 from spiking_obs.engine import reseed_function, stop_function
 from spiking_obs.errors import ConfigError
+from spiking_obs.runtime import connect
 from spiking_obs.motor.brian2_plant import build_plant, set_state, torque_code
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE
 
@@ -349,8 +350,8 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
     liquid = distance.liquid.group
     enc = Synapses(group, liquid, _ENCODER_MODEL, clock=clock, name="reaching_loop_encoders",
                    namespace={})
-    enc.connect(i=np.zeros(len(liquid), dtype=np.int32),
-                j=np.arange(len(liquid), dtype=np.int32))
+    connect(enc, i=np.zeros(len(liquid), dtype=np.int32),
+            j=np.arange(len(liquid), dtype=np.int32))
     for col, gname in enumerate(_GAINS):
         setattr(enc, gname, gains[:, col] * amp)
     enc.run_regularly(_ENCODER_CODE, clock=clock, when="start", order=2,
@@ -359,13 +360,13 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
                             "last_post = last_flag_pre : 1 (summed)\n"
                             "reward_post = reward_flag_pre : 1 (summed)", clock=clock,
                             name="reaching_loop_critic_flags", namespace={})
-    critic_flags.connect(i=np.zeros(len(ac.critic), dtype=np.int32),
-                         j=np.arange(len(ac.critic), dtype=np.int32))
+    connect(critic_flags, i=np.zeros(len(ac.critic), dtype=np.int32),
+            j=np.arange(len(ac.critic), dtype=np.int32))
     actor_flags = Synapses(group, ac.actor, "block_end_post = block_flag_pre : 1 (summed)\n"
                            "last_post = last_flag_pre : 1 (summed)", clock=clock,
                            name="reaching_loop_actor_flags", namespace={})
-    actor_flags.connect(i=np.zeros(len(ac.actor), dtype=np.int32),
-                        j=np.arange(len(ac.actor), dtype=np.int32))
+    connect(actor_flags, i=np.zeros(len(ac.actor), dtype=np.int32),
+            j=np.arange(len(ac.actor), dtype=np.int32))
     monitor = StateMonitor(group, _MONITORED, record=0, clock=clock, when="start", order=1,
                            name="reaching_loop_monitor")
     actor_monitor = StateMonitor(ac.actor, "output", record=True, clock=clock, when="start",

@@ -75,7 +75,7 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.substrate.liquid import ColumnConfig, Substrate, SubstrateBuilder
 from spiking_obs.motor.primitives import PRIMITIVES
 from spiking_obs.substrate.readouts import LinearReadout, liquid_states
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import connect, rng_for
 
 __all__ = [
     "PRIMITIVES",
@@ -365,7 +365,7 @@ class RewardPathway:
                                          name=f"{prefix}_readout_synapses", namespace={})
         pre = np.concatenate([c.indices for c in self.columns])
         post = np.concatenate([np.full(c.size, k) for k, c in enumerate(self.columns)])
-        self.readout_synapses.connect(i=pre.astype(np.int32), j=post.astype(np.int32))
+        connect(self.readout_synapses, i=pre.astype(np.int32), j=post.astype(np.int32))
         # until fit_rate_readouts: the column's mean trace scaled to ≈ 1 at ~100 Hz
         # (trace ≈ rate · 30 ms for a steady rate)
         self.readout_synapses.w_ro = np.concatenate(

@@ -38,6 +38,7 @@ from brian2 import NeuronGroup, StateMonitor, Synapses, TimedArray, second
 
 from spiking_obs.engine import reseed_function, stop_function
 from spiking_obs.errors import ConfigError
+from spiking_obs.runtime import connect
 
 from .reward import RewardPathway, Trial
 
@@ -227,22 +228,22 @@ def build_reward_loop(pathway: RewardPathway, *, slots: int) -> RewardLoop:
                           enumerate(pathway.event_inputs)])
     post = np.concatenate([np.arange(h.start, h.stop) for h in pathway.event_inputs])
     windows = Synapses(group, inputs, clock=clock, name="reward_loop_windows", namespace={})
-    windows.connect(i=pre.astype(np.int32), j=post.astype(np.int32))
+    connect(windows, i=pre.astype(np.int32), j=post.astype(np.int32))
     windows.run_regularly(_WINDOW_CODE, clock=clock, when="start", order=1,
                           name="reward_loop_windows_code")
     critic_flags = Synapses(group, ac.critic, "block_end_post = block_flag_pre : 1 (summed)\n"
                             "last_post = last_flag_pre : 1 (summed)\n"
                             "reward_post = reward_flag_pre : 1 (summed)", clock=clock,
                             name="reward_loop_critic_flags", namespace={})
-    critic_flags.connect(i=np.zeros(len(ac.critic), dtype=np.int32),
-                         j=np.arange(len(ac.critic), dtype=np.int32))
+    connect(critic_flags, i=np.zeros(len(ac.critic), dtype=np.int32),
+            j=np.arange(len(ac.critic), dtype=np.int32))
     synapses = [windows, critic_flags]
     if ac.actor is not None:
         actor_flags = Synapses(group, ac.actor, "block_end_post = block_flag_pre : 1 (summed)\n"
                                "last_post = last_flag_pre : 1 (summed)", clock=clock,
                                name="reward_loop_actor_flags", namespace={})
-        actor_flags.connect(i=np.zeros(len(ac.actor), dtype=np.int32),
-                            j=np.arange(len(ac.actor), dtype=np.int32))
+        connect(actor_flags, i=np.zeros(len(ac.actor), dtype=np.int32),
+                j=np.arange(len(ac.actor), dtype=np.int32))
         synapses.append(actor_flags)
     # x_prev of the synapses onto critic 0, in feature order (the history's features)
     ci, cj = np.asarray(ac.critic_weights.i[:]), np.asarray(ac.critic_weights.j[:])

@@ -15,11 +15,13 @@ from contextlib import contextmanager
 
 import brian2
 import numpy as np
+from brian2.devices.device import RuntimeDevice, get_device
 
 from spiking_obs.errors import ConfigError
 
 __all__ = ["TARGETS", "ENGINES", "DEFAULT_ENGINE", "check_engine", "default_target", "set_target",
-           "check_target", "current_target", "seed_everything", "rng_for", "frozen_gc"]
+           "check_target", "current_target", "seed_everything", "rng_for", "frozen_gc",
+           "build_code", "connect"]
 
 TARGETS = ("cython", "numpy")
 #: How an experiment couples network and plant (:mod:`spiking_obs.engine`): ``runtime`` (Brian2's
@@ -95,6 +97,40 @@ def frozen_gc():
         yield
     finally:
         gc.unfreeze()
+
+
+@contextmanager
+def build_code():
+    """Run the block's code objects through Brian2's numpy target, then restore the target.
+
+    For build-time code (``Synapses.connect``): it runs once, when a circuit is built, so
+    compiling it with Cython costs a cold start 5–10 s per code object (the synapse-creation
+    templates are the largest Brian2 has; about a third of the test suite's compile time) and
+    saves nothing. Objects' run-time code is generated at ``run()`` with the target in force then.
+    Our connections are deterministic (explicit ``i``, ``j`` or all-to-all; the random draws are
+    NumPy's, made before), so the numpy target builds the same synapses, in the same order.
+    Does nothing on a standalone device, which generates its own code.
+    """
+    if not isinstance(get_device(), RuntimeDevice):
+        yield
+        return
+    target = brian2.prefs.codegen.target
+    brian2.prefs.codegen.target = "numpy"
+    try:
+        yield
+    finally:
+        brian2.prefs.codegen.target = target
+
+
+def connect(synapses: brian2.Synapses, **kwargs) -> None:
+    """``synapses.connect(**kwargs)`` as build-time code (:func:`build_code`). ``kwargs`` may
+    not hold a connection probability or condition (Brian2's draws would differ by target)."""
+    for name in ("p", "condition"):
+        if kwargs.get(name) not in (None, 1, 1.0, True):
+            raise ConfigError(f"connect({synapses.name}): {name}={kwargs[name]!r} draws inside "
+                              f"Brian2; give explicit i, j (drawn with a generator of rng_for)")
+    with build_code():
+        synapses.connect(**kwargs)
 
 
 def seed_everything(seed: int) -> np.random.SeedSequence:

@@ -64,6 +64,7 @@ from spiking_obs import recording
 from spiking_obs.config import check_instance, check_int, check_number
 from spiking_obs.config import choice, integer, number, validate_fields
 from spiking_obs.errors import ConfigError
+from spiking_obs.runtime import connect
 
 __all__ = ["ActorCriticConfig", "ActorCritic", "build_actor_critic", "matrix_to_synapses",
            "synapses_to_matrix"]
@@ -448,8 +449,8 @@ def build_actor_critic(features: NeuronGroup, feature: str, config: ActorCriticC
         actor_w.plastic = 1.0
         dopamine = Synapses(critic, actor, "dopamine_post = delta_pre : 1 (summed)", clock=clock,
                             name=f"{prefix}_dopamine", namespace={})
-        dopamine.connect(i=np.full(config.n_actors, config.actor_critic, dtype=np.int32),
-                         j=np.arange(config.n_actors, dtype=np.int32))
+        connect(dopamine, i=np.full(config.n_actors, config.actor_critic, dtype=np.int32),
+                j=np.arange(config.n_actors, dtype=np.int32))
         actor.inhibition = config.inhibition
         if config.opponents is not None:
             opponents = _opponents(actor, config.opponents, clock, f"{prefix}_opponents")
@@ -468,8 +469,8 @@ def _opponents(actor, opponents, clock, name) -> Synapses:
     pairs = [(int(o), k) for k, o in enumerate(opponents) if o >= 0]
     syn = Synapses(actor, actor, "opponent_post = drive_pre : 1 (summed)", clock=clock,
                    name=name, namespace={})
-    syn.connect(i=np.array([p[0] for p in pairs], dtype=np.int32),
-                j=np.array([p[1] for p in pairs], dtype=np.int32))
+    connect(syn, i=np.array([p[0] for p in pairs], dtype=np.int32),
+            j=np.array([p[1] for p in pairs], dtype=np.int32))
     for updater in syn.summed_updaters.values():
         updater.order = actor.order - 0.5
     return syn
@@ -479,7 +480,7 @@ def _weights(features, units, feature, model, code, clock, name, eta) -> Synapse
     syn = Synapses(features, units, model.format(feature=feature), clock=clock, name=name,
                    namespace={})
     ii, jj = np.meshgrid(np.arange(len(features)), np.arange(len(units)), indexing="ij")
-    syn.connect(i=ii.ravel().astype(np.int32), j=jj.ravel().astype(np.int32))
+    connect(syn, i=ii.ravel().astype(np.int32), j=jj.ravel().astype(np.int32))
     syn.eta = eta
     syn.run_regularly(code.format(feature=feature), clock=clock, when="groups",
                       order=units.order + 1, name=f"{name}_code")

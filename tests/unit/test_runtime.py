@@ -1,4 +1,5 @@
-"""Seeds (``rng_for``) and progress bars (``spiking_obs.runner.progress``)."""
+"""Seeds (``rng_for``), progress bars (``spiking_obs.runner.progress``) and build-time code
+(``connect``)."""
 
 import io
 import os
@@ -10,7 +11,7 @@ import pytest
 
 from spiking_obs.runner import progress as progress_mod
 from spiking_obs.errors import ConfigError
-from spiking_obs.runtime import frozen_gc, rng_for, seed_everything
+from spiking_obs.runtime import connect, frozen_gc, rng_for, seed_everything
 from spiking_obs.runner.progress import progress
 
 
@@ -134,3 +135,37 @@ def test_frozen_gc_leaves_older_objects_alone_and_restores_the_collector():
         gc.unfreeze()
         if enabled:
             gc.enable()
+
+
+def test_connect_builds_on_the_numpy_target_in_the_given_order_and_restores_the_target():
+    """Build-time code runs on the numpy target (nothing to compile) and gives the order the
+    per-synapse arrays set next rely on: all-to-all pre-major, explicit arrays as given (the
+    Cython target's order, checked once against the circuits' builds: every synapse and
+    variable of the reaching circuit, higher-order circuit, planner and dorsal banks, reward
+    pathway and quick agent equal)."""
+    import brian2
+
+    brian2.prefs.codegen.target = "cython"
+    a = brian2.NeuronGroup(3, "v : 1", name="connect_test_a")
+    b = brian2.NeuronGroup(4, "v : 1", name="connect_test_b")
+    full = brian2.Synapses(a, b, "w : 1", name="connect_test_full")
+    connect(full)
+    np.testing.assert_array_equal(full.i[:], np.repeat(np.arange(3), 4))
+    np.testing.assert_array_equal(full.j[:], np.tile(np.arange(4), 3))
+    given = brian2.Synapses(a, b, "w : 1", name="connect_test_given")
+    i, j = np.array([2, 0, 2, 1], dtype=np.int32), np.array([3, 3, 0, 1], dtype=np.int32)
+    connect(given, i=i, j=j)
+    np.testing.assert_array_equal(given.i[:], i)
+    np.testing.assert_array_equal(given.j[:], j)
+    assert brian2.prefs.codegen.target == "cython"
+
+
+@pytest.mark.parametrize("kwargs", [{"p": 0.5}, {"condition": "i != j"}])
+def test_connect_refuses_draws_inside_brian2(kwargs):
+    import brian2
+
+    a = brian2.NeuronGroup(2, "v : 1", name="connect_refuse_a")
+    syn = brian2.Synapses(a, a, "w : 1", name="connect_refuse_s")
+    with pytest.raises(ConfigError, match=next(iter(kwargs))):
+        connect(syn, **kwargs)
+    assert len(syn) == 0

@@ -17,7 +17,7 @@ from brian2 import (
 from brian2.groups.subgroup import Subgroup
 
 from spiking_obs.errors import ConfigError
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import connect, rng_for
 from spiking_obs.substrate.encoders import (
     INPUT_EQUATIONS,
     INPUT_THRESHOLD,
@@ -179,7 +179,7 @@ def _pick(indices: np.ndarray, is_exc: np.ndarray, index, what: str):
 
 
 def _connect_arrays(syn: Synapses, i: np.ndarray, j: np.ndarray) -> None:
-    syn.connect(i=np.asarray(i, dtype=np.int32), j=np.asarray(j, dtype=np.int32))
+    connect(syn, i=np.asarray(i, dtype=np.int32), j=np.asarray(j, dtype=np.int32))
     # the per-synapse arrays set next rely on Brian2 keeping the order of i, j
     if not (np.array_equal(syn.i[:], i) and np.array_equal(syn.j[:], j)):
         raise RuntimeError(f"{syn.name}: Brian2 reordered the synapses given as arrays")
