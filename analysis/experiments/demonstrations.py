@@ -21,6 +21,8 @@ docs/learned_demonstrations.md.
 from __future__ import annotations
 
 import hashlib
+import os
+import tempfile
 import time
 
 import brian2
@@ -85,6 +87,25 @@ class LearnedPolicy:
         if not isinstance(experiment.controller, DemonstratingController):
             _install_demonstrating_controller(experiment)
         experiment.network.store("learned_policy")
+
+    def replica(self) -> LearnedPolicy:
+        """A second instance of this trained policy, without a second training: the circuit built
+        again from the same seed and config (the same structure), the trained network's stored
+        state (every Brian2 variable, undelivered spikes, the clocks) restored into it through
+        Brian2's ``store``/``restore``. Its own arm, bridge and ``Network``; it reaches as this
+        policy does, bit for bit (tests/integration/test_learned_demonstrations.py)."""
+        exp = ReachingExperiment(self.experiment.training, seed=self.seed)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "learned_policy.pickle")
+            net = self.experiment.network
+            net.restore("learned_policy")
+            # after a run Brian2 keeps the network's time as a view of its clock's, which
+            # cannot be pickled: the same time as a number
+            net.t_ = float(net.t / second)
+            net.store("learned_policy", filename=path)
+            exp.network.restore("learned_policy", filename=path)
+        exp.distance.fitted = True     # its readout weights came with the state
+        return LearnedPolicy(exp, 0.0, self.report)
 
     def store_key(self) -> tuple:
         """What the policy depends on: its seed and its reaching config (the store's key)."""
@@ -195,7 +216,7 @@ def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_labe
 
 #: The roles a trained policy plays in the observation experiment: the plant that demonstrates
 #: and executes, and the agent's internal copy of it that rehearses covertly (a separate plant
-#: and network, trained alike: no covert rehearsal drives the executing arm).
+#: and network holding the same trained state: no covert rehearsal drives the executing arm).
 POLICY_ROLES = ("executing", "internal")
 
 
@@ -203,7 +224,8 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
                    role: str = "executing") -> LearnedPolicy:
     """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per process
     and ``role`` (:data:`POLICY_ROLES`: ``"internal"`` is a second instance, its own arm and
-    network, trained the same way).
+    network, the executing policy's :meth:`~LearnedPolicy.replica`: what a second training
+    would give, bit for bit, at no training cost).
 
     ``quick``: Fig 16's ``--quick`` sizes (a 100-neuron distance liquid, 6 s of distance
     training, the reduced four-start task); else the paper size (the 200-neuron liquid, 30 s,
@@ -224,8 +246,11 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
         return LearnedPolicy(exp, time.perf_counter() - start, report)
 
     check_choice("trained_policy", "role", role, POLICY_ROLES)
-    key = (int(seed), config, blocks) + (() if role == "executing" else (role,))
-    return STORE.get("reaching.policy", key, train)
+    key = (int(seed), config, blocks)
+    if role == "executing":
+        return STORE.get("reaching.policy", key, train)
+    return STORE.get("reaching.policy", key + (role,), lambda: STORE.get(
+        "reaching.policy", key, train).replica())
 
 
 def learned_policy(who: str, policy, name: str = "policy", why: str = "demonstrator='learned'"):

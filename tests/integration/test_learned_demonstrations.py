@@ -84,3 +84,25 @@ def test_readouts_learned_from_covert_rehearsals_are_kept_per_internal_model(pol
     reference = ObservationExperiment(0, **kw)
     on_policy = ObservationExperiment(0, internal_policy=policy, **kw)
     assert reference._readout_key != on_policy._readout_key
+
+
+def test_the_internal_copy_is_a_replica_that_reaches_as_the_policy_does(policy):
+    """The internal role's policy (the covert rehearsals' plant) holds the trained state in a
+    network and arm of its own: the same reach, bit for bit, as the executing policy's for the
+    same key, and reaching with it leaves the executing policy's arm where it was. (Checked once
+    against a second full training of seed 0: the same reach, bit for bit.)"""
+    internal = trained_policy(0, True, role="internal")
+    assert internal.experiment.network is not policy.experiment.network
+    assert internal.experiment.circuit.arm is not policy.experiment.circuit.arm
+    force = HigherOrderForce(14.0, 3.0, "up")
+    start, target = (-0.3, 1.0), (0.3, 1.2)
+    before = np.array(policy.experiment.bridge.state, copy=True)
+    _, covert, _ = internal.reach(start, target, force, key=("replica",))
+    np.testing.assert_array_equal(policy.experiment.bridge.state, before)
+    _, own, _ = policy.reach(start, target, force, key=("replica",))
+    np.testing.assert_array_equal(covert, own)
+    # ... and that state is the trained one: without a force the replica's hand ends 4.8 cm
+    # from a target 63 cm away (measured; an instance of the same structure without the
+    # trained state, its readout zero, does not move: 63 cm)
+    _, _, hand = internal.reach(start, target, None, key=("replica",))
+    assert np.linalg.norm(hand[-1] - target) < 0.1 < np.linalg.norm(hand[0] - target)
