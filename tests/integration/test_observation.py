@@ -299,17 +299,22 @@ def test_bad_config_names_the_parameter(field, value):
 def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
     """After perception, the demonstration's states, hand, target and force are NaN (or gone):
     the learner, the rehearsals and the execution run on the percept alone (two trials: the
-    direction, one step) and give the run's own direction and straight reach."""
+    direction, one step; one run of the planner's copies of rehearsals, so that its readout is
+    trained afresh, on the NaN demonstration's watch) and give the run's own direction and
+    straight reach. The agent is the run's: its policies and trained attractor."""
     import dataclasses
 
+    from analysis.experiments.attractor import trained_attractor
     from analysis.experiments.observation import ObservationExperiment
 
     prims, forward = agent_parts(0, QUICK.n_reaches)
     policy = trained_policy(0, QUICK.quick_policy)
+    config = ObservationConfig()
     ex = ObservationExperiment(0, n_reaches=QUICK.n_reaches, prims=prims, forward=forward,
                                policy=policy,
                                internal_policy=trained_policy(0, QUICK.quick_policy,
-                                                              role="internal"))
+                                                              role="internal"),
+                               attractor=trained_attractor(0, config, QUICK.attractor))
     demo = demonstration_set(prims, 1, rng_for(0, "demonstrations"), policy=policy)[0]
     percept = ex.perceive(demo)
     # a fresh agent perceives the same demonstration the same way
@@ -322,7 +327,8 @@ def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
         getattr(demo, name)[...] = np.nan
     blind = dataclasses.replace(demo, force=None)
     assert np.all(np.isnan(blind.hand)) and blind.force is None
-    out = ex.observe_and_execute(percept, 2, QUICK.n_rehearsals, quick_run.object_label_seen)
+    out = ex.observe_and_execute(percept, 2, config.planner.copies, quick_run.object_label_seen)
+    assert out["n_rehearsals"] == config.planner.copies
     for key in ("executed", "prior_only", "baseline", "sse", "params"):
         assert np.all(np.isfinite(out[key])), key
     assert out["learned_force"].direction == quick_run.learned_force.direction
