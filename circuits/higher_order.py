@@ -295,62 +295,92 @@ class HigherOrderCircuit:
         return [*self.substrate.objects, self.unit, self.readout_synapses, self.analog_synapses]
 
     # -- inputs (written between or during runs) -----------------------------------------------
+    def start_rates(self, f0: float, decay: float) -> tuple[np.ndarray, np.ndarray]:
+        """Rates (Hz) of the start-force and the decay trains for start force ``f0`` (N) and rate
+        ``decay`` (1/s): ``start_rate · F0 / force_scale`` and ``start_rate · (0.1 + 0.9 v)``,
+        ``v`` the rate normalised over ``decay_range``. Writes nothing."""
+        c = self.config
+        r = float(c.start_rate / Hz)
+        return (np.full(c.n_start, r * c.normalise_f0(f0)),
+                np.full(c.n_start, r * (0.1 + 0.9 * c.normalise_decay(decay))))
+
     def set_start(self, f0: float, decay: float) -> None:
         """Rates of the start-force and decay trains for start force ``f0`` (N), rate ``decay``
         (1/s)."""
-        c = self.config
-        r = float(c.start_rate / Hz)
-        self.start_input.set_rates(np.full(c.n_start, r * c.normalise_f0(f0)))
-        self.decay_input.set_rates(np.full(c.n_start, r * (0.1 + 0.9 * c.normalise_decay(decay))))
+        start, decay_rates = self.start_rates(f0, decay)
+        self.start_input.set_rates(start)
+        self.decay_input.set_rates(decay_rates)
 
-    def set_object(self, label: int | None) -> None:
-        """Raise the neurons of object class ``label`` (``None``: no object, all at baseline)."""
+    def object_rates(self, label: int | None) -> np.ndarray:
+        """Rates (Hz) of the object neurons for class ``label`` (``None``: all at baseline): the
+        class's ``n_per_class`` at ``label_rate``, the others at ``base_rate``. Writes nothing."""
         c = self.config
         rates = np.full(c.n_classes * c.n_per_class, float(c.base_rate / Hz))
         if label is not None:
             k = check_int("HigherOrderCircuit.set_object", "label", label, minimum=0,
                           maximum=c.n_classes - 1)
             rates[k * c.n_per_class:(k + 1) * c.n_per_class] = float(c.label_rate / Hz)
-        self.object_input.set_rates(rates)
+        return rates
+
+    def set_object(self, label: int | None) -> None:
+        """Raise the neurons of object class ``label`` (``None``: no object, all at baseline)."""
+        self.object_input.set_rates(self.object_rates(label))
+
+    def som_values(self, label: int) -> list[float]:
+        """The eq-12 values of SOM label ``label`` (``row · side + column``): its node's row and
+        column on the map, each normalised to [0, 1]."""
+        c = self.config
+        k = check_int("HigherOrderCircuit.set_som_label", "label", label, minimum=0,
+                      maximum=c.som_side ** 2 - 1)
+        side = max(c.som_side - 1, 1)
+        return [(k // c.som_side) / side, (k % c.som_side) / side]
 
     def set_som_label(self, label: int | None) -> None:
         """Encode SOM label ``label`` (``row · side + column``) by its node's position (eq 12);
         ``None`` silences the code."""
-        c = self.config
         if label is None:
             self.som_input.set_rates(np.zeros(self.som_input.size))
             return
-        k = check_int("HigherOrderCircuit.set_som_label", "label", label, minimum=0,
-                      maximum=c.som_side ** 2 - 1)
-        side = max(c.som_side - 1, 1)
-        self.som_input.set_values([(k // c.som_side) / side, (k % c.som_side) / side])
+        self.som_input.set_values(self.som_values(label))
+
+    def unit_values(self, force: HigherOrderForce, onset, *, closed: bool) -> dict:
+        """The readout unit's values at the start of a movement for ``force`` (the teacher from
+        ``onset``, absolute network time; the loop closed or open), by variable name: what
+        :meth:`start_trial` writes into ``unit``. Writes nothing."""
+        check_quantity("HigherOrderCircuit.start_trial", "onset", onset, second)
+        c = self.config
+        # both modes start the readout at the start value (a slow unit would otherwise spend its
+        # first τ_readout rising to it while the teacher already decays)
+        return {"f0_teach": c.normalise_f0(force.f0), "decay_teach": force.decay * Hz,
+                "onset": onset, "closed": 1.0 if closed else 0.0,
+                "out": c.normalise_f0(force.f0)}
 
     def start_trial(self, force: HigherOrderForce, onset, *, closed: bool,
                     object_label: int | None = None) -> None:
         """Set up one movement: inputs for ``force`` (its ``f0``, ``decay``), the teacher
         starting at ``onset`` (absolute network time), the loop closed (free running) or open
         (teacher forcing), and the object label."""
-        check_quantity("HigherOrderCircuit.start_trial", "onset", onset, second)
-        c = self.config
+        values = self.unit_values(force, onset, closed=closed)
         self.set_start(force.f0, force.decay)
         self.set_object(object_label)
-        self.unit.f0_teach = c.normalise_f0(force.f0)
-        self.unit.decay_teach = force.decay * Hz
-        self.unit.onset = onset
-        self.unit.closed = 1.0 if closed else 0.0
-        # both modes start the readout at the start value (a slow unit would otherwise spend its
-        # first τ_readout rising to it while the teacher already decays)
-        self.unit.out = c.normalise_f0(force.f0)
+        for name, value in values.items():
+            setattr(self.unit, name, value)
 
     # -- readout ------------------------------------------------------------------------------
-    def set_weights(self, readout: LinearReadout) -> None:
-        """Install a fitted attractor readout (weights (n_attractor,), bias) into Brian2."""
+    def readout_values(self, readout: LinearReadout) -> tuple[np.ndarray, float]:
+        """A fitted attractor readout's Brian2 values: ``w_ro`` (n_attractor,) in synapse order
+        and the unit's ``out_bias``, checked finite. Writes nothing."""
         w = np.asarray(readout.weights, dtype=float).reshape(-1)
         if w.shape != (self.attractor.size,) or not np.isfinite(w).all():
             raise ConfigError(f"HigherOrderCircuit.set_weights: expected {self.attractor.size} "
                               f"finite weights, got shape {w.shape}")
+        return w, float(readout.bias)
+
+    def set_weights(self, readout: LinearReadout) -> None:
+        """Install a fitted attractor readout (weights (n_attractor,), bias) into Brian2."""
+        w, bias = self.readout_values(readout)
         self.readout_synapses.w_ro = w
-        self.unit.out_bias = float(readout.bias)
+        self.unit.out_bias = bias
         self.fitted = True
 
     def force(self) -> float:

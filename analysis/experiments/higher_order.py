@@ -57,12 +57,13 @@ from spiking_obs.motor.force import (
     demonstrate,
     sample_forces,
 )
+from spiking_obs.engine import coupling, register
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
-__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES", "Rig",
+__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES", "Rig", "make_rig",
            "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
            "score_dorsal", "simulate", "straight_reaches"]
 
@@ -146,9 +147,13 @@ class _Watcher:
             self.dorsal.set_hand(self.hand[k])
 
 
+@register("higher_order", "runtime")
 class Rig:
     """The experiment's one ``Network``: the higher-order circuit and/or the dorsal stream, spike
     monitors on both, the readout unit's monitor and the watcher (a 10 ms network operation).
+    The runtime engine's rig; :class:`analysis.experiments.higher_order_standalone.StandaloneRig`
+    is the standalone one (:func:`make_rig` picks). Use it as a context manager (or call
+    :meth:`close`): the standalone rig holds a build until then.
 
     Parameters
     ----------
@@ -160,7 +165,17 @@ class Rig:
         ``None`` for the default; pass ``False`` to leave that part out.
     """
 
+    engine = "runtime"
+
     def __init__(self, seed: int, trial_s: float, config=None, dorsal_config=None):
+        objs = self._build_parts(seed, trial_s, config, dorsal_config)
+        self.watcher = _Watcher(self.circuit, self.dorsal)
+        op = NetworkOperation(lambda t: self.watcher(t), dt=CONTROL, when="start",
+                              name="fig17_watcher")
+        self.net = Network(*objs, op, name="fig17_net")
+
+    def _build_parts(self, seed, trial_s, config, dorsal_config) -> list:
+        """The circuit and/or the dorsal stream and their monitors; returns their objects."""
         brian2.seed(int(seed))
         self.seed = int(seed)
         self.trial = trial_s * second
@@ -180,11 +195,26 @@ class Rig:
                                               rng=rng_for(self.seed, "fig17", "dorsal"))
             self.dspikes = SpikeMonitor(self.dorsal.substrate.neurons, name="fig17_dorsal_spikes")
             objs += [*self.dorsal.objects, self.dspikes]
-        self.watcher = _Watcher(self.circuit, self.dorsal)
-        op = NetworkOperation(lambda t: self.watcher(t), dt=CONTROL, when="start",
-                              name="fig17_watcher")
-        self.net = Network(*objs, op, name="fig17_net")
         self._reset_rng = rng_for(self.seed, "fig17", "reset")
+        return objs
+
+    @property
+    def t(self):
+        """The network time at the end of the last trial."""
+        return self.net.t
+
+    def close(self) -> None:
+        """Nothing to give back on the runtime engine (the standalone rig holds a build)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def set_readout(self, readout) -> None:
+        """Install a fitted attractor readout for the following trials."""
+        self.circuit.set_weights(readout)
 
     def run_trial(self, force=None, closed=False, object_label=None, watch=None, duration=None,
                   reset_rng=None):
@@ -207,18 +237,32 @@ class Rig:
         with frozen_gc():
             self.net.run(trial, namespace={}, **run_report())
         self.watcher.stop()
+        return (t0, *self._read_trial(t0, self.net.t, n))
+
+    def _read_trial(self, t0, t_stop, n: int) -> tuple:
+        """The trial's liquid states per liquid name and the unit's traces, from the monitors."""
         states, traces = {}, {}
         if self.circuit is not None:
             for name in ("attractor", "planner"):
                 states[name] = liquid_states_from_monitor(
-                    self.spikes, t_stop=self.net.t, neurons=self.circuit.substrate[name],
+                    self.spikes, t_stop=t_stop, neurons=self.circuit.substrate[name],
                     t_start=t0)[1]
             traces = {k: np.asarray(getattr(self.unit, k)[0][-n:])
                       for k in ("out", "drive", "teacher")}
         if self.dorsal is not None:
             states["dorsal"] = liquid_states_from_monitor(
-                self.dspikes, t_stop=self.net.t, neurons=self.dorsal.liquid, t_start=t0)[1]
-        return t0, states, traces
+                self.dspikes, t_stop=t_stop, neurons=self.dorsal.liquid, t_start=t0)[1]
+        return states, traces
+
+
+def make_rig(seed: int, trial_s: float, config=None, dorsal_config=None,
+             engine: str | None = None):
+    """The rig of ``engine`` (:mod:`spiking_obs.engine`'s, default ``"runtime"``): :class:`Rig`
+    or :class:`~analysis.experiments.higher_order_standalone.StandaloneRig`, the same
+    parameters and methods."""
+    import analysis.experiments.higher_order_standalone  # noqa: F401  (registers "standalone")
+
+    return coupling("higher_order", engine)(seed, trial_s, config, dorsal_config)
 
 
 def train_attractor(rig: Rig, f0s, decays, labels=None) -> None:
@@ -238,7 +282,7 @@ def train_attractor(rig: Rig, f0s, decays, labels=None) -> None:
                                           object_label=int(label))
                 x.append(st["attractor"])
                 y.append(attractor_target(tr["teacher"], k, c))
-    rig.circuit.set_weights(fit_attractor_readout(x, y, alpha=c.ridge_alpha))
+    rig.set_readout(fit_attractor_readout(x, y, alpha=c.ridge_alpha))
 
 
 def probe_attractor(rig: Rig, tests, duration=None) -> dict:
@@ -258,7 +302,7 @@ def probe_attractor(rig: Rig, tests, duration=None) -> dict:
             sel = np.asarray(rig.spikes.t[:] >= t0)
             out["raster_i"] = np.asarray(rig.spikes.i[:])[sel]
             out["raster_t"] = np.asarray((rig.spikes.t[:][sel] - t0) / second)
-            span = float(rig.net.t / second) - float(t0 / second)
+            span = float(rig.t / second) - float(t0 / second)
             out["liquid_rates"] = [_rates(rig.spikes, rig.circuit.substrate[name], t0, span)
                                    for name in ("attractor", "planner")]
     res = {k: np.asarray(v) for k, v in out.items()}
@@ -283,7 +327,6 @@ def watch_demonstrations(rig: Rig, demos, som=None, n_guesses: int = 1) -> list:
     c = rig.circuit and rig.config
     guess_rng = rng_for(rig.seed, "fig17", "guesses")
     rows = []
-    rig.first_watch = float(rig.net.t / second)
     for i, demo in enumerate(demos):
         hand = demo.hand[:rig.n]
         labels = som.label(hand) if som is not None else None
@@ -291,8 +334,11 @@ def watch_demonstrations(rig: Rig, demos, som=None, n_guesses: int = 1) -> list:
             guess = HigherOrderForce(float(guess_rng.uniform(5.0, 18.0)),
                                      float(guess_rng.uniform(*c.decay_range)),
                                      c.direction) if c else None
-            _, st, _ = rig.run_trial(guess, closed=True, object_label=demo.object_label,
-                                     watch=(labels, hand))
+            t0, st, _ = rig.run_trial(guess, closed=True, object_label=demo.object_label,
+                                      watch=(labels, hand))
+            if not rows and rig.dorsal is not None:      # the first watched trial's rates
+                rig.first_watch_rates = _rates(rig.dspikes, rig.dorsal.liquid, t0,
+                                               float(rig.trial / second))
             rows.append((i, st.get("planner"), st.get("dorsal")))
     return rows
 
@@ -378,8 +424,9 @@ def score_dorsal(demos, rows, test_ids, force_scale: float, seed: int, n: int,
 
 
 def simulate(seed: int, sizes: HigherOrderSizes, config: HigherOrderConfig | None = None,
-                   dorsal_config: DorsalConfig | None = None) -> dict:
-    """Run the Fig 17 experiment for one seed and return its arrays (see the module docstring).
+             dorsal_config: DorsalConfig | None = None, engine: str | None = None) -> dict:
+    """Run the Fig 17 experiment for one seed and return its arrays (see the module docstring)
+    on ``engine`` (:mod:`spiking_obs.engine`'s, default ``"runtime"``; :func:`make_rig`).
 
     Returns
     -------
@@ -392,31 +439,31 @@ def simulate(seed: int, sizes: HigherOrderSizes, config: HigherOrderConfig | Non
     """
     config = HigherOrderConfig() if config is None else config
     dorsal_config = DorsalConfig() if dorsal_config is None else dorsal_config
-    rig = Rig(seed, sizes.trial_s, config, dorsal_config=False)
-    train_attractor(rig, sizes.train_f0, sizes.train_decay)
-    result = probe_attractor(rig, sizes.test)
-    prims = fit_primitives(rng=rng_for(int(seed), "fig17", "primitives"), n_samples=1000,
-                           n_test=200)
-    reach = ReferenceReachConfig(duration=sizes.trial_s)
-    # the planner belongs to its circuit's primitive: its demonstrations bend along it
-    demos = _demonstrations(sizes.n_demos, rng_for(int(seed), "fig17", "demos"), prims,
-                            reach, decay_range=config.decay_range,
-                            directions=(config.direction,))
-    som = SymbolicMap(SymbolicMapConfig(n_labels=config.som_side ** 2),
-                      rng=rng_for(int(seed), "fig17", "som")).fit(
-        np.concatenate([d.hand for d in demos]))
-    rows = watch_demonstrations(rig, demos, som, sizes.n_guesses)
+    with make_rig(seed, sizes.trial_s, config, dorsal_config=False, engine=engine) as rig:
+        train_attractor(rig, sizes.train_f0, sizes.train_decay)
+        result = probe_attractor(rig, sizes.test)
+        prims = fit_primitives(rng=rng_for(int(seed), "fig17", "primitives"), n_samples=1000,
+                               n_test=200)
+        reach = ReferenceReachConfig(duration=sizes.trial_s)
+        # the planner belongs to its circuit's primitive: its demonstrations bend along it
+        demos = _demonstrations(sizes.n_demos, rng_for(int(seed), "fig17", "demos"), prims,
+                                reach, decay_range=config.decay_range,
+                                directions=(config.direction,))
+        som = SymbolicMap(SymbolicMapConfig(n_labels=config.som_side ** 2),
+                          rng=rng_for(int(seed), "fig17", "som")).fit(
+            np.concatenate([d.hand for d in demos]))
+        rows = watch_demonstrations(rig, demos, som, sizes.n_guesses)
     folds = [set(range(k, min(k + sizes.n_test_demos, len(demos))))
              for k in range(0, len(demos), sizes.n_test_demos)]
     result.update(score_planner(demos, rows, folds, config, seed))
     # the dorsal stream sees demonstrations along every primitive
-    rig_d = Rig(seed, sizes.trial_s, config=False, dorsal_config=dorsal_config)
-    dorsal_demos = _demonstrations(sizes.n_dorsal_demos,
-                                   rng_for(int(seed), "fig17", "dorsal_demos"), prims, reach,
-                                   decay_range=config.decay_range)
-    d_rows = watch_demonstrations(rig_d, dorsal_demos)
-    result["liquid_rates"] = np.vstack([result["liquid_rates"], [_rates(
-        rig_d.dspikes, rig_d.dorsal.liquid, rig_d.first_watch * second, sizes.trial_s)]])
+    with make_rig(seed, sizes.trial_s, config=False, dorsal_config=dorsal_config,
+                  engine=engine) as rig_d:
+        dorsal_demos = _demonstrations(sizes.n_dorsal_demos,
+                                       rng_for(int(seed), "fig17", "dorsal_demos"), prims, reach,
+                                       decay_range=config.decay_range)
+        d_rows = watch_demonstrations(rig_d, dorsal_demos)
+    result["liquid_rates"] = np.vstack([result["liquid_rates"], [rig_d.first_watch_rates]])
     d_test = set(range(len(dorsal_demos) - sizes.n_test_demos, len(dorsal_demos)))
     result.update(score_dorsal(dorsal_demos, d_rows, d_test, dorsal_config.force_scale, seed,
                                rig_d.n))

@@ -6,6 +6,11 @@ start values; the planning liquid's and the dorsal stream's readouts trained on 
 and scored on held-out ones against shuffled (and raw-grid) controls. Protocol in
 docs/higher_order.md.
 
+Runs on either engine (``--engine runtime|standalone``, :mod:`spiking_obs.engine`): on the
+standalone one each of the two networks (the circuit, the dorsal stream) is built once and every
+trial is one ``device.run`` of it, the watched demonstrations played from ``TimedArray`` s
+(:mod:`analysis.experiments.higher_order_standalone`, :mod:`circuits.higher_order_loop`).
+
 Figure: the input to the attractor and its readout vs the desired force per 100 ms block, every
 held-out start, the demonstrations, the planner's and the dorsal stream's estimates, a raster.
 """
@@ -34,7 +39,8 @@ PAPER = {
 
 def simulate(ctx) -> dict:
     """One seed's arrays (:func:`analysis.experiments.higher_order.simulate`)."""
-    return simulate_higher_order(int(ctx.seed), SIZES.pick(ctx.quick), HigherOrderConfig())
+    return simulate_higher_order(int(ctx.seed), SIZES.pick(ctx.quick), HigherOrderConfig(),
+                                 engine=ctx.engine)
 
 
 def summarize(result: dict) -> dict:
@@ -66,9 +72,10 @@ def plot(result: dict):
                         "planner_f0_r2_shuffled", "planner_decay_r2_shuffled",
                         "planner_sequence_f0_r2", "planner_sequence_decay_r2", "dorsal_error_N",
                         "dorsal_error_N_raw_grid", "liquid_rate_hz.attractor",
-                        "liquid_rate_hz.planner", "liquid_rate_hz.dorsal"))
+                        "liquid_rate_hz.planner", "liquid_rate_hz.dorsal"),
+              engines=("runtime", "standalone"))
 def run(ctx) -> Outcome:
-    """Reproduce Fig 17 (paper size, or ``ctx.quick``) for ``ctx.seed``."""
+    """Reproduce Fig 17 (paper size, or ``ctx.quick``) for ``ctx.seed`` on ``ctx.engine``."""
     sizes, config = SIZES.pick(ctx.quick), HigherOrderConfig()
     result = simulate(ctx)
     demos = result["demos"]

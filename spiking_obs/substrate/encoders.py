@@ -464,10 +464,14 @@ class GridInput(_InputRows):
         super().__init__(name, group, start, stop, config, rng)
         group.rate_base_[start:stop] = float(config.rate_out / Hz)
 
+    def rates_for(self, point) -> np.ndarray:
+        """The rates (Hz) :meth:`set_point` would write for ``point`` (writes nothing)."""
+        c = self.config
+        return grid_rates(point, c.shape, c.bounds, float(c.rate_in / Hz), float(c.rate_out / Hz))
+
     def set_point(self, point) -> np.ndarray:
         """Raise the cell holding ``point`` (or none for ``None``); returns the rates (Hz)."""
-        c = self.config
-        r = grid_rates(point, c.shape, c.bounds, float(c.rate_in / Hz), float(c.rate_out / Hz))
+        r = self.rates_for(point)
         self._write_rates(r)
         return r
 

@@ -202,6 +202,23 @@ class Substrate:
         return StateMonitor(self.neurons, variables, record=record, name=f"{self.prefix}_{name}",
                             **kw)
 
+    def reset_potentials(self, rng: np.random.Generator | int) -> np.ndarray:
+        """The membrane potentials (mV floats, this substrate's own rows) that
+        :meth:`reset_state` writes, drawn from ``rng`` exactly as it draws them: uniform in the
+        LIF config's init range, columns at rest. Writes nothing (the standalone engine passes
+        them to a run as ``run_args``)."""
+        rng = rng_for(rng, "reset", name="Substrate.reset_state.rng")
+        cfg = self._lif
+        a, b = self.span
+        lo, hi = float(cfg.v_init_low / mV), float(cfg.v_init_high / mV)
+        v = rng.uniform(lo, hi, size=b - a)
+        for h in self.liquids.values():
+            if h.kind == "column":  # delay lines restart at rest, as when built
+                rows = slice(h.start - a, h.stop - a)
+                v[rows] = np.asarray((cfg.v_rest + cfg.r_in * self.neurons.I_bg[h.slice])
+                                     / mV, dtype=float)
+        return v
+
     def reset_state(self, rng: np.random.Generator | int) -> None:
         """Start a new trial without rebuilding: redraw liquid membrane potentials (uniform in the
         LIF config's init range; columns at rest), zero currents, traces and event windows, refill
@@ -211,17 +228,9 @@ class Substrate:
         ``rng`` (a Generator or an int seed) draws the potentials; it is required so that every
         trial is reproducible.
         """
-        rng = rng_for(rng, "reset", name="Substrate.reset_state.rng")
-        cfg = self._lif
+        v = self.reset_potentials(rng)
         a, b = self.span
         own = slice(a, b)
-        lo, hi = float(cfg.v_init_low / mV), float(cfg.v_init_high / mV)
-        v = rng.uniform(lo, hi, size=b - a)
-        for h in self.liquids.values():
-            if h.kind == "column":  # delay lines restart at rest, as when built
-                rows = slice(h.start - a, h.stop - a)
-                v[rows] = np.asarray((cfg.v_rest + cfg.r_in * self.neurons.I_bg[h.slice])
-                                     / mV, dtype=float)
         if self._span is None:
             self.neurons.v = v * mV
             self.neurons.I_exc = 0 * amp
