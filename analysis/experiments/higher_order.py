@@ -181,7 +181,7 @@ class Rig:
         self.trial = trial_s * second
         self.n = int(round(trial_s / float(CONTROL / second)))
         objs = []
-        self.circuit = self.dorsal = None
+        self.circuit = self.dorsal = self.spikes = self.dspikes = None
         if config is not False:
             self.config = HigherOrderConfig() if config is None else config
             self.circuit = build_higher_order_circuit(self.config,
@@ -237,21 +237,22 @@ class Rig:
         with frozen_gc():
             self.net.run(trial, namespace={}, **run_report())
         self.watcher.stop()
-        return (t0, *self._read_trial(t0, self.net.t, n))
+        return (t0, *self._read_trial(t0, self.net.t, n, self.spikes, self.dspikes))
 
-    def _read_trial(self, t0, t_stop, n: int) -> tuple:
-        """The trial's liquid states per liquid name and the unit's traces, from the monitors."""
+    def _read_trial(self, t0, t_stop, n: int, spikes, dspikes) -> tuple:
+        """The trial's liquid states per liquid name (from the spike records ``spikes`` of the
+        circuit, ``dspikes`` of the dorsal stream: the monitors, whose earlier trials' spikes
+        still add their decaying tails to the first samples) and the unit's traces."""
         states, traces = {}, {}
         if self.circuit is not None:
             for name in ("attractor", "planner"):
                 states[name] = liquid_states_from_monitor(
-                    self.spikes, t_stop=t_stop, neurons=self.circuit.substrate[name],
-                    t_start=t0)[1]
+                    spikes, t_stop=t_stop, neurons=self.circuit.substrate[name], t_start=t0)[1]
             traces = {k: np.asarray(getattr(self.unit, k)[0][-n:])
                       for k in ("out", "drive", "teacher")}
         if self.dorsal is not None:
             states["dorsal"] = liquid_states_from_monitor(
-                self.dspikes, t_stop=t_stop, neurons=self.dorsal.liquid, t_start=t0)[1]
+                dspikes, t_stop=t_stop, neurons=self.dorsal.liquid, t_start=t0)[1]
         return states, traces
 
 

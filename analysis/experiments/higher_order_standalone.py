@@ -32,7 +32,36 @@ from spiking_obs.runtime import rng_for
 
 from .higher_order import CONTROL, Rig
 
-__all__ = ["StandaloneRig"]
+__all__ = ["StandaloneRig", "TAIL_S"]
+
+#: How far back (s) earlier runs' spikes are kept for a trial's liquid states: their tails decay
+#: by exp(-1 s / 30 ms) ≈ 3e-15 over it.
+TAIL_S = 1.0
+
+
+class _SpikeRecord:
+    """Spikes (``i``, ``t`` as a Quantity) of a monitor's ``source``: what
+    :func:`~spiking_obs.substrate.readouts.liquid_states_from_monitor` reads of a monitor."""
+
+    def __init__(self, source, i, t_s):
+        self.source, self.i, self._t = source, np.asarray(i), np.asarray(t_s, dtype=float)
+
+    @property
+    def t(self):
+        return self._t * second
+
+    @property
+    def latest(self) -> float:
+        """The last spike's time (s; -inf without spikes)."""
+        return float(self._t.max()) if self._t.size else -np.inf
+
+    def shifted(self, by_s: float) -> _SpikeRecord:
+        return _SpikeRecord(self.source, self.i, self._t + by_s)
+
+    @classmethod
+    def join(cls, source, records) -> _SpikeRecord:
+        return cls(source, np.concatenate([r.i for r in records]),
+                   np.concatenate([r._t for r in records]))
 
 
 @register("higher_order", "standalone")
@@ -77,6 +106,7 @@ class StandaloneRig(Rig):
         self.net = Network(*objs, *self.loop.objects, name="fig17_net")
         self._seeds = rng_for(self.seed, "fig17", "brian2", "runs")
         self._carried: dict = {}
+        self._history: dict = {}
         self.build.build(self.net, self.trial)
 
     def _parts(self) -> list:
@@ -118,7 +148,22 @@ class StandaloneRig(Rig):
         args.update(self.loop.run_args(self._watched_rates(watch),
                                        seed=int(self._seeds.integers(2**31))))
         self.build.run({**self._carried, **args})
-        return (t0, *self._read_trial(t0, self.trial, self.n))
+        recent = {k: self._recent(k, m) for k, m in (("spikes", self.spikes),
+                                                      ("dspikes", self.dspikes)) if m is not None}
+        return (t0, *self._read_trial(t0, self.trial, self.n, recent.get("spikes"),
+                                      recent.get("dspikes")))
+
+    def _recent(self, key: str, monitor) -> _SpikeRecord:
+        """This run's spikes of ``monitor`` and those of the runs before it within
+        :data:`TAIL_S`, shifted to the times they had before this run's start (the runtime
+        engine's liquid states see the earlier trials' spikes in its one monitor)."""
+        now = _SpikeRecord(monitor.source, np.asarray(monitor.i[:]),
+                           np.asarray(monitor.t[:] / second))
+        trial = float(self.trial / second)
+        shifted = [r.shifted(-trial) for r in self._history.get(key, [])]
+        kept = [r for r in shifted if r.latest > -TAIL_S]
+        self._history[key] = [*kept, now]
+        return _SpikeRecord.join(monitor.source, [*kept, now])
 
     def _circuit_args(self, force, t0, closed: bool, object_label) -> dict:
         """The circuit's inputs and readout unit for one trial (:meth:`start_trial`'s writes)."""

@@ -242,3 +242,98 @@ def test_small_fig11_on_the_standalone_engine():
     assert np.isfinite(metrics["omission_delta_at_reward"]["mean"])
     fig11.plot(result)
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+def _deterministic_fig17_configs():
+    """Every Poisson input of the Fig 17 rig either fires at every step (rate · dt ≥ 1 > rand())
+    or never (rate 0), the liquids have no noise: no random draw matters, on either engine."""
+    from brian2 import Hz, nA
+
+    from circuits.dorsal import DorsalConfig
+    from circuits.higher_order import HigherOrderConfig
+    from spiking_obs.substrate.encoders import GridInputConfig
+
+    config = HigherOrderConfig(start_rate=20000 * Hz, base_rate=0 * Hz, label_rate=20000 * Hz,
+                               input_weight=0.1 * nA)
+    dorsal = DorsalConfig(grid=GridInputConfig(bounds=((-1.2, 1.2), (0.3, 1.8)),
+                                               rate_in=20000 * Hz, rate_out=0 * Hz),
+                          input_weight=0.4 * nA)
+    return config, dorsal
+
+
+def _fig17_forced(rig):
+    """A teacher-forced trial: its ``(states, traces)`` and the readout fitted on it."""
+    from circuits.higher_order import attractor_target, fit_attractor_readout
+    from spiking_obs.motor.force import HigherOrderForce
+
+    _, st, tr = rig.run_trial(HigherOrderForce(15.0, 4.5, rig.config.direction), closed=False,
+                              object_label=1)
+    return st, tr, fit_attractor_readout([st["attractor"]],
+                                         [attractor_target(tr["teacher"], 4.5, rig.config)])
+
+
+def _fig17_free(rig, readout):
+    """A free-running trial with ``readout`` installed, watching a hand that crosses the dorsal
+    grid (potentials from a keyed generator): the liquid states from this trial's spikes alone
+    and the unit's traces."""
+    from spiking_obs.motor.force import HigherOrderForce
+    from spiking_obs.runtime import rng_for
+    from spiking_obs.substrate.readouts import liquid_states_from_monitor
+
+    rig.set_readout(readout)
+    hand = np.linspace((-1.1, 0.4), (1.1, 1.7), rig.n)      # through nine cells of the grid
+    t0, _, tr = rig.run_trial(HigherOrderForce(16.0, 6.0, rig.config.direction), closed=True,
+                              object_label=2, watch=(None, hand),
+                              reset_rng=rng_for(0, "test", "free"))
+    sel = {k: np.asarray(m.t[:] >= t0) for k, m in (("c", rig.spikes), ("d", rig.dspikes))}
+    states = {}
+    for name, mon, handle, key in (("attractor", rig.spikes, rig.circuit.substrate["attractor"], "c"),
+                                   ("planner", rig.spikes, rig.circuit.substrate["planner"], "c"),
+                                   ("dorsal", rig.dspikes, rig.dorsal.liquid, "d")):
+        assert sel[key].any()
+        states[name] = liquid_states_from_monitor(mon, t_stop=t0 + rig.trial, neurons=handle,
+                                                  t_start=t0)[1]
+    return states, tr
+
+
+def _agree(got, ref):
+    (st, tr), (ref_st, ref_tr) = got, ref
+    for name in ("attractor", "planner", "dorsal"):
+        assert st[name].shape == ref_st[name].shape == (30, 125), name
+        assert np.max(np.abs(st[name] - ref_st[name])) <= 1e-9, name
+    for key in ("out", "drive", "teacher"):
+        assert np.max(np.abs(tr[key] - ref_tr[key])) <= 1e-9, key
+
+
+@pytest.mark.cython
+def test_fig17_trials_agree_with_the_runtime_engine():
+    """Fig 17's rig (the attractor and planning liquids, the dorsal stream, one network) with
+    deterministic inputs, on both engines: a teacher-forced trial, and a free-running trial with
+    the readout fitted on it installed, watching a hand path, give the same liquid states and
+    readout unit traces (the potentials, rates, teacher, readout weights and the watched grid
+    rates all reach the C++ program through run_args). The runtime engine carries refractoriness
+    and spikes in flight from one trial into the next (a standalone run starts from the built
+    state), so its free-running trial runs on a fresh rig."""
+    from analysis.experiments.higher_order import Rig
+    from analysis.experiments.higher_order_standalone import StandaloneRig
+
+    config, dorsal = _deterministic_fig17_configs()
+    rig = Rig(0, 0.3, config, dorsal)
+    *ref_forced, ref_readout = _fig17_forced(rig)
+    del rig                              # alive, it would rename the build's code objects
+    rig = Rig(0, 0.3, config, dorsal)
+    ref_free = _fig17_free(rig, ref_readout)
+    del rig
+    with StandaloneRig(0, 0.3, config, dorsal) as rig:
+        assert rig.build.timings["build_s"] > 0
+        *forced, readout = _fig17_forced(rig)
+        free = _fig17_free(rig, readout)
+        assert rig.build.timings["runs"] == 2
+    _agree(forced, ref_forced)
+    assert np.max(np.abs(readout.weights - ref_readout.weights)) <= 1e-9
+    _agree(free, ref_free)
+    states, traces = ref_free
+    assert states["dorsal"].mean() > 0.05 and np.ptp(states["dorsal"].mean(1)) > 0.05  # watched
+    assert not np.allclose(ref_forced[0]["attractor"], states["attractor"])
+    assert np.ptp(traces["out"]) > 0.05 and traces["drive"][-1] != traces["teacher"][-1]
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
