@@ -22,7 +22,7 @@ from circuits.reaching import build_reaching_circuit
 from spiking_obs.engine import StandaloneBuild, check_engine, coupling, network_operations
 from spiking_obs.errors import ConfigError, EngineError
 from spiking_obs.motor.trajectories import TrainingBlock
-from spiking_obs.runtime import set_target
+from spiking_obs.runtime import rng_for, set_target
 
 IDEAL = np.zeros((4, 4))          # the gating of a trained policy: the arm really moves
 for _feature, _actor in ((0, 3), (1, 2), (2, 0), (3, 1)):
@@ -273,67 +273,105 @@ def _fig17_forced(rig):
 
 
 def _fig17_free(rig, readout):
-    """A free-running trial with ``readout`` installed, watching a hand that crosses the dorsal
-    grid (potentials from a keyed generator): the liquid states from this trial's spikes alone
-    and the unit's traces."""
+    """A free-running trial with ``readout`` installed (potentials from a keyed generator): the
+    liquid states from this trial's spikes alone and the unit's traces."""
     from spiking_obs.motor.force import HigherOrderForce
-    from spiking_obs.runtime import rng_for
-    from spiking_obs.substrate.readouts import liquid_states_from_monitor
 
     rig.set_readout(readout)
-    hand = np.linspace((-1.1, 0.4), (1.1, 1.7), rig.n)      # through nine cells of the grid
     t0, _, tr = rig.run_trial(HigherOrderForce(16.0, 6.0, rig.config.direction), closed=True,
-                              object_label=2, watch=(None, hand),
-                              reset_rng=rng_for(0, "test", "free"))
-    sel = {k: np.asarray(m.t[:] >= t0) for k, m in (("c", rig.spikes), ("d", rig.dspikes))}
-    states = {}
-    for name, mon, handle, key in (("attractor", rig.spikes, rig.circuit.substrate["attractor"], "c"),
-                                   ("planner", rig.spikes, rig.circuit.substrate["planner"], "c"),
-                                   ("dorsal", rig.dspikes, rig.dorsal.liquid, "d")):
-        assert sel[key].any()
-        states[name] = liquid_states_from_monitor(mon, t_stop=t0 + rig.trial, neurons=handle,
-                                                  t_start=t0)[1]
-    return states, tr
+                              object_label=2, reset_rng=rng_for(0, "test", "free"))
+    return {name: _this_trial(rig.spikes, rig.circuit.substrate[name], t0, rig.trial)
+            for name in ("attractor", "planner")}, tr
+
+
+def _fig17_watch(rig):
+    """The dorsal stream watching a hand that crosses nine cells of its grid: its states."""
+    hand = np.linspace((-1.1, 0.4), (1.1, 1.7), rig.n)
+    t0, _, _ = rig.run_trial(None, closed=True, watch=(None, hand))
+    return {"dorsal": _this_trial(rig.dspikes, rig.dorsal.liquid, t0, rig.trial)}, {}
+
+
+def _this_trial(monitor, handle, t0, trial):
+    """Liquid states from the spikes of one trial alone."""
+    from spiking_obs.substrate.readouts import liquid_states
+
+    i, t = handle.spikes(monitor)
+    sel = np.asarray(t >= t0)
+    assert sel.any()
+    return liquid_states(i[sel], t[sel], handle.size, t0 + trial, t_start=t0)[1]
 
 
 def _agree(got, ref):
     (st, tr), (ref_st, ref_tr) = got, ref
-    for name in ("attractor", "planner", "dorsal"):
+    assert set(st) == set(ref_st) and set(tr) == set(ref_tr)
+    for name in st:
         assert st[name].shape == ref_st[name].shape == (30, 125), name
         assert np.max(np.abs(st[name] - ref_st[name])) <= 1e-9, name
-    for key in ("out", "drive", "teacher"):
+    for key in tr:
         assert np.max(np.abs(tr[key] - ref_tr[key])) <= 1e-9, key
 
 
 @pytest.mark.cython
 def test_fig17_trials_agree_with_the_runtime_engine():
-    """Fig 17's rig (the attractor and planning liquids, the dorsal stream, one network) with
-    deterministic inputs, on both engines: a teacher-forced trial, and a free-running trial with
-    the readout fitted on it installed, watching a hand path, give the same liquid states and
-    readout unit traces (the potentials, rates, teacher, readout weights and the watched grid
-    rates all reach the C++ program through run_args). The runtime engine carries refractoriness
-    and spikes in flight from one trial into the next (a standalone run starts from the built
-    state), so its free-running trial runs on a fresh rig."""
+    """Fig 17's rigs with deterministic inputs, on both engines: a teacher-forced trial, a
+    free-running trial with the readout fitted on it installed, and the dorsal stream watching a
+    hand path give the same liquid states and readout unit traces (the potentials, rates,
+    teacher, readout weights and the watched grid rates all reach the C++ program through
+    run_args). The runtime engine carries refractoriness and spikes in flight from one trial
+    into the next (a standalone run starts from the built state), so each of its trials
+    compared here is the first of a fresh rig. The builds are the small fig17 test's."""
     from analysis.experiments.higher_order import Rig
     from analysis.experiments.higher_order_standalone import StandaloneRig
 
     config, dorsal = _deterministic_fig17_configs()
-    rig = Rig(0, 0.3, config, dorsal)
+    rig = Rig(0, 0.3, config, dorsal_config=False)
     *ref_forced, ref_readout = _fig17_forced(rig)
     del rig                              # alive, it would rename the build's code objects
-    rig = Rig(0, 0.3, config, dorsal)
+    rig = Rig(0, 0.3, config, dorsal_config=False)
     ref_free = _fig17_free(rig, ref_readout)
     del rig
-    with StandaloneRig(0, 0.3, config, dorsal) as rig:
-        assert rig.build.timings["build_s"] > 0
+    rig = Rig(0, 0.3, config=False, dorsal_config=dorsal)
+    ref_watch = _fig17_watch(rig)
+    del rig
+    with StandaloneRig(0, 0.3, config, dorsal_config=False) as rig:
         *forced, readout = _fig17_forced(rig)
         free = _fig17_free(rig, readout)
         assert rig.build.timings["runs"] == 2
+    with StandaloneRig(0, 0.3, config=False, dorsal_config=dorsal) as rig:
+        watch = _fig17_watch(rig)
     _agree(forced, ref_forced)
     assert np.max(np.abs(readout.weights - ref_readout.weights)) <= 1e-9
     _agree(free, ref_free)
+    _agree(watch, ref_watch)
     states, traces = ref_free
-    assert states["dorsal"].mean() > 0.05 and np.ptp(states["dorsal"].mean(1)) > 0.05  # watched
     assert not np.allclose(ref_forced[0]["attractor"], states["attractor"])
     assert np.ptp(traces["out"]) > 0.05 and traces["drive"][-1] != traces["teacher"][-1]
+    dorsal_states = ref_watch[0]["dorsal"]
+    assert dorsal_states.mean() > 0.05 and np.ptp(dorsal_states.mean(1)) > 0.05   # it watched
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+def test_small_fig17_on_the_standalone_engine():
+    """fig17's experiment → summarize → plot on the standalone engine at a reduced size (0.3 s
+    trials, one training start under every label, one held-out start, four demonstrations for
+    each readout): the two builds (the circuit, the dorsal stream) run every stage, and the
+    metrics are fig17's contract."""
+    from analysis.experiments.higher_order import HigherOrderSizes, simulate
+    from analysis.figures import fig17
+
+    from test_fig17 import CONTRACT       # the fig17 metrics contract (tests/integration)
+
+    sizes = HigherOrderSizes(trial_s=0.3, train_f0=(10.0,), train_decay=(3.0,),
+                             test=((9.0, 3.0),), n_demos=4, n_dorsal_demos=4, n_test_demos=2,
+                             n_guesses=1)
+    result = simulate(0, sizes, engine="standalone")
+    metrics = fig17.summarize(result)
+    assert set(CONTRACT) <= set(metrics)
+    assert metrics["readout_nrmse"] < 0.5          # the fitted readout follows the teacher
+    assert result["free"].shape == result["desired"].shape == (1, 3)
+    assert len(result["rows"]) == 4 and result["rows"][0][1].shape == (30, 125)
+    assert all(10.0 < metrics["liquid_rate_hz"][k] < 100.0
+               for k in ("attractor", "planner", "dorsal"))   # every liquid ran and fired
+    assert result["dorsal_estimate"].shape == (2, 2)
+    fig17.plot(result)
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
