@@ -19,6 +19,11 @@ One seed, all in one ``Network`` (:class:`Rig`) holding the higher-order circuit
    dorsal stream's MLP readout learns ``F_h(t)`` (:func:`score_dorsal`). Both are scored on
    held-out demonstrations against a readout trained on shuffled targets (and the dorsal one
    against a readout of the raw grid).
+
+Both engines run it (``simulate(..., engine=)``, :func:`make_rig`): the runtime :class:`Rig` writes
+the watched demonstration from a network operation and the trials' inputs from Python; the
+standalone rig (:class:`analysis.experiments.higher_order_standalone.StandaloneRig`) builds each
+network once and passes them to one ``device.run`` per trial.
 """
 
 from __future__ import annotations

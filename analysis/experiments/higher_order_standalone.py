@@ -28,6 +28,7 @@ from brian2 import Hz, Network, defaultclock, mV, second
 from circuits.higher_order_loop import build_watch_loop
 from spiking_obs.engine import StandaloneBuild, register
 from spiking_obs.errors import ConfigError
+from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import rng_for
 
 from .higher_order import CONTROL, Rig
@@ -148,6 +149,9 @@ class StandaloneRig(Rig):
         args.update(self.loop.run_args(self._watched_rates(watch),
                                        seed=int(self._seeds.integers(2**31))))
         self.build.run({**self._carried, **args})
+        report = run_report().get("report")
+        if report is not None:      # the run's simulated seconds, as Brian2 reports a runtime run
+            report(self.build.timings["run_s"] * second, 1.0, 0 * second, self.trial)
         recent = {k: self._recent(k, m) for k, m in (("spikes", self.spikes),
                                                       ("dspikes", self.dspikes)) if m is not None}
         return (t0, *self._read_trial(t0, self.trial, self.n, recent.get("spikes"),

@@ -162,7 +162,7 @@ def test_cli_engine_options(tmp_path, capsys):
     assert len(err) == 1 and "--engine standalone" in err[0]
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    for fig in ("fig11", "fig15", "fig16"):
+    for fig in ("fig11", "fig15", "fig16", "fig17"):
         assert "[engine: runtime, standalone]" in next(l for l in out.splitlines()
                                                       if l.startswith(fig))
     assert "[engine: runtime only]" in next(l for l in out.splitlines() if l.startswith("fig12"))
