@@ -27,6 +27,7 @@ from brian2 import Hz, NeuronGroup, Synapses, TimedArray
 from spiking_obs.config import check_int
 from spiking_obs.engine import reseed_function
 from spiking_obs.errors import ConfigError
+from spiking_obs.runtime import connect
 
 __all__ = ["WatchLoop", "build_watch_loop"]
 
@@ -104,7 +105,7 @@ def build_watch_loop(inputs: dict, n_samples: int, *, period, prefix: str = "wat
         syn = Synapses(group, handle.group, "row : integer (constant)", name=f"{prefix}_{name}",
                        namespace={ta_name: arrays[name]})
         rows = np.arange(handle.start, handle.stop, dtype=np.int32)
-        syn.connect(i=np.zeros_like(rows), j=rows)
+        connect(syn, i=np.zeros_like(rows), j=rows)
         syn.row = np.arange(handle.size)
         syn.run_regularly(f"rate_base_post = {ta_name}(t, row)", when="start", order=0,
                           name=f"{prefix}_{name}_code")
