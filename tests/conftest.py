@@ -10,15 +10,20 @@ import pytest  # noqa: E402
 
 #: Modules in the order the parallel suite starts them (pytest-xdist ``--dist loadfile
 #: --no-loadscope-reorder``, Makefile): longest first, so that no slow module starts last and
-#: runs alone (longest-processing-time-first scheduling). A worker takes two modules at the start,
-#: so each of the two slowest is paired with a short one. Measured (warm cache, 2 idle workers,
-#: session 7): test_observation.py's shared quick run 164 s, test_observation_reference.py's
-#: fig20 and noise tests 66 + 48 s, the quick notebooks 34 s and less, every other test < 20 s.
-SLOW_FIRST = ("test_observation.py", "test_observation_reference.py", "test_layout.py",
-              "test_config.py", "test_notebooks.py", "test_higher_order.py",
-              "test_standalone.py", "test_state_figures.py", "test_learning_figures.py",
-              "test_sweep_runs.py", "test_learned_demonstrations.py", "test_reaching.py",
-              "test_distance.py", "test_brian2_plant.py")
+#: runs alone (longest-processing-time-first scheduling). A worker takes two modules at the start:
+#: the shared quick observation run (test_observation.py, the longest) is paired with a short
+#: one, and the other worker starts with the notebooks (numpy kernels: nothing to compile) and
+#: takes the reference pipeline (test_observation_reference.py) next. On a cold cache the two
+#: observation modules compile the same code objects (the planner, dorsal, ventral and attractor
+#: liquids); started together, one worker waited on the other's compile locks (about a third of
+#: their logged compile time, session 9), started apart the second finds them compiled.
+#: Measured warm (2 idle workers, session 8): the quick run 250 s, Fig 20's contract and the noise
+#: test 92 + 71 s, the notebooks 200 s together, every other test < 35 s.
+SLOW_FIRST = ("test_observation.py", "test_notebooks.py", "test_layout.py", "test_config.py",
+              "test_observation_reference.py", "test_standalone.py", "test_higher_order.py",
+              "test_state_figures.py", "test_learning_figures.py", "test_sweep_runs.py",
+              "test_learned_demonstrations.py", "test_reaching.py", "test_distance.py",
+              "test_brian2_plant.py")
 
 
 def pytest_collection_modifyitems(config, items):
