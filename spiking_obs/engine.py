@@ -39,8 +39,8 @@ from brian2.devices.device import reset_device
 from spiking_obs.errors import EngineError
 from spiking_obs.runtime import DEFAULT_ENGINE, ENGINES, check_engine  # defined there, re-exported
 
-__all__ = ["ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling", "supported",
-           "network_operations", "refuse_network_operations", "StandaloneBuild",
+__all__ = ["Closing", "ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling",
+           "supported", "network_operations", "refuse_network_operations", "StandaloneBuild",
            "standalone_directory", "stop_function", "reseed_function"]
 
 _ENV_DIR = "SPIKING_OBS_STANDALONE_DIR"
@@ -154,7 +154,22 @@ def standalone_directory(name: str) -> str:
     return os.path.join(root, name)
 
 
-class StandaloneBuild:
+class Closing:
+    """``with obj:`` closes ``obj`` at the end: an experiment or a build that may hold an engine's
+    resources (a standalone build and its locked project directory). :meth:`close` gives nothing
+    back here (the runtime engine holds nothing); the standalone classes override it."""
+
+    def close(self) -> None:
+        """Nothing to give back (the runtime engine)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class StandaloneBuild(Closing):
     """One ``cpp_standalone`` build: activate the device, build the network once, run it per trial.
 
     The project directory is kept between processes (a warm one recompiles only what changed);
@@ -262,10 +277,4 @@ class StandaloneBuild:
         if self._lock is not None:
             self._lock.close()
             self._lock = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
 

@@ -62,7 +62,7 @@ from spiking_obs.motor.force import (
     demonstrate,
     sample_forces,
 )
-from spiking_obs.engine import coupling, register
+from spiking_obs.engine import Closing, coupling, register
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import frozen_gc, rng_for
@@ -153,7 +153,7 @@ class _Watcher:
 
 
 @register("higher_order", "runtime")
-class Rig:
+class Rig(Closing):
     """The experiment's one ``Network``: the higher-order circuit and/or the dorsal stream, spike
     monitors on both, the readout unit's monitor and the watcher (a 10 ms network operation).
     The runtime engine's rig; :class:`analysis.experiments.higher_order_standalone.StandaloneRig`
@@ -207,15 +207,6 @@ class Rig:
     def t(self):
         """The network time at the end of the last trial."""
         return self.net.t
-
-    def close(self) -> None:
-        """Nothing to give back on the runtime engine (the standalone rig holds a build)."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
 
     def set_readout(self, readout) -> None:
         """Install a fitted attractor readout for the following trials."""

@@ -21,7 +21,7 @@ from circuits.distance import DistanceConfig, distance_training_signals, fit_dis
 from circuits.reaching import (MovementRules, ReachingCircuit, ReachingConfig, ReachingController,
                                TrainingReport, build_reaching_circuit, check_points)
 from spiking_obs.config import check_array, choice, integer, nested, number, validate_fields
-from spiking_obs.engine import coupling, register
+from spiking_obs.engine import Closing, coupling, register
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.trajectories import (TrainingBlock, Workspace, circular_trajectory,
                                             random_points_trajectory, random_test_trajectories,
@@ -97,7 +97,7 @@ def reaching_experiment(config: ReachingTraining | ReachingConfig | None = None,
 
 
 @register("reaching", "runtime")
-class ReachingExperiment:
+class ReachingExperiment(Closing):
     """The reaching circuit, its controller and the ``Network`` they run in (the runtime engine).
 
     Parameters
@@ -142,15 +142,6 @@ class ReachingExperiment:
         self.wall_s = 0.0
 
     engine = "runtime"
-
-    def close(self) -> None:
-        """Nothing to give back on the runtime engine (the standalone one holds a build)."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
 
     def set_actor_weights(self, weights) -> None:
         """Actor weights ``(4 distance features x 4 actors)`` (the constant feature's stay)."""

@@ -135,12 +135,6 @@ class StandaloneReachingExperiment(ReachingExperiment):
         self.network = self.loop = self.circuit = self.readout_monitor = None
         self._keys, self._carried = {}, {}
 
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     @property
     def bridge(self):
         raise ConfigError("StandaloneReachingExperiment: the standalone engine has no ArmBridge "
