@@ -105,8 +105,8 @@ def build_code():
 
     For build-time code (``Synapses.connect``): it runs once, when a circuit is built, so
     compiling it with Cython costs a cold start 5–10 s per code object (the synapse-creation
-    templates are the largest Brian2 has; about a third of the test suite's compile time) and
-    saves nothing. Objects' run-time code is generated at ``run()`` with the target in force then.
+    templates are the largest Brian2 has: 313 s of the 684 s of compile a cold test suite
+    logged in its processes) and saves nothing. Objects' run-time code is generated at ``run()`` with the target in force then.
     Our connections are deterministic (explicit ``i``, ``j`` or all-to-all; the random draws are
     NumPy's, made before), so the numpy target builds the same synapses, in the same order.
     Does nothing on a standalone device, which generates its own code.

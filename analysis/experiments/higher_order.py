@@ -68,8 +68,8 @@ from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
-__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES", "Rig", "make_rig",
-           "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
+__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES",
+           "Rig", "make_rig", "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
            "score_dorsal", "simulate", "straight_reaches"]
 
 #: Hand start (m) of every demonstration, and the object (class k) at each target.
@@ -187,6 +187,8 @@ class Rig(Closing):
         self.n = int(round(trial_s / float(CONTROL / second)))
         objs = []
         self.circuit = self.dorsal = self.spikes = self.dspikes = None
+        #: the dorsal liquid's rates (Hz) in the first watched trial (watch_demonstrations)
+        self.first_watch_rates = None
         if config is not False:
             self.config = HigherOrderConfig() if config is None else config
             self.circuit = build_higher_order_circuit(self.config,
