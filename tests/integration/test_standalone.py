@@ -2,10 +2,13 @@
 
 Each build runs under ``cpp_standalone`` (a C++ compiler is needed; a warm project directory
 recompiles nothing) and gives the device back at its end. The runtime side of a comparison runs
-first (its objects must be created on the runtime device), on the Cython target, whose floating
-point is the standalone build's: with exploration off the liquid is deterministic, so the two
-engines' trials agree spike for spike; the arm differs only by its integrator (rk4 every step
-against solve_ivp every period).
+first (its objects must be created on the runtime device). The reaching comparisons run it on the
+Cython target, whose floating point is the standalone build's: with exploration off the liquid is
+deterministic, so the two engines' trials agree spike for spike; the arm differs only by its
+integrator (rk4 every step against solve_ivp every period). The reward and Fig 17 comparisons
+(deterministic inputs, agreement to 1e-9) run their runtime side on the numpy target: what they
+compare is the coupling (Python operations against Brian2 code), and on Cython their 34 code
+objects, which no other test compiles, cost about 1.5 min of a cold cache's CPU time.
 """
 
 import dataclasses
@@ -180,7 +183,6 @@ def _deterministic_reward_config():
                                critic_learning_rate=0.18)
 
 
-@pytest.mark.cython
 def test_reward_trials_agree_with_the_runtime_engine():
     """fig11's trial logic as Brian2 code: with deterministic inputs three learning trials give
     the runtime engine's per-block history (features, P, δ, rewards, outputs, the actors'
@@ -311,7 +313,6 @@ def _agree(got, ref):
         assert np.max(np.abs(tr[key] - ref_tr[key])) <= 1e-9, key
 
 
-@pytest.mark.cython
 def test_fig17_trials_agree_with_the_runtime_engine():
     """Fig 17's rigs with deterministic inputs, on both engines: a teacher-forced trial, a
     free-running trial with the readout fitted on it installed, and the dorsal stream watching a

@@ -143,14 +143,16 @@ def _ventral_readouts(seed):
     return out
 
 
-@pytest.mark.cython
 def test_ventral_liquid_keeps_the_image_that_the_input_baseline_buries():
     """While shown, the class is read from the liquid well above chance (0.25). In the blank after
     the image every input fires at the same 2 Hz baseline; the liquid ignores it, so the fading
     trace of its response still gives the class, while the input's trace is buried in baseline
     spikes. Measured over 8 networks at this size (5 Cython, 3 numpy): liquid 0.90-0.975 while
     shown; after the offset liquid 0.35-0.80 against input 0.25-0.43, liquid - input 0.075-0.50
-    (mean 0.33)."""
+    (mean 0.33). Runs on the numpy target (its 14 code objects, compiled by no other test, cost
+    more of a cold cache than the numpy run's 17 s); seeds 41, 51, 61, 71 there (session 10):
+    shown 0.95, 0.975, 0.925, 0.95; after liquid 0.65, 0.70, 0.675, 0.50 against input 0.25,
+    0.40, 0.25, 0.25."""
     runs = [_ventral_readouts(seed) for seed in (41, 51)]
     for r in runs:
         assert r["shown", "liquid"] >= 0.85
