@@ -59,25 +59,32 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from brian2 import SpikeMonitor, StateMonitor, Subgroup
+from brian2 import SpikeMonitor, StateMonitor, Subgroup, second
 
 from spiking_obs.errors import ConfigError, PlantError
-from spiking_obs.motor.force import DIRECTIONS
+from spiking_obs.motor.force import DIRECTIONS, HigherOrderForce
 from spiking_obs.substrate.liquid import LiquidConfig, MergedSubstrateBuilder
 from spiking_obs.motor.arm import TwoLinkArm
 from spiking_obs.runtime import build_code, rng_for
 
 from .distance import DistanceConfig
 from .dorsal import DorsalConfig, build_dorsal_stream, declare_dorsal_stream
-from .higher_order import (DRIVE_CLIP, HigherOrderConfig, build_higher_order_circuit,
-                           declare_higher_order_circuit)
+from .higher_order import (DRIVE_CLIP, HigherOrderCircuit, HigherOrderConfig,
+                           build_higher_order_circuit, declare_higher_order_circuit)
 from .observation import InternalArmModel, ObservationConfig, train_state_estimation
-from .reaching import (ReachingConfig, ReachingController, build_reaching_circuit,
-                       declare_reaching_circuit)
+from .reaching import (MovementRules, ReachingCircuit, ReachingConfig, ReachingController,
+                       build_reaching_circuit, declare_reaching_circuit)
 from .state_estimation import JointCodeConfig, ProprioceptionCode, add_proprioception
+from .transfer import (check_same_config, check_same_structure, higher_order_structure,
+                       reaching_structure)
 from .visual import VentralNetworkConfig, build_ventral_stream, declare_ventral_stream
 
-__all__ = ["AgentConfig", "Agent", "AgentController", "build_agent"]
+__all__ = ["AgentConfig", "Agent", "AgentController", "build_agent", "STRUCTURE_PATHWAYS"]
+
+#: The pathways whose structure generator ``build_agent(structure_keys=)`` may key otherwise
+#: than its default ``rng_for(seed, prefix, pathway)`` (the reaching circuit is always drawn
+#: as ``build_reaching_circuit(seed=seed)`` draws it).
+STRUCTURE_PATHWAYS = ("state_estimation", "higher_order", "dorsal", "proprioception", "ventral")
 
 
 @dataclass(frozen=True)
@@ -137,6 +144,14 @@ class AgentController(ReachingController):
     label of the forward model's estimate into the planner; in covert mode the posture, hand and
     torque are the internal copy's (:class:`~circuits.observation.InternalArmModel`, driven) and
     the real arm is checked still.
+
+    The higher-order torque acts only in a movement started with a ``force``
+    (:meth:`begin`): from movement onset (the end of ``settle``, when the actors first act, as
+    :class:`~circuits.reaching.DemonstratingController` adds its force) the attractor runs free
+    for the force's ``(F0, decay)`` and its readout force pushes along the force's direction.
+    Without one the attractor is not engaged and adds nothing: a trained attractor's readout is
+    not zero at rest (2.5 N on average, up to 4.6 N, in a plain 1 m reach of seed 0's quick
+    agent, which then stopped 5.6 cm short of its target instead of 2.5 cm).
     """
 
     def __init__(self, circuit, higher_order, proprioception: ProprioceptionCode,
@@ -149,12 +164,23 @@ class AgentController(ReachingController):
         self._frozen_state: np.ndarray | None = None
         self._ho_out = higher_order.unit.variables["out"]
         self._ho_index = DIRECTIONS.index(higher_order.config.direction)
+        self.force_on = False                # the higher-order torque acts (from onset)
+        self._pending: tuple | None = None   # (force, object label) to start at onset
 
-    def begin(self, mode: str, start=None, targets=None, *, covert: bool = False) -> None:
+    def begin(self, mode: str, start=None, targets=None, *, covert: bool = False,
+              force: HigherOrderForce | None = None, object_label: int | None = None) -> None:
         """Start a trial (:meth:`ReachingController.begin`); ``covert``: the real arm stays
-        where it is and the internal copy starts at ``start``."""
+        where it is and the internal copy starts at ``start``; ``force``: the attractor runs
+        free for its ``(F0, decay)`` from movement onset, told the object class
+        ``object_label``, and its force pushes along ``force.direction`` (``None``: no
+        higher-order torque)."""
+        if force is not None and not isinstance(force, HigherOrderForce):
+            raise ConfigError(f"AgentController.begin.force: expected a HigherOrderForce or "
+                              f"None, got {force!r}")
         real = self.bridge.state.copy()
         super().begin(mode, start, targets)
+        self.force_on = False
+        self._pending = None if force is None or mode == "distance" else (force, object_label)
         self.covert = bool(covert) and mode != "distance"
         if self.covert:
             self.bridge.frozen = True
@@ -162,10 +188,23 @@ class AgentController(ReachingController):
             self._frozen_state = real.copy()
             self.internal.reset(self.start_state(start))
 
+    def finish(self) -> None:
+        """Back to idle; the higher-order torque off until a movement with a force."""
+        super().finish()
+        self.force_on = False
+        self._pending = None
+
     def higher_order_force(self) -> float:
         """The attractor's force now (N, >= 0: its ``out`` as Brian2 computed it, clipped)."""
         c = self.higher_order.config
         return c.force_scale * float(np.clip(self._ho_out.get_value()[0], 0.0, DRIVE_CLIP))
+
+    def _start_force(self, t) -> None:
+        """At movement onset: the attractor set free for the pending force, its torque on."""
+        force, label = self._pending
+        self.higher_order.start_trial(force, t * second, closed=True, object_label=label)
+        self._ho_index = DIRECTIONS.index(force.direction)
+        self._pending, self.force_on = None, True
 
     def higher_order_torque(self, q, force: float | None = None) -> np.ndarray:
         """Joint torque (N·m) of the attractor's force (default: :meth:`higher_order_force`)."""
@@ -177,7 +216,7 @@ class AgentController(ReachingController):
         """Reaching + higher-order torque; in covert mode, on the internal copy, which it steps."""
         y = self.internal.state if self.covert else y
         tau = super().torque(t, y)
-        if self.movement.mode not in ("idle", "distance"):
+        if self.force_on and self.movement.mode not in ("idle", "distance"):
             force = self.higher_order_force()
             if force != 0.0:     # no force, no torque: the field need not be evaluated
                 tau = tau + self.higher_order_torque(y[:2], force)
@@ -197,6 +236,8 @@ class AgentController(ReachingController):
             self.proprioception.output(t, y)
             self.internal_label(y)
         super().on_period(t, y)
+        if self._pending is not None and self.movement.periods == self._settle_periods + 1:
+            self._start_force(t)
 
     def internal_label(self, y) -> None:
         """Label the posture ``y`` (the copy's when covert) and tell the planner."""
@@ -227,12 +268,20 @@ class Agent:
         The internal copy of the arm (one copy, driven by the controller in covert mode).
     substrate : spiking_obs.substrate.liquid.Substrate
         The merged substrate of every pathway's liquids and inputs (``.part(name)`` per pathway).
+    seed : int
+        The experiment seed the agent was built from (``None`` for an agent assembled by hand).
+    structure_keys : dict
+        The key of each pathway's structure generator after the seed
+        (``rng_for(seed, *structure_keys[name])``), for :data:`STRUCTURE_PATHWAYS`.
     """
 
     def __init__(self, config, reaching, higher_order, dorsal, ventral, state_estimation,
-                 proprioception, prefix: str, substrate=None):
+                 proprioception, prefix: str, substrate=None, *, seed: int | None = None,
+                 structure_keys: dict | None = None):
         self.config = config
         self.prefix = prefix
+        self.seed = seed
+        self.structure_keys = dict(structure_keys or {})
         self.substrate = substrate
         self.reaching, self.higher_order = reaching, higher_order
         self.dorsal, self.ventral = dorsal, ventral
@@ -290,16 +339,23 @@ class Agent:
         return mon
 
     # -- modes ----------------------------------------------------------------------------------
-    def execute(self, start, targets) -> None:
+    def execute(self, start, targets, force: HigherOrderForce | None = None,
+                object_label: int | None = None) -> None:
         """Execution: the arm starts at rest at ``start`` (m) and reaches ``targets`` in order
-        (the trained policy, no exploration or learning). Then ``run()`` the Network."""
-        self.controller.begin("follow", start, self.controller.check_points(targets, "execute"))
+        (the trained policy, no exploration or learning); with ``force``
+        (:class:`~spiking_obs.motor.force.HigherOrderForce`) the attractor's free-running force
+        for its ``(F0, decay)`` bends the reach along its direction from movement onset
+        (:class:`AgentController`). Then ``run()`` the Network."""
+        self.controller.begin("follow", start, self.controller.check_points(targets, "execute"),
+                              force=force, object_label=object_label)
 
-    def observe(self, start, targets) -> None:
+    def observe(self, start, targets, force: HigherOrderForce | None = None,
+                object_label: int | None = None) -> None:
         """Covert observation: the real arm stays frozen where it is; the internal copy starts
-        at ``start`` and the motor commands drive it to ``targets``. Then ``run()``."""
+        at ``start`` and the motor commands (with ``force`` as in :meth:`execute`) drive it to
+        ``targets``. Then ``run()``."""
         self.controller.begin("follow", start, self.controller.check_points(targets, "observe"),
-                              covert=True)
+                              covert=True, force=force, object_label=object_label)
 
     def finish(self) -> None:
         """After a ``run()``: the controller back to idle."""
@@ -313,8 +369,76 @@ class Agent:
         """The demonstrator's hand (m) as the dorsal stream sees it (``None``: out of view)."""
         self.dorsal.set_hand(xy)
 
+    # -- trained parts (docs/model.md §0: what is loaded from where) ----------------------------
+    def _check_seed(self, who: str, seed) -> None:
+        if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) \
+                or self.seed is None or int(seed) != self.seed:
+            raise ConfigError(f"{who}.seed: the trained circuit was drawn from seed {seed!r}; "
+                              f"accepted: this agent's seed {self.seed!r} (build_agent(rng=...))")
 
-def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent") -> Agent:
+    def load_policy(self, circuit: ReachingCircuit, *, seed: int,
+                    rules: MovementRules | None = None) -> None:
+        """Copy a trained reaching circuit's plastic values into the agent's reaching circuit.
+
+        ``circuit`` is the circuit of a trained reaching experiment (Fig 16's), built from
+        ``seed`` with the agent's reaching config. Its config is compared field by field and its
+        structure array by array (:mod:`circuits.transfer`; the agent's liquid lives in the
+        merged substrate, so Brian2's name-based restore cannot map it), then the trained values
+        are copied through the circuits' setters: the distance readout (weights onto (dx, dy)
+        and bias), the actor and the critic weights. ``rules``: the movement rules the policy
+        was trained and tested with (the experiment's ``training.rules``; default: keep the
+        controller's). Nothing else of a reach depends on training: eligibility traces and
+        block values restart with every trial.
+
+        Raises
+        ------
+        ConfigError
+            Another seed, another reaching config, a structure that differs.
+        """
+        who = "Agent.load_policy"
+        if not isinstance(circuit, ReachingCircuit):
+            raise ConfigError(f"{who}.circuit: expected a trained ReachingCircuit, got "
+                              f"{circuit!r}")
+        self._check_seed(who, seed)
+        check_same_config(who, "circuit.config", circuit.config, self.config.reaching)
+        check_same_structure(who, reaching_structure(self.reaching), reaching_structure(circuit))
+        if rules is not None and not isinstance(rules, MovementRules):
+            raise ConfigError(f"{who}.rules: expected a MovementRules or None, got {rules!r}")
+        self.reaching.distance.set_weights(*circuit.distance.weights())
+        ac = circuit.actor_critic
+        self.reaching.actor_critic.set_weights(critic=ac.critic_matrix, actor=ac.actor_matrix)
+        if rules is not None:
+            self.controller.rules = rules
+
+    def load_attractor(self, circuit: HigherOrderCircuit, *, seed: int) -> None:
+        """Copy a trained higher-order circuit's attractor readout (``w_ro``, the unit's
+        ``out_bias``) into the agent's higher-order circuit, after checking that the two are the
+        same circuit (config, structure: :mod:`circuits.transfer`). The trained circuit of
+        Figs 17–20 is drawn from its own key: build the agent with ``structure_keys=
+        {"higher_order": that key}`` (:func:`analysis.experiments.agent.trained_agent` does).
+
+        Raises
+        ------
+        ConfigError
+            Another seed, another higher-order config, a structure that differs (another key).
+        """
+        who = "Agent.load_attractor"
+        if not isinstance(circuit, HigherOrderCircuit):
+            raise ConfigError(f"{who}.circuit: expected a trained HigherOrderCircuit, got "
+                              f"{circuit!r}")
+        self._check_seed(who, seed)
+        check_same_config(who, "circuit.config", circuit.config, self.config.higher_order)
+        key = self.structure_keys.get("higher_order")
+        check_same_structure(who, higher_order_structure(self.higher_order),
+                             higher_order_structure(circuit),
+                             f"; this agent's higher-order circuit is drawn from key {key!r}: "
+                             f"build it with structure_keys={{'higher_order': <the trained "
+                             f"circuit's key>}}")
+        self.higher_order.install_readout(*circuit.installed_readout())
+
+
+def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent",
+                structure_keys: dict | None = None) -> Agent:
     """Build the agent's Brian2 objects (never builds a Network, never runs).
 
     Parameters
@@ -326,19 +450,44 @@ def build_agent(config: AgentConfig | None = None, *, rng, prefix: str = "agent"
         alone for the same seed).
     prefix : str
         Prefix of the higher-order and visual objects' names (fixed).
+    structure_keys : dict, optional
+        Pathway (of :data:`STRUCTURE_PATHWAYS`) → the key (a tuple of str/int) of its structure
+        generator after the seed; default ``(prefix, pathway)``. A trained circuit drawn
+        elsewhere (Fig 17's attractor: ``("fig17", "circuit")``) can be loaded only into a
+        pathway drawn from the same key (:meth:`Agent.load_attractor`).
     """
     config = AgentConfig() if config is None else config
     if not isinstance(config, AgentConfig):
         raise ConfigError(f"build_agent.config: expected an AgentConfig, got {config!r}")
-    if not isinstance(rng, (int, np.integer)):
+    if not isinstance(rng, (int, np.integer)) or isinstance(rng, bool):
         raise ConfigError(f"build_agent.rng: expected an int seed, got {rng!r}")
+    keys = _structure_keys(structure_keys, prefix)
     with build_code():     # build-time code through the numpy target (spiking_obs.runtime)
-        return _build(config, int(rng), prefix)
+        return _build(config, int(rng), prefix, keys)
 
 
-def _build(config: AgentConfig, seed: int, prefix: str) -> Agent:
+def _structure_keys(given, prefix: str) -> dict:
+    """Every pathway's structure key: ``given``'s, checked, else ``(prefix, pathway)``."""
+    given = {} if given is None else given
+    if not isinstance(given, dict):
+        raise ConfigError(f"build_agent.structure_keys: expected a dict or None, got {given!r}")
+    for name, key in given.items():
+        if name not in STRUCTURE_PATHWAYS:
+            raise ConfigError(f"build_agent.structure_keys: unknown pathway {name!r}; accepted: "
+                              f"{STRUCTURE_PATHWAYS}")
+        if not (isinstance(key, tuple) and key
+                and all(isinstance(k, (str, int)) and not isinstance(k, bool) for k in key)):
+            raise ConfigError(f"build_agent.structure_keys[{name!r}]: expected a non-empty "
+                              f"tuple of str and int, got {key!r}")
+    return {name: tuple(given.get(name, (prefix, name))) for name in STRUCTURE_PATHWAYS}
+
+
+def _build(config: AgentConfig, seed: int, prefix: str, keys: dict) -> Agent:
+    def rng(name):
+        return rng_for(seed, *keys[name])
+
     arm = TwoLinkArm(damping=config.reaching.joint_damping)   # build_reaching_circuit's default
-    models = train_state_estimation(rng_for(seed, prefix, "state_estimation"),
+    models = train_state_estimation(rng("state_estimation"),
                                     n_reaches=config.n_reaches, n_labels=config.n_labels, arm=arm)
     code_cfg: JointCodeConfig = models.forward.config.code
     # every pathway's liquids and inputs: parts of one substrate, each drawn from its own
@@ -348,14 +497,13 @@ def _build(config: AgentConfig, seed: int, prefix: str) -> Agent:
              "ventral": f"{prefix}_ventral"}
     declare_reaching_circuit(merged, config.reaching, seed=seed)
     declare_higher_order_circuit(merged, config.higher_order,
-                                 rng=rng_for(seed, prefix, "higher_order"),
+                                 rng=rng("higher_order"),
                                  prefix=names["higher_order"])
-    declare_dorsal_stream(merged, config.dorsal, rng=rng_for(seed, prefix, "dorsal"),
+    declare_dorsal_stream(merged, config.dorsal, rng=rng("dorsal"),
                           prefix=names["dorsal"])
-    add_proprioception(merged.part(f"{prefix}_proprioception",
-                                   rng_for(seed, prefix, "proprioception")),
+    add_proprioception(merged.part(f"{prefix}_proprioception", rng("proprioception")),
                        "proprioception", code_cfg)
-    declare_ventral_stream(merged, config.ventral, rng=rng_for(seed, prefix, "ventral"),
+    declare_ventral_stream(merged, config.ventral, rng=rng("ventral"),
                            prefix=names["ventral"])
     substrate = merged.build()
     reaching = build_reaching_circuit(config.reaching, seed=seed, arm=arm, substrate=substrate)
@@ -367,4 +515,4 @@ def _build(config: AgentConfig, seed: int, prefix: str) -> Agent:
     ventral = build_ventral_stream(config.ventral, prefix=names["ventral"], substrate=substrate,
                                    clock=reaching.clock)
     return Agent(config, reaching, higher, dorsal, ventral, models, proprioception, prefix,
-                 substrate)
+                 substrate, seed=seed, structure_keys=keys)

@@ -370,18 +370,35 @@ class HigherOrderCircuit:
     def readout_values(self, readout: LinearReadout) -> tuple[np.ndarray, float]:
         """A fitted attractor readout's Brian2 values: ``w_ro`` (n_attractor,) in synapse order
         and the unit's ``out_bias``, checked finite. Writes nothing."""
-        w = np.asarray(readout.weights, dtype=float).reshape(-1)
+        return self._checked(readout.weights, readout.bias)
+
+    def _checked(self, weights, bias) -> tuple[np.ndarray, float]:
+        w = np.asarray(weights, dtype=float).reshape(-1)
         if w.shape != (self.attractor.size,) or not np.isfinite(w).all():
             raise ConfigError(f"HigherOrderCircuit.set_weights: expected {self.attractor.size} "
                               f"finite weights, got shape {w.shape}")
-        return w, float(readout.bias)
+        if not np.isfinite(float(bias)):
+            raise ConfigError(f"HigherOrderCircuit.set_weights: expected a finite bias, got "
+                              f"{bias!r}")
+        return w, float(bias)
 
     def set_weights(self, readout: LinearReadout) -> None:
         """Install a fitted attractor readout (weights (n_attractor,), bias) into Brian2."""
-        w, bias = self.readout_values(readout)
+        self.install_readout(*self.readout_values(readout))
+
+    def install_readout(self, weights, bias: float) -> None:
+        """Install readout values as Brian2 holds them (:meth:`installed_readout` of another
+        build of this circuit): ``w_ro`` (n_attractor,) in synapse order (per unit of trace)
+        and the unit's ``out_bias`` (normalised force)."""
+        w, bias = self._checked(weights, bias)
         self.readout_synapses.w_ro = w
         self.unit.out_bias = bias
         self.fitted = True
+
+    def installed_readout(self) -> tuple[np.ndarray, float]:
+        """The readout as Brian2 holds it now: ``(w_ro (n_attractor,), out_bias)`` (copies)."""
+        return (np.array(self.readout_synapses.w_ro[:], dtype=float),
+                float(self.unit.out_bias[0]))
 
     def force(self) -> float:
         """The force (N) the attractor exerts now, along :attr:`HigherOrderConfig.direction`."""

@@ -68,8 +68,8 @@ from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
-__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "HigherOrderSizes", "SIZES",
-           "Rig", "make_rig", "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
+__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "CIRCUIT_KEY", "HigherOrderSizes",
+           "SIZES", "Rig", "make_rig", "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
            "score_dorsal", "simulate", "straight_reaches"]
 
 #: Hand start (m) of every demonstration, and the object (class k) at each target.
@@ -81,6 +81,11 @@ RATE_LIQUIDS = ("attractor", "planner", "dorsal")
 
 #: The control period: the watcher writes the demonstration, monitors sample, every 10 ms.
 CONTROL = 10 * ms
+
+#: The key (after the seed) of the generator the rig's higher-order circuit is drawn from: the
+#: structure of Figs 17–20's attractor, which an agent must share to load its readout
+#: (:func:`analysis.experiments.agent.trained_agent`).
+CIRCUIT_KEY = ("fig17", "circuit")
 
 
 @dataclass(frozen=True)
@@ -192,7 +197,7 @@ class Rig(Closing):
         if config is not False:
             self.config = HigherOrderConfig() if config is None else config
             self.circuit = build_higher_order_circuit(self.config,
-                                                      rng=rng_for(self.seed, "fig17", "circuit"))
+                                                      rng=rng_for(self.seed, *CIRCUIT_KEY))
             self.spikes = SpikeMonitor(self.circuit.substrate.neurons, name="fig17_spikes")
             self.unit = StateMonitor(self.circuit.unit, ["out", "drive", "teacher"], record=0,
                                      dt=CONTROL, name="fig17_unit")

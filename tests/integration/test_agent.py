@@ -12,7 +12,8 @@ from circuits.higher_order import build_higher_order_circuit
 from circuits.reaching import BIAS_FEATURE, PRIMITIVES, ReachingController, build_reaching_circuit
 from circuits.visual import build_ventral_stream
 from spiking_obs.runtime import rng_for
-from spiking_obs.errors import PlantError
+from spiking_obs.errors import ConfigError, PlantError
+from spiking_obs.motor.force import HigherOrderForce
 
 QUICK = AgentConfig.quick()
 START, TARGET = (0.0, 1.1), (0.25, 1.25)
@@ -204,13 +205,17 @@ def test_reaching_equals_the_reaching_circuit_alone_when_the_higher_order_force_
     assert np.ptp(h_alone[:, 0]) > 0.02                   # the hand did move
 
     paths = {}
-    for out in (0.0, 0.2):   # the force zero, and a control with 0.2 · force_scale on "up"
+    # no force, and a control with 0.2 · force_scale on "up" from onset (the unfitted readout
+    # relaxes to its bias, which starts where the force's F0 puts it)
+    for out in (0.0, 0.2):
         agent = build_agent(QUICK, rng=3)
         _drive_right(agent.reaching, LIQUID_WEIGHT)
         agent.higher_order.unit.out_bias = out
         agent.higher_order.unit.out = out
         net = Network(agent.objects)
-        agent.execute(START, [TARGET])
+        scale = QUICK.higher_order.force_scale
+        agent.execute(START, [TARGET], force=HigherOrderForce(out * scale, 2.0, "up")
+                      if out else None)
         net.run(300 * ms, namespace={})
         agent.finish()
         paths[out] = agent.bridge.history()["hand"]
@@ -227,3 +232,88 @@ def test_covert_mode_refuses_a_real_arm_that_moved():
     agent.bridge.state = agent.bridge.state + np.array([0.0, 1e-12, 0.0, 0.0])
     with pytest.raises(PlantError, match="real arm moved"):
         net.run(30 * ms, namespace={})
+
+
+# -- the agent with its trained parts (analysis.experiments.agent; Cython: training) -------------
+#: A reach the quick policy makes on seeds 0–2 (within its 3 cm follow tolerance, no timeout):
+#: the first reach of the demonstrations of Figs 18–20, 1 m left to right.
+TRAINED_START, TRAINED_TARGET = (-0.5, 1.1), (0.5, 1.1)
+#: Simulated seconds of an executed or covert reach: settle (0.1 s) + follow_timeout (1.5 s).
+REACH_S = 1.6
+#: Free-running attractor trials: (F0 N, decay 1/s, object class), 1.5 s each (an execution).
+ATTRACTOR_TRIALS = ((30.0, 2.0, 0), (20.0, 1.5, 1), (35.0, 3.0, 3))
+ATTRACTOR_STEPS = 150
+
+
+def _with_network(agent):
+    """``(agent, monitor of its higher-order unit's out every 10 ms, Network)``: Brian2 lets an
+    object run in one Network only, so each agent gets its one here."""
+    mon = agent.state_monitor(f"{agent.prefix}_higher_order_unit", "out", record=0, dt=10 * ms)
+    return agent, mon, Network(agent.objects)
+
+
+def _reach(agent, net, mode: str, start, target, seed: int) -> None:
+    """Run ``agent.execute`` or ``agent.observe`` (``mode``) from ``start`` to ``target`` for
+    :data:`REACH_S`; Brian2 seeded from the seed and the mode."""
+    import brian2
+    from brian2 import second
+
+    brian2.seed(int(rng_for(seed, "test-agent", mode).integers(2**31)))
+    getattr(agent, mode)(start, [target])
+    net.run(REACH_S * second, namespace={})
+    agent.finish()
+
+
+def _hand(agent, y) -> np.ndarray:
+    return np.asarray(agent.reaching.arm.forward_kinematics(np.asarray(y)[:2]))
+
+
+def _free_attractor(agent, mon, net, f0: float, decay: float, label: int,
+                    seed: int) -> np.ndarray:
+    """The agent's higher-order readout force (N, one per 10 ms) in a free-running trial of
+    :data:`ATTRACTOR_STEPS` periods for ``(f0, decay)`` and object class ``label`` (the arm
+    idle: the attractor has no arm feedback), from freshly reset liquids."""
+    import brian2
+    from brian2 import second
+
+    from circuits.higher_order import DRIVE_CLIP
+    from spiking_obs.motor.force import HigherOrderForce
+
+    ho = agent.higher_order
+    key = ("test-agent-attractor", f0, decay, label)
+    ho.substrate.reset_state(rng_for(seed, *key, "reset"))
+    brian2.seed(int(rng_for(seed, *key).integers(2**31)))
+    ho.start_trial(HigherOrderForce(f0, decay, ho.config.direction), net.t, closed=True,
+                   object_label=label)
+    net.run(ATTRACTOR_STEPS * 0.01 * second, namespace={})
+    out = np.asarray(mon.out[0])[-ATTRACTOR_STEPS:]
+    return ho.config.force_scale * np.clip(out, 0.0, DRIVE_CLIP)
+
+
+def test_loading_refuses_another_seed_config_or_structure():
+    """A trained circuit of another seed, reaching config or structure key is refused with one
+    ConfigError naming the parameter, the value and what is accepted (untrained circuits here:
+    the checks come before any value is copied)."""
+    from analysis.experiments.higher_order import CIRCUIT_KEY
+    from analysis.experiments.reaching import quick_config
+
+    agent = build_agent(QUICK, rng=0)
+    with pytest.raises(ConfigError, match=r"load_policy.seed: .*seed 1.*accepted: .*seed 0"):
+        agent.load_policy(build_reaching_circuit(QUICK.reaching, seed=1), seed=1)
+    with pytest.raises(ConfigError, match=r"circuit.config: .*distance.liquid.shape: got "
+                                          r"\(5, 5, 4\); accepted: \(4, 4, 4\)"):
+        agent.load_policy(build_reaching_circuit(quick_config().circuit, seed=0), seed=0)
+    # the right seed claimed for a circuit drawn from another: its structure differs
+    with pytest.raises(ConfigError, match=r"structure differs .* at 'distance\."):
+        agent.load_policy(build_reaching_circuit(QUICK.reaching, seed=1), seed=0)
+    with pytest.raises(ConfigError, match=r"load_policy.circuit: expected a trained"):
+        agent.load_policy(agent.higher_order, seed=0)
+    # Fig 17's attractor is drawn from its rig's key, the agent's default is its own
+    rig_circuit = build_higher_order_circuit(QUICK.higher_order, rng=rng_for(0, *CIRCUIT_KEY))
+    with pytest.raises(ConfigError, match=r"drawn from key \('agent', 'higher_order'\)"):
+        agent.load_attractor(rig_circuit, seed=0)
+    keyed = build_agent(QUICK, rng=0, structure_keys={"higher_order": CIRCUIT_KEY})
+    keyed.load_attractor(rig_circuit, seed=0)          # the same structure: accepted
+    assert keyed.higher_order.fitted
+    with pytest.raises(ConfigError, match=r"structure_keys: unknown pathway 'reaching'"):
+        build_agent(QUICK, rng=0, structure_keys={"reaching": ("x",)})
