@@ -11,14 +11,20 @@ readout and policy that move the arm (the benchmark measures cost, not skill), a
   timed as a one-step run just before), and the process CPU time (less moved by other jobs);
 * then, in a **separate** run per mode, Brian2's profile's top entries: profiling times every
   object at every step (two clock reads each), which slows the run by 15–35 %, so the timed run
-  is not profiled.
+  is not profiled;
+* with ``--trained``, the same RTFs, in the same process right after, of the agent carrying its
+  trained parts (:func:`analysis.experiments.agent.trained_agent`: Fig 16's policy and the
+  attractor readout of Figs 18–20, trained first if this process has not; with ``--quick`` the
+  quick policy, ~25 s of training in all). That agent is a different size (the policy's distance
+  liquid, the attractor's 5 × 5 × 5 liquids), so the two rows compare the agent the figures
+  would run against the test-size one, not the same network loaded and unloaded.
 
 ``run()`` is timed inside :func:`spiking_obs.runtime.frozen_gc`, as the package's experiments
 run it (``--no-frozen-gc``: without, i.e. with Brian2's full ``gc.collect()`` at every start).
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_agent.py [--target cython|numpy] [--cold]
         [--seconds S] [--repeats N] [--profile-seconds S] [--quick]
-        [--modes execute observe] [--top N] [--no-frozen-gc]
+        [--modes execute observe] [--top N] [--no-frozen-gc] [--trained]
 
 Run it against another checkout with ``PYTHONPATH=<checkout>`` (it uses only ``build_agent``,
 ``execute``, ``observe`` and ``finish``), back to back on the same machine, and compare ratios:
@@ -78,12 +84,14 @@ def main(argv=None) -> None:
     parser.add_argument("--no-frozen-gc", dest="frozen_gc", action="store_false",
                         help="time run() without spiking_obs.runtime.frozen_gc (its full "
                              "gc.collect() at every start)")
+    parser.add_argument("--trained", action="store_true",
+                        help="then time the agent with its trained parts too (trains them "
+                             "first: Fig 16's policy, the attractor; use with --quick)")
     args = parser.parse_args(argv)
 
-    from brian2 import Network, ms, prefs, profiling_summary, second
+    from brian2 import prefs
 
     from circuits.agent import AgentConfig, build_agent
-    from circuits.reaching import BIAS_FEATURE, PRIMITIVES
 
     prefs.codegen.target = args.target
     if args.cold:
@@ -92,7 +100,29 @@ def main(argv=None) -> None:
     print(f"load average at start: {_load()}")
     t0 = time.perf_counter()
     agent = build_agent(config, rng=0)
-    build_s = time.perf_counter() - t0
+    _fixed_policy(agent)
+    _bench(agent, time.perf_counter() - t0, "untrained", args)
+    if args.trained:
+        from analysis.experiments.agent import trained_agent
+
+        from analysis.experiments.attractor import ATTRACTOR_SIZES, trained_attractor
+        from analysis.experiments.demonstrations import trained_policy
+        from circuits.observation import ObservationConfig
+
+        t0 = time.perf_counter()     # the training (as trained_agent would do it), timed apart
+        trained_policy(0, args.quick)
+        trained_attractor(0, ObservationConfig(),
+                          ATTRACTOR_SIZES.quick if args.quick else ATTRACTOR_SIZES.paper)
+        print(f"[trained] policy and attractor trained in {time.perf_counter() - t0:.1f} s")
+        t0 = time.perf_counter()
+        agent = trained_agent(0, args.quick)     # from the store: built and loaded
+        _bench(agent, time.perf_counter() - t0, "trained", args)
+
+
+def _fixed_policy(agent) -> None:
+    """A fixed readout and policy that move the arm (+x): the untrained agent's."""
+    from circuits.reaching import BIAS_FEATURE, PRIMITIVES
+
     circuit = agent.reaching
     n = circuit.distance.n_neurons
     w = np.random.default_rng(0).normal(0.0, 0.01, size=(n, 2))
@@ -101,17 +131,22 @@ def main(argv=None) -> None:
     actors[:] = 0.0
     actors[BIAS_FEATURE, PRIMITIVES.index("right")] = 1.0
     circuit.actor_critic.set_weights(actor=actors)
-    net = Network(agent.objects, name="bench_agent_network")
 
+
+def _bench(agent, build_s: float, label: str, args) -> None:
+    """Compile (first run), then time each mode of ``agent`` (``label``: which agent)."""
+    from brian2 import Network, ms, profiling_summary, second
+
+    net = Network(agent.objects, name=f"bench_agent_{label}_network")
     agent.execute((0.0, 1.1), [(0.3, 1.2)])
     t0 = time.perf_counter()
     net.run(20 * ms, namespace={})
     first_s = time.perf_counter() - t0
     agent.finish()
     n_obj, n_neurons, n_syn = _size(agent)
-    print(f"target {args.target}, {'quick' if args.quick else 'paper'} sizes, {n_obj} Brian2 "
-          f"objects, {n_neurons} neurons in NeuronGroups, {n_syn} synapses")
-    print(f"build {build_s:.1f} s + first run (20 ms) {first_s:.1f} s = "
+    print(f"[{label}] target {args.target}, {'quick' if args.quick else 'paper'} sizes, {n_obj} "
+          f"Brian2 objects, {n_neurons} neurons in NeuronGroups, {n_syn} synapses")
+    print(f"[{label}] build {build_s:.1f} s + first run (20 ms) {first_s:.1f} s = "
           f"{build_s + first_s:.1f} s{' (cold compile: both compile)' if args.cold else ''}")
     for mode in args.modes:
         for _ in range(args.repeats):
@@ -120,7 +155,7 @@ def main(argv=None) -> None:
             load = _load()
             wall, cpu = _timed_run(net, args.seconds * second, args.frozen_gc)
             agent.finish()
-            print(f"{mode}: {args.seconds:g} s simulated in {wall:.2f} s wall: "
+            print(f"[{label}] {mode}: {args.seconds:g} s simulated in {wall:.2f} s wall: "
                   f"RTF {args.seconds / wall:.2f}, steady {args.seconds / (wall - start):.2f} "
                   f"(run() start-up {start:.2f} s; CPU time {cpu:.2f} s: RTF "
                   f"{args.seconds / cpu:.2f}; load average {load} -> {_load()})")
@@ -132,7 +167,7 @@ def main(argv=None) -> None:
             net.run(args.profile_seconds * second, namespace={}, profile=True)
             wall = time.perf_counter() - t0
             agent.finish()
-            print(f"{mode}, profiled ({args.profile_seconds:g} s simulated, RTF "
+            print(f"[{label}] {mode}, profiled ({args.profile_seconds:g} s simulated, RTF "
                   f"{args.profile_seconds / wall:.2f} with profiling):")
             print(profiling_summary(net, show=args.top))
 

@@ -240,9 +240,27 @@ def test_covert_mode_refuses_a_real_arm_that_moved():
 TRAINED_START, TRAINED_TARGET = (-0.5, 1.1), (0.5, 1.1)
 #: Simulated seconds of an executed or covert reach: settle (0.1 s) + follow_timeout (1.5 s).
 REACH_S = 1.6
-#: Free-running attractor trials: (F0 N, decay 1/s, object class), 1.5 s each (an execution).
+#: Free-running attractor trials: (F0 N, decay 1/s, object class), 1.5 s each (an execution);
+#: slow decays, where a readout of zero weights (the unit relaxing from F0 with its 100 ms time
+#: constant) is far from the analytic force (block NRMSE 1.14, 1.48, 0.80).
 ATTRACTOR_TRIALS = ((30.0, 2.0, 0), (20.0, 1.5, 1), (35.0, 3.0, 3))
 ATTRACTOR_STEPS = 150
+#: Bounds, measured on quick seeds 0, 1, 2 (Cython, load average 8–23 on the shared cores;
+#: session 10). Executed: the hand's last distance to the target 2.5, 1.1, 1.9 cm (the trained
+#: policy's own reach: 2.3, 2.9, 2.6 cm; the control stays 1 m away); the agent's hand path
+#: against the policy's own, mean over the common periods 1.9, 2.2, 2.8 cm (max 4.0, 3.6,
+#: 5.8 cm). Covert: the internal copy's last distance 4.1, 1.6, 1.6 cm, the plant bit for bit
+#: still on every seed.
+EXECUTED_FINAL_M = 0.035
+PATH_MEAN_M = 0.035
+COVERT_FINAL_M = 0.05
+#: The attractor run free in the agent, block NRMSE against the analytic force, mean over
+#: :data:`ATTRACTOR_TRIALS`: 0.31, 0.26, 0.24 (its own rig's records: 0.26, 0.27, 0.25; the
+#: agent's force against the rig's record: 0.13, 0.07, 0.11; the zero-weight control 1.14).
+ATTRACTOR_EXCESS = 0.1      # the agent's NRMSE may exceed the rig's by this much
+ATTRACTOR_NRMSE = 0.4
+AGENT_VS_RIG_NRMSE = 0.25
+CONTROL_NRMSE = 0.8
 
 
 def _with_network(agent):
@@ -317,3 +335,94 @@ def test_loading_refuses_another_seed_config_or_structure():
     assert keyed.higher_order.fitted
     with pytest.raises(ConfigError, match=r"structure_keys: unknown pathway 'reaching'"):
         build_agent(QUICK, rng=0, structure_keys={"reaching": ("x",)})
+
+
+@pytest.fixture(scope="module")
+def trained_agents():
+    """Seed 0's quick agent with its trained parts (Fig 16's quick policy, the attractor of
+    Figs 18–20; trained here first if this process has not), and the same agent without them
+    (the control), each with its Network and its higher-order monitor."""
+    import brian2
+
+    from analysis.experiments.agent import trained_agent
+
+    brian2.prefs.codegen.target = "cython"
+    return {name: _with_network(trained_agent(0, True, policy=on, attractor=on))
+            for name, on in (("trained", True), ("control", False))}
+
+
+def _distance(path, target) -> np.ndarray:
+    return np.hypot(*(np.asarray(path) - np.asarray(target)).T)
+
+
+@pytest.mark.cython
+def test_the_agent_reaches_with_the_loaded_policy_as_the_policy_does(trained_agents):
+    """Executed with the loaded quick policy, the agent's hand ends at the target and follows
+    the trained policy's own reach (other spike draws, so not bit for bit); without the loaded
+    policy it does not move."""
+    from analysis.experiments.demonstrations import trained_policy
+
+    ends = {}
+    for name, (agent, _, net) in trained_agents.items():
+        _reach(agent, net, "execute", TRAINED_START, TRAINED_TARGET, 0)
+        ends[name] = _distance(agent.controller.movement.path, TRAINED_TARGET)
+    assert ends["trained"][-1] < EXECUTED_FINAL_M
+    assert ends["control"].min() > 0.9                  # 1 m away, where it started
+    policy = trained_policy(0, True)
+    mine, theirs = trained_agents["trained"][0].reaching, policy.experiment.circuit
+    for get in (lambda c: c.distance.readout_synapses.w_ro[:],
+                lambda c: c.distance.readout.out_bias[:],
+                lambda c: c.actor_critic.actor_matrix, lambda c: c.actor_critic.critic_matrix):
+        np.testing.assert_array_equal(get(mine), get(theirs))    # every trained value copied
+    own = np.asarray(policy.follow(TRAINED_TARGET, TRAINED_START, key=("test-agent",))["hand"])
+    path = np.asarray(trained_agents["trained"][0].controller.movement.path)
+    n = min(len(own), len(path))
+    assert np.hypot(*(own[:n] - path[:n]).T).mean() < PATH_MEAN_M
+
+
+@pytest.mark.cython
+def test_covert_mode_never_changes_the_executing_plants_state(trained_agents):
+    """Covert, the loaded policy drives the internal copy to the target while the executing
+    plant's state stays bit for bit what it was (checked on the state itself, every period);
+    the control agent's copy does not move, and an execution does change the plant's state."""
+    finals = {}
+    for name, (agent, _, net) in trained_agents.items():
+        real = agent.bridge.state.copy()
+        _reach(agent, net, "observe", TRAINED_START, TRAINED_TARGET, 0)
+        assert np.array_equal(agent.bridge.state, real), name
+        assert np.all(agent.bridge.history()["y"] == real), name
+        finals[name] = _distance([_hand(agent, agent.internal.state)], TRAINED_TARGET)[0]
+    agent, _, net = trained_agents["trained"]
+    assert np.abs(agent.bridge.history()["tau"]).max() > 0     # motor commands were issued
+    assert finals["trained"] < COVERT_FINAL_M
+    assert finals["control"] > 0.9
+    real = agent.bridge.state.copy()
+    _reach(agent, net, "execute", TRAINED_START, TRAINED_TARGET, 0)
+    assert not np.array_equal(agent.bridge.state, real)       # the check can see a change
+
+
+@pytest.mark.cython
+def test_the_loaded_attractor_runs_free_in_the_agent_as_in_its_rig(trained_agents):
+    """The attractor readout loaded into the agent, run free for an (F0, decay), follows the
+    analytic force about as well as the trained attractor's own rig does, and close to the
+    rig's own record; the control agent's zero-weight readout does not follow it."""
+    from analysis.experiments.attractor import ATTRACTOR_SIZES, trained_attractor
+    from analysis.metrics.higher_order import block_nrmse
+    from circuits.observation import ObservationConfig
+
+    attractor = trained_attractor(0, ObservationConfig(), ATTRACTOR_SIZES.quick)
+    t = 0.01 * np.arange(ATTRACTOR_STEPS)
+    err = {"agent": [], "rig": [], "agent_vs_rig": [], "control": []}
+    for f0, decay, label in ATTRACTOR_TRIALS:
+        analytic = HigherOrderForce(f0, decay, "left").magnitude(t)
+        rig = attractor.record(f0, decay, label, ATTRACTOR_STEPS, key=("test-agent",))
+        mine = _free_attractor(*trained_agents["trained"], f0, decay, label, 0)
+        control = _free_attractor(*trained_agents["control"], f0, decay, label, 0)
+        for key, desired, produced in (("agent", analytic, mine), ("rig", analytic, rig),
+                                       ("agent_vs_rig", rig, mine),
+                                       ("control", analytic, control)):
+            err[key].append(block_nrmse(desired, produced))
+    m = {k: float(np.mean(v)) for k, v in err.items()}
+    assert m["agent"] < min(m["rig"] + ATTRACTOR_EXCESS, ATTRACTOR_NRMSE), m
+    assert m["agent_vs_rig"] < AGENT_VS_RIG_NRMSE, m
+    assert m["control"] > CONTROL_NRMSE, m
