@@ -16,8 +16,9 @@ readout and policy that move the arm (the benchmark measures cost, not skill), a
   trained parts (:func:`analysis.experiments.agent.trained_agent`: Fig 16's policy and the
   attractor readout of Figs 18–20, trained first if this process has not; with ``--quick`` the
   quick policy, ~25 s of training in all). That agent is a different size (the policy's distance
-  liquid, the attractor's 5 × 5 × 5 liquids), so the two rows compare the agent the figures
-  would run against the test-size one, not the same network loaded and unloaded.
+  liquid, the attractor's 5 × 5 × 5 liquids), so a third row times that same network unloaded
+  (the fixed policy above, the attractor's readout zero): trained against unloaded is the cost
+  of carrying the trained parts, unloaded against untrained the cost of the larger sizes.
 
 ``run()`` is timed inside :func:`spiking_obs.runtime.frozen_gc`, as the package's experiments
 run it (``--no-frozen-gc``: without, i.e. with Brian2's full ``gc.collect()`` at every start).
@@ -114,9 +115,12 @@ def main(argv=None) -> None:
         trained_attractor(0, ObservationConfig(),
                           ATTRACTOR_SIZES.quick if args.quick else ATTRACTOR_SIZES.paper)
         print(f"[trained] policy and attractor trained in {time.perf_counter() - t0:.1f} s")
-        t0 = time.perf_counter()
-        agent = trained_agent(0, args.quick)     # from the store: built and loaded
-        _bench(agent, time.perf_counter() - t0, "trained", args)
+        for label, on in (("trained size, unloaded", False), ("trained", True)):
+            t0 = time.perf_counter()     # from the store: built (and loaded)
+            agent = trained_agent(0, args.quick, policy=on, attractor=on)
+            if not on:
+                _fixed_policy(agent)
+            _bench(agent, time.perf_counter() - t0, label, args)
 
 
 def _fixed_policy(agent) -> None:
@@ -137,7 +141,8 @@ def _bench(agent, build_s: float, label: str, args) -> None:
     """Compile (first run), then time each mode of ``agent`` (``label``: which agent)."""
     from brian2 import Network, ms, profiling_summary, second
 
-    net = Network(agent.objects, name=f"bench_agent_{label}_network")
+    net = Network(agent.objects, name=f"bench_agent_{label.replace(' ', '_').replace(',', '')}"
+                                      f"_network")
     agent.execute((0.0, 1.1), [(0.3, 1.2)])
     t0 = time.perf_counter()
     net.run(20 * ms, namespace={})
