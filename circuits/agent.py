@@ -18,7 +18,9 @@ Everything is coupled to the arm through the reaching controller's one
 
 Modes (:meth:`Agent.execute`, :meth:`Agent.observe`)
 ----------------------------------------------------
-**Execution**: the arm moves under the reaching torque plus the higher-order torque.
+**Execution**: the arm moves under the reaching torque, plus, in a movement started with a
+``force``, the higher-order torque (the attractor free-running for the force's (F0, decay)
+from movement onset, along its direction; :class:`AgentController`).
 **Covert observation**: the bridge is frozen and *checked* every control period (a
 :class:`~spiking_obs.errors.PlantError` if the real arm's state changed at all); the same motor
 command drives an internal copy of the arm instead (the observation pathway's
@@ -48,6 +50,13 @@ Ports (Brian2 objects; fixed names, so a second build compiles nothing new)
 ``"distance_liquid"``, ``"attractor"``, ``"planner"``, ``"dorsal"``, ``"ventral"``,
 ``"proprioception"``), for rasters; :meth:`Agent.spike_monitor` and :meth:`Agent.state_monitor`
 make fixed-name monitors of them.
+
+Trained parts (:meth:`Agent.load_policy`, :meth:`Agent.load_attractor`)
+----------------------------------------------------------------------
+:func:`build_agent` builds every pathway untrained. A reaching circuit trained elsewhere (Fig 16)
+and an attractor readout (Figs 17–20) are copied in by value, after a check that they are the
+same circuit (seed, config, structure: :mod:`circuits.transfer`); which trained artefact belongs
+to which agent is the experiments' (:func:`analysis.experiments.agent.trained_agent`).
 
 Interpretation: the reward pathway of :mod:`circuits.reward` (event columns, fig11) is the
 paper's account of how the critic learns from events; in the agent the critic is the reaching
