@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from analysis.experiments.attractor import (ATTRACTOR_SIZES, TrainedAttractor,
+from analysis.experiments.attractor import (ATTRACTOR_SIZES, AttractorSizes, TrainedAttractor,
                                             attractor_circuit_config, trained_attractor)
 from analysis.experiments.demonstrations import LearnedPolicy, trained_policy
 from analysis.experiments.higher_order import CIRCUIT_KEY
@@ -37,7 +37,7 @@ from analysis.experiments.reaching import quick_config
 from circuits.agent import Agent, AgentConfig, build_agent
 from circuits.observation import ObservationConfig
 from circuits.reaching import ReachingConfig
-from spiking_obs.config import check_instance
+from spiking_obs.config import check_choice, check_instance, check_int
 from spiking_obs.errors import ConfigError
 
 __all__ = ["trained_agent_config", "trained_agent", "load_policy", "load_attractor"]
@@ -105,11 +105,14 @@ def trained_agent(seed: int, quick: bool, *, observation: ObservationConfig | No
     prefix : str
         The agent's object-name prefix.
     """
+    seed = check_int("trained_agent", "seed", seed, minimum=0)
+    check_choice("trained_agent", "quick", quick, (True, False))
     observation = ObservationConfig() if observation is None else observation
     config = trained_agent_config(quick, observation)
+    sizes = attractor_sizes or (ATTRACTOR_SIZES.quick if quick else ATTRACTOR_SIZES.paper)
+    check_instance("trained_agent", "attractor_sizes", sizes, AttractorSizes)
     # trained before the agent is built (both seed Brian2 while they train)
     trained_pol = trained_policy(seed, quick) if policy else None
-    sizes = attractor_sizes or (ATTRACTOR_SIZES.quick if quick else ATTRACTOR_SIZES.paper)
     trained_att = trained_attractor(seed, observation, sizes) if attractor else None
     agent = build_agent(config, rng=seed, prefix=prefix,
                         structure_keys={"higher_order": CIRCUIT_KEY})
