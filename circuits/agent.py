@@ -186,6 +186,9 @@ class AgentController(ReachingController):
         if force is not None and not isinstance(force, HigherOrderForce):
             raise ConfigError(f"AgentController.begin.force: expected a HigherOrderForce or "
                               f"None, got {force!r}")
+        if force is not None:    # F0 and decay inside what the attractor codes, checked now
+            self.higher_order.start_rates(force.f0, force.decay)
+            self.higher_order.object_rates(object_label)
         real = self.bridge.state.copy()
         super().begin(mode, start, targets)
         self.force_on = False
