@@ -1,4 +1,7 @@
-"""The agent: all pathways in one Network, fixed names, execution and covert observation."""
+"""The agent: all pathways in one Network, fixed names, execution and covert observation; with
+its trained parts loaded (Fig 16's quick policy, the attractor of Figs 18–20: Cython, ~25 s of
+training unless this process has them) it reaches, rehearses covertly and runs its attractor
+as the trained parts do on their own."""
 
 import numpy as np
 import pytest
