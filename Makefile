@@ -27,8 +27,9 @@ quick: install  ## every figure at reduced size (minutes)
 	$(PY) -m spiking_obs reproduce all --quick --out $(OUT) $(ARGS)
 
 # The default suite runs one worker per core (pytest-xdist); a test file stays on one worker, so its
-# module fixtures are built once; tests/conftest.py starts the slow modules first.
-PYTEST_PARALLEL ?= -n auto --dist loadfile --no-loadscope-reorder
+# module fixtures are built once (tests/conftest.py gives every test its module's xdist_group, or
+# one shared by the modules that reuse the same trained policy); it starts the slow modules first.
+PYTEST_PARALLEL ?= -n auto --dist loadgroup --no-loadscope-reorder
 
 test: install  ## the default suite (no `long` tests), one worker per core
 	$(PY) -m pytest $(PYTEST_PARALLEL) $(ARGS)

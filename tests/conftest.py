@@ -8,9 +8,9 @@ matplotlib.use("Agg")
 import brian2  # noqa: E402
 import pytest  # noqa: E402
 
-#: Modules in the order the parallel suite starts them (pytest-xdist ``--dist loadfile
+#: Modules in the order the parallel suite starts them (pytest-xdist ``--dist loadgroup
 #: --no-loadscope-reorder``, Makefile): longest first, so that no slow module starts last and
-#: runs alone (longest-processing-time-first scheduling). A worker takes two modules at the start:
+#: runs alone (longest-processing-time-first scheduling). A worker takes two units at the start:
 #: the shared quick observation run (test_observation.py, the longest) is paired with a short
 #: one, and the other worker starts with the notebooks (numpy kernels: nothing to compile) and
 #: takes the reference pipeline (test_observation_reference.py) next. On a cold cache the two
@@ -26,10 +26,23 @@ SLOW_FIRST = ("test_observation.py", "test_notebooks.py", "test_layout.py", "tes
               "test_brian2_plant.py")
 
 
+#: Modules that run on one worker, one after the other (``--dist loadgroup``, Makefile): the later
+#: ones reuse what the first trained in the process's store (Fig 16's quick policy and its
+#: replica, the attractor of Figs 18–20), which on the other worker they would train again (about
+#: 45 s of CPU time, session 10). Every other module is a unit of its own, as with ``loadfile``.
+SHARED_TRAINING = ("test_observation.py", "test_learned_demonstrations.py", "test_agent.py")
+
+
 def pytest_collection_modifyitems(config, items):
-    """Start the slow modules first (:data:`SLOW_FIRST`); the rest keep their order."""
+    """Start the slow modules first (:data:`SLOW_FIRST`); the rest keep their order. Each test
+    gets its worker unit (an ``xdist_group``): its module, or :data:`SHARED_TRAINING`'s."""
     rank = {name: i for i, name in enumerate(SLOW_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+    root = config.rootpath
+    for item in items:
+        unit = ("shared-training" if item.path.name in SHARED_TRAINING
+                else str(item.path.relative_to(root)))
+        item.add_marker(pytest.mark.xdist_group(unit))
 
 
 @pytest.fixture(autouse=True)

@@ -394,6 +394,7 @@ class ObservationExperiment:
                  forward=None, policy=None, internal_policy=None, learner_type=PlannerLearner,
                  attractor: TrainedAttractor | None = None, planner_input: str = "attractor"):
         self.seed = int(seed)
+        self.noise_sd = float(noise_sd)
         if attractor is not None and not isinstance(attractor, TrainedAttractor):
             raise ConfigError(f"ObservationExperiment.attractor: expected a TrainedAttractor "
                               f"(analysis.experiments.attractor.trained_attractor) or None, got "
@@ -762,6 +763,16 @@ class ObservationExperiment:
                             self.models.side, self.config.samples_per_block)
         return sse.reshape(len(f0), len(decay)), f0, decay
 
+    def _analysis_reference(self, kind: str, percept: Percept, make, *what):
+        """``make()``, once per process for this agent, ``percept`` and ``what`` (the store's
+        ``"observation.{kind}"``): a covert rehearsal of parameters the learner did not choose
+        depends on the agent's internal model and the percept alone, so a control learner's run
+        of the same percept (:class:`NonLearningPlanner`) gets the learner's, the same values
+        (every rehearsal's draws are keyed by what it rehearses), without rehearsing them again.
+        A reference taken from the store adds no entry to the executing plant's log."""
+        key = (*self._readout_key[:5], self.noise_sd, percept.key, *what)
+        return STORE.get(f"observation.{kind}", key, make)
+
     def attractor_force(self, percept: Percept, force: HigherOrderForce,
                         object_label: int) -> HigherOrderForce | AttractorForce:
         """The higher-order force an execution of ``force``'s parameters applies: the trained
@@ -850,8 +861,12 @@ class ObservationExperiment:
         percept = self.perceive(demo)
         obs = self._observe(percept, n_trials, n_rehearsals, seen)
         learned = obs.pop("learned_force")
-        reference = self.covert_reference(demo, percept)
-        sse_grid, grid_f0, grid_decay = self.covert_grid(percept, learned.direction, grid)
+        reference = self._analysis_reference(
+            "covert_reference", percept, lambda: self.covert_reference(demo, percept),
+            force_key(demo.force))
+        sse_grid, grid_f0, grid_decay = self._analysis_reference(
+            "covert_grid", percept, lambda: self.covert_grid(percept, learned.direction, grid),
+            learned.direction, tuple(int(n) for n in grid))
         obs.update(self._plant_record())
         obs.update(self._executions(percept, learned, obs["prior_force"], seen))
         obs.update(self.analytic_reference(percept, learned))
@@ -913,7 +928,9 @@ SIZES = SizeTable(paper=Sizes(n_seeds=1, n_demos=8, n_trials=40, n_rehearsals=12
 # (a set of runs, shared by Figs 18 and 19), "observation.planner_readout" (what an agent learned
 # from its own rehearsals of one perceived reach and direction: a run of the same percept, e.g. a
 # control learner's, reuses it; another noise condition perceives another start and retrains),
-# "observation.dorsal_readout" (likewise for the dorsal stream) and "observation.objects".
+# "observation.dorsal_readout" (likewise for the dorsal stream), "observation.covert_reference"
+# and "observation.covert_grid" (the analysis references of a percept, shared likewise) and
+# "observation.objects".
 
 
 def rehearsal_sets() -> list[tuple[np.ndarray, np.ndarray]]:
