@@ -388,6 +388,15 @@ class Agent:
             raise ConfigError(f"{who}.seed: the trained circuit was drawn from seed {seed!r}; "
                               f"accepted: this agent's seed {self.seed!r} (build_agent(rng=...))")
 
+    def _check_trained(self, who: str, circuit, cls: type, seed, config) -> None:
+        """A trained ``cls`` of this agent's seed and of ``config`` (the agent's own), or one
+        ConfigError naming what differs."""
+        if not isinstance(circuit, cls):
+            raise ConfigError(f"{who}.circuit: expected a trained {cls.__name__}, got "
+                              f"{circuit!r}")
+        self._check_seed(who, seed)
+        check_same_config(who, "circuit.config", circuit.config, config)
+
     def load_policy(self, circuit: ReachingCircuit, *, seed: int,
                     rules: MovementRules | None = None) -> None:
         """Copy a trained reaching circuit's plastic values into the agent's reaching circuit.
@@ -408,11 +417,7 @@ class Agent:
             Another seed, another reaching config, a structure that differs.
         """
         who = "Agent.load_policy"
-        if not isinstance(circuit, ReachingCircuit):
-            raise ConfigError(f"{who}.circuit: expected a trained ReachingCircuit, got "
-                              f"{circuit!r}")
-        self._check_seed(who, seed)
-        check_same_config(who, "circuit.config", circuit.config, self.config.reaching)
+        self._check_trained(who, circuit, ReachingCircuit, seed, self.config.reaching)
         check_same_structure(who, reaching_structure(self.reaching), reaching_structure(circuit))
         if rules is not None and not isinstance(rules, MovementRules):
             raise ConfigError(f"{who}.rules: expected a MovementRules or None, got {rules!r}")
@@ -435,11 +440,7 @@ class Agent:
             Another seed, another higher-order config, a structure that differs (another key).
         """
         who = "Agent.load_attractor"
-        if not isinstance(circuit, HigherOrderCircuit):
-            raise ConfigError(f"{who}.circuit: expected a trained HigherOrderCircuit, got "
-                              f"{circuit!r}")
-        self._check_seed(who, seed)
-        check_same_config(who, "circuit.config", circuit.config, self.config.higher_order)
+        self._check_trained(who, circuit, HigherOrderCircuit, seed, self.config.higher_order)
         key = self.structure_keys.get("higher_order")
         check_same_structure(who, higher_order_structure(self.higher_order),
                              higher_order_structure(circuit),
