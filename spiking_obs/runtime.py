@@ -21,7 +21,7 @@ from spiking_obs.errors import ConfigError
 
 __all__ = ["TARGETS", "ENGINES", "DEFAULT_ENGINE", "check_engine", "default_target", "set_target",
            "check_target", "current_target", "seed_everything", "rng_for", "frozen_gc",
-           "build_code", "connect"]
+           "build_code", "connect", "one_blas_thread"]
 
 TARGETS = ("cython", "numpy")
 #: How an experiment couples network and plant (:mod:`spiking_obs.engine`): ``runtime`` (Brian2's
@@ -97,6 +97,30 @@ def frozen_gc():
         yield
     finally:
         gc.unfreeze()
+
+
+_BLAS: dict = {}     # the process's threadpoolctl controller, made on first use
+
+
+@contextmanager
+def one_blas_thread():
+    """Run the block's BLAS calls (NumPy's and scikit-learn's) on one thread, then restore.
+
+    For the readouts' fits and predictions (:mod:`spiking_obs.substrate.readouts`) and the
+    forward model's training: their matrices are small (a few thousand samples of at most a few
+    hundred liquid neurons), and on a machine whose cores are busy with the simulation — two
+    test workers, a sweep's jobs — BLAS threads spin against it. Measured in session 10 on the 2
+    shared cores: an ``NNReadout`` fit of 2,100 × 125 states took 7.7–19.8 s with OpenBLAS's 2
+    threads and 0.68 s with one. One thread also makes a fit's result independent of the
+    machine's core count (threaded BLAS sums in another order). Usable as a decorator; about
+    8 µs a use (one ``threadpoolctl.ThreadpoolController``, made once).
+    """
+    if "controller" not in _BLAS:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS["controller"] = ThreadpoolController()
+    with _BLAS["controller"].limit(limits=1, user_api="blas"):
+        yield
 
 
 @contextmanager

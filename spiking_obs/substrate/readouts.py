@@ -45,6 +45,7 @@ from sklearn.preprocessing import StandardScaler
 
 from spiking_obs.config import check_int, check_number, check_quantity
 from spiking_obs.errors import ConfigError, SpikingObsError
+from spiking_obs.runtime import one_blas_thread
 
 __all__ = ["TAU_STATE", "SAMPLE_EVERY", "SAMPLES_PER_BLOCK", "ReadoutError", "NotFittedError",
            "sample_times", "liquid_states", "liquid_states_from_monitor", "block_average", "nrmse",
@@ -469,8 +470,9 @@ class _Readout:
 class _RegressionReadout(_Readout):
     """Regression readouts: ``predict`` keeps the targets' shape; ``score`` (R²), ``nrmse``."""
 
+    @one_blas_thread()
     def fit(self, states, targets, sample_weight=None):
-        """Fit the readout.
+        """Fit the readout (BLAS on one thread: :func:`spiking_obs.runtime.one_blas_thread`).
 
         Parameters
         ----------
@@ -497,6 +499,7 @@ class _RegressionReadout(_Readout):
         self._model = self._fit_model(self._scale_fit(x), y, sample_weight=w)
         return self
 
+    @one_blas_thread()
     def predict(self, states) -> np.ndarray:
         """Readout output for each state sample: shape (n_samples,) or (n_samples, n_outputs)."""
         self._require_fitted("predict")
@@ -677,6 +680,7 @@ class ClassifierReadout(_Readout):
         self.max_iter = check_int(self, "max_iter", max_iter)
         self.seed = check_int(self, "seed", seed, minimum=0)
 
+    @one_blas_thread()
     def fit(self, states, labels):
         """Fit on states (n_samples, n_neurons) and one class label per sample; returns self."""
         x = self._check_states(states, "fit")
@@ -702,17 +706,20 @@ class ClassifierReadout(_Readout):
         self._require_fitted("classes")
         return self._model.classes_
 
+    @one_blas_thread()
     def predict(self, states) -> np.ndarray:
         """The predicted class label of each state sample, shape (n_samples,)."""
         self._require_fitted("predict")
         return self._model.predict(self._scale(self._check_states(states, "predict")))
 
+    @one_blas_thread()
     def decision_function(self, states) -> np.ndarray:
         """Linear decision values ``states @ weights + bias``."""
         self._require_fitted("decision_function")
         return self._model.decision_function(
             self._scale(self._check_states(states, "decision_function")))
 
+    @one_blas_thread()
     def predict_proba(self, states) -> np.ndarray:
         """Class probabilities (n_samples, n_classes); logistic readouts only."""
         self._require_fitted("predict_proba")

@@ -1,5 +1,5 @@
-"""Seeds (``rng_for``), progress bars (``spiking_obs.runner.progress``) and build-time code
-(``connect``)."""
+"""Seeds (``rng_for``), progress bars (``spiking_obs.runner.progress``), build-time code
+(``connect``) and the readouts' one BLAS thread (``one_blas_thread``)."""
 
 import io
 import os
@@ -11,7 +11,7 @@ import pytest
 
 from spiking_obs.runner import progress as progress_mod
 from spiking_obs.errors import ConfigError
-from spiking_obs.runtime import connect, frozen_gc, rng_for, seed_everything
+from spiking_obs.runtime import connect, frozen_gc, one_blas_thread, rng_for, seed_everything
 from spiking_obs.runner.progress import progress
 
 
@@ -169,3 +169,48 @@ def test_connect_refuses_draws_inside_brian2(kwargs):
     with pytest.raises(ConfigError, match=next(iter(kwargs))):
         connect(syn, **kwargs)
     assert len(syn) == 0
+
+
+def _blas_threads() -> list[int]:
+    from threadpoolctl import threadpool_info
+
+    return [lib["num_threads"] for lib in threadpool_info() if lib["user_api"] == "blas"]
+
+
+def test_readouts_fit_and_predict_on_one_blas_thread_whatever_the_process_allows():
+    """Inside ``one_blas_thread`` BLAS runs one thread and the process's setting comes back
+    after it; a readout fitted with the process at 2 BLAS threads equals one fitted at 1, bit for
+    bit (threaded BLAS would sum in another order), and sees one thread while it fits."""
+    from threadpoolctl import threadpool_limits
+
+    from spiking_obs.substrate import readouts
+    from spiking_obs.substrate.readouts import NNReadout
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = _blas_threads()
+        with one_blas_thread():
+            assert set(_blas_threads()) == {1}
+        assert _blas_threads() == before
+    seen = []
+    fit_model = NNReadout._fit_model
+
+    def spy(self, x, y, sample_weight=None):
+        seen.append(_blas_threads())
+        return fit_model(self, x, y, sample_weight)
+
+    # the dorsal readout's shape (its fit undecorated: 1e-15 apart between 2 and 1 threads, and
+    # 2.4 s against 0.1 s on the busy 2-core machine, session 10)
+    gen = np.random.default_rng(3)
+    x, y = gen.random((2100, 125)), gen.normal(size=(2100, 2))
+    preds = []
+    for limit in (2, 1):
+        with threadpool_limits(limits=limit, user_api="blas"):
+            readout = NNReadout(hidden_layer_sizes=(30,), max_iter=10, seed=0)
+            readouts.NNReadout._fit_model = spy
+            try:
+                readout.fit(x, y)
+            finally:
+                readouts.NNReadout._fit_model = fit_model
+            preds.append(readout.predict(x))
+    assert all(set(threads) == {1} for threads in seen), seen
+    np.testing.assert_array_equal(preds[0], preds[1])
