@@ -13,14 +13,25 @@ Here the same coupling is Brian2 objects, so that the whole loop runs under ``cp
     after the actors, what :meth:`ReachingController.torque` does (the active primitives scaled by
     the readout along their axis, and the hand damper), held over the period. A trial that is
     decided ends the run (``stop_run``, :func:`spiking_obs.engine.stop_function`).
+
+    A demonstration's reach (:class:`~circuits.reaching.DemonstratingController` on the runtime
+    engine) is the follow mode with ``fixed_length`` set (reaching the target ends the block,
+    not the run: the target stays shown) plus a higher-order force from movement onset: in
+    control period ``k`` after the end of ``settle`` the magnitude
+    ``force_f0 · exp(−force_decay · (k · period − force_onset))`` (N, 0 before ``force_onset``)
+    plus ``reaching_force_profile[k]`` (a recorded :class:`~spiking_obs.motor.force.ForceProfile`,
+    N) is added to the activation of primitive ``force_dir``: the torque is the primitives' field
+    of the policy's activations plus the force's (eq 8's linear sum), held over the period.
+    All of them are run inputs (:meth:`ReachingLoop.force_args`); zero force is today's follow.
 ``reaching_loop_encoders`` (loop → liquid, writing ``I_ext``)
     :meth:`DistanceCircuit.set_positions`: the eight analog inputs' gains per neuron.
 ``reaching_loop_critic_flags``, ``reaching_loop_actor_flags`` (summed)
     :meth:`ActorCritic.end_block`: ``block_end``, ``last`` and the critic's ``reward`` of the
     period, written just before the actor-critic's code.
 ``reaching_loop_monitor``, ``reaching_loop_actor_monitor``, ``reaching_loop_states``
-    per control period: the hand, the target shown, block and movement ends, the torque, the
-    actors' outputs, and the liquid state (the distance readout's training samples).
+    per control period: the hand and the arm's state, the target shown, block and movement
+    ends, the torque, the actors' outputs, and the liquid state (the distance readout's training
+    samples).
 
 The trial's targets, the distance-training signals, the start state and the modes are inputs of
 a run (:meth:`ReachingLoop.trial_args`), so one build serves every trial. Only the runtime engine
@@ -38,6 +49,7 @@ from spiking_obs.engine import reseed_function, stop_function
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import connect
 from spiking_obs.motor.brian2_plant import build_plant, set_state, torque_code
+from spiking_obs.motor.force import ForceProfile, HigherOrderForce
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE
 
 from .reaching import _AXIS, REST_HAND, Movement, MovementRules, ReachingCircuit
@@ -105,6 +117,11 @@ by1 : 1 (shared, constant)
 gain : 1 (shared, constant)
 cap : 1 (shared, constant)
 force_D : 1 (shared, constant)
+fixed_length : 1
+force_f0 : 1
+force_decay : 1
+force_onset : 1
+force_dir : 1
 """
 
 # what ReachingController.on_period does, in the same order (see its code for the rules)
@@ -139,7 +156,8 @@ timed_out = acting*(1 - is_train)*(1 - reached)*int(move_periods*period_s >= fol
 timeouts = timeouts + timed_out
 reached = int(reached + timed_out > 0.5)
 ended = acting*int(first_now + reached + failed + int(block_periods > per_block - 0.5) > 0.5)
-final = ended*reached*int(k > n_targets - 1.5)
+at_last = int(k > n_targets - 1.5)
+final = ended*reached*at_last*(1 - fixed_length)
 terminal = int(final + ended*failed > 0.5)
 block_flag = ended
 last_flag = terminal
@@ -149,10 +167,11 @@ move_len = ended*reached*move_periods
 block_periods = block_periods*(1 - ended)
 success = int(success + final > 0.5)
 done = int(done + terminal + is_dist*int(periods > n_signal + 0.5) + int(ticks > max_ticks - 1.5) > 0.5)
-advance = ended*reached*(1 - terminal)
+restart = ended*reached*(1 - terminal)
+advance = restart*(1 - fixed_length*at_last)
 k = k + advance
-move_periods = move_periods*(1 - advance)
-hold = hold*(1 - advance)
+move_periods = move_periods*(1 - restart)
+hold = hold*(1 - restart)
 next_x = reaching_targets_x(k*second)
 next_y = reaching_targets_y(k*second)
 d0 = advance*sqrt((next_x - hand_x)**2 + (next_y - hand_y)**2) + (1 - advance)*d0
@@ -179,7 +198,20 @@ _ENCODER_CODE = ("I_ext_post = g_hx*u_hx_pre + g_hxi*(1 - u_hx_pre) + g_hy*u_hy_
 _GAINS = ("g_hx", "g_hxi", "g_hy", "g_hyi", "g_tx", "g_txi", "g_ty", "g_tyi")
 
 _MONITORED = ["hand_x", "hand_y", "k", "block_len", "move_len", "tau1", "tau2", "timeouts",
-              "done"]
+              "done", "q1", "q2", "w1", "w2"]
+
+# DemonstratingController.torque's higher-order force, in the torque code before the policy's
+# activations: period ``force_k`` from movement onset (the end of settle) applies the magnitude
+# of time ``force_k * period_s`` (N), the analytic ``force_f0 exp(-force_decay (t - onset))``
+# plus a recorded profile's value (one a control period), on primitive ``force_dir``
+_FORCE_CODE = """
+is_follow = int(abs(mode - 3) < 0.5)
+force_k = periods - 1 - settle_periods
+force_t = force_k*period_s - force_onset
+force_analytic = force_f0*exp(-force_decay*clip(force_t, 0, inf))*int(force_t >= 0)
+force_recorded = reaching_force_profile(clip(force_k, 0, inf)*second)
+force_mag = is_follow*int(force_k > -0.5)*(force_analytic + force_recorded)
+"""
 
 
 class ReachingLoop:
@@ -240,6 +272,37 @@ class ReachingLoop:
                              ("signal_x", sig[:, 0]), ("signal_y", sig[:, 1])):
             args[self.arrays[name]] = np.ascontiguousarray(values)
         return args
+
+    def force_args(self, force, *, fixed_length: bool = True) -> dict:
+        """``run_args`` of a reach under ``force`` (what :class:`~circuits.reaching.
+        DemonstratingController` adds): a :class:`~spiking_obs.motor.force.HigherOrderForce`
+        (``force_f0`` N, ``force_decay`` 1/s, ``force_onset`` s, as Brian2 code), a
+        :class:`~spiking_obs.motor.force.ForceProfile` (its magnitude sampled once a control
+        period from movement onset, N, into the ``reaching_force_profile`` TimedArray; beyond the
+        build's slots its last value holds) or ``None`` (no force); ``force_dir`` is the index
+        of its direction in :data:`~spiking_obs.motor.force.DIRECTIONS`. ``fixed_length``: the
+        run does not end when the hand reaches the target (the demonstration's reach)."""
+        g = self.group
+        profile = np.zeros(self.slots)
+        f0 = decay = onset = direction = 0.0
+        if isinstance(force, ForceProfile):
+            profile = np.asarray(force.magnitude(self.circuit.config.control_period_s
+                                                 * np.arange(self.slots)), dtype=float)
+            direction = float(force.index)
+        elif isinstance(force, HigherOrderForce):
+            f0, decay, onset, direction = force.f0, force.decay, force.onset, float(force.index)
+        elif force is not None:
+            raise ConfigError(f"ReachingLoop.force_args.force: expected a HigherOrderForce, a "
+                              f"ForceProfile or None, got {force!r}")
+        return {g.fixed_length: float(bool(fixed_length)), g.force_f0: float(f0),
+                g.force_decay: float(decay), g.force_onset: float(onset),
+                g.force_dir: direction, self.arrays["force_profile"]: profile}
+
+    def arm_states(self) -> np.ndarray:
+        """The arm's state ``(q1, q2, q̇1, q̇2)`` (rad, rad/s) at the start of every control
+        period of the run, ``(n, 4)``."""
+        mon = self.monitor
+        return np.stack([mon.q1[0], mon.q2[0], mon.w1[0], mon.w2[0]], 1)
 
     def movement(self, mode: str, targets) -> Movement:
         """The run's :class:`~circuits.reaching.Movement`, from the monitors (train, follow)."""
@@ -323,7 +386,7 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
     clock = circuit.clock
     distance, ac = circuit.distance, circuit.actor_critic
     arrays = {name: TimedArray(np.zeros(slots), dt=1 * second, name=f"reaching_{name}")
-              for name in ("targets_x", "targets_y", "signal_x", "signal_y")}
+              for name in ("targets_x", "targets_y", "signal_x", "signal_y", "force_profile")}
     namespace = {f"reaching_{name}": ta for name, ta in arrays.items()}
     namespace.update(stop_run=stop_function(), reseed_random=reseed_function())
     group = build_plant(circuit.arm, circuit.primitives, name="reaching_loop", model=_LOOP_MODEL,
@@ -339,8 +402,8 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
                         name="reaching_loop_trial")
     ro = {0: "ro_x", 1: "ro_y"}
     activations = [f"moving_now*gain*act{k}*clip(abs({ro[axis]}), 0, cap)"
-                   for k, axis in enumerate(_AXIS)]
-    group.run_regularly("moving_now = int(mode > 1.5)\n"
+                   f" + force_mag*int(abs(force_dir - {k}) < 0.5)" for k, axis in enumerate(_AXIS)]
+    group.run_regularly("moving_now = int(mode > 1.5)" + _FORCE_CODE
                         + torque_code(circuit.primitives, activations,
                                       damping="moving_now*force_D"),
                         clock=clock, when="groups", order=TORQUE_ORDER,

@@ -20,8 +20,10 @@ import numpy as np
 from brian2 import Network, StateMonitor, second
 
 from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment, ReachingTraining
-from circuits.reaching import REST_HAND, ReachingConfig, build_reaching_circuit, start_state
+from circuits.reaching import (REST_HAND, ReachingConfig, build_reaching_circuit, check_points,
+                               start_state)
 from circuits.reaching_loop import build_reaching_loop
+from spiking_obs.config import check_int
 from spiking_obs.engine import StandaloneBuild, register
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import rng_for
@@ -193,19 +195,21 @@ class StandaloneReachingExperiment(ReachingExperiment):
                 k["explore"]: float(explore), k["reevaluate"]: float(reevaluate)}
 
     def _movement(self, mode: str, start, targets, duration_s: float, *, greedy: bool = False,
-                  profile: bool = False):
+                  profile: bool = False, seed: int | None = None, extra: dict | None = None):
         cfg = self.config
         train = mode == "train"
         reeval = cfg.reevaluate == "always" or (cfg.reevaluate == "online" and not train)
         targets = np.asarray(targets, dtype=float).reshape(-1, 2)
         start = np.asarray(start, dtype=float)
+        seed = int(self._seeds.integers(2**31)) if seed is None else int(seed)
         args = self.loop.trial_args(mode, start_state=start_state(self.circuit, start),
-                                    targets=targets, seed=int(self._seeds.integers(2**31)),
+                                    targets=targets, seed=seed,
                                     d0=float(np.hypot(*(targets[0] - start))))
         args[self.loop.group.max_ticks] = float(int(np.ceil(duration_s / cfg.control_period_s
                                                             - 1e-9)))
         args.update(self._mode(learn=train and not greedy, explore=train and not greedy,
                                reevaluate=reeval))
+        args.update(extra or {})
         self._played = None
         self._execute(args)
         self._last = self.loop.movement(mode, targets)
@@ -214,6 +218,33 @@ class StandaloneReachingExperiment(ReachingExperiment):
     @property
     def movement(self):
         return self._last
+
+    def reach(self, start, target, force=None, n_periods: int = 150, *, seed: int = 0) -> tuple:
+        """A fixed-length reach from rest at ``start`` to ``target`` (m) under ``force``: what
+        :meth:`circuits.reaching.DemonstratingController.demonstrate` runs on the runtime engine
+        (the policy following the target, exploration and learning off, plus the force from
+        movement onset through the circuit's primitives; the run does not end at the target).
+
+        ``force``: a :class:`~spiking_obs.motor.force.HigherOrderForce`, a
+        :class:`~spiking_obs.motor.force.ForceProfile` or ``None``
+        (:meth:`~circuits.reaching_loop.ReachingLoop.force_args`); ``seed`` seeds the run's
+        ``rand()``. Runs ``settle`` plus ``n_periods + 1`` control periods; returns
+        ``(time (n + 1,) s from onset, states (n + 1, 4), hand (n + 1, 2) m)``, row ``k`` at
+        ``k`` control periods after movement onset (row 0: at rest at ``start``).
+        """
+        n = check_int("StandaloneReachingExperiment.reach", "n_periods", n_periods, minimum=1)
+        start, target = check_points(self.circuit, [start, target], "reach (start, target)")
+        cfg = self.config
+        onset, dt = cfg.settle_periods, cfg.control_period_s
+        self._movement("follow", start, target[None], (onset + n + 1) * dt, seed=seed,
+                       extra=self.loop.force_args(force))
+        states = self.loop.arm_states()[onset:]
+        if len(states) != n + 1:
+            raise ConfigError(f"StandaloneReachingExperiment.reach: recorded {len(states)} "
+                              f"states, expected {n + 1}")
+        arm = self.circuit.arm
+        hand = np.array([arm.forward_kinematics(q) for q in states[:, :2]])
+        return dt * np.arange(n + 1), states, hand
 
     def replay_distance(self, hand, target) -> np.ndarray:
         """As :meth:`ReachingExperiment.replay_distance`: what the Brian2 readout units output on

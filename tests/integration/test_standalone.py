@@ -18,7 +18,7 @@ from brian2 import Network, NetworkOperation, NeuronGroup, StateMonitor, ms
 from analysis.experiments.reaching import (SIZES, ReachingExperiment, quick_config,
                                            reaching_experiment, train_and_follow)
 from circuits.distance import distance_training_signals
-from circuits.reaching import build_reaching_circuit
+from circuits.reaching import build_reaching_circuit, start_state
 from spiking_obs.engine import StandaloneBuild, check_engine, coupling, network_operations
 from spiking_obs.errors import ConfigError, EngineError
 from spiking_obs.motor.trajectories import TrainingBlock
@@ -98,6 +98,79 @@ def test_one_trial_agrees_with_the_runtime_engine():
         assert not np.array_equal(exp.circuit.critic_weights, before)   # TD learned, carried
         assert isinstance(results[0], bool)
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+
+
+def _force_reaches(policy, force, n):
+    """``policy.reach`` (the runtime :class:`LearnedPolicy` or the standalone experiment) from
+    the module's first point to its second, under ``force`` and under none."""
+    return [policy.reach(POINTS[0], POINTS[1], f, n) for f in (force, None)]
+
+
+def _numpy_force_reach(circuit, force, n):
+    """The reach with the actors silent, in NumPy: the arm (solve_ivp over each period) under
+    the force's field of the primitives (HigherOrderForce.torque) and the force law's hand
+    damper, from rest at the first point; the states and the torques, one a control period."""
+    arm, cfg = circuit.arm, circuit.config
+    onset, dt = cfg.settle_periods, cfg.control_period_s
+    y = start_state(circuit, POINTS[0])
+    states, torques = [y], []
+    for j in range(onset + n):
+        jac = arm.jacobian(y[:2])
+        tau = -cfg.endpoint_damping * jac.T @ (jac @ y[2:])
+        if j >= onset:
+            tau = force.torque(circuit.primitives, y[:2], (j - onset) * dt, tau)
+        torques.append(tau)
+        y = arm.step(y, tau, dt)
+        states.append(y)
+    return np.array(states), np.array(torques)
+
+
+@pytest.mark.cython
+def test_a_reach_under_a_force_agrees_with_the_runtime_engine():
+    """LearnedPolicy.reach's fixed-length reach under a higher-order force (the runtime
+    DemonstratingController) and StandaloneReachingExperiment.reach, with the same fixed readout
+    and policy, exploration off (no random draw matters): the same states. The force bends the
+    reach; no force (None, F0 = 0) is the standalone engine's own follow() of the target over
+    every period that ran; with the actors silent the torque is the force's field of the
+    primitives and the hand damper evaluated in NumPy at the loop's postures, and the reach the
+    NumPy arm's; a recorded profile of the same force gives the same reach."""
+    from analysis.experiments.demonstrations import LearnedPolicy
+    from spiking_obs.motor.force import ForceProfile, HigherOrderForce
+
+    config, n = _config(), 60
+    force = HigherOrderForce(12.0, 3.0, "left")
+    runtime = ReachingExperiment(config, seed=0)
+    weights, bias = _readout(runtime.distance.n_neurons)
+    runtime._install_readout(weights, bias)
+    runtime.set_actor_weights(IDEAL)
+    ref = _force_reaches(LearnedPolicy(runtime), force, n)
+    del runtime
+    with reaching_experiment(config, seed=0, engine="standalone") as exp:
+        exp._install_readout(weights, bias)
+        exp.set_actor_weights(IDEAL)
+        got = _force_reaches(exp, force, n)
+        zero = exp.reach(POINTS[0], POINTS[1], HigherOrderForce(0.0, 3.0, "left"), n)
+        followed = exp.follow([POINTS[1]], POINTS[0])["hand"][exp.config.settle_periods:]
+        profile = ForceProfile(force.magnitude(0.01 * np.arange(n + 1)), "left")
+        recorded = exp.reach(POINTS[0], POINTS[1], profile, n)
+        exp.set_actor_weights(np.zeros((4, 4)))
+        silent = exp.reach(POINTS[0], POINTS[1], HigherOrderForce(20.0, 2.0, "up"), n)
+        silent_states, silent_tau = exp.loop.arm_states(), exp.loop.torques()
+        numpy_states, numpy_tau = _numpy_force_reach(exp.circuit, HigherOrderForce(
+            20.0, 2.0, "up"), n)
+    for (t, states, hand), (ref_t, ref_states, ref_hand) in zip(got, ref):
+        assert states.shape == ref_states.shape == (n + 1, 4)
+        assert np.array_equal(t, ref_t) and np.max(np.abs(states - ref_states)) <= 1e-6
+        assert np.max(np.hypot(*(hand - ref_hand).T)) <= 1e-6
+    assert np.max(np.hypot(*(got[0][2] - got[1][2]).T)) > 0.05           # the force bends it
+    assert np.array_equal(zero[1], got[1][1])
+    m = min(len(followed), n + 1)
+    assert m > 30 and np.array_equal(followed[:m], got[1][2][:m])
+    assert np.max(np.abs(recorded[1] - got[0][1])) <= 1e-9
+    assert np.max(np.abs(silent_tau - numpy_tau)) <= 1e-6
+    assert np.max(np.abs(silent_tau[exp.config.settle_periods:])) > 1.0   # the force acted
+    assert np.max(np.abs(silent_states - numpy_states)) <= 1e-6
+    assert np.ptp(silent[2][:, 1]) > 0.05                                 # pushed up
 
 
 @pytest.mark.cython
