@@ -25,8 +25,10 @@ from __future__ import annotations
 
 import fcntl
 import gc
+import hashlib
 import os
 import resource
+import shutil
 import tempfile
 import time
 from collections.abc import Callable, Iterable
@@ -41,9 +43,11 @@ from spiking_obs.runtime import DEFAULT_ENGINE, ENGINES, check_engine  # defined
 
 __all__ = ["Closing", "ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling",
            "supported", "network_operations", "refuse_network_operations", "StandaloneBuild",
-           "standalone_directory", "stop_function", "reseed_function"]
+           "standalone_directory", "results_root", "stop_function", "reseed_function"]
 
 _ENV_DIR = "SPIKING_OBS_STANDALONE_DIR"
+_ENV_RESULTS = "SPIKING_OBS_STANDALONE_RESULTS"
+_MEMORY = "/dev/shm"
 
 _COUPLINGS: dict[tuple[str, str], Callable] = {}
 
@@ -154,6 +158,44 @@ def standalone_directory(name: str) -> str:
     return os.path.join(root, name)
 
 
+def results_root() -> str | None:
+    """Where the runs of standalone builds write their result files:
+    ``$SPIKING_OBS_STANDALONE_RESULTS`` (``"project"``: each build's own project directory), else
+    ``/dev/shm/spiking_obs_results`` (memory) where ``/dev/shm`` is a writable directory, else
+    the project directory (None). Why memory: a run writes every array of the program (~375
+    files for the reaching loop) and on a busy shared disk that took most of a short run's wall
+    time (a 1.6 s reach: 0.6 s wall from the disk against 0.04 s from memory, docs/performance.md
+    §8)."""
+    root = os.environ.get(_ENV_RESULTS)
+    if root == "project":
+        return None
+    if root:
+        return root
+    if os.path.isdir(_MEMORY) and os.access(_MEMORY, os.W_OK):
+        return os.path.join(_MEMORY, "spiking_obs_results")
+    return None
+
+
+def _link_results(project: str) -> str:
+    """Make ``<project>/results`` (where Brian2 writes a run's results) a link to a folder of
+    its own under :func:`results_root` (named by a digest of the project's path, so two project
+    directories never share one); returns the folder the results go to."""
+    link = os.path.join(project, "results")
+    root = results_root()
+    os.makedirs(project, exist_ok=True)
+    if os.path.islink(link):
+        os.unlink(link)
+    if root is None:
+        return link
+    digest = hashlib.sha256(os.path.abspath(project).encode()).hexdigest()[:16]
+    target = os.path.join(root, digest)
+    os.makedirs(target, exist_ok=True)
+    if os.path.isdir(link):
+        shutil.rmtree(link)
+    os.symlink(target, link)
+    return target
+
+
 class Closing:
     """``with obj:`` closes ``obj`` at the end: an experiment or a build that may hold an engine's
     resources (a standalone build and its locked project directory). :meth:`close` gives nothing
@@ -185,6 +227,8 @@ class StandaloneBuild(Closing):
 
     Attributes
     ----------
+    results : str
+        Where its runs write their result files (:func:`results_root`).
     timings : dict
         ``build_s`` (code generation and compilation, wall), ``build_cpu_s`` (the same in CPU
         time, this process and the compiler's), ``run_s`` (the last ``device.run``), ``runs``
@@ -207,6 +251,7 @@ class StandaloneBuild(Closing):
         self.name = name
         self._lock = None
         self.directory = self._slot(name) if directory is None else directory
+        self.results = _link_results(self.directory)
         self.timings = {"build_s": 0.0, "build_cpu_s": 0.0, "run_s": 0.0, "runs": 0}
         self.built = False
         self._recorded: list = []
@@ -217,6 +262,8 @@ class StandaloneBuild(Closing):
         brian2.device.reinit()
         brian2.device.activate(build_on_run=False, directory=self.directory)
         brian2.prefs.devices.cpp_standalone.openmp_threads = 0
+        self.device = brian2.get_device()
+        self.released = False
         StandaloneBuild._active = self
 
     def _slot(self, name: str) -> str:
@@ -256,10 +303,10 @@ class StandaloneBuild(Closing):
         if not self.built:
             raise EngineError(f"StandaloneBuild({self.name!r}).run: build() first")
         start = time.perf_counter()
-        brian2.device.run(run_args=run_args or {}, with_output=False)
+        self.device.run(run_args=run_args or {}, with_output=False)
         # every value is read from this run's results: Brian2 invalidates only the variables in
         # run_args, and would give a monitor's size of the first run after that
-        cache = brian2.device.array_cache
+        cache = self.device.array_cache
         for var in cache:
             cache[var] = None
         for var in self._recorded:      # a monitor's 2-d arrays: sized from this run's file
@@ -268,10 +315,28 @@ class StandaloneBuild(Closing):
         self.timings["runs"] += 1
         return self.timings["run_s"]
 
+    @property
+    def last_loop_s(self) -> float:
+        """CPU seconds of the last run's simulation loop (Brian2's ``_last_run_time``)."""
+        return float(self.device._last_run_time)
+
+    def release(self) -> None:
+        """Give Brian2's active device back to the runtime device while the build stays open:
+        :meth:`run` still runs the compiled program and this build's objects still read its
+        results (every Brian2 variable keeps the device it was made on), and Brian2 objects made
+        from now on are runtime ones, run by runtime Networks in the same process (the planner
+        and attractor banks beside a standalone policy). Nothing more can be added to this
+        build; another build still waits for :meth:`close` (the standalone device is one)."""
+        if not self.built:
+            raise EngineError(f"StandaloneBuild({self.name!r}).release: build() first")
+        if not self.released:
+            reset_device("runtime")
+            self.released = True
+
     def close(self) -> None:
         """Back to Brian2's runtime device (objects of this build are unusable afterwards)."""
         if StandaloneBuild._active is self:
-            brian2.device.reinit()
+            self.device.reinit()
             reset_device("runtime")
             StandaloneBuild._active = None
         if self._lock is not None:

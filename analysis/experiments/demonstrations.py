@@ -27,12 +27,13 @@ import time
 
 import brian2
 import numpy as np
-from brian2 import second
+from brian2 import Quantity, second
 
 from analysis.experiments.reaching import ReachingExperiment
 from analysis.experiments.store import STORE
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_choice, check_int
+from spiking_obs.engine import Closing
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import (
     Demonstration,
@@ -43,7 +44,7 @@ from spiking_obs.motor.force import (
 )
 from spiking_obs.runtime import frozen_gc, rng_for
 
-__all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",
+__all__ = ["LearnedPolicy", "StandalonePolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",
            "DURATION_PERIODS", "DEMONSTRATORS", "make_demonstrations", "check_demonstrator",
            "learned_policy", "POLICY_ROLES"]
 
@@ -155,6 +156,117 @@ class LearnedPolicy:
         seed as :meth:`reach` with the same ``key`` (to compare the two)."""
         self._fresh("reach", *key)
         return self.experiment.follow([target], start)
+
+    def on_standalone(self, directory: str | None = None) -> StandalonePolicy:
+        """This trained policy on the standalone engine: a :class:`StandalonePolicy` (a
+        ``cpp_standalone`` build of the same circuit holding the trained weights; close it, or
+        use it as a context manager). ``directory``: the build's project directory (default a
+        slot of :func:`spiking_obs.engine.standalone_directory`)."""
+        return StandalonePolicy(self, directory=directory)
+
+
+#: What a standalone reach starts from besides the built state: the trained network's liquid
+#: and readout state (the runtime engine's reach restores it), by Brian2 object and variable.
+#: Its spike times are shifted to the run's start; its spikes in flight are not carried.
+CARRIED_STATE = {"distance_neurons": ("v", "I_exc", "I_inh", "trace", "lastspike",
+                                      "not_refractory"),
+                 "distance_dynamic": ("u", "x_res", "lastupdate"),
+                 "distance_readout": ("out",)}
+_TIMES = ("lastspike", "lastupdate")
+
+
+def _trained_state(policy: LearnedPolicy) -> dict:
+    """``policy``'s stored trained state (:data:`CARRIED_STATE`), ``{(object, variable):
+    values}`` in SI units, its times relative to the end of training."""
+    source = policy.experiment.network
+    source.restore("learned_policy")
+    t_end = float(source.t / second)
+    state = {}
+    for name, variables in CARRIED_STATE.items():
+        for var in variables:
+            values = np.asarray(source[name].variables[var].get_value(), dtype=float).copy()
+            state[name, var] = values - t_end if var in _TIMES else values
+    return state
+
+
+def _state_args(state: dict, network) -> dict:
+    """``run_args`` that start a run of ``network`` (a standalone build of the same circuit)
+    from ``state`` (:func:`_trained_state`)."""
+    views = {key: getattr(network[key[0]], key[1]) for key in state}
+    return {view: Quantity(state[key], dim=view.dim) for key, view in views.items()}
+
+
+class StandalonePolicy(Closing):
+    """A trained :class:`LearnedPolicy` on the standalone engine: its reaches as one C++
+    program, built once and run once per reach (:meth:`StandaloneReachingExperiment.reach
+    <analysis.experiments.reaching_standalone.StandaloneReachingExperiment.reach>`).
+
+    The circuit is built again from the policy's seed and config (the same structure, the same
+    fitted primitives) under ``cpp_standalone``, with the trained distance readout and actor
+    weights as run inputs of every reach. :meth:`reach` has :meth:`LearnedPolicy.reach`'s
+    arguments and return. What differs from the runtime engine, by design: a reach starts from
+    the built liquid state, not from the one training left (the liquid has no noise and the
+    readout settles within ``settle``; docs/learned_demonstrations.md gives the measured
+    difference), and the run's ``rand()`` is seeded from the policy's seed and the reach's key
+    (in follow mode no draw changes the reach). Every run starts from the built state, so
+    one build serves the executing and the internal roles (no reach moves another's arm).
+    The build releases Brian2's device once built (:meth:`spiking_obs.engine.StandaloneBuild.
+    release`): runtime Networks run beside it in the same process.
+
+    Parameters
+    ----------
+    policy : LearnedPolicy
+        The trained policy (runtime engine) whose weights it carries.
+    directory : str, optional
+        The build's project directory.
+
+    Attributes
+    ----------
+    experiment : analysis.experiments.reaching_standalone.StandaloneReachingExperiment
+    report : circuits.reaching.TrainingReport or None
+        The policy's training report.
+    training_wall_s : float
+        The policy's training wall time (s).
+    """
+
+    engine = "standalone"
+
+    def __init__(self, policy: LearnedPolicy, directory: str | None = None):
+        from analysis.experiments.reaching_standalone import StandaloneReachingExperiment
+
+        policy = learned_policy("StandalonePolicy", policy, why="the standalone engine")
+        source = policy.experiment
+        self._store_key = policy.store_key()
+        self.report, self.training_wall_s = policy.report, policy.training_wall_s
+        weights, bias = source.distance.weights()
+        actor = source.circuit.actor_critic.actor_matrix
+        state = _trained_state(policy)
+        self.experiment = StandaloneReachingExperiment(source.training, seed=policy.seed,
+                                                       directory=directory)
+        self.experiment._install_readout(weights, bias)
+        self.experiment.set_actor_matrix(actor)
+        self.experiment._carried.update(_state_args(state, self.experiment.network))
+        self.experiment.build.release()      # runtime Networks may run beside it
+
+    @property
+    def seed(self) -> int:
+        return self.experiment.seed
+
+    def store_key(self) -> tuple:
+        """The runtime policy's key (:meth:`LearnedPolicy.store_key`): the same policy."""
+        return self._store_key
+
+    def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
+        """:meth:`LearnedPolicy.reach` on the standalone engine: ``(time (n + 1,) s from onset,
+        states (n + 1, 4), hand (n + 1, 2) m)``."""
+        seed = int(rng_for(self.seed, "learned-policy", "reach", *key).integers(2**31))
+        return self.experiment.reach(start, target, force, n_periods, seed=seed)
+
+    def close(self) -> None:
+        """Give the build (and Brian2's device) back."""
+        if self.experiment is not None:
+            self.experiment.close()
+        self.experiment = None
 
 
 def _install_demonstrating_controller(experiment: ReachingExperiment) -> None:

@@ -23,7 +23,7 @@ from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment, Reachi
 from circuits.reaching import (REST_HAND, ReachingConfig, build_reaching_circuit, check_points,
                                start_state)
 from circuits.reaching_loop import build_reaching_loop
-from spiking_obs.config import check_int
+from spiking_obs.config import check_array, check_int
 from spiking_obs.engine import StandaloneBuild, register
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import rng_for
@@ -151,6 +151,16 @@ class StandaloneReachingExperiment(ReachingExperiment):
         i, j = self._ij["actor_w"]
         self._carried[self._keys["actor_w"]] = full[i, j]
 
+    def set_actor_matrix(self, matrix) -> None:
+        """Every actor weight, ``(n_features x 4)`` (the constant feature's too: a trained
+        policy's :attr:`ActorCritic.actor_matrix <spiking_obs.learning.actor_critic.ActorCritic.
+        actor_matrix>`), for the following runs."""
+        shape = (self.circuit.actor_critic.n_features, 4)
+        full = check_array("StandaloneReachingExperiment.set_actor_matrix", "matrix", matrix,
+                           shape)
+        i, j = self._ij["actor_w"]
+        self._carried[self._keys["actor_w"]] = full[i, j]
+
     def _install_readout(self, weights, bias) -> None:
         w_ro, out_bias = self.circuit.distance.readout_values(weights, bias)
         self._carried[self._keys["w_ro"]] = w_ro
@@ -174,7 +184,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
         sim = ticks * self.config.control_period_s
         self.simulated_s += sim
         self.wall_s += wall
-        loop = float(brian2.device._last_run_time)     # the simulation loop's CPU seconds
+        loop = self.build.last_loop_s                   # the simulation loop's CPU seconds
         self.run_loop_s.append(loop)
         self.run_overhead_s.append(wall - loop)
         self._carry()

@@ -106,3 +106,42 @@ def test_the_internal_copy_is_a_replica_that_reaches_as_the_policy_does(policy):
     # trained state, its readout zero, does not move: 63 cm)
     _, _, hand = internal.reach(start, target, None, key=("replica",))
     assert np.linalg.norm(hand[-1] - target) < 0.1 < np.linalg.norm(hand[0] - target)
+
+
+def test_the_policy_on_the_standalone_engine(policy):
+    """LearnedPolicy.on_standalone: the trained weights and the trained liquid's state in a
+    standalone build. A reach there is the runtime engine's reach from the same carried state
+    (a runtime instance of the same structure holding the trained weights and the carried
+    variables, at t = 0) to 1e-6 m; against the trained runtime policy itself (which also keeps
+    its spikes in flight and its clock) it differs by centimetres, measured 2.6–6.4 cm at most
+    over 1.5 s and a similar final error (docs/learned_demonstrations.md); without the carried
+    state the standalone reach is 8.6 cm off. The build releases Brian2's device: the runtime
+    policy reaches while it is open."""
+    import brian2
+
+    from analysis.experiments.demonstrations import LearnedPolicy, _trained_state
+    from analysis.experiments.reaching import ReachingExperiment
+
+    force = HigherOrderForce(8.0, 4.0, "up")
+    start, target = (-0.3, 1.0), (0.3, 1.2)
+    src = policy.experiment
+    same = ReachingExperiment(src.training, seed=policy.seed)
+    same._install_readout(*src.distance.weights())
+    same.circuit.actor_critic.set_weights(actor=src.circuit.actor_critic.actor_matrix)
+    for (name, var), values in _trained_state(policy).items():
+        same.network[name].variables[var].set_value(values)
+    _, ref, ref_hand = LearnedPolicy(same).reach(start, target, force, key=("standalone",))
+    del same
+    with policy.on_standalone() as standalone:
+        _, states, hand = standalone.reach(start, target, force, key=("standalone",))
+        _, own, own_hand = policy.reach(start, target, force, key=("standalone",))
+        assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+        _, _, straight = standalone.reach(start, target, None, key=("standalone",))
+    assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+    assert states.shape == (DURATION_PERIODS + 1, 4)
+    assert np.max(np.abs(states - ref)) <= 1e-6
+    gap = np.max(np.hypot(*(hand - own_hand).T))
+    assert 0 < gap < 0.1
+    for path in (hand, own_hand):
+        assert np.linalg.norm(path[-1] - target) < 0.1 < np.linalg.norm(path[0] - target)
+    assert np.max(np.hypot(*(hand - straight).T)) > 0.02                # the force bends it
