@@ -339,6 +339,7 @@ class StandaloneBuild(Closing):
             self.device.reinit()
             reset_device("runtime")
             StandaloneBuild._active = None
+        self.built = False
         if self._lock is not None:
             self._lock.close()
             self._lock = None

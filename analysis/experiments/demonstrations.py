@@ -20,6 +20,7 @@ docs/learned_demonstrations.md.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import os
 import tempfile
@@ -33,8 +34,8 @@ from analysis.experiments.reaching import ReachingExperiment
 from analysis.experiments.store import STORE
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_choice, check_int
-from spiking_obs.engine import Closing
-from spiking_obs.errors import ConfigError
+from spiking_obs.engine import Closing, check_engine
+from spiking_obs.errors import ConfigError, EngineError
 from spiking_obs.motor.force import (
     Demonstration,
     ForceProfile,
@@ -117,6 +118,11 @@ class LearnedPolicy:
         return self.experiment.controller
 
     @property
+    def plant(self):
+        """The arm that reaches (its ``arm`` and ``state``): the experiment's bridge."""
+        return self.experiment.bridge
+
+    @property
     def seed(self) -> int:
         return self.experiment.seed
 
@@ -196,6 +202,15 @@ def _state_args(state: dict, network) -> dict:
     return {view: Quantity(state[key], dim=view.dim) for key, view in views.items()}
 
 
+class _Plant:
+    """A standalone policy's arm and its state ``(q1, q2, q̇1, q̇2)`` at the end of its last
+    reach (what a runtime policy's bridge holds)."""
+
+    def __init__(self, arm, state):
+        self.arm = arm
+        self.state = np.array(state, dtype=float, copy=True)
+
+
 class StandalonePolicy(Closing):
     """A trained :class:`LearnedPolicy` on the standalone engine: its reaches as one C++
     program, built once and run once per reach (:meth:`StandaloneReachingExperiment.reach
@@ -234,7 +249,9 @@ class StandalonePolicy(Closing):
     def __init__(self, policy: LearnedPolicy, directory: str | None = None):
         from analysis.experiments.reaching_standalone import StandaloneReachingExperiment
 
-        policy = learned_policy("StandalonePolicy", policy, why="the standalone engine")
+        if not isinstance(policy, LearnedPolicy):
+            raise ConfigError(f"StandalonePolicy.policy: expected a trained LearnedPolicy "
+                              f"(trained_policy(seed, quick)), got {policy!r}")
         source = policy.experiment
         self._store_key = policy.store_key()
         self.report, self.training_wall_s = policy.report, policy.training_wall_s
@@ -247,26 +264,40 @@ class StandalonePolicy(Closing):
         self.experiment.set_actor_matrix(actor)
         self.experiment._carried.update(_state_args(state, self.experiment.network))
         self.experiment.build.release()      # runtime Networks may run beside it
+        self.plant = _Plant(self.experiment.circuit.arm, policy.plant.state)
+
+    def with_role(self) -> StandalonePolicy:
+        """A second handle on the same build with an arm state of its own (:attr:`plant`): the
+        internal role's, so that its covert reaches never move the executing handle's arm
+        (the runs share nothing else: each starts from the built state)."""
+        other = copy.copy(self)
+        other.plant = _Plant(self.plant.arm, self.plant.state)
+        return other
 
     @property
     def seed(self) -> int:
         return self.experiment.seed
 
     def store_key(self) -> tuple:
-        """The runtime policy's key (:meth:`LearnedPolicy.store_key`): the same policy."""
-        return self._store_key
+        """The runtime policy's key (:meth:`LearnedPolicy.store_key`) and the engine: what it
+        learns from its reaches is kept apart from the runtime engine's."""
+        return (*self._store_key, "standalone")
 
     def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
         """:meth:`LearnedPolicy.reach` on the standalone engine: ``(time (n + 1,) s from onset,
-        states (n + 1, 4), hand (n + 1, 2) m)``."""
+        states (n + 1, 4), hand (n + 1, 2) m)``; :attr:`plant` ends where the reach ends."""
+        if not self.experiment.build.built:
+            raise EngineError("StandalonePolicy.reach: the policy's build was closed (a "
+                              "standalone policy of another seed or config opened since)")
         seed = int(rng_for(self.seed, "learned-policy", "reach", *key).integers(2**31))
-        return self.experiment.reach(start, target, force, n_periods, seed=seed)
+        out = self.experiment.reach(start, target, force, n_periods, seed=seed)
+        self.plant.state = out[1][-1].copy()
+        return out
 
     def close(self) -> None:
-        """Give the build (and Brian2's device) back."""
-        if self.experiment is not None:
-            self.experiment.close()
-        self.experiment = None
+        """Give the build (and Brian2's device) back; every handle on it (:meth:`with_role`)
+        refuses to reach from then on."""
+        self.experiment.close()
 
 
 def _install_demonstrating_controller(experiment: ReachingExperiment) -> None:
@@ -314,9 +345,9 @@ def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_labe
     ConfigError
         ``policy`` not a :class:`LearnedPolicy`, ``force`` not a force, a bad point.
     """
-    if not isinstance(policy, LearnedPolicy):
-        raise ConfigError(f"demonstrate_learned.policy: expected a LearnedPolicy "
-                          f"(trained_policy(seed, quick)), got {policy!r}")
+    if not isinstance(policy, (LearnedPolicy, StandalonePolicy)):
+        raise ConfigError(f"demonstrate_learned.policy: expected a LearnedPolicy or a "
+                          f"StandalonePolicy (trained_policy(seed, quick)), got {policy!r}")
     if not isinstance(force, (HigherOrderForce, ForceProfile)):
         raise ConfigError(f"demonstrate_learned.force: expected a HigherOrderForce or "
                           f"ForceProfile, got {force!r}")
@@ -333,7 +364,7 @@ POLICY_ROLES = ("executing", "internal")
 
 
 def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
-                   role: str = "executing") -> LearnedPolicy:
+                   role: str = "executing", engine: str | None = None):
     """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per process
     and ``role`` (:data:`POLICY_ROLES`: ``"internal"`` is a second instance, its own arm and
     network, the executing policy's :meth:`~LearnedPolicy.replica`: what a second training
@@ -343,6 +374,12 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
     training, the reduced four-start task); else the paper size (the 200-neuron liquid, 30 s,
     the eight-point square). ``config`` overrides the reaching config (default the one Fig 16
     uses for that size). The structure and training draws are Fig 16's for the same seed.
+
+    ``engine`` (:mod:`spiking_obs.engine`): ``"runtime"`` (default) or ``"standalone"``: the same
+    trained policy (trained on the runtime engine) reaching on the standalone engine, a
+    :class:`StandalonePolicy` kept open for the process (its build holds the standalone device:
+    no other standalone build opens beside it); its ``"internal"`` role is a second handle on
+    the same build (:meth:`StandalonePolicy.with_role`).
     """
     from analysis.experiments.reaching import quick_blocks, quick_config
 
@@ -359,16 +396,38 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
 
     check_choice("trained_policy", "role", role, POLICY_ROLES)
     key = (int(seed), config, blocks)
+    if check_engine(engine) == "standalone":
+        return _standalone_policy(key, lambda: STORE.get("reaching.policy", key, train), role)
     if role == "executing":
         return STORE.get("reaching.policy", key, train)
     return STORE.get("reaching.policy", key + (role,), lambda: STORE.get(
         "reaching.policy", key, train).replica())
 
 
+#: The process's open standalone policy, by its trained_policy key: its build holds the
+#: standalone device, so a policy of another key closes it first (a sweep's next seed).
+_OPEN_STANDALONE: dict = {}
+
+
+def _standalone_policy(key: tuple, runtime, role: str) -> StandalonePolicy:
+    """The open :class:`StandalonePolicy` of ``key`` (``runtime()``: the trained runtime policy
+    it carries), in ``role``: the executing handle, or its internal one
+    (:meth:`StandalonePolicy.with_role`, made once)."""
+    if key not in _OPEN_STANDALONE:
+        for other in _OPEN_STANDALONE.values():
+            other["executing"].close()
+        _OPEN_STANDALONE.clear()
+        _OPEN_STANDALONE[key] = {"executing": runtime().on_standalone()}
+    handles = _OPEN_STANDALONE[key]
+    if role not in handles:
+        handles[role] = handles["executing"].with_role()
+    return handles[role]
+
+
 def learned_policy(who: str, policy, name: str = "policy", why: str = "demonstrator='learned'"):
     """``policy`` if it is a trained :class:`LearnedPolicy`, else a ConfigError naming
     ``who.name``."""
-    if not isinstance(policy, LearnedPolicy):
+    if not isinstance(policy, (LearnedPolicy, StandalonePolicy)):
         raise ConfigError(f"{who}.{name}: {why} needs the trained reaching "
                           f"policy (analysis.experiments.demonstrations.trained_policy(seed, "
                           f"quick)), got {policy!r}")

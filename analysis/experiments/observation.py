@@ -98,11 +98,12 @@ from spiking_obs.motor.force import (
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runner.settings import Setting
-from spiking_obs.runtime import frozen_gc, rng_for
+from spiking_obs.runtime import check_engine, frozen_gc, rng_for
 from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
 from spiking_obs.substrate.liquid import LiquidConfig
 
-__all__ = ["DEMONSTRATION_REACHES", "demonstration_set", "ObservationExperiment",
+__all__ = ["ENGINES", "ENGINE_NOTE", "DEMONSTRATION_REACHES", "demonstration_set",
+           "ObservationExperiment",
            "ObservationResult", "Sizes", "SIZES", "agent_parts", "run_set", "rehearsal_sets",
            "planner_circuit_config", "PLANNER_INPUTS", "DORSAL", "VENTRAL", "recognise_objects",
            "agent_state_estimation", "DEMONSTRATORS", "INTERNAL_MODELS", "SETTINGS",
@@ -139,6 +140,12 @@ SETTINGS = {
 #: direction is often wrong: docs/learned_demonstrations.md).
 DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy",
                    "planner_input": "attractor"}
+
+
+#: The engines Figs 18–20 run on (``--engine``), and what runs where on the standalone one.
+ENGINES = ("runtime", "standalone")
+ENGINE_NOTE = ("standalone: the trained policy's reaches; its training, the planner, dorsal and "
+               "attractor banks on runtime")
 
 
 def setting_options(ctx) -> dict:
@@ -487,7 +494,7 @@ class ObservationExperiment:
     def plant(self):
         """The bridge of the plant that executes (the trained policy's arm with a
         :attr:`policy`, else the pathway's real arm): no covert run may move it."""
-        return self.policy.experiment.bridge if self.policy is not None else self.pathway.bridge
+        return self.policy.plant if self.policy is not None else self.pathway.bridge
 
     def _plant_hand(self, states) -> np.ndarray:
         """The executing plant's hand (m, (..., 2)) at joint states (..., 4)."""
@@ -950,7 +957,8 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
             demonstrator: str = DEFAULT_OPTIONS["demonstrator"],
             internal_model: str = DEFAULT_OPTIONS["internal_model"],
             planner_input: str = DEFAULT_OPTIONS["planner_input"],
-            learner_type=PlannerLearner) -> list[list[ObservationResult]]:
+            learner_type=PlannerLearner, engine: str | None = None
+            ) -> list[list[ObservationResult]]:
     """Observe and execute ``sizes.n_demos`` demonstrations for seeds ``seed … seed+n_seeds−1``.
 
     ``demonstrator`` (:data:`DEMONSTRATORS`): ``"learned"`` (default) demonstrates and executes
@@ -970,6 +978,13 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     ``learner_type``: the planner learner's class (a control such as
     :class:`NonLearningPlanner`; it shares the agent's trained readouts).
 
+    ``engine`` (:mod:`spiking_obs.engine`): where the trained policy's reaches run (the
+    demonstrations, the covert rehearsals and the (F0, decay) grid on the internal copy, the
+    executions): ``"runtime"`` (default) or ``"standalone"`` (:class:`~analysis.experiments.
+    demonstrations.StandalonePolicy`: the same trained policy, ~7× less wall time per reach,
+    docs/performance.md §8). The policy's training, the planner, dorsal and attractor banks and
+    the observation pathway run on the runtime engine either way.
+
     Returns ``results[s][i]``. Results are kept for the process (Figs 18 and 19 share one run);
     primitives and the forward model are fitted once per seed and shared by every condition.
     """
@@ -977,22 +992,24 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     check_choice("run_set", "demonstrator", demonstrator, DEMONSTRATORS)
     check_choice("run_set", "internal_model", internal_model, INTERNAL_MODELS)
     check_choice("run_set", "planner_input", planner_input, PLANNER_INPUTS)
+    engine = check_engine(engine)
     key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator, internal_model,
-           planner_input, f"{learner_type.__module__}.{learner_type.__qualname__}")
+           planner_input, f"{learner_type.__module__}.{learner_type.__qualname__}", engine)
     return STORE.get("observation.run_set", key, lambda: _run_set(
         seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model, learner_type,
-        planner_input))
+        planner_input, engine))
 
 
 def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_model,
-             learner_type=PlannerLearner, planner_input="attractor"):
+             learner_type=PlannerLearner, planner_input="attractor", engine="runtime"):
     """:func:`run_set`'s runs, made afresh."""
     out = []
     for s in range(seed, seed + sizes.n_seeds):
         prims, forward = agent_parts(s, sizes.n_reaches)
         # trained before the experiment seeds Brian2; the covert copy is a plant of its own
-        policy = trained_policy(s, sizes.quick_policy) if demonstrator == "learned" else None
-        internal = (trained_policy(s, sizes.quick_policy, role="internal")
+        policy = (trained_policy(s, sizes.quick_policy, engine=engine)
+                  if demonstrator == "learned" else None)
+        internal = (trained_policy(s, sizes.quick_policy, role="internal", engine=engine)
                     if internal_model == "policy" else None)
         # the force every execution applies: once per agent, before the experiment seeds Brian2
         attractor = trained_attractor(s, config, sizes.attractor)

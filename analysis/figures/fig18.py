@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.experiments.observation import SETTINGS, SIZES, run_set, setting_options
+from analysis.experiments.observation import (ENGINE_NOTE, ENGINES, SETTINGS, SIZES, run_set,
+                                              setting_options)
 from analysis.metrics.observation import learning_summary
 from analysis.plots.observation import plot_observation
 from circuits.observation import ObservationConfig
@@ -34,7 +35,8 @@ PAPER = {"figure": "Fig 18", "trials_to_converge": 40, "sse_first": 9.0, "sse_la
 def simulate(ctx) -> list:
     """``results[s][i]`` for seeds ``s`` and demonstrations ``i`` (σ = 0.05, 81 labels; shared
     with Fig 19 within a process)."""
-    return run_set(ctx.seed, SIZES.pick(ctx.quick), **setting_options(ctx))
+    return run_set(ctx.seed, SIZES.pick(ctx.quick), **setting_options(ctx),
+                   engine=ctx.engine)
 
 
 def summarize(results) -> dict:
@@ -50,7 +52,7 @@ def plot(results):
 
 
 @reproduction("fig18", "Observational learning: perceived and covert state during observation",
-              order=18, settings=SETTINGS,
+              order=18, settings=SETTINGS, engines=ENGINES, engine_note=ENGINE_NOTE,
               headline=(("trials_to_converge", "<="), ("sse_ratio", ">="), "sse_grid_min",
                         "sse_true_parameters", "sse_last_to_grid_min", "converged_fraction",
                         "f0_error_n", "prior_f0_error_n", "decay_error_per_s",

@@ -20,7 +20,8 @@ Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the jso
 
 from __future__ import annotations
 
-from analysis.experiments.observation import SETTINGS, SIZES, run_set, setting_options
+from analysis.experiments.observation import (ENGINE_NOTE, ENGINES, SETTINGS, SIZES, run_set,
+                                              setting_options)
 from analysis.metrics.observation import execution_summary
 from analysis.plots.observation import plot_executions
 from circuits.observation import ObservationConfig
@@ -34,7 +35,8 @@ PAPER = {"figure": "Fig 19", "claim": "the executed trajectory reproduces the de
 
 def simulate(ctx) -> list:
     """The Fig 18 runs (shared within the process)."""
-    return run_set(ctx.seed, SIZES.pick(ctx.quick), **setting_options(ctx))
+    return run_set(ctx.seed, SIZES.pick(ctx.quick), **setting_options(ctx),
+                   engine=ctx.engine)
 
 
 def summarize(results) -> dict:
@@ -49,7 +51,7 @@ def plot(results):
 
 
 @reproduction("fig19", "Observational learning: the executed trajectory", order=19,
-              settings=SETTINGS,
+              settings=SETTINGS, engines=ENGINES, engine_note=ENGINE_NOTE,
               headline=("executed_deviation_cm", "prior_only_deviation_cm",
                         "baseline_deviation_cm", "executed_to_prior_only",
                         "baseline_rule_fraction", "attractor_force_nrmse",

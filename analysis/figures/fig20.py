@@ -13,7 +13,8 @@ Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the jso
 
 from __future__ import annotations
 
-from analysis.experiments.observation import SETTINGS, SIZES, run_set, setting_options
+from analysis.experiments.observation import (ENGINE_NOTE, ENGINES, SETTINGS, SIZES, run_set,
+                                              setting_options)
 from analysis.metrics.observation import condition_summary
 from analysis.plots.observation import plot_conditions
 from circuits.observation import ObservationConfig
@@ -29,7 +30,8 @@ MAP_SIZES = (25, 81, 144)
 
 def simulate(ctx) -> dict:
     """``{("noise", σ): results, ("map", n): results}`` for every condition."""
-    sizes, options = SIZES.pick(ctx.quick, sweep=True), setting_options(ctx)
+    sizes = SIZES.pick(ctx.quick, sweep=True)
+    options = {**setting_options(ctx), "engine": ctx.engine}
     out = {("noise", s): run_set(ctx.seed, sizes, noise_sd=s, **options) for s in NOISES}
     out.update({("map", n): run_set(ctx.seed, sizes, n_labels=n, **options) for n in MAP_SIZES})
     return out
@@ -46,7 +48,7 @@ def plot(conditions):
 
 
 @reproduction("fig20", "Observational learning under perception noise and map size", order=20,
-              settings=SETTINGS,
+              settings=SETTINGS, engines=ENGINES, engine_note=ENGINE_NOTE,
               headline=tuple(f"executed_deviation_cm_by_noise.{s}" for s in NOISES)
               + tuple(f"executed_deviation_cm_by_map.{n}" for n in MAP_SIZES)
               + (("noise_monotone", "==", True), "prior_only_deviation_cm",

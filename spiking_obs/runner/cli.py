@@ -124,8 +124,9 @@ def _run_list(args) -> int:
     width = max((len(k) for k in entries), default=0)
     for key, entry in entries.items():
         engines = ", ".join(entry.engines)
+        note = f" ({entry.engine_note})" if entry.engine_note else ""
         print(f"{key:<{width}}  {entry.title}  [engine: {engines}"
-              f"{' only' if len(entry.engines) == 1 else ''}]")
+              f"{' only' if len(entry.engines) == 1 else ''}{note}]")
     return 0
 
 

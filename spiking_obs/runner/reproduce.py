@@ -116,6 +116,7 @@ class Reproduction:
     headline: tuple[Headline, ...] = ()
     settings: Mapping[str, Setting] = field(default_factory=dict)
     engines: tuple[str, ...] = (DEFAULT_ENGINE,)
+    engine_note: str = ""
 
 
 _REGISTRY: dict[str, Reproduction] = {}
@@ -123,12 +124,14 @@ _REGISTRY: dict[str, Reproduction] = {}
 
 def reproduction(id: str, title: str, order: int = 100, headline=(),
                  settings: Mapping[str, Setting] | None = None,
-                 engines: tuple[str, ...] = (DEFAULT_ENGINE,)):
+                 engines: tuple[str, ...] = (DEFAULT_ENGINE,), engine_note: str = ""):
     """Decorator registering ``run(ctx) -> Outcome`` under ``id``.
 
     ``headline``: the metrics the sweep summary shows (see :class:`~spiking_obs.runner.summary.Headline`);
     ``settings``: name → :class:`~spiking_obs.runner.settings.Setting` the run accepts;
-    ``engines``: the engines it runs on (``ctx.engine``; default the runtime engine only).
+    ``engines``: the engines it runs on (``ctx.engine``; default the runtime engine only);
+    ``engine_note``: what runs where when only part of the run moves to another engine
+    (``spiking-obs list`` shows it after the engines; default none: all of it).
     """
     marks = tuple(Headline.of(h) for h in headline)
     engines = tuple(check_engine(e) for e in engines)
@@ -139,7 +142,8 @@ def reproduction(id: str, title: str, order: int = 100, headline=(),
             raise ReproductionError(f"reproduction id {id!r} registered twice "
                                     f"({existing.run.__module__} and {fn.__module__})")
         _REGISTRY[id] = Reproduction(id=id, title=title, run=fn, order=order, headline=marks,
-                                     settings=dict(settings or {}), engines=engines)
+                                     settings=dict(settings or {}), engines=engines,
+                                     engine_note=str(engine_note))
         return fn
 
     return register

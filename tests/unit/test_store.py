@@ -141,7 +141,8 @@ def test_the_observation_run_set_key_holds_every_argument(monkeypatch):
                 ((0, sizes), {"config": dataclasses.replace(ObservationConfig(), smoothing=3)}),
                 ((0, sizes), {"demonstrator": "learned"}),
                 ((0, sizes), {"internal_model": "policy"}),
-                ((0, sizes), {"learner_type": observation.NonLearningPlanner})]
+                ((0, sizes), {"learner_type": observation.NonLearningPlanner}),
+                ((0, sizes), {"engine": "standalone"})]
     for k, (args, change) in enumerate(variants, start=2):
         assert observation.run_set(*args, **{**base, **change}) == k, change
 
