@@ -245,6 +245,8 @@ class StandaloneBuild(Closing):
     _active: StandaloneBuild | None = None
 
     def __init__(self, name: str, directory: str | None = None):
+        if StandaloneBuild._active is not None and StandaloneBuild._active.released:
+            StandaloneBuild._active.close()          # a released build gives way (release())
         if StandaloneBuild._active is not None:
             raise EngineError(f"StandaloneBuild({name!r}): the build "
                               f"{StandaloneBuild._active.name!r} is still open; close() it first")
@@ -264,6 +266,7 @@ class StandaloneBuild(Closing):
         brian2.prefs.devices.cpp_standalone.openmp_threads = 0
         self.device = brian2.get_device()
         self.released = False
+        self._on_close = None
         StandaloneBuild._active = self
 
     def _slot(self, name: str) -> str:
@@ -320,15 +323,19 @@ class StandaloneBuild(Closing):
         """CPU seconds of the last run's simulation loop (Brian2's ``_last_run_time``)."""
         return float(self.device._last_run_time)
 
-    def release(self) -> None:
+    def release(self, on_close: Callable[[], None] | None = None) -> None:
         """Give Brian2's active device back to the runtime device while the build stays open:
         :meth:`run` still runs the compiled program and this build's objects still read its
         results (every Brian2 variable keeps the device it was made on), and Brian2 objects made
         from now on are runtime ones, run by runtime Networks in the same process (the planner
         and attractor banks beside a standalone policy). Nothing more can be added to this
-        build; another build still waits for :meth:`close` (the standalone device is one)."""
+        build, and a later :class:`StandaloneBuild` closes it (the standalone device is one):
+        its owner reads :attr:`built` before a run (:meth:`run` refuses once closed).
+        ``on_close``: called once the build closes, so that its owner lets go of the build's
+        Brian2 objects (alive, they would rename the next build's code objects)."""
         if not self.built:
             raise EngineError(f"StandaloneBuild({self.name!r}).release: build() first")
+        self._on_close = on_close
         if not self.released:
             reset_device("runtime")
             self.released = True
@@ -343,4 +350,7 @@ class StandaloneBuild(Closing):
         if self._lock is not None:
             self._lock.close()
             self._lock = None
+        hook, self._on_close = self._on_close, None
+        if hook is not None:
+            hook()
 

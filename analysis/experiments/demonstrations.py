@@ -31,7 +31,7 @@ import numpy as np
 from brian2 import Quantity, second
 
 from analysis.experiments.reaching import ReachingExperiment
-from analysis.experiments.store import STORE
+from analysis.experiments.store import STORE, key_of
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_choice, check_int
 from spiking_obs.engine import Closing, check_engine
@@ -226,7 +226,8 @@ class StandalonePolicy(Closing):
     (in follow mode no draw changes the reach). Every run starts from the built state, so
     one build serves the executing and the internal roles (no reach moves another's arm).
     The build releases Brian2's device once built (:meth:`spiking_obs.engine.StandaloneBuild.
-    release`): runtime Networks run beside it in the same process.
+    release`): runtime Networks run beside it in the same process, and a later standalone build
+    (another figure's, another seed's policy) closes it (:attr:`open`; :meth:`reach` refuses).
 
     Parameters
     ----------
@@ -263,7 +264,8 @@ class StandalonePolicy(Closing):
         self.experiment._install_readout(weights, bias)
         self.experiment.set_actor_matrix(actor)
         self.experiment._carried.update(_state_args(state, self.experiment.network))
-        self.experiment.build.release()      # runtime Networks may run beside it
+        # runtime Networks may run beside it; a later build closes it and its objects go
+        self.experiment.build.release(on_close=self.experiment.close)
         self.plant = _Plant(self.experiment.circuit.arm, policy.plant.state)
 
     def with_role(self) -> StandalonePolicy:
@@ -278,6 +280,11 @@ class StandalonePolicy(Closing):
     def seed(self) -> int:
         return self.experiment.seed
 
+    @property
+    def open(self) -> bool:
+        """Whether its build still runs (a later standalone build closes it)."""
+        return self.experiment.build.built
+
     def store_key(self) -> tuple:
         """The runtime policy's key (:meth:`LearnedPolicy.store_key`) and the engine: what it
         learns from its reaches is kept apart from the runtime engine's."""
@@ -286,9 +293,10 @@ class StandalonePolicy(Closing):
     def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
         """:meth:`LearnedPolicy.reach` on the standalone engine: ``(time (n + 1,) s from onset,
         states (n + 1, 4), hand (n + 1, 2) m)``; :attr:`plant` ends where the reach ends."""
-        if not self.experiment.build.built:
-            raise EngineError("StandalonePolicy.reach: the policy's build was closed (a "
-                              "standalone policy of another seed or config opened since)")
+        if not self.open:
+            raise EngineError("StandalonePolicy.reach: the policy's build was closed (another "
+                              "standalone build opened since); trained_policy(..., "
+                              "engine='standalone') builds it again")
         seed = int(rng_for(self.seed, "learned-policy", "reach", *key).integers(2**31))
         out = self.experiment.reach(start, target, force, n_periods, seed=seed)
         self.plant.state = out[1][-1].copy()
@@ -404,7 +412,7 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
         "reaching.policy", key, train).replica())
 
 
-#: The process's open standalone policy, by its trained_policy key: its build holds the
+#: The process's open standalone policy, by its trained_policy key's digest: its build holds the
 #: standalone device, so a policy of another key closes it first (a sweep's next seed).
 _OPEN_STANDALONE: dict = {}
 
@@ -413,12 +421,13 @@ def _standalone_policy(key: tuple, runtime, role: str) -> StandalonePolicy:
     """The open :class:`StandalonePolicy` of ``key`` (``runtime()``: the trained runtime policy
     it carries), in ``role``: the executing handle, or its internal one
     (:meth:`StandalonePolicy.with_role`, made once)."""
-    if key not in _OPEN_STANDALONE:
+    digest = key_of(*key)
+    if digest not in _OPEN_STANDALONE or not _OPEN_STANDALONE[digest]["executing"].open:
         for other in _OPEN_STANDALONE.values():
             other["executing"].close()
         _OPEN_STANDALONE.clear()
-        _OPEN_STANDALONE[key] = {"executing": runtime().on_standalone()}
-    handles = _OPEN_STANDALONE[key]
+        _OPEN_STANDALONE[digest] = {"executing": runtime().on_standalone()}
+    handles = _OPEN_STANDALONE[digest]
     if role not in handles:
         handles[role] = handles["executing"].with_role()
     return handles[role]

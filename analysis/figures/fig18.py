@@ -12,6 +12,11 @@ its SOM labels over time (perceived, covert at the last trial, covert at the fir
 planning readout's output per trial beside the desired (demonstrated) F0 and decay; the SSE per
 trial of every run against the grid's minimum.
 
+Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
+reaches (demonstrations, covert rehearsals, the (F0, decay) grid, executions) run as one C++
+program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training and the
+planner, dorsal and attractor banks stay on the runtime engine (docs/performance.md §8).
+
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
 

@@ -15,6 +15,11 @@ Figure: per demonstration (first seed), the demonstrated path (red circles), the
 off) and the execution with the analytic force (dotted); under each, the attractor's force
 against the analytic and the demonstrated ones.
 
+Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
+reaches (demonstrations, covert rehearsals, the (F0, decay) grid, executions) run as one C++
+program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training and the
+planner, dorsal and attractor banks stay on the runtime engine (docs/performance.md §8).
+
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
 

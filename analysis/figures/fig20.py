@@ -8,6 +8,11 @@ attractor's recorded force as Fig 19 does (``attractor_force_nrmse`` and
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
 
+Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
+reaches (demonstrations, covert rehearsals, the (F0, decay) grid, executions) run as one C++
+program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training and the
+planner, dorsal and attractor banks stay on the runtime engine (docs/performance.md §8).
+
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
 

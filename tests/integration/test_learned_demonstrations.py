@@ -109,18 +109,22 @@ def test_the_internal_copy_is_a_replica_that_reaches_as_the_policy_does(policy):
 
 
 def test_the_policy_on_the_standalone_engine(policy):
-    """LearnedPolicy.on_standalone: the trained weights and the trained liquid's state in a
-    standalone build. A reach there is the runtime engine's reach from the same carried state
-    (a runtime instance of the same structure holding the trained weights and the carried
-    variables, at t = 0) to 1e-6 m; against the trained runtime policy itself (which also keeps
-    its spikes in flight and its clock) it differs by centimetres, measured 2.6–6.4 cm at most
-    over 1.5 s and a similar final error (docs/learned_demonstrations.md); without the carried
-    state the standalone reach is 8.6 cm off. The build releases Brian2's device: the runtime
-    policy reaches while it is open."""
+    """trained_policy(..., engine="standalone"): the trained weights and the trained liquid's
+    state in a standalone build (LearnedPolicy.on_standalone). A reach there is the runtime
+    engine's reach from the same carried state (a runtime instance of the same structure holding
+    the trained weights and the carried variables, at t = 0) to 1e-6 m; against the trained
+    runtime policy itself (which also keeps its spikes in flight and its clock) it differs by
+    centimetres, measured 2.6–6.4 cm at most over 1.5 s with a similar final error
+    (docs/learned_demonstrations.md); without the carried state the standalone reach is 8.6 cm
+    off. The build releases Brian2's device (the runtime policy reaches while it is open), the
+    internal role is a second handle whose reaches leave the executing handle's arm where it
+    was, and the next standalone build closes it."""
     import brian2
 
     from analysis.experiments.demonstrations import LearnedPolicy, _trained_state
     from analysis.experiments.reaching import ReachingExperiment
+    from spiking_obs.engine import StandaloneBuild
+    from spiking_obs.errors import EngineError
 
     force = HigherOrderForce(8.0, 4.0, "up")
     start, target = (-0.3, 1.0), (0.3, 1.2)
@@ -132,12 +136,20 @@ def test_the_policy_on_the_standalone_engine(policy):
         same.network[name].variables[var].set_value(values)
     _, ref, ref_hand = LearnedPolicy(same).reach(start, target, force, key=("standalone",))
     del same
-    with policy.on_standalone() as standalone:
-        _, states, hand = standalone.reach(start, target, force, key=("standalone",))
-        _, own, own_hand = policy.reach(start, target, force, key=("standalone",))
-        assert type(brian2.get_device()).__name__ == "RuntimeDevice"
-        _, _, straight = standalone.reach(start, target, None, key=("standalone",))
+    executing = trained_policy(0, True, engine="standalone")
+    internal = trained_policy(0, True, role="internal", engine="standalone")
+    assert trained_policy(0, True, engine="standalone") is executing
+    assert internal is not executing and internal.experiment is executing.experiment
+    _, states, hand = executing.reach(start, target, force, key=("standalone",))
+    _, own, own_hand = policy.reach(start, target, force, key=("standalone",))
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
+    arm = np.array(executing.plant.state, copy=True)
+    _, _, straight = internal.reach(start, target, None, key=("standalone",))
+    np.testing.assert_array_equal(executing.plant.state, arm)
+    with StandaloneBuild("test-refusal"):
+        assert not executing.open
+    with pytest.raises(EngineError, match="closed"):
+        internal.reach(start, target, None)
     assert states.shape == (DURATION_PERIODS + 1, 4)
     assert np.max(np.abs(states - ref)) <= 1e-6
     gap = np.max(np.hypot(*(hand - own_hand).T))

@@ -68,3 +68,26 @@ def test_an_unknown_internal_model_and_the_lm_learner_on_the_policy_are_refused(
     with pytest.raises(ConfigError, match=r"ObservationExperiment.internal_policy: "
                                           r"internal_model='policy' needs .*got 'p'"):
         ObservationExperiment(0, internal_policy="p", config=ObservationConfig(learner="lm"))
+
+
+def test_bad_input_to_the_standalone_policy_is_refused_before_anything_is_built():
+    """An unknown engine, a StandalonePolicy of something not trained, a force the standalone
+    loop cannot apply: one ConfigError each (nothing is trained, built or run)."""
+    from types import SimpleNamespace
+
+    from analysis.experiments.demonstrations import StandalonePolicy, trained_policy
+    from circuits.reaching_loop import ReachingLoop
+
+    sizes = Sizes(n_seeds=1, n_demos=1, n_trials=1)
+    with pytest.raises(ConfigError, match=r"engine: expected one of \['runtime', 'standalone'\]"
+                                          r", got 'gpu'"):
+        trained_policy(0, True, engine="gpu")
+    with pytest.raises(ConfigError, match=r"engine: .*got 'gpu'"):
+        run_set(0, sizes, engine="gpu")
+    with pytest.raises(ConfigError, match=r"StandalonePolicy.policy: expected a trained "
+                                          r"LearnedPolicy .*got 'policy'"):
+        StandalonePolicy("policy")
+    loop = ReachingLoop(None, SimpleNamespace(), {}, [], None, None, None, slots=4)
+    with pytest.raises(ConfigError, match=r"ReachingLoop.force_args.force: expected a "
+                                          r"HigherOrderForce, a ForceProfile or None, got 5.0"):
+        loop.force_args(5.0)
