@@ -259,8 +259,9 @@ class StandalonePolicy(Closing):
         weights, bias = source.distance.weights()
         actor = source.circuit.actor_critic.actor_matrix
         state = _trained_state(policy)
+        n = source.distance.n_neurons
         self.experiment = StandaloneReachingExperiment(source.training, seed=policy.seed,
-                                                       directory=directory)
+                                                       directory=directory, name=f"policy-{n}")
         self.experiment._install_readout(weights, bias)
         self.experiment.set_actor_matrix(actor)
         self.experiment._carried.update(_state_args(state, self.experiment.network))

@@ -55,6 +55,11 @@ class StandaloneReachingExperiment(ReachingExperiment):
         ``monitors(circuit) -> list``).
     directory : str, optional
         The project directory (default: a slot of :func:`spiking_obs.engine.standalone_directory`).
+    name : str, optional
+        The build's name, its project directories' folder (default ``"reaching-<neurons>"``):
+        a process whose other Brian2 objects differ generates other code object names (a
+        trained runtime policy alive beside it: ``..._codeobject_1``), so a build of its own
+        stays warm instead of recompiling the other's.
 
     Attributes
     ----------
@@ -72,7 +77,8 @@ class StandaloneReachingExperiment(ReachingExperiment):
     engine = "standalone"
 
     def __init__(self, config: ReachingTraining | ReachingConfig | None = None, *, seed: int = 0,
-                 circuit=None, monitors=(), directory: str | None = None):
+                 circuit=None, monitors=(), directory: str | None = None,
+                 name: str | None = None):
         if circuit is not None:
             raise ConfigError("StandaloneReachingExperiment.circuit: the circuit is built under "
                               "the standalone device; pass a config instead")
@@ -84,7 +90,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
                               f"or a ReachingConfig, got {config!r}")
         self.training = config
         n = int(np.prod(config.circuit.distance.liquid.shape))
-        self.build = StandaloneBuild(f"reaching-{n}", directory=directory)
+        self.build = StandaloneBuild(name or f"reaching-{n}", directory=directory)
         try:
             self._build(config, monitors)
         except BaseException:
