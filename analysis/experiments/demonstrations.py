@@ -223,7 +223,8 @@ class StandalonePolicy(Closing):
     the built liquid state, not from the one training left (the liquid has no noise and the
     readout settles within ``settle``; docs/learned_demonstrations.md gives the measured
     difference), and the run's ``rand()`` is seeded from the policy's seed and the reach's key
-    (in follow mode no draw changes the reach). Every run starts from the built state, so
+    (in follow mode no draw changes the reach), and so is Brian2's runtime generator, as
+    :meth:`LearnedPolicy.reach` seeds it (the runtime Networks beside it draw on from there). Every run starts from the built state, so
     one build serves the executing and the internal roles (no reach moves another's arm).
     The build releases Brian2's device once built (:meth:`spiking_obs.engine.StandaloneBuild.
     release`): runtime Networks run beside it in the same process, and a later standalone build
@@ -299,6 +300,9 @@ class StandalonePolicy(Closing):
                               "standalone build opened since); trained_policy(..., "
                               "engine='standalone') builds it again")
         seed = int(rng_for(self.seed, "learned-policy", "reach", *key).integers(2**31))
+        # as LearnedPolicy._fresh: the runtime Networks beside it (the agent's banks) draw on
+        # from the state a reach leaves on either engine, whatever ran before it
+        brian2.seed(seed)
         out = self.experiment.reach(start, target, force, n_periods, seed=seed)
         self.plant.state = out[1][-1].copy()
         return out
