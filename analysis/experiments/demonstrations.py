@@ -20,6 +20,7 @@ docs/learned_demonstrations.md.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import os
 import tempfile
@@ -27,13 +28,14 @@ import time
 
 import brian2
 import numpy as np
-from brian2 import second
+from brian2 import Quantity, second
 
 from analysis.experiments.reaching import ReachingExperiment
-from analysis.experiments.store import STORE
+from analysis.experiments.store import STORE, key_of
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_choice, check_int
-from spiking_obs.errors import ConfigError
+from spiking_obs.engine import Closing, check_engine
+from spiking_obs.errors import ConfigError, EngineError
 from spiking_obs.motor.force import (
     Demonstration,
     ForceProfile,
@@ -43,7 +45,7 @@ from spiking_obs.motor.force import (
 )
 from spiking_obs.runtime import frozen_gc, rng_for
 
-__all__ = ["LearnedPolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",
+__all__ = ["LearnedPolicy", "StandalonePolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",
            "DURATION_PERIODS", "DEMONSTRATORS", "make_demonstrations", "check_demonstrator",
            "learned_policy", "POLICY_ROLES"]
 
@@ -116,6 +118,11 @@ class LearnedPolicy:
         return self.experiment.controller
 
     @property
+    def plant(self):
+        """The arm that reaches (its ``arm`` and ``state``): the experiment's bridge."""
+        return self.experiment.bridge
+
+    @property
     def seed(self) -> int:
         return self.experiment.seed
 
@@ -155,6 +162,155 @@ class LearnedPolicy:
         seed as :meth:`reach` with the same ``key`` (to compare the two)."""
         self._fresh("reach", *key)
         return self.experiment.follow([target], start)
+
+    def on_standalone(self, directory: str | None = None) -> StandalonePolicy:
+        """This trained policy on the standalone engine: a :class:`StandalonePolicy` (a
+        ``cpp_standalone`` build of the same circuit holding the trained weights; close it, or
+        use it as a context manager). ``directory``: the build's project directory (default a
+        slot of :func:`spiking_obs.engine.standalone_directory`)."""
+        return StandalonePolicy(self, directory=directory)
+
+
+#: What a standalone reach starts from besides the built state: the trained network's liquid
+#: and readout state (the runtime engine's reach restores it), by Brian2 object and variable.
+#: Its spike times are shifted to the run's start; its spikes in flight are not carried.
+CARRIED_STATE = {"distance_neurons": ("v", "I_exc", "I_inh", "trace", "lastspike",
+                                      "not_refractory"),
+                 "distance_dynamic": ("u", "x_res", "lastupdate"),
+                 "distance_readout": ("out",)}
+_TIMES = ("lastspike", "lastupdate")
+
+
+def _trained_state(policy: LearnedPolicy) -> dict:
+    """``policy``'s stored trained state (:data:`CARRIED_STATE`), ``{(object, variable):
+    values}`` in SI units, its times relative to the end of training."""
+    source = policy.experiment.network
+    source.restore("learned_policy")
+    t_end = float(source.t / second)
+    state = {}
+    for name, variables in CARRIED_STATE.items():
+        for var in variables:
+            values = np.asarray(source[name].variables[var].get_value(), dtype=float).copy()
+            state[name, var] = values - t_end if var in _TIMES else values
+    return state
+
+
+def _state_args(state: dict, network) -> dict:
+    """``run_args`` that start a run of ``network`` (a standalone build of the same circuit)
+    from ``state`` (:func:`_trained_state`)."""
+    views = {key: getattr(network[key[0]], key[1]) for key in state}
+    return {view: Quantity(state[key], dim=view.dim) for key, view in views.items()}
+
+
+class _Plant:
+    """A standalone policy's arm and its state ``(q1, q2, q̇1, q̇2)`` at the end of its last
+    reach (what a runtime policy's bridge holds)."""
+
+    def __init__(self, arm, state):
+        self.arm = arm
+        self.state = np.array(state, dtype=float, copy=True)
+
+
+class StandalonePolicy(Closing):
+    """A trained :class:`LearnedPolicy` on the standalone engine: its reaches as one C++
+    program, built once and run once per reach (:meth:`StandaloneReachingExperiment.reach
+    <analysis.experiments.reaching_standalone.StandaloneReachingExperiment.reach>`).
+
+    The circuit is built again from the policy's seed and config (the same structure, the same
+    fitted primitives) under ``cpp_standalone``, with the trained distance readout and actor
+    weights as run inputs of every reach. :meth:`reach` has :meth:`LearnedPolicy.reach`'s
+    arguments and return. What differs from the runtime engine, by design: a reach starts from
+    the built liquid state, not from the one training left (the liquid has no noise and the
+    readout settles within ``settle``; docs/learned_demonstrations.md gives the measured
+    difference), and the run's ``rand()`` is seeded from the policy's seed and the reach's key
+    (in follow mode no draw changes the reach), and so is Brian2's runtime generator, as
+    :meth:`LearnedPolicy.reach` seeds it (the runtime Networks beside it draw on from there). Every run starts from the built state, so
+    one build serves the executing and the internal roles (no reach moves another's arm).
+    The build releases Brian2's device once built (:meth:`spiking_obs.engine.StandaloneBuild.
+    release`): runtime Networks run beside it in the same process, and a later standalone build
+    (another figure's, another seed's policy) closes it (:attr:`open`; :meth:`reach` refuses).
+
+    Parameters
+    ----------
+    policy : LearnedPolicy
+        The trained policy (runtime engine) whose weights it carries.
+    directory : str, optional
+        The build's project directory.
+
+    Attributes
+    ----------
+    experiment : analysis.experiments.reaching_standalone.StandaloneReachingExperiment
+    report : circuits.reaching.TrainingReport or None
+        The policy's training report.
+    training_wall_s : float
+        The policy's training wall time (s).
+    """
+
+    engine = "standalone"
+
+    def __init__(self, policy: LearnedPolicy, directory: str | None = None):
+        from analysis.experiments.reaching_standalone import StandaloneReachingExperiment
+
+        if not isinstance(policy, LearnedPolicy):
+            raise ConfigError(f"StandalonePolicy.policy: expected a trained LearnedPolicy "
+                              f"(trained_policy(seed, quick)), got {policy!r}")
+        source = policy.experiment
+        self._store_key = policy.store_key()
+        self.report, self.training_wall_s = policy.report, policy.training_wall_s
+        weights, bias = source.distance.weights()
+        actor = source.circuit.actor_critic.actor_matrix
+        state = _trained_state(policy)
+        n = source.distance.n_neurons
+        self.experiment = StandaloneReachingExperiment(source.training, seed=policy.seed,
+                                                       directory=directory, name=f"policy-{n}")
+        self.experiment._install_readout(weights, bias)
+        self.experiment.set_actor_matrix(actor)
+        self.experiment._carried.update(_state_args(state, self.experiment.network))
+        # runtime Networks may run beside it; a later build closes it and its objects go
+        self.experiment.build.release(on_close=self.experiment.close)
+        self.plant = _Plant(self.experiment.circuit.arm, policy.plant.state)
+
+    def with_role(self) -> StandalonePolicy:
+        """A second handle on the same build with an arm state of its own (:attr:`plant`): the
+        internal role's, so that its covert reaches never move the executing handle's arm
+        (the runs share nothing else: each starts from the built state)."""
+        other = copy.copy(self)
+        other.plant = _Plant(self.plant.arm, self.plant.state)
+        return other
+
+    @property
+    def seed(self) -> int:
+        return self.experiment.seed
+
+    @property
+    def open(self) -> bool:
+        """Whether its build still runs (a later standalone build closes it)."""
+        return self.experiment.build.built
+
+    def store_key(self) -> tuple:
+        """The runtime policy's key (:meth:`LearnedPolicy.store_key`) and the engine: what it
+        learns from its reaches is kept apart from the runtime engine's."""
+        return (*self._store_key, "standalone")
+
+    def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
+        """:meth:`LearnedPolicy.reach` on the standalone engine: ``(time (n + 1,) s from onset,
+        states (n + 1, 4), hand (n + 1, 2) m)``; :attr:`plant` ends where the reach ends."""
+        if not self.open:
+            raise EngineError("StandalonePolicy.reach: the policy's build was closed (another "
+                              "standalone build opened since); trained_policy(..., "
+                              "engine='standalone') builds it again")
+        seed = int(rng_for(self.seed, "learned-policy", "reach", *key).integers(2**31))
+        # as LearnedPolicy._fresh: the runtime Networks beside it (the agent's banks) draw on
+        # from the state a reach leaves on either engine, whatever ran before it
+        brian2.seed(seed)
+        out = self.experiment.reach(start, target, force, n_periods, seed=seed)
+        self.plant.state = out[1][-1].copy()
+        return out
+
+    def close(self) -> None:
+        """Give the build (and Brian2's device) back; every handle on it (:meth:`with_role`)
+        refuses to reach from then on."""
+        self.experiment.close()
 
 
 def _install_demonstrating_controller(experiment: ReachingExperiment) -> None:
@@ -202,9 +358,9 @@ def demonstrate_learned(policy: LearnedPolicy, start, target, force, object_labe
     ConfigError
         ``policy`` not a :class:`LearnedPolicy`, ``force`` not a force, a bad point.
     """
-    if not isinstance(policy, LearnedPolicy):
-        raise ConfigError(f"demonstrate_learned.policy: expected a LearnedPolicy "
-                          f"(trained_policy(seed, quick)), got {policy!r}")
+    if not isinstance(policy, (LearnedPolicy, StandalonePolicy)):
+        raise ConfigError(f"demonstrate_learned.policy: expected a LearnedPolicy or a "
+                          f"StandalonePolicy (trained_policy(seed, quick)), got {policy!r}")
     if not isinstance(force, (HigherOrderForce, ForceProfile)):
         raise ConfigError(f"demonstrate_learned.force: expected a HigherOrderForce or "
                           f"ForceProfile, got {force!r}")
@@ -221,7 +377,7 @@ POLICY_ROLES = ("executing", "internal")
 
 
 def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
-                   role: str = "executing") -> LearnedPolicy:
+                   role: str = "executing", engine: str | None = None):
     """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per process
     and ``role`` (:data:`POLICY_ROLES`: ``"internal"`` is a second instance, its own arm and
     network, the executing policy's :meth:`~LearnedPolicy.replica`: what a second training
@@ -231,6 +387,12 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
     training, the reduced four-start task); else the paper size (the 200-neuron liquid, 30 s,
     the eight-point square). ``config`` overrides the reaching config (default the one Fig 16
     uses for that size). The structure and training draws are Fig 16's for the same seed.
+
+    ``engine`` (:mod:`spiking_obs.engine`): ``"runtime"`` (default) or ``"standalone"``: the same
+    trained policy (trained on the runtime engine) reaching on the standalone engine, a
+    :class:`StandalonePolicy` kept open for the process (its build holds the standalone device:
+    no other standalone build opens beside it); its ``"internal"`` role is a second handle on
+    the same build (:meth:`StandalonePolicy.with_role`).
     """
     from analysis.experiments.reaching import quick_blocks, quick_config
 
@@ -247,16 +409,39 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
 
     check_choice("trained_policy", "role", role, POLICY_ROLES)
     key = (int(seed), config, blocks)
+    if check_engine(engine) == "standalone":
+        return _standalone_policy(key, lambda: STORE.get("reaching.policy", key, train), role)
     if role == "executing":
         return STORE.get("reaching.policy", key, train)
     return STORE.get("reaching.policy", key + (role,), lambda: STORE.get(
         "reaching.policy", key, train).replica())
 
 
+#: The process's open standalone policy, by its trained_policy key's digest: its build holds the
+#: standalone device, so a policy of another key closes it first (a sweep's next seed).
+_OPEN_STANDALONE: dict = {}
+
+
+def _standalone_policy(key: tuple, runtime, role: str) -> StandalonePolicy:
+    """The open :class:`StandalonePolicy` of ``key`` (``runtime()``: the trained runtime policy
+    it carries), in ``role``: the executing handle, or its internal one
+    (:meth:`StandalonePolicy.with_role`, made once)."""
+    digest = key_of(*key)
+    if digest not in _OPEN_STANDALONE or not _OPEN_STANDALONE[digest]["executing"].open:
+        for other in _OPEN_STANDALONE.values():
+            other["executing"].close()
+        _OPEN_STANDALONE.clear()
+        _OPEN_STANDALONE[digest] = {"executing": runtime().on_standalone()}
+    handles = _OPEN_STANDALONE[digest]
+    if role not in handles:
+        handles[role] = handles["executing"].with_role()
+    return handles[role]
+
+
 def learned_policy(who: str, policy, name: str = "policy", why: str = "demonstrator='learned'"):
     """``policy`` if it is a trained :class:`LearnedPolicy`, else a ConfigError naming
     ``who.name``."""
-    if not isinstance(policy, LearnedPolicy):
+    if not isinstance(policy, (LearnedPolicy, StandalonePolicy)):
         raise ConfigError(f"{who}.{name}: {why} needs the trained reaching "
                           f"policy (analysis.experiments.demonstrations.trained_policy(seed, "
                           f"quick)), got {policy!r}")

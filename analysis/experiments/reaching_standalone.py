@@ -20,8 +20,10 @@ import numpy as np
 from brian2 import Network, StateMonitor, second
 
 from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment, ReachingTraining
-from circuits.reaching import REST_HAND, ReachingConfig, build_reaching_circuit, start_state
+from circuits.reaching import (REST_HAND, ReachingConfig, build_reaching_circuit, check_points,
+                               start_state)
 from circuits.reaching_loop import build_reaching_loop
+from spiking_obs.config import check_array, check_int
 from spiking_obs.engine import StandaloneBuild, register
 from spiking_obs.errors import ConfigError
 from spiking_obs.runtime import rng_for
@@ -53,6 +55,11 @@ class StandaloneReachingExperiment(ReachingExperiment):
         ``monitors(circuit) -> list``).
     directory : str, optional
         The project directory (default: a slot of :func:`spiking_obs.engine.standalone_directory`).
+    name : str, optional
+        The build's name, its project directories' folder (default ``"reaching-<neurons>"``):
+        a process whose other Brian2 objects differ generates other code object names (a
+        trained runtime policy alive beside it: ``..._codeobject_1``), so a build of its own
+        stays warm instead of recompiling the other's.
 
     Attributes
     ----------
@@ -70,7 +77,8 @@ class StandaloneReachingExperiment(ReachingExperiment):
     engine = "standalone"
 
     def __init__(self, config: ReachingTraining | ReachingConfig | None = None, *, seed: int = 0,
-                 circuit=None, monitors=(), directory: str | None = None):
+                 circuit=None, monitors=(), directory: str | None = None,
+                 name: str | None = None):
         if circuit is not None:
             raise ConfigError("StandaloneReachingExperiment.circuit: the circuit is built under "
                               "the standalone device; pass a config instead")
@@ -82,7 +90,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
                               f"or a ReachingConfig, got {config!r}")
         self.training = config
         n = int(np.prod(config.circuit.distance.liquid.shape))
-        self.build = StandaloneBuild(f"reaching-{n}", directory=directory)
+        self.build = StandaloneBuild(name or f"reaching-{n}", directory=directory)
         try:
             self._build(config, monitors)
         except BaseException:
@@ -149,6 +157,16 @@ class StandaloneReachingExperiment(ReachingExperiment):
         i, j = self._ij["actor_w"]
         self._carried[self._keys["actor_w"]] = full[i, j]
 
+    def set_actor_matrix(self, matrix) -> None:
+        """Every actor weight, ``(n_features x 4)`` (the constant feature's too: a trained
+        policy's :attr:`ActorCritic.actor_matrix <spiking_obs.learning.actor_critic.ActorCritic.
+        actor_matrix>`), for the following runs."""
+        shape = (self.circuit.actor_critic.n_features, 4)
+        full = check_array("StandaloneReachingExperiment.set_actor_matrix", "matrix", matrix,
+                           shape)
+        i, j = self._ij["actor_w"]
+        self._carried[self._keys["actor_w"]] = full[i, j]
+
     def _install_readout(self, weights, bias) -> None:
         w_ro, out_bias = self.circuit.distance.readout_values(weights, bias)
         self._carried[self._keys["w_ro"]] = w_ro
@@ -172,7 +190,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
         sim = ticks * self.config.control_period_s
         self.simulated_s += sim
         self.wall_s += wall
-        loop = float(brian2.device._last_run_time)     # the simulation loop's CPU seconds
+        loop = self.build.last_loop_s                   # the simulation loop's CPU seconds
         self.run_loop_s.append(loop)
         self.run_overhead_s.append(wall - loop)
         self._carry()
@@ -193,19 +211,21 @@ class StandaloneReachingExperiment(ReachingExperiment):
                 k["explore"]: float(explore), k["reevaluate"]: float(reevaluate)}
 
     def _movement(self, mode: str, start, targets, duration_s: float, *, greedy: bool = False,
-                  profile: bool = False):
+                  profile: bool = False, seed: int | None = None, extra: dict | None = None):
         cfg = self.config
         train = mode == "train"
         reeval = cfg.reevaluate == "always" or (cfg.reevaluate == "online" and not train)
         targets = np.asarray(targets, dtype=float).reshape(-1, 2)
         start = np.asarray(start, dtype=float)
+        seed = int(self._seeds.integers(2**31)) if seed is None else int(seed)
         args = self.loop.trial_args(mode, start_state=start_state(self.circuit, start),
-                                    targets=targets, seed=int(self._seeds.integers(2**31)),
+                                    targets=targets, seed=seed,
                                     d0=float(np.hypot(*(targets[0] - start))))
         args[self.loop.group.max_ticks] = float(int(np.ceil(duration_s / cfg.control_period_s
                                                             - 1e-9)))
         args.update(self._mode(learn=train and not greedy, explore=train and not greedy,
                                reevaluate=reeval))
+        args.update(extra or {})
         self._played = None
         self._execute(args)
         self._last = self.loop.movement(mode, targets)
@@ -214,6 +234,33 @@ class StandaloneReachingExperiment(ReachingExperiment):
     @property
     def movement(self):
         return self._last
+
+    def reach(self, start, target, force=None, n_periods: int = 150, *, seed: int = 0) -> tuple:
+        """A fixed-length reach from rest at ``start`` to ``target`` (m) under ``force``: what
+        :meth:`circuits.reaching.DemonstratingController.demonstrate` runs on the runtime engine
+        (the policy following the target, exploration and learning off, plus the force from
+        movement onset through the circuit's primitives; the run does not end at the target).
+
+        ``force``: a :class:`~spiking_obs.motor.force.HigherOrderForce`, a
+        :class:`~spiking_obs.motor.force.ForceProfile` or ``None``
+        (:meth:`~circuits.reaching_loop.ReachingLoop.force_args`); ``seed`` seeds the run's
+        ``rand()``. Runs ``settle`` plus ``n_periods + 1`` control periods; returns
+        ``(time (n + 1,) s from onset, states (n + 1, 4), hand (n + 1, 2) m)``, row ``k`` at
+        ``k`` control periods after movement onset (row 0: at rest at ``start``).
+        """
+        n = check_int("StandaloneReachingExperiment.reach", "n_periods", n_periods, minimum=1)
+        start, target = check_points(self.circuit, [start, target], "reach (start, target)")
+        cfg = self.config
+        onset, dt = cfg.settle_periods, cfg.control_period_s
+        self._movement("follow", start, target[None], (onset + n + 1) * dt, seed=seed,
+                       extra=self.loop.force_args(force))
+        states = self.loop.arm_states()[onset:]
+        if len(states) != n + 1:
+            raise ConfigError(f"StandaloneReachingExperiment.reach: recorded {len(states)} "
+                              f"states, expected {n + 1}")
+        arm = self.circuit.arm
+        hand = np.array([arm.forward_kinematics(q) for q in states[:, :2]])
+        return dt * np.arange(n + 1), states, hand
 
     def replay_distance(self, hand, target) -> np.ndarray:
         """As :meth:`ReachingExperiment.replay_distance`: what the Brian2 readout units output on

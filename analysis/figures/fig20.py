@@ -8,12 +8,18 @@ attractor's recorded force as Fig 19 does (``attractor_force_nrmse`` and
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
 
+Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
+reaches (demonstrations, covert rehearsals, the (F0, decay) grid, executions) run as one C++
+program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training and the
+planner, dorsal and attractor banks stay on the runtime engine (docs/performance.md §8).
+
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
 
 from __future__ import annotations
 
-from analysis.experiments.observation import SETTINGS, SIZES, run_set, setting_options
+from analysis.experiments.observation import (ENGINE_NOTE, ENGINES, SETTINGS, SIZES, run_set,
+                                              setting_options)
 from analysis.metrics.observation import condition_summary
 from analysis.plots.observation import plot_conditions
 from circuits.observation import ObservationConfig
@@ -29,7 +35,8 @@ MAP_SIZES = (25, 81, 144)
 
 def simulate(ctx) -> dict:
     """``{("noise", σ): results, ("map", n): results}`` for every condition."""
-    sizes, options = SIZES.pick(ctx.quick, sweep=True), setting_options(ctx)
+    sizes = SIZES.pick(ctx.quick, sweep=True)
+    options = {**setting_options(ctx), "engine": ctx.engine}
     out = {("noise", s): run_set(ctx.seed, sizes, noise_sd=s, **options) for s in NOISES}
     out.update({("map", n): run_set(ctx.seed, sizes, n_labels=n, **options) for n in MAP_SIZES})
     return out
@@ -46,7 +53,7 @@ def plot(conditions):
 
 
 @reproduction("fig20", "Observational learning under perception noise and map size", order=20,
-              settings=SETTINGS,
+              settings=SETTINGS, engines=ENGINES, engine_note=ENGINE_NOTE,
               headline=tuple(f"executed_deviation_cm_by_noise.{s}" for s in NOISES)
               + tuple(f"executed_deviation_cm_by_map.{n}" for n in MAP_SIZES)
               + (("noise_monotone", "==", True), "prior_only_deviation_cm",
