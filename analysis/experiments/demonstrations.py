@@ -30,7 +30,7 @@ import brian2
 import numpy as np
 from brian2 import Quantity, second
 
-from analysis.experiments.reaching import ReachingExperiment
+from analysis.experiments.reaching import ReachingExperiment, reach_record
 from analysis.experiments.store import STORE, key_of
 from circuits.reaching import DemonstratingController, ReachingConfig
 from spiking_obs.config import check_array, check_choice, check_int
@@ -150,12 +150,7 @@ class LearnedPolicy:
         finally:
             ctl.finish()
         states = np.vstack([exp.bridge.history()["y"][onset:], exp.bridge.state])
-        if len(states) != n + 1:
-            raise ConfigError(f"LearnedPolicy.reach: recorded {len(states)} states, expected "
-                              f"{n + 1}")
-        arm = exp.circuit.arm
-        hand = np.array([arm.forward_kinematics(q) for q in states[:, :2]])
-        return dt * np.arange(n + 1), states, hand
+        return reach_record("LearnedPolicy.reach", exp.circuit.arm, states, n, dt)
 
     def follow(self, target, start, key=()) -> dict:
         """:meth:`ReachingExperiment.follow` ``([target], start)`` from the same stored state and

@@ -35,7 +35,7 @@ from .sizes import SizeTable
 
 __all__ = ["ReachingExperiment", "ReachingTraining", "ReachingSizes", "SIZES", "HELD_OUT_S",
            "COMPLEX_WORKSPACE", "quick_config", "quick_blocks", "distance_readout",
-           "train_and_follow", "reaching_experiment"]
+           "train_and_follow", "reaching_experiment", "reach_record"]
 
 #: Seconds of distance-training signals kept out of the fit (fig15's test window).
 HELD_OUT_S = 5.5
@@ -473,3 +473,15 @@ def train_and_follow(seed: int, sizes: ReachingSizes, engine: str | None = None)
     return {**runs, "report": report, "distance": distance, "experiment": exp, "policy": policy,
             "follow_simulated_s": exp.simulated_s - sim0, "follow_wall_s": exp.wall_s - wall0,
             "wall_s": time.perf_counter() - start}
+
+
+def reach_record(who: str, arm, states, n_periods: int, dt: float) -> tuple:
+    """A reach's record from its ``n_periods + 1`` arm states ``(n + 1, 4)`` (one a control
+    period of ``dt`` s from movement onset): ``(time (n + 1,) s, states, hand (n + 1, 2) m)``,
+    the hand by ``arm``'s forward kinematics; a ConfigError (``who``) if the states are not
+    ``n_periods + 1``. Shared by both engines' reaches of the trained policy."""
+    states = np.asarray(states, float)
+    if len(states) != n_periods + 1:
+        raise ConfigError(f"{who}: recorded {len(states)} states, expected {n_periods + 1}")
+    hand = np.array([arm.forward_kinematics(q) for q in states[:, :2]])
+    return dt * np.arange(n_periods + 1), states, hand

@@ -19,7 +19,8 @@ import brian2
 import numpy as np
 from brian2 import Network, StateMonitor, second
 
-from analysis.experiments.reaching import HELD_OUT_S, ReachingExperiment, ReachingTraining
+from analysis.experiments.reaching import (HELD_OUT_S, ReachingExperiment, ReachingTraining,
+                                           reach_record)
 from circuits.reaching import (REST_HAND, ReachingConfig, build_reaching_circuit, check_points,
                                start_state)
 from circuits.reaching_loop import build_reaching_loop
@@ -254,13 +255,8 @@ class StandaloneReachingExperiment(ReachingExperiment):
         onset, dt = cfg.settle_periods, cfg.control_period_s
         self._movement("follow", start, target[None], (onset + n + 1) * dt, seed=seed,
                        extra=self.loop.force_args(force))
-        states = self.loop.arm_states()[onset:]
-        if len(states) != n + 1:
-            raise ConfigError(f"StandaloneReachingExperiment.reach: recorded {len(states)} "
-                              f"states, expected {n + 1}")
-        arm = self.circuit.arm
-        hand = np.array([arm.forward_kinematics(q) for q in states[:, :2]])
-        return dt * np.arange(n + 1), states, hand
+        return reach_record("StandaloneReachingExperiment.reach", self.circuit.arm,
+                            self.loop.arm_states()[onset:], n, dt)
 
     def replay_distance(self, hand, target) -> np.ndarray:
         """As :meth:`ReachingExperiment.replay_distance`: what the Brian2 readout units output on
