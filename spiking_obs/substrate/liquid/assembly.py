@@ -71,77 +71,24 @@ def _merge_specs(specs: Sequence[Mapping[str, list]], keys) -> dict:
 
 
 def _assemble(prefix: str, cfg: LIFConfig, plans: Sequence[_Plan]) -> Substrate:
-    """Create the merged Brian2 objects of the drawn ``plans``, laid out in order."""
+    """Create the merged Brian2 objects of the drawn ``plans``, laid out in order: one neuron
+    group, one dynamic and one static ``Synapses`` among the neurons, one input group and its
+    ``Synapses``; each plan's handles, inputs and analog inputs shifted to its place."""
     n_off = np.cumsum([0] + [p.n for p in plans])
     in_off = np.cumsum([0] + [p.n_inputs for p in plans])
-    n_total, in_total = int(n_off[-1]), int(in_off[-1])
-    neurons = NeuronGroup(n_total, LIF_EQUATIONS, threshold=LIF_THRESHOLD, reset=LIF_RESET,
-                          refractory="tau_refrac", method="exponential_euler",
-                          name=f"{prefix}_neurons", namespace={})
-    neurons.tau_m = cfg.tau_m
-    neurons.tau_exc = cfg.tau_exc
-    neurons.tau_inh = cfg.tau_inh
-    neurons.tau_state = cfg.tau_state
-    neurons.v_rest = cfg.v_rest
-    neurons.v_thresh = cfg.v_thresh
-    neurons.v_reset = cfg.v_reset
-    neurons.R_in = cfg.r_in
-    values = {k: np.concatenate([p.neuron_values[k] for p in plans])
-              for k in plans[0].neuron_values}
-    neurons.tau_refrac = values["tau_refrac"] * second
-    neurons.I_bg = values["I_bg"] * amp
-    neurons.v = values["v"] * mV
-    for k in ("is_exc", "x", "y", "z"):
-        setattr(neurons, k, values[k])
-
-    handles = []
-    for p, off in zip(plans, n_off):
-        pfx = p.prefix
-        handles.append({name: replace(h, start=h.start + int(off), stop=h.stop + int(off),
-                                      group=Subgroup(neurons, h.start + int(off),
-                                                     h.stop + int(off), name=f"{pfx}_{name}"))
-                        for name, h in p.handles.items()})
-
-    dyn = _merge_specs([_shifted(p.dynamic, o, o) for p, o in zip(plans, n_off)], _DYNAMIC_KEYS)
-    dynamic = None
-    if dyn["i"] and sum(len(x) for x in dyn["i"]):
-        arr = {k: np.concatenate(v) for k, v in dyn.items()}
-        dynamic = Synapses(neurons, neurons, DYNAMIC_SYNAPSE_MODEL,
-                           on_pre=DYNAMIC_SYNAPSE_ON_PRE, name=f"{prefix}_dynamic", namespace={})
-        _connect_arrays(dynamic, arr["i"], arr["j"])
-        dynamic.A = arr["A"] * amp
-        dynamic.U = arr["U"]
-        dynamic.D = arr["D"] * second
-        dynamic.F = arr["F"] * second
-        dynamic.exc_syn = arr["exc_syn"]
-        dynamic.delay = arr["delay"] * second
-        dynamic.u = 0
-        dynamic.x_res = 1
+    neurons = _neuron_group(prefix, cfg, plans, int(n_off[-1]))
+    handles = [{name: replace(h, start=h.start + int(off), stop=h.stop + int(off),
+                              group=Subgroup(neurons, h.start + int(off), h.stop + int(off),
+                                             name=f"{p.prefix}_{name}"))
+                for name, h in p.handles.items()} for p, off in zip(plans, n_off)]
+    dynamic = _dynamic_synapses(neurons, plans, n_off, f"{prefix}_dynamic")
     st = _merge_specs([_shifted(p.static, o, o) for p, o in zip(plans, n_off)], _STATIC_KEYS)
     static = _static_synapses(neurons, neurons, st, f"{prefix}_static")
-
-    inputs = None
-    in_handles: list[dict] = [{} for _ in plans]
-    if in_total:
-        inputs = NeuronGroup(in_total, INPUT_EQUATIONS, threshold=INPUT_THRESHOLD,
-                             name=f"{prefix}_inputs", namespace={})
-        for p, off, own in zip(plans, in_off, in_handles):
-            for name, (kind, icfg, a, b, seed) in p.inputs.items():
-                cls = {"events": PoissonEventInput, "population": PopulationCodeInput,
-                       "grid": GridInput}[kind]
-                own[name] = cls(name, inputs, a + int(off), b + int(off), icfg,
-                                rng_for(seed, "input", name))
+    inputs, in_handles = _input_group(prefix, plans, in_off)
     ins = _merge_specs([_shifted(p.input_synapses, io, o)
                         for p, o, io in zip(plans, n_off, in_off)], _STATIC_KEYS)
     input_syn = _static_synapses(inputs, neurons, ins, f"{prefix}_input") if inputs else None
-
-    analog = []
-    for p, own in zip(plans, handles):
-        mine = {name: AnalogInput(name, neurons, own[target], sel, gains)
-                for name, (target, sel, gains) in p.analog.items()}
-        for a_in in mine.values():
-            a_in._siblings = [o for o in mine.values() if o.liquid.name == a_in.liquid.name]
-        analog.append(mine)
+    analog = [_analog_inputs(p, neurons, own) for p, own in zip(plans, handles)]
 
     def substrate(k: int, pfx: str, own: Any) -> Substrate:
         sub = Substrate(pfx, neurons, inputs, dynamic, static, input_syn,
@@ -167,6 +114,79 @@ def _assemble(prefix: str, cfg: LIFConfig, plans: Sequence[_Plan]) -> Substrate:
     whole.liquids = {f"{p.prefix}/{n}": h for p, own in zip(plans, handles)
                      for n, h in own.items()}
     return whole
+
+
+def _neuron_group(prefix: str, cfg: LIFConfig, plans: Sequence[_Plan], n: int) -> NeuronGroup:
+    """The one LIF group of every plan's neurons: ``cfg``'s constants, the plans' drawn values."""
+    neurons = NeuronGroup(n, LIF_EQUATIONS, threshold=LIF_THRESHOLD, reset=LIF_RESET,
+                          refractory="tau_refrac", method="exponential_euler",
+                          name=f"{prefix}_neurons", namespace={})
+    neurons.tau_m = cfg.tau_m
+    neurons.tau_exc = cfg.tau_exc
+    neurons.tau_inh = cfg.tau_inh
+    neurons.tau_state = cfg.tau_state
+    neurons.v_rest = cfg.v_rest
+    neurons.v_thresh = cfg.v_thresh
+    neurons.v_reset = cfg.v_reset
+    neurons.R_in = cfg.r_in
+    values = {k: np.concatenate([p.neuron_values[k] for p in plans])
+              for k in plans[0].neuron_values}
+    neurons.tau_refrac = values["tau_refrac"] * second
+    neurons.I_bg = values["I_bg"] * amp
+    neurons.v = values["v"] * mV
+    for k in ("is_exc", "x", "y", "z"):
+        setattr(neurons, k, values[k])
+    return neurons
+
+
+def _dynamic_synapses(neurons: NeuronGroup, plans: Sequence[_Plan], n_off,
+                      name: str) -> Synapses | None:
+    """The plans' dynamic recurrent synapses as one ``Synapses`` (``None`` if there are none),
+    starting with ``u = 0`` and every resource available (``x_res = 1``)."""
+    dyn = _merge_specs([_shifted(p.dynamic, o, o) for p, o in zip(plans, n_off)], _DYNAMIC_KEYS)
+    if not dyn["i"] or not sum(len(x) for x in dyn["i"]):
+        return None
+    arr = {k: np.concatenate(v) for k, v in dyn.items()}
+    dynamic = Synapses(neurons, neurons, DYNAMIC_SYNAPSE_MODEL, on_pre=DYNAMIC_SYNAPSE_ON_PRE,
+                       name=name, namespace={})
+    _connect_arrays(dynamic, arr["i"], arr["j"])
+    dynamic.A = arr["A"] * amp
+    dynamic.U = arr["U"]
+    dynamic.D = arr["D"] * second
+    dynamic.F = arr["F"] * second
+    dynamic.exc_syn = arr["exc_syn"]
+    dynamic.delay = arr["delay"] * second
+    dynamic.u = 0
+    dynamic.x_res = 1
+    return dynamic
+
+
+_INPUT_KINDS = {"events": PoissonEventInput, "population": PopulationCodeInput,
+                "grid": GridInput}
+
+
+def _input_group(prefix: str, plans: Sequence[_Plan], in_off) -> tuple:
+    """The one input group of every plan's input rows (``None`` if there are none) and, per
+    plan, its input handles (each with its own generator, ``rng_for(seed, "input", name)``)."""
+    in_handles: list[dict] = [{} for _ in plans]
+    if not int(in_off[-1]):
+        return None, in_handles
+    inputs = NeuronGroup(int(in_off[-1]), INPUT_EQUATIONS, threshold=INPUT_THRESHOLD,
+                         name=f"{prefix}_inputs", namespace={})
+    for p, off, own in zip(plans, in_off, in_handles):
+        for name, (kind, icfg, a, b, seed) in p.inputs.items():
+            own[name] = _INPUT_KINDS[kind](name, inputs, a + int(off), b + int(off), icfg,
+                                           rng_for(seed, "input", name))
+    return inputs, in_handles
+
+
+def _analog_inputs(plan: _Plan, neurons: NeuronGroup, handles: dict) -> dict:
+    """One plan's analog inputs; each knows the others onto the same liquid (its siblings)."""
+    mine = {name: AnalogInput(name, neurons, handles[target], sel, gains)
+            for name, (target, sel, gains) in plan.analog.items()}
+    for a_in in mine.values():
+        a_in._siblings = [o for o in mine.values() if o.liquid.name == a_in.liquid.name]
+    return mine
 
 
 def _pick(indices: np.ndarray, is_exc: np.ndarray, index, what: str):

@@ -232,7 +232,32 @@ class SubstrateBuilder:
 
     def _draw(self) -> _Plan:
         """Draw the structure (NumPy only; local indices), in one fixed order of draws: so a
-        part of a :class:`MergedSubstrateBuilder` is drawn exactly as its own build would."""
+        part of a :class:`MergedSubstrateBuilder` is drawn exactly as its own build would.
+
+        The order: 1. the layout (which neurons are inhibitory), 2. the neurons' background
+        currents and initial potentials, 3. each liquid's dynamic recurrent synapses, 4. the
+        column layers' static synapses, 5. the inputs' generator seeds, 6. the connections, 7.
+        the analog inputs' targets and gains. Each step is one method below."""
+        self._check_declared()
+        self._built = True
+        rng = self.rng
+        ranges, positions, is_exc = self._draw_layout(rng)
+        values = self._draw_neuron_values(rng, ranges, is_exc)
+        handles = self._handles(ranges, positions, is_exc)
+        dyn = self._draw_recurrent(rng, ranges, handles)
+        st = self._draw_column_layers(rng, ranges)
+        in_ranges, inputs, n_inputs = self._draw_inputs(rng)
+        ins = {k: [] for k in _STATIC_KEYS}
+        for c in self._connections:
+            self._draw_connection(c, rng, in_ranges, handles, ins, st)
+        analog = self._draw_analog(rng, handles)
+        values.update(is_exc=is_exc.astype(float), x=positions[:, 0], y=positions[:, 1],
+                      z=positions[:, 2])
+        return _Plan(self.prefix, len(is_exc), n_inputs, values, handles, dyn, st, inputs, ins,
+                     analog, rng)
+
+    def _check_declared(self) -> None:
+        """Refuse a second build, an empty builder and an analog input onto an unknown liquid."""
         if self._built:
             raise ConfigError("SubstrateBuilder.build: already built")
         if not self._liquids and not (self._merged_into is not None and self._inputs):
@@ -241,21 +266,21 @@ class SubstrateBuilder:
             if spec["target"] not in self._liquids:
                 raise ConfigError(f"add_analog_input({name!r}).target: unknown liquid/column "
                                   f"{spec['target']!r}; declared {sorted(self._liquids)}")
-        self._built = True
-        rng, cfg = self.rng, self.lif
 
-        # 1. layout of the neurons
+    def _draw_layout(self, rng) -> tuple[dict, np.ndarray, np.ndarray]:
+        """Each liquid's or column's neuron range, positions (n, 3) and excitatory flags: a
+        liquid's grid with a random ``inhibitory_fraction`` drawn inhibitory, a column's
+        layers of ``width`` excitatory neurons."""
         ranges, pos_all, exc_all = {}, [], []
         start = 0
         for name, lc in self._liquids.items():
+            n = lc.size
             if isinstance(lc, LiquidConfig):
                 pos = grid_positions(lc.shape)
-                n = lc.size
-                n_inh = int(round(lc.inhibitory_fraction * n))
                 exc = np.ones(n, dtype=bool)
-                exc[rng.choice(n, size=n_inh, replace=False)] = False
+                exc[rng.choice(n, size=int(round(lc.inhibitory_fraction * n)),
+                               replace=False)] = False
             else:
-                n = lc.size
                 layer_idx = np.repeat(np.arange(lc.n_layers), lc.width)
                 pos = np.stack([np.tile(np.arange(lc.width), lc.n_layers),
                                 np.zeros(n), layer_idx], axis=1).astype(float)
@@ -264,10 +289,17 @@ class SubstrateBuilder:
             pos_all.append(pos)
             exc_all.append(exc)
             start += n
-        n_total = start
-        pos_all = np.concatenate(pos_all) if pos_all else np.zeros((0, 3))
-        exc_all = np.concatenate(exc_all) if exc_all else np.zeros(0, dtype=bool)
-        tau_refrac = np.where(exc_all, float(cfg.refractory_exc / second),
+        positions = np.concatenate(pos_all) if pos_all else np.zeros((0, 3))
+        is_exc = np.concatenate(exc_all) if exc_all else np.zeros(0, dtype=bool)
+        return ranges, positions, is_exc
+
+    def _draw_neuron_values(self, rng, ranges: dict, is_exc: np.ndarray) -> dict:
+        """Refractory periods (s), background currents (A, uniform in the liquid's range) and
+        initial potentials (mV, uniform; a column's at rest, ``v_rest + R_in I_bg``: a random
+        start would fire its delay line)."""
+        cfg = self.lif
+        n_total = len(is_exc)
+        tau_refrac = np.where(is_exc, float(cfg.refractory_exc / second),
                               float(cfg.refractory_inh / second))
         i_bg = np.empty(n_total)
         for name, lc in self._liquids.items():
@@ -275,23 +307,27 @@ class SubstrateBuilder:
             lo, hi = ((cfg.i_background_low, cfg.i_background_high) if lc.i_background is None
                       else lc.i_background)
             i_bg[a:b] = rng.uniform(float(lo / amp), float(hi / amp), size=b - a)
-        vlo, vhi = float(cfg.v_init_low / mV), float(cfg.v_init_high / mV)
-        v0 = rng.uniform(vlo, vhi, size=n_total)
+        v0 = rng.uniform(float(cfg.v_init_low / mV), float(cfg.v_init_high / mV), size=n_total)
         for name, lc in self._liquids.items():
             if isinstance(lc, ColumnConfig):
-                # a delay line starts at rest (R_in I_bg): a random start would fire it
                 a, b = ranges[name]
                 v0[a:b] = np.asarray((cfg.v_rest + cfg.r_in * i_bg[a:b] * amp) / mV, dtype=float)
+        return dict(tau_refrac=tau_refrac, I_bg=i_bg, v=v0)
 
+    def _handles(self, ranges: dict, positions: np.ndarray, is_exc: np.ndarray) -> dict:
+        """A :class:`LiquidHandle` per liquid or column (local indices, no group yet)."""
         handles = {}
         for name, lc in self._liquids.items():
             a, b = ranges[name]
             is_col = isinstance(lc, ColumnConfig)
             handles[name] = LiquidHandle(
-                name, "column" if is_col else "liquid", a, b, pos_all[a:b], exc_all[a:b], None,
+                name, "column" if is_col else "liquid", a, b, positions[a:b], is_exc[a:b], None,
                 lc.n_layers if is_col else 0, lc.width if is_col else 0)
+        return handles
 
-        # 2. dynamic recurrent synapses of every liquid
+    def _draw_recurrent(self, rng, ranges: dict, handles: dict) -> dict:
+        """Every liquid's dynamic recurrent synapses: λ-connectivity and the Markram
+        parameters of each synapse (:mod:`spiking_obs.substrate.liquid.connectivity`)."""
         dyn = {k: [] for k in _DYNAMIC_KEYS}
         for name, lc in self._liquids.items():
             if not isinstance(lc, LiquidConfig):
@@ -304,8 +340,11 @@ class SubstrateBuilder:
             dyn["j"].append(post + a)
             for k, v in params.items():
                 dyn[k].append(v)
+        return dyn
 
-        # 3. static synapses between substrate neurons: column layers and liquid → liquid
+    def _draw_column_layers(self, rng, ranges: dict) -> dict:
+        """Static synapses from each column layer to the next (probability ``p_connect``,
+        amplitudes ``synapse_weight`` with ``weight_cv``, delay ``layer_delay``)."""
         st = {k: [] for k in _STATIC_KEYS}
         for name, lc in self._liquids.items():
             if not isinstance(lc, ColumnConfig) or lc.n_layers < 2:
@@ -313,29 +352,29 @@ class SubstrateBuilder:
             a, _ = ranges[name]
             w = lc.width
             for k in range(lc.n_layers - 1):
-                mask = rng.random((w, w)) < lc.p_connect
-                pre, post = np.nonzero(mask)
+                pre, post = np.nonzero(rng.random((w, w)) < lc.p_connect)
                 st["i"].append(a + k * w + pre)
                 st["j"].append(a + (k + 1) * w + post)
                 st["w"].append(draw_amplitudes(rng, float(lc.synapse_weight / amp), lc.weight_cv,
                                                len(pre)))
                 st["delay"].append(np.full(len(pre), float(lc.layer_delay / second)))
                 st["exc_syn"].append(np.ones(len(pre)))
+        return st
 
-        # 4. inputs: rows of the one input group, each with its own generator's seed
+    def _draw_inputs(self, rng) -> tuple[dict, dict, int]:
+        """The inputs' rows of the one input group, each with its own generator's seed:
+        ``(row ranges, {name: (kind, config, start, stop, seed)}, number of rows)``."""
         in_ranges, inputs, istart = {}, {}, 0
         for name, (_kind, _c, n) in self._inputs.items():
             in_ranges[name] = (istart, istart + n)
             istart += n
         for name, (kind, icfg, _n) in self._inputs.items():
             inputs[name] = (kind, icfg, *in_ranges[name], int(rng.integers(2**63)))
+        return in_ranges, inputs, istart
 
-        # 5. connections (inputs → input synapses, liquids → static synapses)
-        ins = {k: [] for k in _STATIC_KEYS}
-        for c in self._connections:
-            self._draw_connection(c, rng, in_ranges, handles, ins, st)
-
-        # 6. analog inputs (write I_ext)
+    def _draw_analog(self, rng, handles: dict) -> dict:
+        """Each analog input's target neurons (a random ``fraction`` of its liquid, sorted)
+        and their gains (A, ``gain · U[1 − s, 1 + s]``)."""
         analog = {}
         for name, spec in self._analog.items():
             h = handles[spec["target"]]
@@ -344,11 +383,7 @@ class SubstrateBuilder:
             s = spec["gain_spread"]
             gains = float(spec["gain"] / amp) * rng.uniform(1 - s, 1 + s, size=n_sel)
             analog[name] = (spec["target"], sel, gains)
-
-        return _Plan(self.prefix, n_total, istart, dict(
-            tau_refrac=tau_refrac, I_bg=i_bg, v=v0, is_exc=exc_all.astype(float),
-            x=pos_all[:, 0], y=pos_all[:, 1], z=pos_all[:, 2]), handles, dyn, st, inputs, ins,
-            analog, rng)
+        return analog
 
     def _draw_connection(self, c: _Connection, rng, in_ranges, handles, ins, st) -> None:
         if c.source in self._inputs:
