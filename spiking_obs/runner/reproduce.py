@@ -236,6 +236,51 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
         ``ID.json`` is removed before the new files are written, so a run killed part-way leaves
         no json that describes other arrays.
     """
+    entry, engine, settings, out = _checked_request(id, out_dir, quick, settings, export, engine,
+                                                    force)
+    import brian2
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    target = set_target(target)
+    brian2.defaultclock.dt = 0.1 * brian2.ms
+    seq = seed_everything(seed)
+    ctx = RunContext(seed=seed, quick=quick, target=target, seed_sequence=seq, settings=settings,
+                     engine=engine)
+    started_at = datetime.datetime.now(datetime.UTC)
+    simulated0 = simulated_total()
+    start = time.perf_counter()
+    with recording.session() if "nwb" in export else contextlib.nullcontext() as rec, \
+            progress(desc=f"{id} (seed {seed})", unit="it", lazy=True):  # experiments' run_report
+        outcome = entry.run(ctx)
+    timing = {"wall_time_s": round(time.perf_counter() - start, 3),
+              "simulated_s": round(simulated_total() - simulated0, 6), **dict(outcome.timing)}
+    # what the figure exposes, else what the engine gathered (every substrate, arm, actor-critic)
+    recordings = outcome.recordings or (rec.recordings() if rec is not None else {})
+    record = {
+        "id": id,
+        "title": entry.title,
+        "order": entry.order,
+        "quick": quick,
+        "settings": settings,
+        "metrics": dict(outcome.metrics),
+        "paper": dict(outcome.paper),
+        "headline": headline_record(entry.headline, outcome.metrics, outcome.paper),
+        "params": dict(outcome.params),
+        "provenance": provenance(seed=seed, target=target, engine=engine, started_at=started_at),
+        "timing": timing,
+    }
+    paths = _write_results(out, id, outcome, record, recordings, export)
+    plt.close(outcome.figure)
+    return paths
+
+
+def _checked_request(id, out_dir, quick, settings, export, engine, force) -> tuple:
+    """:func:`run_reproduction`'s arguments checked before anything runs: the registry entry,
+    the engine, the validated settings and the output folder (a ReproductionError or
+    ConfigError names what is wrong)."""
     entries = registry()
     if id not in entries:
         raise ReproductionError(f"unknown reproduction {id!r}; known: {', '.join(entries) or 'none'}")
@@ -254,41 +299,12 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
     conflict = None if force else size_conflict(out / f"{id}.json", quick)
     if conflict:
         raise ReproductionError(f"--out: {conflict}")
-    import brian2
-    import matplotlib
+    return entry, engine, settings, out
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    target = set_target(target)
-    brian2.defaultclock.dt = 0.1 * brian2.ms
-    seq = seed_everything(seed)
-    ctx = RunContext(seed=seed, quick=quick, target=target, seed_sequence=seq, settings=settings,
-                     engine=engine)
-    started_at = datetime.datetime.now(datetime.UTC)
-    simulated0 = simulated_total()
-    start = time.perf_counter()
-    with recording.session() if "nwb" in export else contextlib.nullcontext() as rec, \
-            progress(desc=f"{id} (seed {seed})", unit="it", lazy=True):  # experiments' run_report
-        outcome = entry.run(ctx)
-    wall = time.perf_counter() - start
-    # what the figure exposes, else what the engine gathered (every substrate, arm, actor-critic)
-    recordings = outcome.recordings or (rec.recordings() if rec is not None else {})
-    record = {
-        "id": id,
-        "title": entry.title,
-        "order": entry.order,
-        "quick": quick,
-        "settings": settings,
-        "metrics": dict(outcome.metrics),
-        "paper": dict(outcome.paper),
-        "headline": headline_record(entry.headline, outcome.metrics, outcome.paper),
-        "params": dict(outcome.params),
-        "provenance": provenance(seed=seed, target=target, engine=engine, started_at=started_at),
-        "timing": {"wall_time_s": round(wall, 3),
-                   "simulated_s": round(simulated_total() - simulated0, 6),
-                   **dict(outcome.timing)},
-    }
+def _write_results(out: Path, id: str, outcome, record: dict, recordings, export) -> dict:
+    """Write ``ID.png``, ``ID.npz`` (and ``ID.nwb``), then ``ID.json`` last, so that a json on
+    disk always describes the files beside it; returns ext → path."""
     require_finite(record, ("metrics",), f"{id} metrics")  # before any file is replaced
     (out / f"{id}.json").unlink(missing_ok=True)  # from here on no json describes other files
     paths = {
@@ -305,5 +321,4 @@ def run_reproduction(id: str, out_dir: str | os.PathLike = "results", *, seed: i
         (out / f"{id}.nwb").unlink(missing_ok=True)  # an earlier run's: it is not this result's
     record["files"] = file_digests(paths)
     paths["json"] = write_json(out / f"{id}.json", record)  # last: its presence means "complete"
-    plt.close(outcome.figure)
     return paths
