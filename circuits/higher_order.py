@@ -201,6 +201,13 @@ class HigherOrderConfig:
         ones). Maass 2002's 18 nA from 25–45 input rows drove every neuron to 120–150 Hz.
     planner_input_weight : Quantity (current) or None
         The same for the Poisson inputs onto the planner (``None``: ``input_weight``).
+    planner_som_weight : Quantity (current) or None
+        PSC amplitude of the SOM label's population code onto the planner (6 nA; ``None``: the
+        planner's input weight). The label sequence is what carries a demonstrator's F0 and
+        decay; at the 2 nA of the other inputs its code moved the planner's state little against
+        the Poisson noise of the start train, the object label and the analog input (a
+        separation of 0.15, docs/model.md §3). A weight of its own strengthens that one code
+        without driving the rest of the liquid harder (docs/higher_order.md §5).
     tau_readout : Quantity (time)
         Time constant of the attractor's readout unit (100 ms). Free running, a fitted gain off
         by δ changes the loop's decay rate by δ / τ: the slow unit keeps a few per cent of
@@ -233,6 +240,7 @@ class HigherOrderConfig:
     p_input: float = probability(0.2)
     input_weight: Any = quantity(2 * nA, amp)
     planner_input_weight: Any = quantity(None, amp, optional=True)  # noqa: RUF009
+    planner_som_weight: Any = quantity(6 * nA, amp, optional=True)  # noqa: RUF009
     tau_readout: Any = quantity(TAU_READOUT, second, positive=True)
     ridge_alpha: float = number(1.0, low=0.0)
     loop_gain: float = number(1.0, low=0.0, high=1.0, low_open=True)
@@ -439,6 +447,8 @@ def _declare(b: SubstrateBuilder, c: HigherOrderConfig) -> SubstrateBuilder:
         for target in targets:
             w = c.input_weight if target == "attractor" or c.planner_input_weight is None \
                 else c.planner_input_weight
+            if source == "som" and c.planner_som_weight is not None:
+                w = c.planner_som_weight
             b.connect(source, target, p=c.p_input, weight=w)
     return b
 
@@ -564,27 +574,36 @@ def fit_attractor_readout(states, targets, alpha: float = 1.0, skip: int = 3) ->
 
 
 def planner_features(states, samples_per_block: int = 10) -> np.ndarray:
-    """The planner's features per 100 ms block: its state at the block's end, and the mean
-    state over every block so far (what the liquid has seen "up to that moment").
+    """The planner's features per 100 ms block: its mean state in every block up to that moment.
+
+    Paper §4.6: "after collecting the states for the observer every 100 ms, the liquid states
+    are trained for every label presented to the circuit up to that moment". Row ``b`` holds the
+    mean states of blocks ``0 … b`` side by side and zeros for the blocks still to come, so a
+    readout trained on every row answers at every block with what it has seen so far, and the
+    last row is the whole movement (:func:`planner_sequence_features`). Why: a demonstrator's
+    decay is in *when* the path bends, and one block's state forgets it within the liquid's
+    ~30 ms memory (docs/higher_order.md §5).
 
     Parameters
     ----------
     states : ndarray (n_samples, n_neurons)
         Planner liquid states at 10 ms samples of one trial.
+    samples_per_block : int
+        Samples per block (10: 100 ms of 10 ms samples).
 
     Returns
     -------
-    ndarray (n_blocks, 2 · n_neurons)
+    ndarray (n_blocks, n_blocks · n_neurons)
     """
     s = np.asarray(states, float)
     spb = check_int("planner_features", "samples_per_block", samples_per_block, minimum=1)
     n_blocks = s.shape[0] // spb
-    if n_blocks < 1:
-        raise ConfigError(f"planner_features.states: {s.shape[0]} samples, fewer than one block")
-    ends = s[spb - 1:n_blocks * spb:spb]
+    if s.ndim != 2 or n_blocks < 1:
+        raise ConfigError(f"planner_features.states: expected (n_samples, n_neurons) with at "
+                          f"least one block of {spb} samples, got shape {s.shape}")
     means = block_average(s, spb, drop_partial=True)
-    running = np.cumsum(means, axis=0) / np.arange(1, n_blocks + 1)[:, None]
-    return np.hstack([ends, running])
+    upto = np.tril(np.ones((n_blocks, n_blocks)))
+    return (upto[:, :, None] * means[None]).reshape(n_blocks, -1)
 
 
 #: Scale of the planner's features: the trace of a neuron firing at 100 Hz (100 Hz × 30 ms).

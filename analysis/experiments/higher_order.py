@@ -63,6 +63,7 @@ from spiking_obs.motor.force import (
     sample_forces,
 )
 from spiking_obs.engine import Closing, coupling, register
+from spiking_obs.errors import ConfigError
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import frozen_gc, rng_for
@@ -108,9 +109,9 @@ SIZES = SizeTable(
     paper=HigherOrderSizes(trial_s=1.5, train_f0=(5.0, 8.5, 12.0, 15.5, 19.0),
                            train_decay=(1.5, 2.5, 4.0, 6.0),
                            test=((7.0, 2.0), (10.0, 3.5), (14.0, 5.0), (17.0, 3.0)),
-                           n_demos=24, n_dorsal_demos=32, n_test_demos=6, n_guesses=2),
+                           n_demos=48, n_dorsal_demos=32, n_test_demos=6, n_guesses=2),
     quick=HigherOrderSizes(trial_s=1.0, train_f0=(6.0, 12.0, 18.0), train_decay=(2.0, 4.5),
-                           test=((9.0, 3.0), (15.0, 2.5)), n_demos=12, n_dorsal_demos=16,
+                           test=((9.0, 3.0), (15.0, 2.5)), n_demos=24, n_dorsal_demos=16,
                            n_test_demos=4, n_guesses=1))
 
 
@@ -354,18 +355,72 @@ def _split(rows, test_ids, seed):
     return train, test, perm
 
 
+#: Ridge penalty of the label-sequence control (its features, a SOM node's row and column, lie
+#: in [0, 1]; the liquid's and the input trains' are 30 ms traces, up to ~3).
+LABEL_ALPHA = 0.1
+
+
+def _label_nodes(labels, side: int, who: str) -> np.ndarray:
+    """The (row, column) of every SOM label, each normalised to [0, 1] (``(n, 2)``)."""
+    lab = np.asarray(labels)
+    if lab.ndim != 1 or lab.size == 0 or not np.issubdtype(lab.dtype, np.integer) \
+            or lab.min() < 0 or lab.max() >= side ** 2:
+        raise ConfigError(f"{who}.labels: expected a 1-D sequence of SOM labels in "
+                          f"[0, {side ** 2}), got {labels!r}")
+    return np.stack([lab // side, lab % side], axis=-1) / max(side - 1, 1)
+
+
+def label_sequence_features(labels, side: int, samples_per_block: int = 10) -> np.ndarray:
+    """The SOM label sequence itself as a readout's features: the label's node row and column
+    (each normalised to [0, 1], as the planner's population code encodes them) averaged over
+    every 100 ms block, concatenated (``(n_blocks · 2,)``). What a readout of the labels alone
+    recovers is the upper bound of any readout of the planning liquid, which sees them only
+    through Poisson trains and its own noise."""
+    rc = _label_nodes(labels, side, "label_sequence_features")
+    return block_average(rc, samples_per_block, drop_partial=True).ravel()
+
+
+def input_train_features(labels, config: HigherOrderConfig, rng: np.random.Generator,
+                         samples_per_block: int = 10) -> np.ndarray:
+    """The planner's SOM input trains without the liquid: Poisson trains at the eq-12 rates of
+    the label sequence (10 ms bins), filtered like a liquid state (30 ms exponential trace),
+    averaged over every 100 ms block, concatenated (``(n_blocks · 2 · n_per_dim,)``). A readout
+    of these is the dorsal stream's raw-grid control for the planner: what the input code
+    carries before the liquid."""
+    from spiking_obs.substrate.encoders import population_rates
+
+    rc = _label_nodes(labels, config.som_side, "input_train_features")
+    rates = population_rates(rc, config.n_per_dim, rng=rng)           # Hz, (n_samples, rows)
+    counts = rng.poisson(rates * float(CONTROL / second))
+    decay = np.exp(-float(CONTROL / second) / STATE_TAU_S)
+    trace = np.zeros_like(rates)
+    for k in range(len(counts)):
+        trace[k] = (trace[k - 1] * decay if k else 0.0) + counts[k]
+    return block_average(trace, samples_per_block, drop_partial=True).ravel()
+
+
+#: Time constant (s) of the liquid state's filter (docs/model.md §3), for the input-train control.
+STATE_TAU_S = 0.03
+
+
 def score_planner(demos, rows, folds, config: HigherOrderConfig, seed: int,
-                  from_block: int = 2, sequence_alpha: float = 10.0) -> dict:
+                  sequence_alpha: float = 10.0, labels=None) -> dict:
     """The planner's readouts of the demonstrator's ``(F0, k)``, cross-validated: for each fold
     of ``folds`` (sets of demonstration indices), readouts trained on the other demonstrations
     (and on their shuffled targets) estimate the fold's demonstrations.
 
-    * ``planner_estimate``: the paper's readout, an MLP ``features per block → (F0, k)``
-      (:func:`~circuits.higher_order.planner_features`); a demonstration's estimate is the mean
-      over its blocks from ``from_block`` on (and over its guesses);
+    * ``planner_estimate``: the paper's readout, an MLP trained at every 100 ms block on the
+      states of every block up to that moment (:func:`~circuits.higher_order.planner_features`)
+      to give ``(F0, k)``; a demonstration's estimate is its output at the last block, which has
+      seen every label (the mean over its guesses);
     * ``planner_sequence_estimate``: a ridge readout (α = ``sequence_alpha``) of the whole
       movement's block means (:func:`~circuits.higher_order.planner_sequence_features`), one row
-      per watched movement, as the observation experiment reads its planner.
+      per watched movement, as the observation experiment reads its planner;
+    * with ``labels`` (each demonstration's SOM labels, one per 10 ms), two controls without
+      the liquid, ridge readouts of the same folds: ``planner_labels_estimate`` of the label
+      sequence itself (:func:`label_sequence_features`, α = :data:`LABEL_ALPHA`: the upper
+      bound) and ``planner_input_estimate`` of the SOM input trains
+      (:func:`input_train_features`, α = ``sequence_alpha``).
 
     Returns truth and estimates in N and 1/s for every demonstration of the folds, in order
     (``planner_ids``)."""
@@ -375,7 +430,15 @@ def score_planner(demos, rows, folds, config: HigherOrderConfig, seed: int,
     lo, hi = c.decay_range
     scale, offset = np.array([c.force_scale, hi - lo]), np.array([0.0, lo])
     ids = sorted(set().union(*folds))
-    est = {f"{kind}{tag}": {} for kind in ("", "_sequence") for tag in ("", "_shuffled")}
+    kinds = ("", "_sequence") + (() if labels is None else ("_labels", "_input"))
+    est = {f"{kind}{tag}": {} for kind in kinds for tag in ("", "_shuffled")}
+    controls = {}
+    if labels is not None:
+        gen = rng_for(int(seed), "fig17", "input-trains")
+        controls = {"_labels": (np.array([label_sequence_features(lab, c.som_side)
+                                          for lab in labels]), LABEL_ALPHA),
+                    "_input": (np.array([input_train_features(lab, c, gen) for lab in labels]),
+                               sequence_alpha)}
     for fold in folds:
         train, test, perm = _split(rows, fold, seed)
         feats = [planner_features(r[1]) for r in train]
@@ -387,14 +450,21 @@ def score_planner(demos, rows, folds, config: HigherOrderConfig, seed: int,
             ridge = fit_planner_sequence_readout(seq, norm[idx], alpha=sequence_alpha)
             for r in test:
                 est[tag].setdefault(r[0], []).append(
-                    ro.predict(planner_features(r[1]) / TRACE_SCALE)[from_block:].mean(0))
+                    ro.predict(planner_features(r[1])[-1:] / TRACE_SCALE)[0])
                 est[f"_sequence{tag}"].setdefault(r[0], []).append(
                     ridge.predict(planner_sequence_features(r[1])[None])[0])
+            train_ids = sorted({r[0] for r in train})
+            y = norm[train_ids] if tag == "" else norm[idx][
+                [[r[0] for r in train].index(i) for i in train_ids]]
+            for kind, (feats_c, a) in controls.items():
+                ro_c = fit_planner_sequence_readout(feats_c[train_ids], y, alpha=a)
+                for i in sorted(fold):
+                    est[f"{kind}{tag}"][i] = [ro_c.predict(feats_c[i][None])[0]]
     out = {"planner_truth": norm[ids] * scale + offset, "planner_ids": np.array(ids)}
     for key, by_demo in est.items():
         e = np.array([np.mean(by_demo[i], axis=0) for i in ids])
-        kind, tag = ("_sequence", key[len("_sequence"):]) if key.startswith("_sequence") \
-            else ("", key)
+        kind = next((k for k in kinds[1:] if key.startswith(k)), "")
+        tag = key[len(kind):]
         out[f"planner{kind}_estimate{tag}"] = np.clip(e, 0, 1) * scale + offset
     return out
 
@@ -457,9 +527,10 @@ def simulate(seed: int, sizes: HigherOrderSizes, config: HigherOrderConfig | Non
                           rng=rng_for(int(seed), "fig17", "som")).fit(
             np.concatenate([d.hand for d in demos]))
         rows = watch_demonstrations(rig, demos, som, sizes.n_guesses)
+        labels = [som.label(d.hand[:rig.n]) for d in demos]
     folds = [set(range(k, min(k + sizes.n_test_demos, len(demos))))
              for k in range(0, len(demos), sizes.n_test_demos)]
-    result.update(score_planner(demos, rows, folds, config, seed))
+    result.update(score_planner(demos, rows, folds, config, seed, labels=labels))
     # the dorsal stream sees demonstrations along every primitive
     with make_rig(seed, sizes.trial_s, config=False, dorsal_config=dorsal_config,
                   engine=engine) as rig_d:

@@ -49,10 +49,12 @@ def summarize(result: dict) -> dict:
         **attractor_metrics(result["desired"], result["forced"], result["free"]),
         **planner_metrics(result["planner_truth"],
                           {tag: result[f"planner_estimate{tag}"] for tag in ("", "_shuffled")}),
-        **({} if "planner_sequence_estimate" not in result else planner_metrics(
-            result["planner_truth"], {tag: result[f"planner_sequence_estimate{tag}"]
-                                      for tag in ("", "_shuffled")},
-            prefix="planner_sequence")),
+        **{k: v for kind in ("_sequence", "_labels", "_input")
+           if f"planner{kind}_estimate" in result
+           for k, v in planner_metrics(result["planner_truth"],
+                                       {tag: result[f"planner{kind}_estimate{tag}"]
+                                        for tag in ("", "_shuffled")},
+                                       prefix=f"planner{kind}").items()},
         **dorsal_metrics(result["dorsal_truth"],
                          {tag: result[f"dorsal_estimate{tag}"]
                           for tag in ("", "_raw_grid", "_shuffled")}),
@@ -70,7 +72,9 @@ def plot(result: dict):
               headline=(("readout_nrmse", "<=", 0.3), ("free_running_nrmse_worst", "<=", 0.35),
                         ("planner_f0_r2", ">=", 0.7), ("planner_decay_r2", ">=", 0.5),
                         "planner_f0_r2_shuffled", "planner_decay_r2_shuffled",
-                        "planner_sequence_f0_r2", "planner_sequence_decay_r2", "dorsal_error_N",
+                        "planner_sequence_f0_r2", "planner_sequence_decay_r2",
+                        "planner_input_f0_r2", "planner_input_decay_r2", "planner_labels_f0_r2",
+                        "planner_labels_decay_r2", "dorsal_error_N",
                         "dorsal_error_N_raw_grid", "liquid_rate_hz.attractor",
                         "liquid_rate_hz.planner", "liquid_rate_hz.dorsal"),
               engines=("runtime", "standalone"))

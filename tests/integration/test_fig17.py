@@ -19,6 +19,12 @@ CONTRACT = ("readout_nrmse", "free_running_nrmse", "final_fraction",
             "dorsal_error_N", "dorsal_error_N_raw_grid", "dorsal_error_N_shuffled",
             "liquid_rate_hz")
 
+#: The planner's readouts beside the paper's MLP: the state sequence, and the two controls
+#: without the liquid (the SOM label sequence itself, the SOM input trains), each with its
+#: shuffled control; ``simulate`` reports them when it has the labels (docs/higher_order.md §5).
+PLANNER_CONTROLS = tuple(f"planner_{kind}_{p}_r2{tag}" for kind in ("sequence", "labels", "input")
+                         for p in ("f0", "decay") for tag in ("", "_shuffled"))
+
 
 def _fake_result():
     """Arrays of the shape analysis.experiments.higher_order.simulate returns, with known

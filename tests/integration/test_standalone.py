@@ -436,14 +436,14 @@ def test_small_fig17_on_the_standalone_engine():
     from analysis.experiments.higher_order import HigherOrderSizes, simulate
     from analysis.figures import fig17
 
-    from test_fig17 import CONTRACT       # the fig17 metrics contract (tests/integration)
+    from test_fig17 import CONTRACT, PLANNER_CONTROLS   # fig17's contract (tests/integration)
 
     sizes = HigherOrderSizes(trial_s=0.3, train_f0=(10.0,), train_decay=(3.0,),
                              test=((9.0, 3.0),), n_demos=4, n_dorsal_demos=4, n_test_demos=2,
                              n_guesses=1)
     result = simulate(0, sizes, engine="standalone")
     metrics = fig17.summarize(result)
-    assert set(CONTRACT) <= set(metrics)
+    assert set(CONTRACT) <= set(metrics) and set(PLANNER_CONTROLS) <= set(metrics)
     assert metrics["readout_nrmse"] < 0.5          # the fitted readout follows the teacher
     assert result["free"].shape == result["desired"].shape == (1, 3)
     assert len(result["rows"]) == 4 and result["rows"][0][1].shape == (30, 125)

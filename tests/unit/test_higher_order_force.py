@@ -5,7 +5,8 @@ import pytest
 from brian2 import ms
 
 from circuits.dorsal import DorsalConfig, raw_grid_features
-from circuits.higher_order import HigherOrderConfig, planner_features
+from circuits.higher_order import (HigherOrderConfig, planner_features,
+                                   planner_sequence_features)
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import (DIRECTIONS, HigherOrderForce, ReferenceReachConfig,
                                       demonstrate, path_deviation, reference_activations,
@@ -119,11 +120,28 @@ def test_sample_forces_cover_every_direction():
         sample_forces(2, np.random.default_rng(1), f0_range=(5, 1))
 
 
-def test_planner_features_are_block_end_and_running_mean():
+def test_planner_features_hold_every_block_up_to_that_moment():
     s = np.arange(40, dtype=float).reshape(20, 2)
     f = planner_features(s, samples_per_block=10)
-    np.testing.assert_allclose(f[0], [18, 19, 9, 10])
-    np.testing.assert_allclose(f[1], [38, 39, 19, 20])
+    np.testing.assert_allclose(f[0], [9, 10, 0, 0])       # block 0 seen, block 1 still to come
+    np.testing.assert_allclose(f[1], [9, 10, 29, 30])     # the whole movement
+    np.testing.assert_allclose(f[-1], planner_sequence_features(s, samples_per_block=10))
+    with pytest.raises(ConfigError, match="planner_features.states"):
+        planner_features(s[:5], samples_per_block=10)
+
+
+def test_planner_controls_without_the_liquid():
+    from analysis.experiments.higher_order import input_train_features, label_sequence_features
+
+    labels = np.array([0] * 10 + [80] * 10)          # node (0, 0), then (8, 8) of a 9 × 9 map
+    np.testing.assert_allclose(label_sequence_features(labels, 9), [0, 0, 1, 1])
+    c = HigherOrderConfig()
+    f = input_train_features(labels, c, np.random.default_rng(0)).reshape(2, 2, c.n_per_dim)
+    assert f.shape == (2, 2, 10) and np.all(f >= 0)
+    # the first block drives the low-value neurons of both dimensions, the second the high ones
+    assert f[0, :, 0].min() > f[0, :, -1].max() and f[1, :, -1].min() > f[1, :, 0].max()
+    with pytest.raises(ConfigError, match=r"label_sequence_features.labels.*\[0, 81\)"):
+        label_sequence_features([0, 81], 9)
 
 
 def test_raw_grid_features_one_hot():
