@@ -96,8 +96,9 @@ def test_fig17_quick_reproduction(tmp_path):
 @pytest.mark.long
 def test_fig17_paper_size_attractor_and_rates(tmp_path):
     """Paper size, seed 0 (docs/higher_order.md §5): readout 0.13, worst free-running start 0.42
-    (the issue's target 0.35 is not met), attractor / planner 24 / 21 Hz, the sequence readout's
-    decay R² 0.56 against shuffled −0.30."""
+    (the issue's target 0.35 is not met), attractor / planner 24 / 21 Hz; the planner's MLP
+    (issue #24 §4) F0 R² 0.75 and decay 0.88 (runtime; standalone seeds 0-4 at least 0.73 and
+    0.77), shuffled -0.15 and -0.40 (at most 0.05 over seeds 0-4: a shuffled readout fails)."""
     from spiking_obs.runner.reproduce import run_reproduction
 
     run_reproduction("fig17", tmp_path, seed=0, quick=False)
@@ -106,3 +107,5 @@ def test_fig17_paper_size_attractor_and_rates(tmp_path):
     assert metrics["free_running_nrmse_worst"] < 0.6
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["planner_sequence_decay_r2"] > metrics["planner_sequence_decay_r2_shuffled"]
+    assert metrics["planner_f0_r2"] > 0.6 and metrics["planner_decay_r2"] > 0.6
+    assert max(metrics["planner_f0_r2_shuffled"], metrics["planner_decay_r2_shuffled"]) < 0.2
