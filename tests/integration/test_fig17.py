@@ -87,9 +87,10 @@ def test_fig17_quick_reproduction(tmp_path):
     assert metrics["free_running_nrmse_worst"] < 0.5
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["dorsal_error_N"] < metrics["dorsal_error_N_shuffled"]
-    # the planner (issue #24 §4), quick seeds 0-2 standalone: F0 R² 0.49, 0.67, 0.33 and decay
-    # 0.60, 0.29, 0.43 (shuffled at most -0.12, -0.22: a readout of shuffled targets fails)
-    assert metrics["planner_f0_r2"] > 0.2 and metrics["planner_decay_r2"] > 0.15
+    # the planner (issue #24 §4), quick seeds 0-2: F0 R² 0.23, 0.64, 0.27 and decay 0.48, 0.42,
+    # 0.31 (runtime; standalone 0.49, 0.67, 0.33 and 0.60, 0.29, 0.43); shuffled at most -0.12
+    # and -0.22 on either engine: a readout of shuffled targets fails
+    assert metrics["planner_f0_r2"] > 0.1 and metrics["planner_decay_r2"] > 0.15
     assert (tmp_path / "fig17.png").exists() and (tmp_path / "fig17.npz").exists()
 
 
