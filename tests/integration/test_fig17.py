@@ -19,6 +19,12 @@ CONTRACT = ("readout_nrmse", "free_running_nrmse", "final_fraction",
             "dorsal_error_N", "dorsal_error_N_raw_grid", "dorsal_error_N_shuffled",
             "liquid_rate_hz")
 
+#: The planner's readouts beside the paper's MLP: the state sequence, and the two controls
+#: without the liquid (the SOM label sequence itself, the SOM input trains), each with its
+#: shuffled control; ``simulate`` reports them when it has the labels (docs/higher_order.md §5).
+PLANNER_CONTROLS = tuple(f"planner_{kind}_{p}_r2{tag}" for kind in ("sequence", "labels", "input")
+                         for p in ("f0", "decay") for tag in ("", "_shuffled"))
+
 
 def _fake_result():
     """Arrays of the shape analysis.experiments.higher_order.simulate returns, with known
@@ -81,14 +87,19 @@ def test_fig17_quick_reproduction(tmp_path):
     assert metrics["free_running_nrmse_worst"] < 0.5
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["dorsal_error_N"] < metrics["dorsal_error_N_shuffled"]
+    # the planner (issue #24 §4), quick seeds 0-2: F0 R² 0.23, 0.64, 0.27 and decay 0.48, 0.42,
+    # 0.31 (runtime; standalone 0.49, 0.67, 0.33 and 0.60, 0.29, 0.43); shuffled at most -0.12
+    # and -0.22 on either engine: a readout of shuffled targets fails
+    assert metrics["planner_f0_r2"] > 0.1 and metrics["planner_decay_r2"] > 0.15
     assert (tmp_path / "fig17.png").exists() and (tmp_path / "fig17.npz").exists()
 
 
 @pytest.mark.long
 def test_fig17_paper_size_attractor_and_rates(tmp_path):
     """Paper size, seed 0 (docs/higher_order.md §5): readout 0.13, worst free-running start 0.42
-    (the issue's target 0.35 is not met), attractor / planner 24 / 21 Hz, the sequence readout's
-    decay R² 0.56 against shuffled −0.30."""
+    (the issue's target 0.35 is not met), attractor / planner 24 / 21 Hz; the planner's MLP
+    (issue #24 §4) F0 R² 0.75 and decay 0.88 (runtime; standalone seeds 0-4 at least 0.73 and
+    0.77), shuffled -0.15 and -0.40 (at most 0.05 over seeds 0-4: a shuffled readout fails)."""
     from spiking_obs.runner.reproduce import run_reproduction
 
     run_reproduction("fig17", tmp_path, seed=0, quick=False)
@@ -97,3 +108,5 @@ def test_fig17_paper_size_attractor_and_rates(tmp_path):
     assert metrics["free_running_nrmse_worst"] < 0.6
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["planner_sequence_decay_r2"] > metrics["planner_sequence_decay_r2_shuffled"]
+    assert metrics["planner_f0_r2"] > 0.6 and metrics["planner_decay_r2"] > 0.6
+    assert max(metrics["planner_f0_r2_shuffled"], metrics["planner_decay_r2_shuffled"]) < 0.2
