@@ -339,12 +339,15 @@ def agent_state_estimation(seed: int, noise_sd: float, n_labels: int, n_reaches:
                                   map_rng=rng_for(seed, "observation", "map", n_labels))
 
 
-#: The planning liquid Figs 18–20 were measured with: the substrate's liquid, 18 nA inputs, a
-#: 20 ms readout. Fig 17's circuit has since been tuned out of its solid-block regime
-#: (:class:`circuits.higher_order.HigherOrderConfig`, docs/higher_order.md); the observation
-#: experiment keeps the measured copies until its protocol has been re-measured on the new ones.
+#: The planning liquid Figs 18–20 were measured with: the substrate's liquid, 18 nA inputs (the
+#: SOM code's too: ``planner_som_weight=None``), a 20 ms readout. Fig 17's circuit has since been
+#: tuned out of its solid-block regime and its SOM code given a weight of its own (6 nA;
+#: :class:`circuits.higher_order.HigherOrderConfig`, docs/higher_order.md); the observation
+#: experiment keeps the measured copies until its protocol has been re-measured on the new ones
+#: (Fig 17's 6 nA SOM code in these copies, quick seeds 0–2: the F0 error to the prior's 0.30 →
+#: 0.53, executed deviation 5.7 → 6.4 cm, docs/higher_order.md).
 MEASURED_PLANNER = dict(attractor=LiquidConfig(), planner=LiquidConfig(), input_weight=18 * nA,
-                        tau_readout=20 * ms, loop_gain=0.85)
+                        planner_som_weight=None, tau_readout=20 * ms, loop_gain=0.85)
 
 
 def planner_circuit_config(config: ObservationConfig, side: int) -> HigherOrderConfig:
