@@ -81,14 +81,22 @@ from .dorsal import DorsalConfig, build_dorsal_stream, declare_dorsal_stream
 from .higher_order import (DRIVE_CLIP, HigherOrderCircuit, HigherOrderConfig,
                            build_higher_order_circuit, declare_higher_order_circuit)
 from .observation import InternalArmModel, ObservationConfig, train_state_estimation
-from .reaching import (MovementRules, ReachingCircuit, ReachingConfig, ReachingController,
+from .reaching import (DemonstratingController, MovementRules, ReachingCircuit, ReachingConfig,
                        build_reaching_circuit, declare_reaching_circuit)
 from .state_estimation import JointCodeConfig, ProprioceptionCode, add_proprioception
 from .transfer import (check_same_config, check_same_structure, higher_order_structure,
                        reaching_structure)
 from .visual import VentralNetworkConfig, build_ventral_stream, declare_ventral_stream
 
-__all__ = ["AgentConfig", "Agent", "AgentController", "build_agent", "STRUCTURE_PATHWAYS"]
+__all__ = ["AgentConfig", "Agent", "AgentController", "build_agent", "STRUCTURE_PATHWAYS",
+           "FORCE_SOURCES"]
+
+#: Where the higher-order torque of a movement started with a force comes from
+#: (:meth:`AgentController.begin` ``force_source``): the attractor's Brian2 readout, free running
+#: from movement onset (``"attractor"``, the model), or the analytic ``F0·exp(−decay t)`` of the
+#: force from onset (``"analytic"``, a named stand-in, used only for the reference metric
+#: ``executed_deviation_cm_analytic`` of Figs 19/20: the same execution with the teacher force).
+FORCE_SOURCES = ("attractor", "analytic")
 
 #: The pathways whose structure generator ``build_agent(structure_keys=)`` may key otherwise
 #: than its default ``rng_for(seed, prefix, pathway)`` (the reaching circuit is always drawn
@@ -146,7 +154,7 @@ class AgentConfig:
                    ventral=VentralNetworkConfig(liquid=small), n_reaches=10)
 
 
-class AgentController(ReachingController):
+class AgentController(DemonstratingController):
     """The reaching controller with the higher-order torque, state estimation and covert mode.
 
     Every control period it also writes the posture into the proprioceptive code and the SOM
@@ -161,6 +169,12 @@ class AgentController(ReachingController):
     Without one the attractor is not engaged and adds nothing: a trained attractor's readout is
     not zero at rest (2.5 N on average, up to 4.6 N, in a plain 1 m reach of seed 0's quick
     agent, which then stopped 5.6 cm short of its target instead of 2.5 cm).
+
+    A ``fixed_length`` movement (:meth:`begin`) keeps its target shown when the hand reaches it
+    or times out on it, as :class:`~circuits.reaching.DemonstratingController`'s demonstrations
+    do, so a run of any length records the whole reach (Figs 19/20's executions, compared with
+    demonstrations of the same length). :attr:`applied_force` holds the attractor force (N) the
+    torque applied in each control period from onset.
     """
 
     def __init__(self, circuit, higher_order, proprioception: ProprioceptionCode,
@@ -175,30 +189,55 @@ class AgentController(ReachingController):
         self._ho_index = DIRECTIONS.index(higher_order.config.direction)
         self.force_on = False                # the higher-order torque acts (from onset)
         self._pending: tuple | None = None   # (force, object label) to start at onset
+        self._applied: list[float] = []      # the attractor force applied per period (N)
 
     def begin(self, mode: str, start=None, targets=None, *, covert: bool = False,
-              force: HigherOrderForce | None = None, object_label: int | None = None) -> None:
+              force: HigherOrderForce | None = None, object_label: int | None = None,
+              fixed_length: bool = False, force_source: str = "attractor") -> None:
         """Start a trial (:meth:`ReachingController.begin`); ``covert``: the real arm stays
         where it is and the internal copy starts at ``start``; ``force``: the attractor runs
         free for its ``(F0, decay)`` from movement onset, told the object class
         ``object_label``, and its force pushes along ``force.direction`` (``None``: no
-        higher-order torque)."""
+        higher-order torque); ``fixed_length``: the last target stays shown when reached (the
+        run, not the hand, ends the movement; default ``False``); ``force_source``
+        (:data:`FORCE_SOURCES`, default ``"attractor"``): ``"analytic"`` applies the force's
+        own ``F0·exp(−decay t)`` from onset instead of the attractor's readout (the reference
+        of the metrics only; the attractor is then not engaged)."""
         if force is not None and not isinstance(force, HigherOrderForce):
             raise ConfigError(f"AgentController.begin.force: expected a HigherOrderForce or "
                               f"None, got {force!r}")
+        if force_source not in FORCE_SOURCES:
+            raise ConfigError(f"AgentController.begin.force_source: expected one of "
+                              f"{FORCE_SOURCES}, got {force_source!r}")
+        if fixed_length not in (True, False):
+            raise ConfigError(f"AgentController.begin.fixed_length: expected True or False, "
+                              f"got {fixed_length!r}")
         if force is not None:    # F0 and decay inside what the attractor codes, checked now
             self.higher_order.start_rates(force.f0, force.decay)
             self.higher_order.object_rates(object_label)
         real = self.bridge.state.copy()
         super().begin(mode, start, targets)
         self.force_on = False
-        self._pending = None if force is None or mode == "distance" else (force, object_label)
+        self._applied = []
+        analytic = force_source == "analytic" and mode != "distance"
+        self._pending = (None if force is None or mode == "distance" or analytic
+                         else (force, object_label))
+        # the analytic stand-in: DemonstratingController's force, applied from onset
+        self.force = force if analytic else None
+        self.fixed_length = bool(fixed_length) and mode != "distance"
         self.covert = bool(covert) and mode != "distance"
         if self.covert:
             self.bridge.frozen = True
             self.bridge.reset(real)
             self._frozen_state = real.copy()
             self.internal.reset(self.start_state(start))
+
+    @property
+    def applied_force(self) -> np.ndarray:
+        """The attractor force (N, >= 0) the higher-order torque applied in each control
+        period of the current or last movement, from onset (empty before onset, without a
+        force or with the analytic source)."""
+        return np.array(self._applied, dtype=float)
 
     def finish(self) -> None:
         """Back to idle; the higher-order torque off until a movement with a force."""
@@ -230,6 +269,7 @@ class AgentController(ReachingController):
         tau = super().torque(t, y)
         if self.force_on and self.movement.mode not in ("idle", "distance"):
             force = self.higher_order_force()
+            self._applied.append(force)
             if force != 0.0:     # no force, no torque: the field need not be evaluated
                 tau = tau + self.higher_order_torque(y[:2], force)
         if self.covert:
@@ -352,14 +392,19 @@ class Agent:
 
     # -- modes ----------------------------------------------------------------------------------
     def execute(self, start, targets, force: HigherOrderForce | None = None,
-                object_label: int | None = None) -> None:
+                object_label: int | None = None, *, fixed_length: bool = False,
+                force_source: str = "attractor") -> None:
         """Execution: the arm starts at rest at ``start`` (m) and reaches ``targets`` in order
         (the trained policy, no exploration or learning); with ``force``
         (:class:`~spiking_obs.motor.force.HigherOrderForce`) the attractor's free-running force
         for its ``(F0, decay)`` bends the reach along its direction from movement onset
-        (:class:`AgentController`). Then ``run()`` the Network."""
+        (:class:`AgentController`). ``fixed_length``: the last target stays shown for the whole
+        run (a record of fixed length, as a demonstration); ``force_source``
+        (:data:`FORCE_SOURCES`): ``"analytic"``, the force's ``F0·exp(−decay t)`` instead of the
+        attractor's (a reference). Then ``run()`` the Network."""
         self.controller.begin("follow", start, self.controller.check_points(targets, "execute"),
-                              force=force, object_label=object_label)
+                              force=force, object_label=object_label,
+                              fixed_length=fixed_length, force_source=force_source)
 
     def observe(self, start, targets, force: HigherOrderForce | None = None,
                 object_label: int | None = None) -> None:

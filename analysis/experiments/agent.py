@@ -22,25 +22,37 @@ trained artefact belongs to which agent (the training protocol, the sizes, the s
 keys) is the experiments' (the house rule: circuits describe and build, experiments own the
 Network, the protocol and the caches).
 
-The returned agent has no Network: its caller builds one of ``agent.objects`` and runs it.
+:func:`trained_agent` returns an agent without a Network. :func:`agent_rig` gives the agent the
+figures execute on (Figs 19/20): the trained agent of one seed and size with its ``Network``
+(:class:`AgentRig`), built once per process under the store kind ``"agent.rig"`` and reused by
+every condition, figure and test of that process; :meth:`AgentRig.reach` runs one fixed-length
+execution from one stored network state, seeded from the reach's key.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
+import brian2
+import numpy as np
+from brian2 import Network, second
+
 from analysis.experiments.attractor import (ATTRACTOR_SIZES, AttractorSizes, TrainedAttractor,
                                             attractor_circuit_config, trained_attractor)
-from analysis.experiments.demonstrations import LearnedPolicy, trained_policy
+from analysis.experiments.demonstrations import LearnedPolicy, reach_key, trained_policy
 from analysis.experiments.higher_order import CIRCUIT_KEY
-from analysis.experiments.reaching import quick_config
-from circuits.agent import Agent, AgentConfig, build_agent
+from analysis.experiments.reaching import quick_config, reach_record
+from analysis.experiments.store import STORE
+from circuits.agent import FORCE_SOURCES, Agent, AgentConfig, build_agent
 from circuits.observation import ObservationConfig
 from circuits.reaching import ReachingConfig
 from spiking_obs.config import check_choice, check_instance, check_int
 from spiking_obs.errors import ConfigError
+from spiking_obs.motor.force import AttractorForce, HigherOrderForce
+from spiking_obs.runtime import frozen_gc, rng_for
 
-__all__ = ["trained_agent_config", "trained_agent", "load_policy", "load_attractor"]
+__all__ = ["trained_agent_config", "trained_agent", "load_policy", "load_attractor", "AgentRig",
+           "agent_rig", "AgentReach"]
 
 
 def trained_agent_config(quick: bool, observation: ObservationConfig | None = None
@@ -121,3 +133,137 @@ def trained_agent(seed: int, quick: bool, *, observation: ObservationConfig | No
     if trained_att is not None:
         load_attractor(agent, trained_att)
     return agent
+
+
+@dataclasses.dataclass(frozen=True)
+class AgentReach:
+    """One fixed-length execution on the agent (:meth:`AgentRig.reach`), arrays in SI units.
+
+    Attributes
+    ----------
+    time : ndarray (n + 1,)
+        Seconds from movement onset, one row per control period.
+    states : ndarray (n + 1, 4)
+        The executing arm's state (rad, rad/s) at those periods (row 0: at rest at the start).
+    hand : ndarray (n + 1, 2)
+        Its hand (m).
+    force : AttractorForce or None
+        The attractor's readout force the torque applied in each of the ``n`` periods from
+        onset (N), with the parameters it was driven with; ``None`` without a force or with the
+        analytic source.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    hand: np.ndarray
+    force: AttractorForce | None
+
+
+class AgentRig:
+    """The trained agent and the ``Network`` that runs it (the experiment owns it): every
+    execution of Figs 19/20 is :meth:`reach` here.
+
+    On construction the Network of ``agent.objects`` (with a monitor of the higher-order
+    readout's ``out`` every control period, ``force_monitor``) is built and its state stored
+    (:attr:`STATE`); every :meth:`reach` restores it and seeds Brian2 from the seed and the
+    reach's key, so an execution does not depend on what ran before it (as
+    :meth:`analysis.experiments.demonstrations.LearnedPolicy.reach`). Runtime engine only: the
+    agent has no standalone build.
+
+    Parameters
+    ----------
+    agent : circuits.agent.Agent
+        Built by :func:`trained_agent` (its seed is the rig's).
+    """
+
+    #: The name of the stored network state every reach starts from.
+    STATE = "agent_rig"
+
+    def __init__(self, agent: Agent):
+        if not isinstance(agent, Agent) or agent.seed is None:
+            raise ConfigError(f"AgentRig.agent: expected an Agent built by build_agent(rng=seed) "
+                              f"(trained_agent(seed, quick)), got {agent!r}")
+        self.agent = agent
+        self.force_monitor = agent.state_monitor(f"{agent.prefix}_higher_order_unit", "out",
+                                                 record=0, dt=agent.reaching.clock.dt)
+        self.network = Network(agent.objects, name=f"{agent.prefix}_network")
+        self.network.store(self.STATE)
+
+    @property
+    def seed(self) -> int:
+        return self.agent.seed
+
+    @property
+    def plant(self):
+        """The executing plant: the agent's one arm bridge (``reaching_arm``)."""
+        return self.agent.bridge
+
+    def store_key(self) -> tuple:
+        """What the rig depends on: the agent's seed, config and structure keys."""
+        return (self.agent.seed, self.agent.config, tuple(sorted(self.agent.structure_keys
+                                                                 .items())))
+
+    def reach(self, start, target, force: HigherOrderForce | None, n_periods: int,
+              object_label: int | None = None, *, key=(),
+              force_source: str = "attractor") -> AgentReach:
+        """One execution from rest at ``start`` to ``target`` (m): ``agent.execute(start,
+        [target], force=force, object_label=object_label, fixed_length=True)`` and a run of
+        ``settle + n_periods + 1`` control periods whatever the hand does (the target shown
+        throughout), sampled as :meth:`~analysis.experiments.demonstrations.LearnedPolicy.reach`
+        samples a demonstration: row ``k`` at ``k`` control periods after movement onset.
+
+        ``force``: its ``(F0, decay)`` drive the agent's attractor, free running from onset,
+        and the Brian2 readout's force pushes along its direction, live (``None``: no
+        higher-order torque). ``force_source`` (:data:`circuits.agent.FORCE_SOURCES`):
+        ``"analytic"`` applies ``F0·exp(−decay t)`` instead (the metrics' reference only).
+        ``key``: after the seed, the key of Brian2's seed (default: the reach's own,
+        :func:`~analysis.experiments.demonstrations.reach_key`, so the same reach draws the
+        same spikes in every figure and condition; the analytic reference draws as the
+        attractor's execution of the same parameters).
+        """
+        n = check_int("AgentRig.reach", "n_periods", n_periods, minimum=1)
+        check_choice("AgentRig.reach", "force_source", force_source, FORCE_SOURCES)
+        if force is not None and not isinstance(force, HigherOrderForce):
+            raise ConfigError(f"AgentRig.reach.force: expected a HigherOrderForce or None, got "
+                              f"{force!r}")
+        agent, net = self.agent, self.network
+        start, target = agent.controller.check_points([start, target], "AgentRig.reach")
+        net.restore(self.STATE)
+        brian2.seed(int(rng_for(self.seed, "agent-execution", *key,
+                                *reach_key(start, target, force)).integers(2**31)))
+        agent.execute(start, [target], force=force, object_label=object_label,
+                      fixed_length=True, force_source=force_source)
+        onset = agent.controller.onset_period()
+        dt = agent.config.reaching.control_period_s
+        try:
+            with frozen_gc():
+                net.run((onset + n + 1) * dt * second, namespace={})
+        finally:
+            agent.finish()
+        bridge = agent.bridge
+        states = np.vstack([bridge.history()["y"][onset:], bridge.state])
+        time_s, states, hand = reach_record("AgentRig.reach", agent.reaching.arm, states, n, dt)
+        applied = agent.controller.applied_force
+        recorded = None
+        if force is not None and force_source == "attractor":
+            if len(applied) != n:
+                raise ConfigError(f"AgentRig.reach: the attractor force was applied in "
+                                  f"{len(applied)} periods, expected {n}")
+            recorded = AttractorForce(applied, force.f0, force.decay, force.direction, dt)
+        return AgentReach(time_s, states, hand, recorded)
+
+
+def agent_rig(seed: int, quick: bool, *, observation: ObservationConfig | None = None,
+              attractor_sizes: AttractorSizes | None = None) -> AgentRig:
+    """The :class:`AgentRig` of :func:`trained_agent` ``(seed, quick, observation=...,
+    attractor_sizes=...)``: one per process and key (store kind ``"agent.rig"``), so every
+    condition of Fig 20, Figs 18/19 and the tests execute on one agent and one Network (Brian2
+    runs an object in one Network only)."""
+    seed = check_int("agent_rig", "seed", seed, minimum=0)
+    check_choice("agent_rig", "quick", quick, (True, False))
+    observation = ObservationConfig() if observation is None else observation
+    check_instance("agent_rig", "observation", observation, ObservationConfig)
+    sizes = attractor_sizes or (ATTRACTOR_SIZES.quick if quick else ATTRACTOR_SIZES.paper)
+    check_instance("agent_rig", "attractor_sizes", sizes, AttractorSizes)
+    return STORE.get("agent.rig", (seed, bool(quick), observation, sizes), lambda: AgentRig(
+        trained_agent(seed, quick, observation=observation, attractor_sizes=sizes)))

@@ -21,12 +21,19 @@ observation model at perception noise σ, symbolic map of ``n_labels``), builds 
 3. **references** (analysis only, after the learner has finished) — the true parameters and a
    grid of parameters rehearsed covertly (``sse_true_parameters``, ``sse_grid_min``);
 4. **execution** — the learned parameters, the prior (the learner's initial parameters along the
-   chosen direction) and the straight reach (force off), each one 1500 ms trial on the
-   executing plant. The higher-order force of the first two is the trained attractor liquid's
-   readout (:mod:`analysis.experiments.attractor`): run free for the learned (or prior)
-   ``(F0, decay)`` in a Brian2 run of its own, recorded per control period, replayed along the
-   chosen direction (:class:`spiking_obs.motor.force.AttractorForce`); the same execution with
-   the analytic ``F0 exp(−decay t)`` is a reference (``executed_analytic``, analysis only).
+   chosen direction) and the straight reach (force off), each one fixed-length trial on the
+   executing plant. With the trained policy (``demonstrator="learned"``, the default) the
+   executing plant is **the agent's** (:func:`analysis.experiments.agent.agent_rig`: the
+   :mod:`circuits.agent` agent with the trained policy and attractor readout loaded, one
+   ``Network`` per seed and size): every execution is ``agent.execute`` and a run of that
+   Network (:meth:`analysis.experiments.agent.AgentRig.reach`), and the higher-order force of
+   the first two is the agent's attractor liquid run free from movement onset for the learned
+   (or prior) ``(F0, decay)``, its Brian2 readout pushing the arm live along the chosen
+   direction; the force it applied is recorded (``executed_force``). The same execution with
+   the analytic ``F0 exp(−decay t)`` is a reference (``executed_analytic``, analysis only:
+   ``force_source="analytic"``). With ``demonstrator="reference"`` the pathway's arm executes
+   with the reference controller and the attractor's readout is recorded in a run of its own
+   and replayed (:class:`spiking_obs.motor.force.AttractorForce`).
 
 Demonstrations (:func:`demonstration_set`) are made by the model itself with known parameters
 ``(F0, decay, direction)`` over the learner's whole range:
@@ -44,6 +51,7 @@ import brian2
 import numpy as np
 from brian2 import Network, ms, nA, second
 
+from analysis.experiments.agent import AgentRig, agent_rig
 from analysis.experiments.attractor import (
     ATTRACTOR_SIZES,
     AttractorSizes,
@@ -53,7 +61,6 @@ from analysis.experiments.attractor import (
 from analysis.experiments.demonstrations import (
     DEMONSTRATORS,
     check_demonstrator,
-    demonstrate_learned,
     force_key,
     learned_policy,
     make_demonstrations,
@@ -144,8 +151,9 @@ DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy",
 
 #: The engines Figs 18–20 run on (``--engine``), and what runs where on the standalone one.
 ENGINES = ("runtime", "standalone")
-ENGINE_NOTE = ("standalone: the trained policy's reaches; its training, the planner, dorsal and "
-               "attractor banks on runtime")
+ENGINE_NOTE = ("standalone: the trained policy's demonstrations, covert rehearsals and grid; "
+               "its training, the executions (on the agent), the planner, dorsal and attractor "
+               "banks on runtime")
 
 
 def setting_options(ctx) -> dict:
@@ -300,7 +308,7 @@ class ObservationResult:
     object_label_seen: int | None = None   # the class the higher-order pathway received
     reference_labels: np.ndarray | None = None   # (T,) covert labels of the demonstrated force
     true_hand_labels: np.ndarray | None = None   # (T,) the map's labels of the true hand path
-    executed_force: AttractorForce | None = None   # the attractor's force executed (learned)
+    executed_force: AttractorForce | None = None   # the attractor's force applied (learned)
     prior_only_force: AttractorForce | None = None   # the attractor's force of the prior
     executed_analytic: np.ndarray | None = None  # (T, 2) m the learned analytic force executed
 
@@ -369,10 +377,13 @@ class ObservationExperiment:
         Reaches that train each state-estimation model.
     prims, forward : optional
         Reuse fitted primitives / a trained forward model (they depend on the seed only).
-    policy : analysis.experiments.demonstrations.LearnedPolicy, optional
-        Execute on this trained reaching policy (``demonstrator="learned"``): the execution
-        and the straight baseline are its reaches plus the learned force, as its demonstrations
-        are. Default ``None``: the reference controller on the estimated hand
+    agent : analysis.experiments.agent.AgentRig, optional
+        Execute on this trained agent (``demonstrator="learned"``; :func:`~analysis.
+        experiments.agent.agent_rig` of the seed): the execution, the prior-only control and
+        the straight baseline are the agent's fixed-length reaches
+        (:meth:`~analysis.experiments.agent.AgentRig.reach`), with its attractor's readout as
+        the higher-order force, live; the agent's arm is the executing plant (:attr:`plant`).
+        Default ``None``: the reference controller on the estimated hand
         (:meth:`circuits.observation.ObservationPathway.execute`).
     learner_type : type
         The planner learner's class (:class:`circuits.observation.PlannerLearner`, default; a
@@ -385,10 +396,11 @@ class ObservationExperiment:
         (:attr:`circuits.observation.InternalArmModel.rehearse`). Default ``None``: the
         internal model's reference controller.
     attractor : analysis.experiments.attractor.TrainedAttractor, optional
-        The agent's trained attractor liquid: the higher-order force of every execution is its
-        readout, recorded free running for the executed parameters and replayed
-        (:meth:`attractor_force`; :func:`run_set` always gives one). Default ``None``: the
-        analytic force (for tests of the observation alone; no figure executes so).
+        The agent's trained attractor liquid (the one loaded into ``agent``): the planning
+        liquid's input (``planner_input``) and, without an ``agent``, the higher-order force of
+        the executions, its readout recorded free running for the executed parameters and
+        replayed (:meth:`attractor_force`; :func:`run_set` always gives one). Default ``None``:
+        the analytic force (for tests of the observation alone; no figure executes so).
     planner_input : str
         :data:`PLANNER_INPUTS`: ``"attractor"`` (default) makes the planning liquid's analog
         input the readout of ``attractor``, one free-running copy per planner copy
@@ -398,8 +410,9 @@ class ObservationExperiment:
 
     def __init__(self, seed: int, *, noise_sd: float = 0.05, n_labels: int = 81,
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
-                 forward=None, policy=None, internal_policy=None, learner_type=PlannerLearner,
-                 attractor: TrainedAttractor | None = None, planner_input: str = "attractor"):
+                 forward=None, agent: AgentRig | None = None, internal_policy=None,
+                 learner_type=PlannerLearner, attractor: TrainedAttractor | None = None,
+                 planner_input: str = "attractor"):
         self.seed = int(seed)
         self.noise_sd = float(noise_sd)
         if attractor is not None and not isinstance(attractor, TrainedAttractor):
@@ -414,16 +427,20 @@ class ObservationExperiment:
             raise ConfigError(f"ObservationExperiment.learner_type: expected PlannerLearner or "
                               f"a subclass, got {learner_type!r}")
         self.learner_type = learner_type
-        self.policy = None if policy is None else learned_policy("ObservationExperiment",
-                                                                  policy)
+        if agent is not None and not isinstance(agent, AgentRig):
+            raise ConfigError(f"ObservationExperiment.agent: expected an AgentRig "
+                              f"(analysis.experiments.agent.agent_rig(seed, quick)) or None, got "
+                              f"{agent!r}")
+        if agent is not None and agent.seed != self.seed:
+            raise ConfigError(f"ObservationExperiment.agent: the agent was built from seed "
+                              f"{agent.seed!r}; accepted: an agent of this experiment's seed "
+                              f"{self.seed!r}")
+        #: the trained agent that executes (None: the pathway's reference controller)
+        self.agent = agent
         self.internal_policy = None if internal_policy is None else learned_policy(
             "ObservationExperiment", internal_policy, "internal_policy",
             "internal_model='policy'")
         self.config = ObservationConfig() if config is None else config
-        if self.internal_policy is not None and self.internal_policy is self.policy:
-            raise ConfigError("ObservationExperiment.internal_policy: the covert rehearsals need "
-                              "a plant of their own, not the executing policy (trained_policy("
-                              "seed, quick, role='internal'))")
         if self.internal_policy is not None and self.config.learner != "planner":
             raise ConfigError("ObservationExperiment.internal_policy: covert rehearsals on the "
                               "policy need learner='planner' (the 'lm' learner rehearses inside "
@@ -493,9 +510,9 @@ class ObservationExperiment:
 
     @property
     def plant(self):
-        """The bridge of the plant that executes (the trained policy's arm with a
-        :attr:`policy`, else the pathway's real arm): no covert run may move it."""
-        return self.policy.plant if self.policy is not None else self.pathway.bridge
+        """The bridge of the plant that executes (the agent's arm with an :attr:`agent`, else
+        the pathway's real arm): no covert run may move it."""
+        return self.agent.plant if self.agent is not None else self.pathway.bridge
 
     def _plant_hand(self, states) -> np.ndarray:
         """The executing plant's hand (m, (..., 2)) at joint states (..., 4)."""
@@ -782,33 +799,54 @@ class ObservationExperiment:
 
     def attractor_force(self, percept: Percept, force: HigherOrderForce,
                         object_label: int) -> HigherOrderForce | AttractorForce:
-        """The higher-order force an execution of ``force``'s parameters applies: the trained
-        attractor's readout run free for its ``(F0, decay)`` and the object class
-        ``object_label``, recorded over a trial (:meth:`analysis.experiments.attractor.
-        TrainedAttractor.force`, its draws keyed by the seed and the percept), to be replayed
-        along ``force.direction``; ``force`` itself without an :attr:`attractor`."""
+        """The higher-order force an execution on the pathway (no :attr:`agent`) applies for
+        ``force``'s parameters: the trained attractor's readout run free for its
+        ``(F0, decay)`` and the object class ``object_label``, recorded over a trial
+        (:meth:`analysis.experiments.attractor.TrainedAttractor.force`, its draws keyed by the
+        seed and the percept), to be replayed along ``force.direction``; ``force`` itself
+        without an :attr:`attractor`. (An execution on the agent runs its own attractor live.)"""
         if self.attractor is None:
             return force
         return self.attractor.force(force, object_label, self.config.n_steps,
                                     self.config.period, key=(percept.key,))
+
+    def execute_on_agent(self, percept: Percept, force: HigherOrderForce | None,
+                         object_label: int | None = None, *,
+                         force_source: str = "attractor") -> tuple:
+        """One execution on the :attr:`agent` from the perceived start posture to the
+        perceived object: :meth:`analysis.experiments.agent.AgentRig.reach` of
+        ``config.n_steps`` control periods from onset (the demonstration's length; the settle
+        before onset as the policy's demonstrations have it), its Brian2 seed keyed by the
+        seed, the percept and the reach. ``force``: its ``(F0, decay)`` drive the agent's
+        attractor, whose readout pushes the arm live (``None``: no higher-order torque);
+        ``force_source="analytic"``: ``F0 exp(−decay t)`` instead (the reference). Returns
+        ``(hand (T, 2) m, the applied attractor force or None)``."""
+        if self.agent is None:
+            raise ConfigError("ObservationExperiment.execute_on_agent: this experiment has no "
+                              "agent (ObservationExperiment(agent=agent_rig(seed, quick)))")
+        T = self.config.n_steps
+        start = self.agent.agent.reaching.arm.forward_kinematics(percept.start_state[:2])
+        out = self.agent.reach(start, percept.target, force, T, object_label,
+                               key=(percept.key,), force_source=force_source)
+        return out.hand[:T], out.force
 
     def execute(self, percept: Percept, force: HigherOrderForce | ForceProfile) -> np.ndarray:
         """One execution trial from the perceived start posture to the perceived object; the
         real hand path (T, 2) m. ``force``: the higher-order force applied (an
         :class:`~spiking_obs.motor.force.AttractorForce` record, or an analytic force).
 
-        The rate noise of the proprioceptive code comes from a generator keyed by the seed, the
-        percept and the force, so a trial does not depend on what ran before it. With a
-        :attr:`policy`, the trial is that policy's reach under ``force``
-        (:func:`analysis.experiments.demonstrations.demonstrate_learned`; its Brian2 seed keyed
-        alike) and the hand the arm's at the same ``T`` control periods as the demonstration's.
+        With an :attr:`agent`: :meth:`execute_on_agent` with the analytic ``force``
+        (``force_source="analytic"``; a recorded profile is refused: the agent's attractor
+        runs live). Else the pathway's reference controller: the rate noise of the
+        proprioceptive code comes from a generator keyed by the seed, the percept and the
+        force, so a trial does not depend on what ran before it.
         """
-        if self.policy is not None:
-            T = self.config.n_steps
-            start = self.policy.experiment.circuit.arm.forward_kinematics(
-                percept.start_state[:2])
-            return demonstrate_learned(self.policy, start, percept.target, force,
-                                       n_periods=T).hand[:T]
+        if self.agent is not None:
+            if not isinstance(force, HigherOrderForce):
+                raise ConfigError(f"ObservationExperiment.execute.force: the agent executes an "
+                                  f"analytic HigherOrderForce (its attractor runs live: "
+                                  f"execute_on_agent), got {force!r}")
+            return self.execute_on_agent(percept, force, force_source="analytic")[0]
         key = (percept.key, force_key(force))
         self.pathway.execute(percept.start_state, percept.target, force,
                              rng=rng_for(self.seed, "execution", *key))
@@ -835,8 +873,15 @@ class ObservationExperiment:
     def _executions(self, percept: Percept, learned: HigherOrderForce,
                     prior: HigherOrderForce, object_label: int) -> dict:
         """The learned parameters, the prior and the straight reach executed; the first two
-        with the attractor's force (:meth:`attractor_force`), the straight reach with the force
-        off (F0 = 0)."""
+        with the attractor's force (on the :attr:`agent`, live; else :meth:`attractor_force`
+        replayed), the straight reach with the force off (on the agent: no force; else
+        F0 = 0)."""
+        if self.agent is not None:
+            executed, executed_force = self.execute_on_agent(percept, learned, object_label)
+            prior_only, prior_force = self.execute_on_agent(percept, prior, object_label)
+            return {"executed": executed, "prior_only": prior_only,
+                    "baseline": self.execute_on_agent(percept, None)[0],
+                    "executed_force": executed_force, "prior_only_force": prior_force}
         straight = HigherOrderForce(0.0, self.config.decay_init, learned.direction)
         executed = self.attractor_force(percept, learned, object_label)
         prior_only = self.attractor_force(percept, prior, object_label)
@@ -850,9 +895,10 @@ class ObservationExperiment:
     def analytic_reference(self, percept: Percept, learned: HigherOrderForce) -> dict:
         """The execution of the learned parameters with the analytic force ``F0 exp(−decay t)``
         instead of the attractor's (``executed_analytic``): an analysis reference, run after
-        the agent's executions (``{}`` without an :attr:`attractor`: then the execution is
-        this one)."""
-        if self.attractor is None:
+        the agent's executions (on the :attr:`agent`: ``force_source="analytic"``, the same
+        spike draws' key as the attractor's execution; ``{}`` without an agent or an
+        :attr:`attractor`: then the execution is this one)."""
+        if self.agent is None and self.attractor is None:
             return {}
         return {"executed_analytic": self.execute(percept, learned)}
 
@@ -995,12 +1041,17 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     ``learner_type``: the planner learner's class (a control such as
     :class:`NonLearningPlanner`; it shares the agent's trained readouts).
 
+    With ``demonstrator="learned"`` the executions run on seed ``s``'s trained agent
+    (:func:`analysis.experiments.agent.agent_rig` at ``sizes.quick_policy``, one agent and
+    Network per seed and size for the process, shared by every condition).
+
     ``engine`` (:mod:`spiking_obs.engine`): where the trained policy's reaches run (the
-    demonstrations, the covert rehearsals and the (F0, decay) grid on the internal copy, the
-    executions): ``"runtime"`` (default) or ``"standalone"`` (:class:`~analysis.experiments.
+    demonstrations, the covert rehearsals and the (F0, decay) grid on the internal copy):
+    ``"runtime"`` (default) or ``"standalone"`` (:class:`~analysis.experiments.
     demonstrations.StandalonePolicy`: the same trained policy, ~7× less wall time per reach,
-    docs/performance.md §8). The policy's training, the planner, dorsal and attractor banks and
-    the observation pathway run on the runtime engine either way.
+    docs/performance.md §8). The policy's training, the executions on the agent (it has no
+    standalone build), the planner, dorsal and attractor banks and the observation pathway run
+    on the runtime engine either way.
 
     Returns ``results[s][i]``. Results are kept for the process (Figs 18 and 19 share one run);
     primitives and the forward model are fitted once per seed and shared by every condition.
@@ -1028,11 +1079,16 @@ def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_mod
                   if demonstrator == "learned" else None)
         internal = (trained_policy(s, sizes.quick_policy, role="internal", engine=engine)
                     if internal_model == "policy" else None)
-        # the force every execution applies: once per agent, before the experiment seeds Brian2
+        # the attractor the planner reads and the agent carries: once per agent, before the
+        # experiment seeds Brian2
         attractor = trained_attractor(s, config, sizes.attractor)
+        # the agent that executes (the trained policy and attractor loaded): one per process
+        agent = (agent_rig(s, sizes.quick_policy, observation=config,
+                           attractor_sizes=sizes.attractor)
+                 if demonstrator == "learned" else None)
         ex = ObservationExperiment(
             s, noise_sd=noise_sd, n_labels=n_labels, config=config,
-            n_reaches=sizes.n_reaches, prims=prims, forward=forward, policy=policy,
+            n_reaches=sizes.n_reaches, prims=prims, forward=forward, agent=agent,
             internal_policy=internal, learner_type=learner_type, attractor=attractor,
             planner_input=planner_input)
         demos = demonstration_set(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),

@@ -344,14 +344,19 @@ def test_loading_refuses_another_seed_config_or_structure():
 def trained_agents():
     """Seed 0's quick agent with its trained parts (Fig 16's quick policy, the attractor of
     Figs 18–20; trained here first if this process has not), and the same agent without them
-    (the control), each with its Network and its higher-order monitor."""
+    (the control), each with its Network and its higher-order monitor (every 10 ms)."""
     import brian2
 
     from analysis.experiments.agent import trained_agent
 
+    from analysis.experiments.agent import agent_rig
+
     brian2.prefs.codegen.target = "cython"
-    return {name: _with_network(trained_agent(0, True, policy=on, attractor=on))
-            for name, on in (("trained", True), ("control", False))}
+    # the trained one is the store's: the agent Figs 19/20 execute on (test_observation.py's
+    # quick run built it already when it ran first in this process), with its Network
+    rig = agent_rig(0, True)
+    return {"trained": (rig.agent, rig.force_monitor, rig.network),
+            "control": _with_network(trained_agent(0, True, policy=False, attractor=False))}
 
 
 def _distance(path, target) -> np.ndarray:

@@ -10,7 +10,8 @@ import json
 import numpy as np
 import pytest
 
-from analysis.experiments.demonstrations import demonstrate_learned, reach_key, trained_policy
+from analysis.experiments.agent import agent_rig
+from analysis.experiments.demonstrations import reach_key, trained_policy
 from analysis.experiments.observation import (SIZES, NonLearningPlanner, agent_parts,
                                               agent_state_estimation, demonstration_set,
                                               rehearsal_sets, run_set)
@@ -20,7 +21,6 @@ from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig
 from spiking_obs.config import config_from_dict
 from spiking_obs.errors import ConfigError
-from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runner.reproduce import run_reproduction
 from spiking_obs.runtime import rng_for
 
@@ -87,7 +87,7 @@ def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stu
 
 def test_observation_never_moves_the_executing_plant(quick_run):
     r = quick_run
-    # the executing plant's own state (the trained policy's arm), read before and after every
+    # the executing plant's own state (the agent's arm, which executes), read before and after every
     # covert run of the observation phase (direction, rehearsals, trials, references), is one
     # state, bit for bit
     # trial 1, the rehearsals (unless an earlier run of this agent trained the readout), the
@@ -131,27 +131,31 @@ def test_the_ventral_stream_names_the_object(quick_run):
     assert quick_run.object_label_seen == quick_run.object_label
 
 
-def test_execution_replays_the_attractor_force_never_the_analytic_one(quick_run, monkeypatch):
-    """Issue 24 §1: the run's executions (learned, prior) applied the attractor's recorded
-    readout. Executed again by a fresh agent with the analytic force made to raise for any
-    non-zero start force (the straight baseline is the force off, F0 = 0), they run, give the
-    run's own paths, and the executed path still beats the prior-only one. (Not the straight
-    reach: quick seed 0's demonstration is a weak, fast force that bends the reach by 1.8 cm,
-    and its execution, analytic force or not, ends farther from it than the straight reach.)"""
+def test_execution_runs_the_agents_attractor_live_never_the_analytic_force(quick_run,
+                                                                          monkeypatch):
+    """Issue 24 §1/§3: the run's executions (learned, prior) ran on the agent, the higher-order
+    force its attractor's Brian2 readout, live; the force recorded is the one it applied.
+    Executed again by a fresh experiment on the same agent with the analytic force made to
+    raise for any non-zero start force (the straight baseline is no force at all), they run,
+    give the run's own paths bit for bit (every execution starts from one stored state, seeded
+    from its reach), and the executed path still beats the prior-only one. (Not the straight
+    reach: quick seed 0's demonstration is a weak, fast force that bends the reach by 1.8 cm.)"""
     from analysis.experiments.attractor import trained_attractor
-    from analysis.experiments.demonstrations import trained_policy
     from analysis.experiments.observation import ObservationExperiment
     from spiking_obs.motor.force import AttractorForce, HigherOrderForce
 
     r = quick_run
-    assert isinstance(r.executed_force, AttractorForce)
-    assert r.executed_force.analytic == r.learned_force
-    assert r.prior_only_force.analytic == r.prior_force
+    for force, params in ((r.executed_force, r.learned_force), (r.prior_only_force,
+                                                                 r.prior_force)):
+        assert isinstance(force, AttractorForce) and force.analytic == params
+        assert force.magnitudes.shape == (ObservationConfig().n_steps,)
+        assert np.all(force.magnitudes >= 0) and force.magnitudes.max() > 0
     prims, forward = agent_parts(0, QUICK.n_reaches)
     ex = ObservationExperiment(0, n_reaches=QUICK.n_reaches, prims=prims, forward=forward,
-                               policy=trained_policy(0, QUICK.quick_policy),
+                               agent=agent_rig(0, QUICK.quick_policy),
                                attractor=trained_attractor(0, ObservationConfig(),
                                                            QUICK.attractor))
+    assert ex.plant is agent_rig(0, QUICK.quick_policy).agent.bridge
     analytic = HigherOrderForce.activations
 
     def zero_only(self, t):
@@ -164,11 +168,31 @@ def test_execution_replays_the_attractor_force_never_the_analytic_one(quick_run,
     monkeypatch.undo()
     for key in ("executed", "prior_only", "baseline"):
         np.testing.assert_array_equal(out[key], getattr(r, key), err_msg=key)
+    np.testing.assert_array_equal(out["executed_force"].magnitudes, r.executed_force.magnitudes)
     executed, prior = (executed_deviation_cm(p, r.demonstrated) for p in (out["executed"],
                                                                           out["prior_only"]))
     assert executed < prior
     # the analytic reference is another force, so another path
     assert not np.array_equal(r.executed_analytic, r.executed)
+
+
+def test_the_agent_that_executes_is_the_agent_of_circuits_agent(quick_run):
+    """Issue 24 §3: the Network that executes Fig 19's reaches (the store's agent of seed 0 at
+    quick size; the end-to-end test checks that its reaches are the run's, bit for bit) holds
+    every object of a freshly built :func:`circuits.agent.build_agent` agent of the same config,
+    seed and structure keys, by name, and its executing plant is that agent's bridge."""
+    from analysis.experiments.agent import trained_agent_config
+    from analysis.experiments.higher_order import CIRCUIT_KEY
+    from circuits.agent import build_agent
+
+    rig = agent_rig(0, QUICK.quick_policy)
+    fresh = build_agent(trained_agent_config(True), rng=0,
+                        structure_keys={"higher_order": CIRCUIT_KEY})
+    names = {o.name for o in rig.network.objects}
+    want = {o.name for o in fresh.objects}
+    assert want <= names, sorted(want - names)
+    assert rig.plant is rig.agent.bridge and rig.agent.bridge.operation in rig.network.objects
+    assert rig.agent.higher_order.fitted
 
 
 def test_execution_after_observation_beats_the_prior(quick_run):
@@ -197,8 +221,8 @@ def test_planner_readout_beats_a_shuffled_control(quick_run):
 
 
 def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
-    """Demonstrations and execution on the trained policy, the covert rehearsals on the agent's
-    internal copy of it (the default), from the perceived start to the perceived object (the
+    """Demonstrations by the trained policy, the covert rehearsals on the agent's internal copy
+    of it, the executions on the agent (the defaults), from the perceived start to the perceived object (the
     shared quick run is that run: ``run_set``'s defaults)."""
     r = quick_run
     assert r is run_set(0, QUICK, demonstrator="learned", internal_model="policy")[0][0]
@@ -211,10 +235,11 @@ def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
     np.testing.assert_array_equal(r.demonstrated, demo.hand[:T])
     assert r.demonstrated_force == demonstration_set(
         prims, 1, rng_for(0, "demonstrations"), demonstrator="reference")[0].force
-    # the executing plant (the policy's arm) did not move during observation, bit for bit:
-    # the covert rehearsals ran on a plant of their own
+    # the executing plant (the agent's arm) did not move during observation, bit for bit: the
+    # covert rehearsals ran on a plant of their own
     internal = trained_policy(0, True, role="internal")
-    assert internal is not policy and internal.experiment.bridge is not policy.experiment.bridge
+    rig = agent_rig(0, QUICK.quick_policy)
+    assert internal.experiment.bridge is not rig.agent.bridge
     assert r.plant_unchanged and demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
     # the covert rehearsal of the demonstrated force is the internal copy's reach (its "covert"
     # spike draws) from the perceived start to the perceived object, labelled here from the
@@ -227,18 +252,20 @@ def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
                                     agent_parts(0, QUICK.n_reaches)[1])
     labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
     np.testing.assert_array_equal(r.reference_labels, labels)
-    # the execution, the prior and the baseline are the executing policy's reaches with the
-    # attractor's force of the learned parameters, of the prior and none; the analytic
-    # reference the reach with the learned analytic force (recomputed here from the same stored
-    # network state)
-    assert r.executed_force.analytic == r.learned_force
-    assert r.prior_only_force.analytic == r.prior_force
-    for path, force in ((r.executed, r.executed_force), (r.prior_only, r.prior_only_force),
-                        (r.baseline, HigherOrderForce(0.0, ObservationConfig().decay_init,
-                                                      r.learned_force.direction)),
-                        (r.executed_analytic, r.learned_force)):
-        np.testing.assert_array_equal(
-            path, demonstrate_learned(policy, start, target, force).hand[:T])
+    agent_start = rig.agent.reaching.arm.forward_kinematics(r.percept.start_state[:2])
+    # the execution, the prior and the baseline are the agent's reaches with its attractor run
+    # live for the learned parameters, for the prior, and no force; the analytic reference the
+    # same reach with the learned analytic force (recomputed here from the same stored network
+    # state and seed)
+    for path, force, source in ((r.executed, r.learned_force, "attractor"),
+                                (r.prior_only, r.prior_force, "attractor"),
+                                (r.baseline, None, "attractor"),
+                                (r.executed_analytic, r.learned_force, "analytic")):
+        again = rig.reach(agent_start, target, force, T, r.object_label_seen, key=(r.percept.key,),
+                          force_source=source)
+        np.testing.assert_array_equal(path, again.hand[:T])
+        if force is not None and source == "attractor":
+            assert again.force.analytic == force
     assert r.learned_force.direction == r.demonstrated_force.direction
     m = demonstration_metrics(r, 9)
     assert m["sse_true_parameters_true_hand"] < 1.0
@@ -311,7 +338,7 @@ def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
     policy = trained_policy(0, QUICK.quick_policy)
     config = ObservationConfig()
     ex = ObservationExperiment(0, n_reaches=QUICK.n_reaches, prims=prims, forward=forward,
-                               policy=policy,
+                               agent=agent_rig(0, QUICK.quick_policy),
                                internal_policy=trained_policy(0, QUICK.quick_policy,
                                                               role="internal"),
                                attractor=trained_attractor(0, config, QUICK.attractor))
