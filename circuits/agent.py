@@ -212,7 +212,8 @@ class AgentController(DemonstratingController):
         if fixed_length not in (True, False):
             raise ConfigError(f"AgentController.begin.fixed_length: expected True or False, "
                               f"got {fixed_length!r}")
-        if force is not None:    # F0 and decay inside what the attractor codes, checked now
+        if force is not None and force_source == "attractor":
+            # F0 and decay inside what the attractor codes, checked now
             self.higher_order.start_rates(force.f0, force.decay)
             self.higher_order.object_rates(object_label)
         real = self.bridge.state.copy()

@@ -151,9 +151,9 @@ DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy",
 
 #: The engines Figs 18–20 run on (``--engine``), and what runs where on the standalone one.
 ENGINES = ("runtime", "standalone")
-ENGINE_NOTE = ("standalone: the trained policy's demonstrations, covert rehearsals and grid; "
-               "its training, the executions (on the agent), the planner, dorsal and attractor "
-               "banks on runtime")
+ENGINE_NOTE = ("standalone: the trained policy's reaches; the executions (on the agent, which "
+               "has no standalone build), the policy's training, the planner, dorsal and "
+               "attractor banks on runtime")
 
 
 def setting_options(ctx) -> dict:

@@ -314,7 +314,8 @@ def _free_attractor(agent, mon, net, f0: float, decay: float, label: int,
 def test_loading_refuses_another_seed_config_or_structure():
     """A trained circuit of another seed, reaching config or structure key is refused with one
     ConfigError naming the parameter, the value and what is accepted (untrained circuits here:
-    the checks come before any value is copied)."""
+    the checks come before any value is copied); so are an unknown force source and a
+    fixed length that is not a bool."""
     from analysis.experiments.higher_order import CIRCUIT_KEY
     from analysis.experiments.reaching import quick_config
 
@@ -338,6 +339,13 @@ def test_loading_refuses_another_seed_config_or_structure():
     assert keyed.higher_order.fitted
     with pytest.raises(ConfigError, match=r"structure_keys: unknown pathway 'reaching'"):
         build_agent(QUICK, rng=0, structure_keys={"reaching": ("x",)})
+    # an execution's force source and fixed length are checked likewise
+    force = HigherOrderForce(10.0, 3.0, "up")
+    with pytest.raises(ConfigError, match=r"begin.force_source: expected one of "
+                                          r"\('attractor', 'analytic'\), got 'replay'"):
+        agent.execute(START, [TARGET], force=force, force_source="replay")
+    with pytest.raises(ConfigError, match=r"begin.fixed_length: expected True or False, got 1.5"):
+        agent.execute(START, [TARGET], force=force, fixed_length=1.5)
 
 
 @pytest.fixture(scope="module")
@@ -357,6 +365,28 @@ def trained_agents():
     rig = agent_rig(0, True)
     return {"trained": (rig.agent, rig.force_monitor, rig.network),
             "control": _with_network(trained_agent(0, True, policy=False, attractor=False))}
+
+
+@pytest.mark.cython
+def test_the_agent_that_executes_is_the_agent_of_circuits_agent(trained_agents):
+    """Issue 24 §3: the Network that executes Figs 19/20's reaches (the store's agent of seed 0
+    at quick size, :func:`analysis.experiments.agent.agent_rig`; test_observation.py checks
+    that its reaches are the quick run's, bit for bit) holds every object of a fresh
+    :func:`circuits.agent.build_agent` agent of the same config, seed and structure keys (the
+    control: ``trained_agent`` without its trained parts is that build), by name; its executing
+    plant is its agent's bridge, and its attractor readout is loaded."""
+    from analysis.experiments.agent import agent_rig, trained_agent_config
+    from analysis.experiments.higher_order import CIRCUIT_KEY
+
+    rig = agent_rig(0, True)
+    fresh = trained_agents["control"][0]
+    assert fresh.config == rig.agent.config == trained_agent_config(True)
+    assert fresh.structure_keys["higher_order"] == CIRCUIT_KEY
+    names = {o.name for o in rig.network.objects}
+    want = {o.name for o in fresh.objects}
+    assert want <= names, sorted(want - names)
+    assert rig.plant is rig.agent.bridge and rig.agent.bridge.operation in rig.network.objects
+    assert rig.agent.higher_order.fitted and not fresh.higher_order.fitted
 
 
 def _distance(path, target) -> np.ndarray:

@@ -176,25 +176,6 @@ def test_execution_runs_the_agents_attractor_live_never_the_analytic_force(quick
     assert not np.array_equal(r.executed_analytic, r.executed)
 
 
-def test_the_agent_that_executes_is_the_agent_of_circuits_agent(quick_run):
-    """Issue 24 §3: the Network that executes Fig 19's reaches (the store's agent of seed 0 at
-    quick size; the end-to-end test checks that its reaches are the run's, bit for bit) holds
-    every object of a freshly built :func:`circuits.agent.build_agent` agent of the same config,
-    seed and structure keys, by name, and its executing plant is that agent's bridge."""
-    from analysis.experiments.agent import trained_agent_config
-    from analysis.experiments.higher_order import CIRCUIT_KEY
-    from circuits.agent import build_agent
-
-    rig = agent_rig(0, QUICK.quick_policy)
-    fresh = build_agent(trained_agent_config(True), rng=0,
-                        structure_keys={"higher_order": CIRCUIT_KEY})
-    names = {o.name for o in rig.network.objects}
-    want = {o.name for o in fresh.objects}
-    assert want <= names, sorted(want - names)
-    assert rig.plant is rig.agent.bridge and rig.agent.bridge.operation in rig.network.objects
-    assert rig.agent.higher_order.fitted
-
-
 def test_execution_after_observation_beats_the_prior(quick_run):
     executed, prior, baseline = (executed_deviation_cm(p, quick_run.demonstrated) for p in (
         quick_run.executed, quick_run.prior_only, quick_run.baseline))
@@ -252,20 +233,16 @@ def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
                                     agent_parts(0, QUICK.n_reaches)[1])
     labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
     np.testing.assert_array_equal(r.reference_labels, labels)
-    agent_start = rig.agent.reaching.arm.forward_kinematics(r.percept.start_state[:2])
     # the execution, the prior and the baseline are the agent's reaches with its attractor run
-    # live for the learned parameters, for the prior, and no force; the analytic reference the
-    # same reach with the learned analytic force (recomputed here from the same stored network
-    # state and seed)
-    for path, force, source in ((r.executed, r.learned_force, "attractor"),
-                                (r.prior_only, r.prior_force, "attractor"),
-                                (r.baseline, None, "attractor"),
-                                (r.executed_analytic, r.learned_force, "analytic")):
-        again = rig.reach(agent_start, target, force, T, r.object_label_seen, key=(r.percept.key,),
-                          force_source=source)
-        np.testing.assert_array_equal(path, again.hand[:T])
-        if force is not None and source == "attractor":
-            assert again.force.analytic == force
+    # live for the learned parameters, for the prior, and no force (re-executed bit for bit by
+    # test_execution_runs_the_agents_attractor_live_never_the_analytic_force); the analytic
+    # reference is the agent's reach with the learned analytic force (recomputed here from the
+    # same stored network state and seed)
+    again = rig.reach(rig.agent.reaching.arm.forward_kinematics(r.percept.start_state[:2]),
+                      target, r.learned_force, T, r.object_label_seen, key=(r.percept.key,),
+                      force_source="analytic")
+    np.testing.assert_array_equal(r.executed_analytic, again.hand[:T])
+    assert again.force is None        # the analytic stand-in records no attractor force
     assert r.learned_force.direction == r.demonstrated_force.direction
     m = demonstration_metrics(r, 9)
     assert m["sse_true_parameters_true_hand"] < 1.0
