@@ -54,11 +54,12 @@ def observation_failures(m) -> list[str]:
     prior executed, the F0 error ≤ 0.7 × the prior's, the decay error ≤ 0.9 × the prior's. A
     learner that keeps its prior scores exactly 1, 1, 1.
 
-    Measured at quick size, seeds 0, 1, 2 (weak, fast forces of 9.1 N, 6.2 /s, 12.1 N, 6.8 /s,
-    16.3 N, 7.4 /s), with the planning liquid reading the attractor's readout (the default since
-    issue 24 §2): 0.98, 0.54, 0.66; 0.40, 0.22, 0.24; 1.04, 0.95, 0.78 (with the analytic target
-    of before: 0.75, 0.60, 0.82; 0.49, 0.02, 0.33; 0.65, 0.88, 0.54). The paper-size targets of
-    issue 21 are 0.6, 0.5, 0.7 of the means (tests/long)."""
+    Measured at quick size, seeds 0–4 (seeds 0–2: weak, fast forces of 9.1 N, 6.2 /s, 12.1 N,
+    6.8 /s, 16.3 N, 7.4 /s), the planning liquid reading the attractor's readout (issue 24 §2)
+    and the executions on the agent, its attractor live (§3): 0.52, 0.63, 0.76, 0.69, 0.66;
+    0.40, 0.22, 0.24, 0.18, 0.08; 1.04, 0.95, 0.78, 0.90, 0.27 (executed on the policy with the
+    attractor's record replayed, before: 0.98, 0.54, 0.66, 0.72, 0.45 for the first). The
+    paper-size targets of issue 21 are 0.6, 0.5, 0.7 of the means (tests/long)."""
     out = []
     if not m["executed_deviation_cm"] <= 0.9 * m["prior_only_deviation_cm"]:
         out.append("executed vs prior only")
@@ -70,17 +71,19 @@ def observation_failures(m) -> list[str]:
 
 
 def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stub_run):
-    """Seed 0's planner learns the start force (0.40 of the prior's error) where the control
-    does not; its decay and its executed reach are not better than the prior's by the criteria's
-    margins at this size (1.04, 0.98: docs/observation.md, "The planning liquid reads the
-    attractor"), so those two are required of the control's failures only."""
+    """Seed 0's planner learns the start force (0.40 of the prior's error) and its execution on
+    the agent beats the prior-only one (0.52 of it) where the control does neither; its decay is
+    not better than the prior's by the criterion's margin at this size (1.04: docs/observation.md,
+    "The planning liquid reads the attractor"), so that one is required of the control's
+    failures only."""
     real, stub = (demonstration_metrics(r, 9) for r in (quick_run, stub_run))
     # the control executes its prior: the same path as the prior-only execution, bit for bit
     assert stub_run.learned_force == stub_run.prior_force == quick_run.prior_force
     np.testing.assert_array_equal(stub_run.executed, stub_run.prior_only)
     keys = ("executed_deviation_cm", "prior_only_deviation_cm", "baseline_deviation_cm",
             "f0_error_n", "prior_f0_error_n", "decay_error_per_s", "prior_decay_error_per_s")
-    assert "F0 error vs prior" not in observation_failures(real), {k: real[k] for k in keys}
+    assert not {"F0 error vs prior", "executed vs prior only"} & set(observation_failures(real)), \
+        {k: real[k] for k in keys}
     assert set(observation_failures(stub)) == {"executed vs prior only", "F0 error vs prior",
                                                 "decay error vs prior"}, {k: stub[k] for k in keys}
 
@@ -179,11 +182,12 @@ def test_execution_runs_the_agents_attractor_live_never_the_analytic_force(quick
 def test_execution_after_observation_beats_the_prior(quick_run):
     executed, prior, baseline = (executed_deviation_cm(p, quick_run.demonstrated) for p in (
         quick_run.executed, quick_run.prior_only, quick_run.baseline))
-    # measured quick seeds 0, 1, 2 (bends of 1.8, 2.1, 4.7 cm), the planner reading the
-    # attractor: executed 6.91, 4.17, 2.96, prior only 7.05, 7.70, 4.50, the policy's straight
-    # reach 1.83, 2.14, 4.68 cm. Seed 0's margin is 2 %: 6 trials leave F0 at 13.4 N of the
-    # demonstrated 9.1 (from 20) and the decay at 3.4 /s of 6.2 (from 3.5)
-    assert executed < prior, (executed, prior, baseline)
+    # measured quick seeds 0–4 (seeds 0–2 bend the reach by 1.8, 2.1, 4.7 cm), executed on the
+    # agent with its attractor live: executed 3.47, 4.36, 2.58, 4.16, 3.28, prior only 6.75,
+    # 6.92, 3.41, 6.07, 4.98 (ratios 0.52–0.76), the agent's straight reach 2.00, 3.14, 3.73,
+    # 5.57, 3.87 cm. Seed 0: 6 trials leave F0 at 13.4 N of the demonstrated 9.1 (from 20) and
+    # the decay at 3.4 /s of 6.2 (from 3.5). A learner that never steps scores exactly 1
+    assert executed < 0.9 * prior, (executed, prior, baseline)
 
 
 def test_planner_readout_beats_a_shuffled_control(quick_run):
