@@ -3,12 +3,15 @@
 The same runs as Fig 18 (:func:`analysis.experiments.observation.run_set`): after observation, one
 1500 ms execution trial from the perceived start to the perceived object with the learned
 higher-order force; the controls are the same reach with the learner's initial parameters (the
-prior, along the chosen direction) and with the force off (the straight reach of the executing
-plant: the trained policy's own by default). The executed higher-order force (learned and prior)
-is the trained attractor liquid's readout, run free for those parameters and recorded, then
-replayed (:mod:`analysis.experiments.attractor`); ``executed_deviation_cm_analytic`` is the same
-execution with the analytic force ``F0 exp(−decay t)`` (a reference), ``attractor_force_nrmse``
-the readout against that analytic force (per 100 ms block, as Fig 17).
+prior, along the chosen direction) and without a higher-order force (the straight reach of the
+executing plant). By default the executing plant is the agent of :mod:`circuits.agent` with the
+trained policy and attractor loaded (:func:`analysis.experiments.agent.agent_rig`), and the
+executed higher-order force (learned and prior) is its attractor liquid's Brian2 readout, run
+free from movement onset for those parameters and pushing the arm live (with
+``demonstrator="reference"``: recorded in a run of its own, then replayed);
+``executed_deviation_cm_analytic`` is the same execution with the analytic force
+``F0 exp(−decay t)`` (a reference), ``attractor_force_nrmse`` the readout's force as applied
+against that analytic force (per 100 ms block, as Fig 17).
 
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
 (blue squares), the prior-only path (dashed), the baseline (the same reach with the force

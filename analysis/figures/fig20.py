@@ -2,16 +2,18 @@
 
 For perception noise σ = 0.01, 0.05, 0.1, 0.3 m (81 labels) and map sizes 25, 81, 144 (σ = 0.05),
 the agent observes and executes the same demonstrations (:func:`run_set`, fewer demonstrations
-and trials per condition than Figs 18/19: ``SIZES.pick(quick, sweep=True)``), executing with the
-attractor's recorded force as Fig 19 does (``attractor_force_nrmse`` and
+and trials per condition than Figs 18/19: ``SIZES.pick(quick, sweep=True)``), executing on the agent
+with its attractor's readout live as Fig 19 does, one agent and Network for every condition
+(``attractor_force_nrmse`` and
 ``executed_deviation_cm_analytic`` of the σ = 0.05, 81-label condition). Figure: the
 executed paths of the first demonstration per noise level, and the executed deviation against σ
 and against the map size.
 
 Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
-reaches (demonstrations, covert rehearsals, the (F0, decay) grid, executions) run as one C++
-program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training and the
-planner, dorsal and attractor banks stay on the runtime engine (docs/performance.md §8).
+reaches (demonstrations, covert rehearsals, the (F0, decay) grid) run as one C++
+program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training, the
+executions on the agent (it has no standalone build) and the planner, dorsal and attractor
+banks stay on the runtime engine (docs/performance.md §8).
 
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
