@@ -10,7 +10,8 @@ import json
 import numpy as np
 import pytest
 
-from analysis.experiments.demonstrations import demonstrate_learned, reach_key, trained_policy
+from analysis.experiments.agent import agent_rig
+from analysis.experiments.demonstrations import reach_key, trained_policy
 from analysis.experiments.observation import (SIZES, NonLearningPlanner, agent_parts,
                                               agent_state_estimation, demonstration_set,
                                               rehearsal_sets, run_set)
@@ -20,7 +21,6 @@ from circuits.higher_order import fit_planner_sequence_readout
 from circuits.observation import ObservationConfig
 from spiking_obs.config import config_from_dict
 from spiking_obs.errors import ConfigError
-from spiking_obs.motor.force import HigherOrderForce
 from spiking_obs.runner.reproduce import run_reproduction
 from spiking_obs.runtime import rng_for
 
@@ -54,11 +54,12 @@ def observation_failures(m) -> list[str]:
     prior executed, the F0 error ≤ 0.7 × the prior's, the decay error ≤ 0.9 × the prior's. A
     learner that keeps its prior scores exactly 1, 1, 1.
 
-    Measured at quick size, seeds 0, 1, 2 (weak, fast forces of 9.1 N, 6.2 /s, 12.1 N, 6.8 /s,
-    16.3 N, 7.4 /s), with the planning liquid reading the attractor's readout (the default since
-    issue 24 §2): 0.98, 0.54, 0.66; 0.40, 0.22, 0.24; 1.04, 0.95, 0.78 (with the analytic target
-    of before: 0.75, 0.60, 0.82; 0.49, 0.02, 0.33; 0.65, 0.88, 0.54). The paper-size targets of
-    issue 21 are 0.6, 0.5, 0.7 of the means (tests/long)."""
+    Measured at quick size, seeds 0–4 (seeds 0–2: weak, fast forces of 9.1 N, 6.2 /s, 12.1 N,
+    6.8 /s, 16.3 N, 7.4 /s), the planning liquid reading the attractor's readout (issue 24 §2)
+    and the executions on the agent, its attractor live (§3): 0.52, 0.63, 0.76, 0.69, 0.66;
+    0.40, 0.22, 0.24, 0.18, 0.08; 1.04, 0.95, 0.78, 0.90, 0.27 (executed on the policy with the
+    attractor's record replayed, before: 0.98, 0.54, 0.66, 0.72, 0.45 for the first). The
+    paper-size targets of issue 21 are 0.6, 0.5, 0.7 of the means (tests/long)."""
     out = []
     if not m["executed_deviation_cm"] <= 0.9 * m["prior_only_deviation_cm"]:
         out.append("executed vs prior only")
@@ -70,24 +71,26 @@ def observation_failures(m) -> list[str]:
 
 
 def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stub_run):
-    """Seed 0's planner learns the start force (0.40 of the prior's error) where the control
-    does not; its decay and its executed reach are not better than the prior's by the criteria's
-    margins at this size (1.04, 0.98: docs/observation.md, "The planning liquid reads the
-    attractor"), so those two are required of the control's failures only."""
+    """Seed 0's planner learns the start force (0.40 of the prior's error) and its execution on
+    the agent beats the prior-only one (0.52 of it) where the control does neither; its decay is
+    not better than the prior's by the criterion's margin at this size (1.04: docs/observation.md,
+    "The planning liquid reads the attractor"), so that one is required of the control's
+    failures only."""
     real, stub = (demonstration_metrics(r, 9) for r in (quick_run, stub_run))
     # the control executes its prior: the same path as the prior-only execution, bit for bit
     assert stub_run.learned_force == stub_run.prior_force == quick_run.prior_force
     np.testing.assert_array_equal(stub_run.executed, stub_run.prior_only)
     keys = ("executed_deviation_cm", "prior_only_deviation_cm", "baseline_deviation_cm",
             "f0_error_n", "prior_f0_error_n", "decay_error_per_s", "prior_decay_error_per_s")
-    assert "F0 error vs prior" not in observation_failures(real), {k: real[k] for k in keys}
+    assert not {"F0 error vs prior", "executed vs prior only"} & set(observation_failures(real)), \
+        {k: real[k] for k in keys}
     assert set(observation_failures(stub)) == {"executed vs prior only", "F0 error vs prior",
                                                 "decay error vs prior"}, {k: stub[k] for k in keys}
 
 
 def test_observation_never_moves_the_executing_plant(quick_run):
     r = quick_run
-    # the executing plant's own state (the trained policy's arm), read before and after every
+    # the executing plant's own state (the agent's arm, which executes), read before and after every
     # covert run of the observation phase (direction, rehearsals, trials, references), is one
     # state, bit for bit
     # trial 1, the rehearsals (unless an earlier run of this agent trained the readout), the
@@ -131,27 +134,31 @@ def test_the_ventral_stream_names_the_object(quick_run):
     assert quick_run.object_label_seen == quick_run.object_label
 
 
-def test_execution_replays_the_attractor_force_never_the_analytic_one(quick_run, monkeypatch):
-    """Issue 24 §1: the run's executions (learned, prior) applied the attractor's recorded
-    readout. Executed again by a fresh agent with the analytic force made to raise for any
-    non-zero start force (the straight baseline is the force off, F0 = 0), they run, give the
-    run's own paths, and the executed path still beats the prior-only one. (Not the straight
-    reach: quick seed 0's demonstration is a weak, fast force that bends the reach by 1.8 cm,
-    and its execution, analytic force or not, ends farther from it than the straight reach.)"""
+def test_execution_runs_the_agents_attractor_live_never_the_analytic_force(quick_run,
+                                                                          monkeypatch):
+    """Issue 24 §1/§3: the run's executions (learned, prior) ran on the agent, the higher-order
+    force its attractor's Brian2 readout, live; the force recorded is the one it applied.
+    Executed again by a fresh experiment on the same agent with the analytic force made to
+    raise for any non-zero start force (the straight baseline is no force at all), they run,
+    give the run's own paths bit for bit (every execution starts from one stored state, seeded
+    from its reach), and the executed path still beats the prior-only one. (Not the straight
+    reach: quick seed 0's demonstration is a weak, fast force that bends the reach by 1.8 cm.)"""
     from analysis.experiments.attractor import trained_attractor
-    from analysis.experiments.demonstrations import trained_policy
     from analysis.experiments.observation import ObservationExperiment
     from spiking_obs.motor.force import AttractorForce, HigherOrderForce
 
     r = quick_run
-    assert isinstance(r.executed_force, AttractorForce)
-    assert r.executed_force.analytic == r.learned_force
-    assert r.prior_only_force.analytic == r.prior_force
+    for force, params in ((r.executed_force, r.learned_force), (r.prior_only_force,
+                                                                 r.prior_force)):
+        assert isinstance(force, AttractorForce) and force.analytic == params
+        assert force.magnitudes.shape == (ObservationConfig().n_steps,)
+        assert np.all(force.magnitudes >= 0) and force.magnitudes.max() > 0
     prims, forward = agent_parts(0, QUICK.n_reaches)
     ex = ObservationExperiment(0, n_reaches=QUICK.n_reaches, prims=prims, forward=forward,
-                               policy=trained_policy(0, QUICK.quick_policy),
+                               agent=agent_rig(0, QUICK.quick_policy),
                                attractor=trained_attractor(0, ObservationConfig(),
                                                            QUICK.attractor))
+    assert ex.plant is agent_rig(0, QUICK.quick_policy).agent.bridge
     analytic = HigherOrderForce.activations
 
     def zero_only(self, t):
@@ -164,6 +171,7 @@ def test_execution_replays_the_attractor_force_never_the_analytic_one(quick_run,
     monkeypatch.undo()
     for key in ("executed", "prior_only", "baseline"):
         np.testing.assert_array_equal(out[key], getattr(r, key), err_msg=key)
+    np.testing.assert_array_equal(out["executed_force"].magnitudes, r.executed_force.magnitudes)
     executed, prior = (executed_deviation_cm(p, r.demonstrated) for p in (out["executed"],
                                                                           out["prior_only"]))
     assert executed < prior
@@ -174,11 +182,12 @@ def test_execution_replays_the_attractor_force_never_the_analytic_one(quick_run,
 def test_execution_after_observation_beats_the_prior(quick_run):
     executed, prior, baseline = (executed_deviation_cm(p, quick_run.demonstrated) for p in (
         quick_run.executed, quick_run.prior_only, quick_run.baseline))
-    # measured quick seeds 0, 1, 2 (bends of 1.8, 2.1, 4.7 cm), the planner reading the
-    # attractor: executed 6.91, 4.17, 2.96, prior only 7.05, 7.70, 4.50, the policy's straight
-    # reach 1.83, 2.14, 4.68 cm. Seed 0's margin is 2 %: 6 trials leave F0 at 13.4 N of the
-    # demonstrated 9.1 (from 20) and the decay at 3.4 /s of 6.2 (from 3.5)
-    assert executed < prior, (executed, prior, baseline)
+    # measured quick seeds 0–4 (seeds 0–2 bend the reach by 1.8, 2.1, 4.7 cm), executed on the
+    # agent with its attractor live: executed 3.47, 4.36, 2.58, 4.16, 3.28, prior only 6.75,
+    # 6.92, 3.41, 6.07, 4.98 (ratios 0.52–0.76), the agent's straight reach 2.00, 3.14, 3.73,
+    # 5.57, 3.87 cm. Seed 0: 6 trials leave F0 at 13.4 N of the demonstrated 9.1 (from 20) and
+    # the decay at 3.4 /s of 6.2 (from 3.5). A learner that never steps scores exactly 1
+    assert executed < 0.9 * prior, (executed, prior, baseline)
 
 
 def test_planner_readout_beats_a_shuffled_control(quick_run):
@@ -197,8 +206,8 @@ def test_planner_readout_beats_a_shuffled_control(quick_run):
 
 
 def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
-    """Demonstrations and execution on the trained policy, the covert rehearsals on the agent's
-    internal copy of it (the default), from the perceived start to the perceived object (the
+    """Demonstrations by the trained policy, the covert rehearsals on the agent's internal copy
+    of it, the executions on the agent (the defaults), from the perceived start to the perceived object (the
     shared quick run is that run: ``run_set``'s defaults)."""
     r = quick_run
     assert r is run_set(0, QUICK, demonstrator="learned", internal_model="policy")[0][0]
@@ -211,10 +220,11 @@ def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
     np.testing.assert_array_equal(r.demonstrated, demo.hand[:T])
     assert r.demonstrated_force == demonstration_set(
         prims, 1, rng_for(0, "demonstrations"), demonstrator="reference")[0].force
-    # the executing plant (the policy's arm) did not move during observation, bit for bit:
-    # the covert rehearsals ran on a plant of their own
+    # the executing plant (the agent's arm) did not move during observation, bit for bit: the
+    # covert rehearsals ran on a plant of their own
     internal = trained_policy(0, True, role="internal")
-    assert internal is not policy and internal.experiment.bridge is not policy.experiment.bridge
+    rig = agent_rig(0, QUICK.quick_policy)
+    assert internal.experiment.bridge is not rig.agent.bridge
     assert r.plant_unchanged and demonstration_metrics(r, 9)["arm_max_displacement_m"] == 0.0
     # the covert rehearsal of the demonstrated force is the internal copy's reach (its "covert"
     # spike draws) from the perceived start to the perceived object, labelled here from the
@@ -227,18 +237,16 @@ def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
                                     agent_parts(0, QUICK.n_reaches)[1])
     labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
     np.testing.assert_array_equal(r.reference_labels, labels)
-    # the execution, the prior and the baseline are the executing policy's reaches with the
-    # attractor's force of the learned parameters, of the prior and none; the analytic
-    # reference the reach with the learned analytic force (recomputed here from the same stored
-    # network state)
-    assert r.executed_force.analytic == r.learned_force
-    assert r.prior_only_force.analytic == r.prior_force
-    for path, force in ((r.executed, r.executed_force), (r.prior_only, r.prior_only_force),
-                        (r.baseline, HigherOrderForce(0.0, ObservationConfig().decay_init,
-                                                      r.learned_force.direction)),
-                        (r.executed_analytic, r.learned_force)):
-        np.testing.assert_array_equal(
-            path, demonstrate_learned(policy, start, target, force).hand[:T])
+    # the execution, the prior and the baseline are the agent's reaches with its attractor run
+    # live for the learned parameters, for the prior, and no force (re-executed bit for bit by
+    # test_execution_runs_the_agents_attractor_live_never_the_analytic_force); the analytic
+    # reference is the agent's reach with the learned analytic force (recomputed here from the
+    # same stored network state and seed)
+    again = rig.reach(rig.agent.reaching.arm.forward_kinematics(r.percept.start_state[:2]),
+                      target, r.learned_force, T, r.object_label_seen, key=(r.percept.key,),
+                      force_source="analytic")
+    np.testing.assert_array_equal(r.executed_analytic, again.hand[:T])
+    assert again.force is None        # the analytic stand-in records no attractor force
     assert r.learned_force.direction == r.demonstrated_force.direction
     m = demonstration_metrics(r, 9)
     assert m["sse_true_parameters_true_hand"] < 1.0
@@ -311,7 +319,7 @@ def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
     policy = trained_policy(0, QUICK.quick_policy)
     config = ObservationConfig()
     ex = ObservationExperiment(0, n_reaches=QUICK.n_reaches, prims=prims, forward=forward,
-                               policy=policy,
+                               agent=agent_rig(0, QUICK.quick_policy),
                                internal_policy=trained_policy(0, QUICK.quick_policy,
                                                               role="internal"),
                                attractor=trained_attractor(0, config, QUICK.attractor))
