@@ -263,6 +263,14 @@ class HigherOrderConfig:
         k = check_number(self, "decay", decay, low=lo, high=hi)
         return float((k - lo) / (hi - lo))
 
+    def coded(self, f0: float, decay: float) -> tuple[float, float]:
+        """``(F0, decay)`` as the start-force and decay trains can carry them: ``F0`` (N)
+        clipped into ``[0, force_scale]``, ``decay`` (1/s) into :attr:`decay_range` (a learned
+        value outside them saturates the code; :meth:`normalise_f0` and
+        :meth:`normalise_decay` would refuse it)."""
+        return (float(np.clip(f0, 0.0, self.force_scale)),
+                float(np.clip(decay, *self.decay_range)))
+
 
 class HigherOrderCircuit:
     """The built circuit (ports in the module docstring). Never runs anything.

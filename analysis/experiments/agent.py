@@ -215,10 +215,10 @@ class AgentRig:
         ``force``: its ``(F0, decay)`` drive the agent's attractor, free running from onset,
         and the Brian2 readout's force pushes along its direction, live (``None``: no
         higher-order torque); a value outside what the attractor's spike trains code is
-        clipped into it (``F0`` into ``[0, force_scale]`` N, ``decay`` into ``decay_range``, as
-        :meth:`analysis.experiments.attractor.TrainedAttractor.inputs` does; the recorded
-        force keeps the unclipped parameters as its ``analytic``). ``force_source`` (:data:`circuits.agent.FORCE_SOURCES`):
-        ``"analytic"`` applies ``F0·exp(−decay t)`` instead (the metrics' reference only).
+        clipped into it (:meth:`circuits.higher_order.HigherOrderConfig.coded`, as
+        :meth:`analysis.experiments.attractor.TrainedAttractor.inputs` clips it; the recorded
+        force keeps the unclipped parameters as its ``analytic``). ``force_source``
+        (:data:`circuits.agent.FORCE_SOURCES`): ``"analytic"`` applies ``F0·exp(−decay t)`` instead (the metrics' reference only).
         ``key``: after the seed, the key of Brian2's seed (default: the reach's own,
         :func:`~analysis.experiments.demonstrations.reach_key`, so the same reach draws the
         same spikes in every figure and condition; the analytic reference draws as the
@@ -236,9 +236,7 @@ class AgentRig:
                                 *reach_key(start, target, force)).integers(2**31)))
         drive = force
         if force is not None and force_source == "attractor":
-            c = agent.higher_order.config
-            drive = HigherOrderForce(float(np.clip(force.f0, 0.0, c.force_scale)),
-                                     float(np.clip(force.decay, *c.decay_range)),
+            drive = HigherOrderForce(*agent.higher_order.config.coded(force.f0, force.decay),
                                      force.direction)
         agent.execute(start, [target], force=drive, object_label=object_label,
                       fixed_length=True, force_source=force_source)

@@ -155,9 +155,7 @@ class TrainedAttractor:
         """``(F0, decay)`` as the attractor's spike trains can carry them: ``F0`` clipped into
         ``[0, force_scale]`` N, ``decay`` into its ``decay_range`` (a learned value outside
         them saturates the code)."""
-        c = self.config
-        return (float(np.clip(f0, 0.0, c.force_scale)),
-                float(np.clip(decay, *c.decay_range)))
+        return self.config.coded(f0, decay)
 
     def record(self, f0: float, decay: float, object_label: int | None, n_steps: int,
                key=()) -> np.ndarray:

@@ -67,6 +67,7 @@ from spiking_obs.errors import ConfigError
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runtime import frozen_gc, rng_for
+from spiking_obs.substrate.equations import LIFConfig
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
 __all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "CIRCUIT_KEY", "HigherOrderSizes",
@@ -359,6 +360,10 @@ def _split(rows, test_ids, seed):
 #: in [0, 1]; the liquid's and the input trains' are 30 ms traces, up to ~3).
 LABEL_ALPHA = 0.1
 
+#: Time constant (s) of the liquid state's filter (the substrate's ``LIFConfig.tau_state``,
+#: docs/model.md §3), for the input-train control.
+STATE_TAU_S = float(LIFConfig().tau_state / second)
+
 
 def _label_nodes(labels, side: int, who: str) -> np.ndarray:
     """The (row, column) of every SOM label, each normalised to [0, 1] (``(n, 2)``)."""
@@ -397,10 +402,6 @@ def input_train_features(labels, config: HigherOrderConfig, rng: np.random.Gener
     for k in range(len(counts)):
         trace[k] = (trace[k - 1] * decay if k else 0.0) + counts[k]
     return block_average(trace, samples_per_block, drop_partial=True).ravel()
-
-
-#: Time constant (s) of the liquid state's filter (docs/model.md §3), for the input-train control.
-STATE_TAU_S = 0.03
 
 
 def score_planner(demos, rows, folds, config: HigherOrderConfig, seed: int,

@@ -355,9 +355,7 @@ def trained_agents():
     (the control), each with its Network and its higher-order monitor (every 10 ms)."""
     import brian2
 
-    from analysis.experiments.agent import trained_agent
-
-    from analysis.experiments.agent import agent_rig
+    from analysis.experiments.agent import agent_rig, trained_agent
 
     brian2.prefs.codegen.target = "cython"
     # the trained one is the store's: the agent Figs 19/20 execute on (test_observation.py's
