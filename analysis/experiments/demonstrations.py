@@ -25,6 +25,7 @@ import hashlib
 import os
 import tempfile
 import time
+from collections import OrderedDict
 
 import brian2
 import numpy as np
@@ -43,6 +44,7 @@ from spiking_obs.motor.force import (
     ReferenceReachConfig,
     demonstrate,
 )
+from spiking_obs import recording
 from spiking_obs.runtime import frozen_gc, rng_for
 
 __all__ = ["LearnedPolicy", "StandalonePolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",
@@ -86,6 +88,8 @@ class LearnedPolicy:
         self.experiment = experiment
         self.training_wall_s = float(training_wall_s)
         self.report = report
+        # the reaches made so far, by their arguments (:meth:`reach`), least recently used first
+        self._reaches: OrderedDict[str, tuple] = OrderedDict()
         if not isinstance(experiment.controller, DemonstratingController):
             _install_demonstrating_controller(experiment)
         experiment.network.store("learned_policy")
@@ -131,14 +135,43 @@ class LearnedPolicy:
         self.experiment.network.restore("learned_policy")
         brian2.seed(int(rng_for(self.seed, "learned-policy", *key).integers(2**31)))
 
+    #: How many reaches :meth:`reach` keeps (the least recently used goes first): ~15 kB each.
+    REMEMBERED = 4096
+
     def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
         """One reach from rest at ``start`` to ``target`` (m) under ``force`` (``None``: none).
 
         Runs ``settle`` plus ``n_periods + 1`` control periods whatever the hand does. Returns
         ``(time (n + 1,) s from onset, states (n + 1, 4), hand (n + 1, 2) m)``, row ``k`` at
         ``k`` control periods after movement onset (row 0: at rest at ``start``).
+
+        A reach is a function of its arguments alone (it starts from the stored trained state,
+        its draws seeded from ``key`` and the seed), so a reach asked again (a learner that
+        rehearses the same parameters, the same reference in two runs) is returned from memory
+        (:data:`REMEMBERED` of them; copies), not run again: only its return value is the same,
+        the network and bridge keep the state of the last reach run. Inside a recording
+        session (``reproduce --export nwb``) every reach runs, so its spikes are recorded.
+        :meth:`forget` empties the memory.
         """
         n = check_int("LearnedPolicy.reach", "n_periods", n_periods, minimum=1)
+        points = self.controller.check_points([start, target], "LearnedPolicy.reach")
+        slot = None if recording.active() is not None else key_of(points, force, n, key)
+        if slot in self._reaches:
+            self._reaches.move_to_end(slot)
+            return tuple(a.copy() for a in self._reaches[slot])
+        out = self._run_reach(start, target, force, n, key)
+        if slot is not None:
+            self._reaches[slot] = tuple(a.copy() for a in out)
+            while len(self._reaches) > self.REMEMBERED:
+                self._reaches.popitem(last=False)
+        return out
+
+    def forget(self) -> None:
+        """Empty the memory of :meth:`reach`: every reach runs again."""
+        self._reaches.clear()
+
+    def _run_reach(self, start, target, force, n: int, key) -> tuple:
+        """Run one reach (:meth:`reach`)."""
         ctl, exp = self.controller, self.experiment
         self._fresh("reach", *key)
         ctl.demonstrate(start, target, force)

@@ -86,6 +86,35 @@ def test_readouts_learned_from_covert_rehearsals_are_kept_per_internal_model(pol
     assert reference._readout_key != on_policy._readout_key
 
 
+def test_a_reach_asked_again_is_recalled_and_is_the_reach_run_again(policy, monkeypatch):
+    """LearnedPolicy.reach remembers its reaches: the same arguments give the first run's record
+    without running the network (copies: writing into one leaves the memory whole); forgotten,
+    the reach runs again and gives that record bit for bit; other arguments, or a recording
+    session (its spikes must be recorded), run."""
+    from spiking_obs import recording
+
+    net = policy.experiment.network
+    runs = []
+    run = net.run
+    monkeypatch.setattr(net, "run", lambda *a, **k: (runs.append(1), run(*a, **k))[1])
+    start, target, force = (-0.2, 1.0), (0.3, 1.3), HigherOrderForce(11.0, 4.0, "down")
+    first = policy.reach(start, target, force, 60, key=("memo",))
+    again = policy.reach(start, target, force, 60, key=("memo",))
+    assert len(runs) == 1
+    for a, b in zip(first, again):
+        np.testing.assert_array_equal(a, b)
+        b[...] = np.nan
+    policy.forget()
+    fresh = policy.reach(start, target, force, 60, key=("memo",))
+    assert len(runs) == 2
+    for a, b in zip(first, fresh):
+        np.testing.assert_array_equal(a, b)
+    policy.reach(start, target, force, 60, key=("memo", 2))
+    with recording.session():
+        policy.reach(start, target, force, 60, key=("memo",))
+    assert len(runs) == 4
+
+
 def test_the_internal_copy_is_a_replica_that_reaches_as_the_policy_does(policy):
     """The internal role's policy (the covert rehearsals' plant) holds the trained state in a
     network and arm of its own: the same reach, bit for bit, as the executing policy's for the

@@ -231,6 +231,7 @@ def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
     # forward model and the map of the same agent
     start = policy.experiment.circuit.arm.forward_kinematics(r.percept.start_state[:2])
     target = r.percept.target
+    internal.forget()   # run again, not recalled from the run's reaches
     _, states, _ = internal.reach(start, target, demo.force, T,
                                   key=("covert", *reach_key(start, target, demo.force)))
     models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm,
