@@ -308,13 +308,16 @@ def test_bad_config_names_the_parameter(field, value):
 def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
     """After perception, the demonstration's states, hand, target and force are NaN (or gone):
     the learner, the rehearsals and the execution run on the percept alone (two trials: the
-    direction, one step; one run of the planner's copies of rehearsals, so that its readout is
-    trained afresh, on the NaN demonstration's watch) and give the run's own direction and
-    straight reach. The agent is the run's: its policies and trained attractor."""
+    direction, one step; the planner's readout trained afresh, on the NaN demonstration's
+    watch, from the quick run's count of rehearsals) and give the run's own direction and
+    straight reach. The agent is the run's: its policies and trained attractor. (The internal
+    policy recalls a rehearsal it made for the same arguments, LearnedPolicy.reach: a NaN
+    reaching those arguments would be a new reach, run on NaN.)"""
     import dataclasses
 
     from analysis.experiments.attractor import trained_attractor
     from analysis.experiments.observation import ObservationExperiment
+    from analysis.experiments.store import STORE
 
     prims, forward = agent_parts(0, QUICK.n_reaches)
     policy = trained_policy(0, QUICK.quick_policy)
@@ -336,8 +339,9 @@ def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
         getattr(demo, name)[...] = np.nan
     blind = dataclasses.replace(demo, force=None)
     assert np.all(np.isnan(blind.hand)) and blind.force is None
-    out = ex.observe_and_execute(percept, 2, config.planner.copies, quick_run.object_label_seen)
-    assert out["n_rehearsals"] == config.planner.copies
+    STORE.clear("observation.planner_readout")   # trained again (the same readout after)
+    out = ex.observe_and_execute(percept, 2, QUICK.n_rehearsals, quick_run.object_label_seen)
+    assert out["n_rehearsals"] == QUICK.n_rehearsals
     for key in ("executed", "prior_only", "baseline", "sse", "params"):
         assert np.all(np.isfinite(out[key])), key
     assert out["learned_force"].direction == quick_run.learned_force.direction
