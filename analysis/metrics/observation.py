@@ -416,11 +416,12 @@ def _deviations(results, path: str = "executed"):
                      for runs in results])
 
 
-def condition_summary(conditions, noises, map_sizes, reference=("noise", 0.05)) -> dict:
+def condition_summary(conditions, noises, map_sizes, reference) -> dict:
     """The executed deviation (cm) per perception noise ``("noise", s)`` and map size
     ``("map", n)`` condition of ``conditions``, the baseline's, and whether it grows with s;
-    the controls (:func:`control_metrics`) of the ``reference`` condition (σ = 0.05, 81
-    labels: Figs 18/19's), and the prior-only deviation and converged fraction per condition."""
+    the controls (:func:`control_metrics`) and the attractor's force (:func:`attractor_metrics`)
+    of the ``reference`` results (Fig 20: σ = 0.05, 81 labels, Figs 18/19's condition), and the
+    prior-only deviation and converged fraction per condition."""
     controls = {key: control_metrics(res) for key, res in conditions.items()}
     by_noise = {s: _deviations(conditions[("noise", s)]) for s in noises}
     by_map = {n: _deviations(conditions[("map", n)]) for n in map_sizes}
@@ -436,6 +437,6 @@ def condition_summary(conditions, noises, map_sizes, reference=("noise", 0.05)) 
            for k in ("prior_only_deviation_cm", "converged_fraction", "f0_error_n",
                      "decay_error_per_s")
            for kind, values in (("noise", noises), ("map", map_sizes))},
-        **controls.get(reference, {}),
-        **(attractor_metrics(conditions[reference]) if reference in conditions else {}),
+        **control_metrics(reference),
+        **attractor_metrics(reference),
     }

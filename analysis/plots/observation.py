@@ -174,7 +174,10 @@ def plot_conditions(conditions, summary: dict, noises, map_sizes):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 3, figsize=(13, 8))
-    for ax, s in zip([axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]], noises):
+    panels = [axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]]
+    for ax in panels[len(noises):]:
+        ax.set_visible(False)       # fewer than four noise levels chosen
+    for ax, s in zip(panels, noises):
         r = conditions[("noise", s)][0][0]
         plot_paths(r.demonstrated, [("executed", r.executed, "s-"),
                                     ("perceived", r.perceived, ":")], ax=ax)

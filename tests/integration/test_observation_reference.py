@@ -2,7 +2,8 @@
 controller demonstrates, executes and rehearses): perception noise costs accuracy, the LM
 reference learner learns, its true-parameters reference is the internal model rehearsing them,
 and fig20 writes its contract. Split from test_observation.py (the learned-policy pipeline) so
-that the two slow modules run on different workers; the noise test and Fig 20 share runs here."""
+that the two slow modules run on different workers; the noise test and Fig 20 share runs here
+(Fig 20 on three of its conditions; all of them in the ``long`` variant)."""
 
 import json
 
@@ -103,14 +104,52 @@ def test_the_true_parameters_reference_is_the_internal_model_rehearsing_them(lm_
     assert m["sse_grid_min"] == float(r.sse_grid.min())
 
 
-def test_fig20_quick_writes_its_contract(tmp_path):
-    run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython", settings=REFERENCE)
-    m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
+#: Fig 20's conditions in the default suite: the noise test's two (σ = 0.01, 0.3 m) and the
+#: 81-label map, which is Figs 18/19's condition (σ = 0.05 m), whose controls fig20.json reports:
+#: one run more than the noise test's. Every condition of Fig 20 --quick: the ``long`` variant.
+CONDITIONS = {"noise_levels": (0.01, 0.3), "map_sizes": (81,)}
+
+
+def _fig20_contract(m: dict, noises, maps) -> None:
     for key in ("prior_only_deviation_cm", "f0_error_n", "sse_grid_min", "converged_fraction",
                 "prior_only_deviation_cm_by_noise", "converged_fraction_by_map",
                 "attractor_force_nrmse", "executed_deviation_cm_analytic"):
         assert key in m
-    assert set(m["executed_deviation_cm_by_noise"]) == {"0.01", "0.05", "0.1", "0.3"}
-    assert set(m["executed_deviation_cm_by_map"]) == {"25", "81", "144"}
+    assert set(m["executed_deviation_cm_by_noise"]) == {str(s) for s in noises}
+    assert set(m["executed_deviation_cm_by_map"]) == {str(n) for n in maps}
+    assert m["noise_levels"] == list(noises) and m["map_sizes"] == list(maps)
+    # the controls are the σ = 0.05 m, 81-label run's: the map condition of 81 labels
+    assert m["prior_only_deviation_cm"] == m["prior_only_deviation_cm_by_map"]["81"]
     by_noise = m["executed_deviation_cm_by_noise"]
     assert by_noise["0.3"] > by_noise["0.01"]   # the same runs as the noise test's seed 0
+
+
+def test_fig20_quick_writes_its_contract(tmp_path):
+    run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython",
+                     settings={**REFERENCE, **CONDITIONS})
+    m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
+    _fig20_contract(m, CONDITIONS["noise_levels"], CONDITIONS["map_sizes"])
+    assert m["noise_monotone"] is True
+
+
+@pytest.mark.long
+def test_fig20_quick_with_every_condition_writes_its_contract(tmp_path):
+    from analysis.figures.fig20 import MAP_SIZES, NOISES
+
+    run_reproduction("fig20", tmp_path, seed=0, quick=True, target="cython", settings=REFERENCE)
+    m = json.loads((tmp_path / "fig20.json").read_text())["metrics"]
+    _fig20_contract(m, NOISES, MAP_SIZES)
+
+
+@pytest.mark.parametrize("name, value, what", [
+    ("noise_levels", (0.3, 0.01), "strictly increasing"),
+    ("noise_levels", (0.01, 0.01), "strictly increasing"),
+    ("map_sizes", (25, 80), "perfect squares"),
+    ("map_sizes", (144, 81), "strictly increasing")])
+def test_fig20_conditions_are_checked_before_anything_runs(tmp_path, name, value, what):
+    from spiking_obs.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=what) as err:
+        run_reproduction("fig20", tmp_path, seed=0, quick=True, target="numpy",
+                         settings={name: value})
+    assert name in str(err.value) and not any(tmp_path.iterdir())
