@@ -29,6 +29,7 @@ import hashlib
 import os
 import resource
 import shutil
+import subprocess
 import tempfile
 import time
 from collections.abc import Callable, Iterable
@@ -43,7 +44,8 @@ from spiking_obs.runtime import DEFAULT_ENGINE, ENGINES, check_engine  # defined
 
 __all__ = ["Closing", "ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling",
            "supported", "network_operations", "refuse_network_operations", "StandaloneBuild",
-           "standalone_directory", "results_root", "stop_function", "reseed_function"]
+           "standalone_directory", "results_root", "stop_function", "reseed_function",
+           "compile_project", "SETUP_SOURCES"]
 
 _ENV_DIR = "SPIKING_OBS_STANDALONE_DIR"
 _ENV_RESULTS = "SPIKING_OBS_STANDALONE_RESULTS"
@@ -211,6 +213,49 @@ class Closing:
         self.close()
 
 
+#: The files of a standalone project that run once per program start, not per time step: the
+#: arrays' allocation, files and ``run_args`` (``objects.cpp``, ~0.5 MB of code) and the sequence
+#: of calls (``main.cpp``). Compiled at ``-O0``: 13.9 → 3.2 s and 2.1 → 1.0 s of one core for
+#: the reaching loop's (session 12), most of a cold build's compile; they copy values and do no
+#: arithmetic of the model, so the program's results do not change (the time-step loop,
+#: ``network.cpp``, the synapses and every code object keep Brian2's flags).
+SETUP_SOURCES = ("objects.cpp", "main.cpp")
+
+
+def _setup_flags(directory: str) -> str | None:
+    """The makefile's ``OPTIMISATIONS`` with every ``-O`` level set to ``-O0`` (None without
+    one: then everything compiles with Brian2's flags)."""
+    try:
+        with open(os.path.join(directory, "makefile")) as f:
+            line = next((l for l in f if l.startswith("OPTIMISATIONS =")), None)
+    except OSError:
+        return None
+    if line is None:
+        return None
+    flags = line.split("=", 1)[1].split()
+    return " ".join("-O0" if f.startswith("-O") else f for f in flags)
+
+
+def compile_project(device, directory: str) -> None:
+    """Compile the generated project in ``directory``: :data:`SETUP_SOURCES` first at ``-O0``,
+    then Brian2's ``make`` (which finds them built). A failure is one :class:`EngineError`
+    naming the project and the compiler's last lines."""
+    from brian2.codegen.cpp_prefs import get_compiler_and_args
+
+    flags = _setup_flags(directory)
+    if flags is not None:
+        targets = [f[:-len(".cpp")] + ".o" for f in SETUP_SOURCES
+                   if os.path.exists(os.path.join(directory, f))]
+        done = subprocess.run([brian2.prefs.devices.cpp_standalone.make_cmd_unix, *targets,
+                               f"OPTIMISATIONS={flags}"], cwd=directory, capture_output=True,
+                              text=True)
+        if done.returncode != 0:
+            tail = (done.stdout + done.stderr).strip().splitlines()[-5:]
+            raise EngineError(f"standalone build in {directory}: compiling {targets} failed: "
+                              + " | ".join(tail))
+    device.compile_source(directory, get_compiler_and_args()[0], False, False)
+
+
 class StandaloneBuild(Closing):
     """One ``cpp_standalone`` build: activate the device, build the network once, run it per trial.
 
@@ -294,7 +339,9 @@ class StandaloneBuild(Closing):
                           if isinstance(var, DynamicArrayVariable) and var.ndim == 2]
         start, cpu = time.perf_counter(), _cpu_s()
         network.run(duration, namespace={})
-        brian2.device.build(run=False, directory=self.directory, with_output=False)
+        brian2.device.build(run=False, compile=False, directory=self.directory,
+                            with_output=False)
+        compile_project(self.device, self.directory)
         self.timings["build_s"] = time.perf_counter() - start
         self.timings["build_cpu_s"] = _cpu_s() - cpu
         self.built = True

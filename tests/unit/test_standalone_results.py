@@ -31,3 +31,17 @@ def test_project_keeps_the_results_in_the_project_directory(tmp_path, monkeypatc
     monkeypatch.delenv("SPIKING_OBS_STANDALONE_RESULTS")
     shm = os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK)
     assert engine.results_root() == ("/dev/shm/spiking_obs_results" if shm else None)
+
+
+def test_the_set_up_files_compile_at_O0_with_the_projects_other_flags(tmp_path):
+    """engine.compile_project compiles objects.cpp and main.cpp (arrays, files, run_args: no
+    arithmetic of the model) with the makefile's flags at -O0; without a makefile, or without an
+    OPTIMISATIONS line, nothing is overridden."""
+    (tmp_path / "makefile").write_text(
+        'PROGRAM = main\nOPTIMISATIONS = -I"/x y/include" -w -O3 -ffast-math -march=native '
+        "-std=c++11\nCXXFLAGS = -c $(OPTIMISATIONS) -I.\n")
+    assert engine._setup_flags(str(tmp_path)) == (
+        '-I"/x y/include" -w -O0 -ffast-math -march=native -std=c++11')
+    assert engine._setup_flags(str(tmp_path / "none")) is None
+    (tmp_path / "makefile").write_text("PROGRAM = main\n")
+    assert engine._setup_flags(str(tmp_path)) is None
