@@ -52,6 +52,7 @@ from spiking_obs.motor.brian2_plant import build_plant, set_state, torque_code
 from spiking_obs.motor.force import ForceProfile, HigherOrderForce
 from spiking_obs.motor.trajectories import DEFAULT_WORKSPACE
 
+from .higher_order import DRIVE_CLIP
 from .reaching import _AXIS, REST_HAND, Movement, MovementRules, ReachingCircuit
 
 __all__ = ["MODES", "RULES", "ReachingLoop", "build_reaching_loop", "rule_values"]
@@ -213,6 +214,21 @@ force_recorded = reaching_force_profile(clip(force_k, 0, inf)*second)
 force_mag = is_follow*int(force_k > -0.5)*(force_analytic + force_recorded)
 """
 
+# The agent's execution (build_reaching_loop(higher_order=...)): the attractor's readout force
+# ``force_scale · clip(out, 0, DRIVE_CLIP)`` (N, read from its unit) adds to the activation of
+# primitive ``ho_dir`` from movement onset when ``ho_on`` (what AgentController.torque adds)
+_HO_MODEL = """
+ho_out : 1 (linked)
+ho_on : 1
+ho_dir : 1
+ho_force : 1
+ho_scale : 1 (shared, constant)
+ho_clip : 1 (shared, constant)
+"""
+_HO_FORCE_CODE = """
+ho_force = ho_on*is_follow*int(force_k > -0.5)*ho_scale*clip(ho_out, 0, ho_clip)
+"""
+
 
 class ReachingLoop:
     """The built Brian2 coupling (see the module docstring); :func:`build_reaching_loop`.
@@ -368,7 +384,8 @@ def _constants(circuit: ReachingCircuit, rules) -> dict:
             "force_D": cfg.endpoint_damping}
 
 
-def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> ReachingLoop:
+def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None,
+                        higher_order=None) -> ReachingLoop:
     """Build the Brian2 coupling of ``circuit`` (never runs anything).
 
     Parameters
@@ -381,6 +398,11 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
         The movement rules (:data:`RULES`: tolerances, timeouts, the runaway distance), as the
         controller reads them; default ``MovementRules()`` (the controller's default). They are variables of the loop, so
         another set reuses the build (``run_args`` of :func:`rule_values`).
+    higher_order : circuits.higher_order.HigherOrderCircuit, optional
+        The agent's attractor (:mod:`circuits.agent_loop`): its readout force
+        (``force_scale · clip(out, 0, DRIVE_CLIP)``, N) adds to the activation of primitive
+        ``ho_dir`` from movement onset in runs with ``ho_on = 1``, and the monitor records it
+        (``ho_force``). Default ``None``: no such term (the reaching loop's code unchanged).
     """
     check_instance("build_reaching_loop", "circuit", circuit, ReachingCircuit)
     clock = circuit.clock
@@ -389,8 +411,10 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
               for name in ("targets_x", "targets_y", "signal_x", "signal_y", "force_profile")}
     namespace = {f"reaching_{name}": ta for name, ta in arrays.items()}
     namespace.update(stop_run=stop_function(), reseed_random=reseed_function())
-    group = build_plant(circuit.arm, circuit.primitives, name="reaching_loop", model=_LOOP_MODEL,
-                        namespace=namespace, order=PLANT_ORDER)
+    ho = higher_order is not None
+    group = build_plant(circuit.arm, circuit.primitives, name="reaching_loop",
+                        model=_LOOP_MODEL + (_HO_MODEL if ho else ""), namespace=namespace,
+                        order=PLANT_ORDER)
     for key, value in _constants(circuit, MovementRules() if rules is None else rules).items():
         setattr(group, key, value)
     group.max_ticks = 1e12               # a run's own limit (run_args); distance: its signal
@@ -398,12 +422,19 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
         setattr(group, f"act{k}", linked_var(ac.actor, "output", index=np.array([k])))
     group.ro_x = linked_var(distance.readout, "out", index=np.array([0]))
     group.ro_y = linked_var(distance.readout, "out", index=np.array([2]))
+    if ho:
+        group.ho_out = linked_var(higher_order.unit, "out", index=np.array([0]))
+        group.ho_scale = higher_order.config.force_scale
+        group.ho_clip = DRIVE_CLIP
     group.run_regularly(_TRIAL_CODE, clock=clock, when="start", order=0,
                         name="reaching_loop_trial")
     ro = {0: "ro_x", 1: "ro_y"}
     activations = [f"moving_now*gain*act{k}*clip(abs({ro[axis]}), 0, cap)"
-                   f" + force_mag*int(abs(force_dir - {k}) < 0.5)" for k, axis in enumerate(_AXIS)]
+                   f" + force_mag*int(abs(force_dir - {k}) < 0.5)"
+                   + (f" + ho_force*int(abs(ho_dir - {k}) < 0.5)" if ho else "")
+                   for k, axis in enumerate(_AXIS)]
     group.run_regularly("moving_now = int(mode > 1.5)" + _FORCE_CODE
+                        + (_HO_FORCE_CODE if ho else "")
                         + torque_code(circuit.primitives, activations,
                                       damping="moving_now*force_D"),
                         clock=clock, when="groups", order=TORQUE_ORDER,
@@ -430,7 +461,7 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None) -> 
                            name="reaching_loop_actor_flags", namespace={})
     connect(actor_flags, i=np.zeros(len(ac.actor), dtype=np.int32),
             j=np.arange(len(ac.actor), dtype=np.int32))
-    monitor = StateMonitor(group, _MONITORED, record=0, clock=clock, when="start", order=1,
+    monitor = StateMonitor(group, _MONITORED + (["ho_force"] if ho else []), record=0, clock=clock, when="start", order=1,
                            name="reaching_loop_monitor")
     actor_monitor = StateMonitor(ac.actor, "output", record=True, clock=clock, when="start",
                                  order=1, name="reaching_loop_actor_monitor")

@@ -1,0 +1,209 @@
+"""The trained agent's execution on the standalone engine: one ``cpp_standalone`` build, one
+``device.run(run_args=...)`` per reach (issue 22).
+
+:class:`StandaloneAgentRig` is :class:`~analysis.experiments.agent.AgentRig` on the other
+engine: the agent is built again by :func:`circuits.agent.build_agent` from the runtime rig's
+seed, config and structure keys (the same structure: one model), coupled by
+:mod:`circuits.agent_loop` (the arm as Brian2 equations, the attractor's inputs and start as
+run inputs, its readout force in the torque's Brian2 code), compiled once; every reach carries
+the trained values (the distance readout, the actor and critic weights, the attractor readout)
+and the reach's inputs (start, target, the force's coded ``(F0, decay)``, its direction, the
+object label, the seed of the run's ``rand()``) in ``run_args``. :meth:`StandaloneAgentRig.reach`
+has :meth:`AgentRig.reach`'s arguments and returns an :class:`~analysis.experiments.agent.
+AgentReach`.
+
+Differences by design, measured in tests/integration/test_agent_standalone.py and
+docs/engines.md: the spike draws come from another generator (the run's ``rand()``, seeded
+from the reach's key as the runtime rig seeds Brian2); the runtime bridge reads a period's
+torque at the period's end (the attractor's ``out`` 10 ms on), this loop at its start (the
+plant integrates the torque over the period); the proprioceptive and the planner's SOM codes
+are not driven (they do not reach the arm in an execution). Both start every reach from the
+built state (the runtime rig restores it).
+"""
+
+from __future__ import annotations
+
+import brian2
+import numpy as np
+from brian2 import Network, second
+
+from analysis.experiments.agent import AgentReach, AgentRig
+from analysis.experiments.demonstrations import reach_key
+from analysis.experiments.reaching import reach_record
+from circuits.agent import FORCE_SOURCES, build_agent
+from circuits.agent_loop import ATTRACTOR_INPUTS, build_agent_loop
+from circuits.reaching import start_state
+from spiking_obs.config import check_choice, check_int
+from spiking_obs.engine import Closing, StandaloneBuild, register
+from spiking_obs.errors import ConfigError, EngineError
+from spiking_obs.motor.force import AttractorForce, HigherOrderForce
+from spiking_obs.runtime import rng_for
+
+__all__ = ["StandaloneAgentRig", "LONGEST_REACH_S"]
+
+#: Simulated seconds a run of the build lasts at most (each reach stops at its own length):
+#: ``settle`` plus Figs 19/20's 150 periods is 1.7 s; the TimedArrays' length is in the code,
+#: so one value serves every reach.
+LONGEST_REACH_S = 4.0
+
+
+@register("agent", "standalone")
+class StandaloneAgentRig(Closing):
+    """A trained :class:`~analysis.experiments.agent.AgentRig` on the standalone engine (see
+    the module docstring). The build releases Brian2's device once compiled
+    (:meth:`spiking_obs.engine.StandaloneBuild.release`): runtime Networks run beside it, and a
+    later standalone build closes it (:attr:`open`; :meth:`reach` then refuses).
+
+    Parameters
+    ----------
+    rig : AgentRig
+        The runtime rig whose agent it builds again and whose trained values it carries.
+    directory : str, optional
+        The build's project directory (default: a slot of
+        :func:`spiking_obs.engine.standalone_directory` under ``agent-<neurons>``).
+
+    Attributes
+    ----------
+    build : spiking_obs.engine.StandaloneBuild
+        ``timings``: the build's seconds, the last run's.
+    loop : circuits.agent_loop.AgentLoop
+    simulated_s, wall_s : float
+        Simulated and wall seconds of every reach so far (``device.run`` included).
+    """
+
+    engine = "standalone"
+
+    def __init__(self, rig: AgentRig, directory: str | None = None):
+        if not isinstance(rig, AgentRig):
+            raise ConfigError(f"StandaloneAgentRig.rig: expected a runtime AgentRig "
+                              f"(agent_rig(seed, quick)), got {rig!r}")
+        source = rig.agent
+        self.seed, self.source_key = rig.seed, rig.store_key()
+        rig.network.restore(rig.STATE)          # the state every runtime reach starts from
+        ho = source.higher_order
+        self._rest = {name: getattr(ho, f"{name}_input").rates().copy()
+                      for name in ATTRACTOR_INPUTS}
+        trained = _trained_values(source)
+        neurons = sum(len(o) for o in rig.network.objects if isinstance(o, brian2.NeuronGroup))
+        self.build = StandaloneBuild(f"agent-{neurons}", directory=directory)
+        try:
+            self._build(source, trained)
+        except BaseException:
+            self.build.close()
+            raise
+        self.build.release(on_close=self._forget)
+
+    def _build(self, source, trained: dict) -> None:
+        agent = build_agent(source.config, rng=source.seed, prefix=source.prefix,
+                            structure_keys=source.structure_keys)
+        period = agent.config.reaching.control_period_s
+        slots = int(np.ceil(LONGEST_REACH_S / period)) + 2
+        self.loop = build_agent_loop(agent, slots=slots, rules=source.controller.rules,
+                                     prefix=source.prefix)
+        self.agent = agent
+        self.network = Network(*self.loop.objects, name=f"{source.prefix}_standalone_network")
+        ac = agent.reaching.actor_critic
+        ac.begin_episode(learn=False, explore=False)       # every run starts from this state
+        reeval = agent.config.reaching.reevaluate in ("always", "online")
+        self._carried = {ac.critic.learn: 0.0, ac.actor.learn: 0.0, ac.actor.explore: 0.0,
+                         ac.actor.reevaluate: float(reeval)}
+        self._carried.update(_carried_args(agent, trained))
+        self.simulated_s = self.wall_s = 0.0
+        self.build.build(self.network, (slots - 1) * period * second)
+
+    def _forget(self) -> None:
+        """Let go of the build's Brian2 objects once it closes."""
+        self.network = self.loop = self.agent = None
+        self._carried = {}
+
+    @property
+    def open(self) -> bool:
+        """Whether its build still runs (a later standalone build closes it)."""
+        return self.build.built
+
+    def store_key(self) -> tuple:
+        """The runtime rig's key (:meth:`AgentRig.store_key`) and the engine."""
+        return (*self.source_key, "standalone")
+
+    def close(self) -> None:
+        """Give the build (and Brian2's device) back; :meth:`reach` refuses from then on."""
+        self.build.close()
+
+    def reach(self, start, target, force: HigherOrderForce | None, n_periods: int,
+              object_label: int | None = None, *, key=(),
+              force_source: str = "attractor") -> AgentReach:
+        """:meth:`AgentRig.reach <analysis.experiments.agent.AgentRig.reach>` on the standalone
+        engine (the same arguments, checks, clipping of ``force`` into what the attractor codes
+        and return); one run of the build. ``key``: after the seed, the key of the run's seed
+        (the runtime rig's Brian2 seed of the same reach; Brian2's runtime generator is seeded
+        with it too, so that runtime Networks beside it draw on from the same state)."""
+        if not self.open:
+            raise EngineError("StandaloneAgentRig.reach: the build was closed (another "
+                              "standalone build opened since); build the rig again")
+        n = check_int("StandaloneAgentRig.reach", "n_periods", n_periods, minimum=1)
+        check_choice("StandaloneAgentRig.reach", "force_source", force_source, FORCE_SOURCES)
+        if force is not None and not isinstance(force, HigherOrderForce):
+            raise ConfigError(f"StandaloneAgentRig.reach.force: expected a HigherOrderForce or "
+                              f"None, got {force!r}")
+        agent, loop = self.agent, self.loop
+        start, target = agent.controller.check_points([start, target], "StandaloneAgentRig.reach")
+        onset = agent.config.reaching.settle_periods
+        if onset + n + 1 > loop.inputs.n_samples:
+            raise ConfigError(f"StandaloneAgentRig.reach.n_periods: at most "
+                              f"{loop.inputs.n_samples - onset - 1} control periods (the build's "
+                              f"{LONGEST_REACH_S} s), got {n}")
+        seed = int(rng_for(self.seed, "agent-execution", *key,
+                           *reach_key(start, target, force)).integers(2**31))
+        brian2.seed(seed)
+        live = force if force_source == "attractor" else None
+        if live is not None:
+            live = HigherOrderForce(*agent.higher_order.config.coded(force.f0, force.decay),
+                                    force.direction)
+        args = self._reach_args(start, target, force, live, object_label, onset, n, seed)
+        self.wall_s += self.build.run({**self._carried, **args})
+        dt = agent.config.reaching.control_period_s
+        self.simulated_s += (onset + n + 1) * dt
+        time_s, states, hand = reach_record("StandaloneAgentRig.reach", agent.reaching.arm,
+                                            loop.reaching.arm_states()[onset:], n, dt)
+        recorded = None
+        if live is not None:
+            recorded = AttractorForce(loop.applied_force(onset, n), force.f0, force.decay,
+                                      force.direction, dt)
+        return AgentReach(time_s, states, hand, recorded)
+
+    def _reach_args(self, start, target, force, live, object_label, onset: int, n: int,
+                    seed: int) -> dict:
+        """``run_args`` of one reach: the follow trial of ``settle + n + 1`` periods, the
+        analytic force (``force`` when ``live`` is None) and the attractor's part."""
+        reaching = self.loop.reaching
+        args = reaching.trial_args("follow", start_state=start_state(self.agent.reaching, start),
+                                   targets=target[None], seed=seed,
+                                   d0=float(np.hypot(*(target - start))))
+        args[reaching.group.max_ticks] = float(onset + n + 1)
+        args.update(reaching.force_args(force if live is None else None))
+        args.update(self.loop.execution_args(live, object_label, rest=self._rest,
+                                             onset_period=onset, seed=seed))
+        return args
+
+
+def _trained_values(agent) -> dict:
+    """A runtime agent's trained values, as plain arrays (read before the standalone device
+    is active)."""
+    ac = agent.reaching.actor_critic
+    return {"distance": agent.reaching.distance.weights(), "actor": ac.actor_matrix.copy(),
+            "critic": ac.critic_matrix.copy(),
+            "attractor": agent.higher_order.installed_readout()}
+
+
+def _carried_args(agent, trained: dict) -> dict:
+    """``run_args`` that install ``trained`` (:func:`_trained_values`) into ``agent``'s build."""
+    distance, ac, ho = agent.reaching.distance, agent.reaching.actor_critic, agent.higher_order
+    w_ro, out_bias = distance.readout_values(*trained["distance"])
+    args = {distance.readout_synapses.w_ro: w_ro, distance.readout.out_bias: out_bias}
+    for syn, matrix in ((ac.actor_weights, trained["actor"]),
+                        (ac.critic_weights, trained["critic"])):
+        args[syn.w] = np.asarray(matrix, float)[np.asarray(syn.i[:]), np.asarray(syn.j[:])]
+    w, bias = trained["attractor"]
+    args[ho.readout_synapses.w_ro] = np.asarray(w, float)
+    args[ho.unit.out_bias] = np.array([float(bias)])
+    return args
