@@ -30,7 +30,8 @@ SLOW_FIRST = ("test_observation.py", "test_notebooks.py", "test_layout.py", "tes
 #: ones reuse what the first trained in the process's store (Fig 16's quick policy and its
 #: replica, the attractor of Figs 18–20), which on the other worker they would train again (about
 #: 45 s of CPU time, session 10). Every other module is a unit of its own, as with ``loadfile``.
-SHARED_TRAINING = ("test_observation.py", "test_learned_demonstrations.py", "test_agent.py")
+SHARED_TRAINING = ("test_observation.py", "test_learned_demonstrations.py", "test_agent.py",
+                   "test_agent_standalone.py")
 
 
 def pytest_collection_modifyitems(config, items):

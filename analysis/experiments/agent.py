@@ -49,7 +49,8 @@ from circuits.reaching import ReachingConfig
 from spiking_obs.config import check_choice, check_instance, check_int
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import AttractorForce, HigherOrderForce
-from spiking_obs.runtime import frozen_gc, rng_for
+from spiking_obs.engine import coupling, register
+from spiking_obs.runtime import check_engine, frozen_gc, rng_for
 
 __all__ = ["trained_agent_config", "trained_agent", "load_policy", "load_attractor", "AgentRig",
            "agent_rig", "AgentReach"]
@@ -167,8 +168,9 @@ class AgentRig:
     readout's ``out`` every control period, ``force_monitor``) is built and its state stored
     (:attr:`STATE`); every :meth:`reach` restores it and seeds Brian2 from the seed and the
     reach's key, so an execution does not depend on what ran before it (as
-    :meth:`analysis.experiments.demonstrations.LearnedPolicy.reach`). Runtime engine only: the
-    agent has no standalone build.
+    :meth:`analysis.experiments.demonstrations.LearnedPolicy.reach`). The runtime engine's; the
+    standalone engine's is :class:`analysis.experiments.agent_standalone.StandaloneAgentRig`
+    (``agent_rig(..., engine="standalone")``).
 
     Parameters
     ----------
@@ -261,11 +263,30 @@ class AgentRig:
 
 
 def agent_rig(seed: int, quick: bool, *, observation: ObservationConfig | None = None,
-              attractor_sizes: AttractorSizes | None = None) -> AgentRig:
+              attractor_sizes: AttractorSizes | None = None, engine: str | None = None):
     """The :class:`AgentRig` of :func:`trained_agent` ``(seed, quick, observation=...,
     attractor_sizes=...)``: one per process and key (store kind ``"agent.rig"``), so every
     condition of Fig 20, Figs 18/19 and the tests execute on one agent and one Network (Brian2
-    runs an object in one Network only)."""
+    runs an object in one Network only). ``engine`` (:mod:`spiking_obs.engine`, default
+    ``"runtime"``): ``"standalone"`` gives that rig's agent built again on the standalone engine
+    (the seam's ``"agent"`` coupling, :class:`~analysis.experiments.agent_standalone.
+    StandaloneAgentRig`), kept while its build is open (a later standalone build closes it;
+    then it is built again)."""
+    engine = check_engine(engine)
+    if engine != "runtime":
+        import analysis.experiments.agent_standalone  # noqa: F401  (registers "standalone")
+    return coupling("agent", engine)(_runtime_rig(seed, quick, observation, attractor_sizes))
+
+
+@register("agent", "runtime")
+def _same_rig(rig: AgentRig) -> AgentRig:
+    """The seam's ``"agent"`` coupling on the runtime engine: the trained runtime rig itself
+    (each engine's factory takes the trained runtime rig)."""
+    return rig
+
+
+def _runtime_rig(seed, quick, observation, attractor_sizes) -> AgentRig:
+    """The store's runtime :class:`AgentRig` (:func:`agent_rig`)."""
     seed = check_int("agent_rig", "seed", seed, minimum=0)
     check_choice("agent_rig", "quick", quick, (True, False))
     observation = ObservationConfig() if observation is None else observation

@@ -30,6 +30,7 @@ from brian2 import Network, second
 from analysis.experiments.agent import AgentReach, AgentRig
 from analysis.experiments.demonstrations import reach_key
 from analysis.experiments.reaching import reach_record
+from analysis.experiments.store import key_of
 from circuits.agent import FORCE_SOURCES, build_agent
 from circuits.agent_loop import ATTRACTOR_INPUTS, build_agent_loop
 from circuits.reaching import start_state
@@ -39,7 +40,7 @@ from spiking_obs.errors import ConfigError, EngineError
 from spiking_obs.motor.force import AttractorForce, HigherOrderForce
 from spiking_obs.runtime import rng_for
 
-__all__ = ["StandaloneAgentRig", "LONGEST_REACH_S"]
+__all__ = ["StandaloneAgentRig", "standalone_rig", "LONGEST_REACH_S"]
 
 #: Simulated seconds a run of the build lasts at most (each reach stops at its own length):
 #: ``settle`` plus Figs 19/20's 150 periods is 1.7 s; the TimedArrays' length is in the code,
@@ -47,7 +48,6 @@ __all__ = ["StandaloneAgentRig", "LONGEST_REACH_S"]
 LONGEST_REACH_S = 4.0
 
 
-@register("agent", "standalone")
 class StandaloneAgentRig(Closing):
     """A trained :class:`~analysis.experiments.agent.AgentRig` on the standalone engine (see
     the module docstring). The build releases Brian2's device once compiled
@@ -184,6 +184,24 @@ class StandaloneAgentRig(Closing):
         args.update(self.loop.execution_args(live, object_label, rest=self._rest,
                                              onset_period=onset, seed=seed))
         return args
+
+
+_OPEN: dict = {}     # the open StandaloneAgentRig of this process: {digest of its key: rig}
+
+
+@register("agent", "standalone")
+def standalone_rig(rig: AgentRig) -> StandaloneAgentRig:
+    """The seam's ``"agent"`` coupling on the standalone engine: the open
+    :class:`StandaloneAgentRig` of the trained runtime ``rig`` (built the first time, and again
+    once a later standalone build closed it; one open at a time, as Brian2's standalone device
+    is one)."""
+    key = key_of(*rig.store_key())
+    if key not in _OPEN or not _OPEN[key].open:
+        for other in _OPEN.values():
+            other.close()
+        _OPEN.clear()
+        _OPEN[key] = StandaloneAgentRig(rig)
+    return _OPEN[key]
 
 
 def _trained_values(agent) -> dict:
