@@ -23,9 +23,20 @@ readout and policy that move the arm (the benchmark measures cost, not skill), a
 ``run()`` is timed inside :func:`spiking_obs.runtime.frozen_gc`, as the package's experiments
 run it (``--no-frozen-gc``: without, i.e. with Brian2's full ``gc.collect()`` at every start).
 
+``--engine standalone`` or ``both`` times instead Figs 19/20's executions (issue 22): the same
+fixed-length reaches (``settle`` + 150 control periods each, with a higher-order force, the
+attractor live) on the rig of :func:`analysis.experiments.agent.agent_rig` (``--trained``: the
+trained agent; else the untrained agent of the size with the fixed policy above), timed
+reach by reach on the runtime engine (``AgentRig.reach``) and on the standalone engine
+(``StandaloneAgentRig.reach``: one ``device.run`` each), interleaved, in the same process, with
+the standalone build's seconds (``--cold``: an empty private project directory) and the ratio
+beside the issue's target (agent RTF >= 8 on standalone). Covert observation has no standalone
+coupling: only executions are timed there.
+
     PYTHONPATH=. .venv/bin/python benchmarks/bench_agent.py [--target cython|numpy] [--cold]
         [--seconds S] [--repeats N] [--profile-seconds S] [--quick]
         [--modes execute observe] [--top N] [--no-frozen-gc] [--trained]
+        [--engine runtime|standalone|both]
 
 Run it against another checkout with ``PYTHONPATH=<checkout>`` (it uses only ``build_agent``,
 ``execute``, ``observe`` and ``finish``), back to back on the same machine, and compare ratios:
@@ -88,7 +99,15 @@ def main(argv=None) -> None:
     parser.add_argument("--trained", action="store_true",
                         help="then time the agent with its trained parts too (trains them "
                              "first: Fig 16's policy, the attractor; use with --quick)")
+    parser.add_argument("--engine", default="runtime", choices=("runtime", "standalone", "both"),
+                        help="runtime: the untrained agent's modes (above); standalone, both: "
+                             "Figs 19/20's executions on both engines (the RTF ratio)")
     args = parser.parse_args(argv)
+    if args.engine != "runtime":
+        from benchmarks.bench_agent_engines import bench_engines
+
+        bench_engines(args)
+        return
 
     from brian2 import prefs
 
