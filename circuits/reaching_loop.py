@@ -461,7 +461,8 @@ def build_reaching_loop(circuit: ReachingCircuit, *, slots: int, rules=None,
                            name="reaching_loop_actor_flags", namespace={})
     connect(actor_flags, i=np.zeros(len(ac.actor), dtype=np.int32),
             j=np.arange(len(ac.actor), dtype=np.int32))
-    monitor = StateMonitor(group, _MONITORED + (["ho_force"] if ho else []), record=0, clock=clock, when="start", order=1,
+    monitor = StateMonitor(group, _MONITORED + (["ho_force"] if ho else []), record=0,
+                           clock=clock, when="start", order=1,
                            name="reaching_loop_monitor")
     actor_monitor = StateMonitor(ac.actor, "output", record=True, clock=clock, when="start",
                                  order=1, name="reaching_loop_actor_monitor")

@@ -151,9 +151,10 @@ DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy",
 
 #: The engines Figs 18–20 run on (``--engine``), and what runs where on the standalone one.
 ENGINES = ("runtime", "standalone")
-ENGINE_NOTE = ("standalone: the trained policy's reaches; the executions (on the agent, which "
-               "has no standalone build), the policy's training, the planner, dorsal and "
-               "attractor banks on runtime")
+ENGINE_NOTE = ("standalone: the trained policy's reaches; the executions on the agent (its "
+               "standalone build, agent_rig(engine='standalone'), is not wired in: one "
+               "standalone build is open at a time), the policy's training, the planner, "
+               "dorsal and attractor banks on runtime")
 
 
 def setting_options(ctx) -> dict:
@@ -1052,9 +1053,11 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     demonstrations, the covert rehearsals and the (F0, decay) grid on the internal copy):
     ``"runtime"`` (default) or ``"standalone"`` (:class:`~analysis.experiments.
     demonstrations.StandalonePolicy`: the same trained policy, ~7× less wall time per reach,
-    docs/performance.md §8). The policy's training, the executions on the agent (it has no
-    standalone build), the planner, dorsal and attractor banks and the observation pathway run
-    on the runtime engine either way.
+    docs/performance.md §8). The policy's training, the executions on the agent (its standalone
+    build, ``agent_rig(..., engine="standalone")``, is not used here: one standalone build is
+    open at a time, and the policy's and the agent's would close each other every trial), the
+    planner, dorsal and attractor banks and the observation pathway run on the runtime engine
+    either way.
 
     Returns ``results[s][i]``. Results are kept for the process (Figs 18 and 19 share one run);
     primitives and the forward model are fitted once per seed and shared by every condition.

@@ -48,7 +48,8 @@ def _nrmse(reach, force) -> float:
 def test_the_seam_gives_the_agent_of_each_engine(rigs):
     """``agent_rig(engine=)`` asks the seam; the standalone build holds the agent's objects
     without its two network operations (the arm bridge, the ventral presenter), which the
-    runtime rig runs (and the runtime rig's readout monitor); it is kept open and refuses a reach longer than it was built for."""
+    runtime rig runs (and the runtime rig's readout monitor); it is kept open and refuses a
+    reach longer than it was built for."""
     runtime, standalone = rigs
     assert supported("agent") == ("runtime", "standalone")
     assert coupling("agent", "runtime")(runtime) is runtime
