@@ -53,7 +53,7 @@ from spiking_obs.engine import coupling, register
 from spiking_obs.runtime import check_engine, frozen_gc, rng_for
 
 __all__ = ["trained_agent_config", "trained_agent", "load_policy", "load_attractor", "AgentRig",
-           "agent_rig", "AgentReach"]
+           "agent_rig", "AgentReach", "checked_reach"]
 
 
 def trained_agent_config(quick: bool, observation: ObservationConfig | None = None
@@ -134,6 +134,26 @@ def trained_agent(seed: int, quick: bool, *, observation: ObservationConfig | No
     if trained_att is not None:
         load_attractor(agent, trained_att)
     return agent
+
+
+def checked_reach(who: str, agent: Agent, start, target, force, n_periods, force_source: str,
+                  key) -> tuple:
+    """An execution's arguments checked as either engine's rig checks them (``who`` names the
+    caller in the errors): ``(n_periods, start, target, drive, seed)``, the drive ``force``
+    clipped into what the attractor codes (``force_source="attractor"``, else ``force``), the
+    seed of the reach's draws keyed by the agent's seed, ``key`` and the reach."""
+    n = check_int(who, "n_periods", n_periods, minimum=1)
+    check_choice(who, "force_source", force_source, FORCE_SOURCES)
+    if force is not None and not isinstance(force, HigherOrderForce):
+        raise ConfigError(f"{who}.force: expected a HigherOrderForce or None, got {force!r}")
+    start, target = agent.controller.check_points([start, target], who)
+    seed = int(rng_for(agent.seed, "agent-execution", *key,
+                       *reach_key(start, target, force)).integers(2**31))
+    drive = force
+    if force is not None and force_source == "attractor":
+        drive = HigherOrderForce(*agent.higher_order.config.coded(force.f0, force.decay),
+                                 force.direction)
+    return n, start, target, drive, seed
 
 
 @dataclasses.dataclass(frozen=True)
@@ -226,20 +246,11 @@ class AgentRig:
         same spikes in every figure and condition; the analytic reference draws as the
         attractor's execution of the same parameters).
         """
-        n = check_int("AgentRig.reach", "n_periods", n_periods, minimum=1)
-        check_choice("AgentRig.reach", "force_source", force_source, FORCE_SOURCES)
-        if force is not None and not isinstance(force, HigherOrderForce):
-            raise ConfigError(f"AgentRig.reach.force: expected a HigherOrderForce or None, got "
-                              f"{force!r}")
         agent, net = self.agent, self.network
-        start, target = agent.controller.check_points([start, target], "AgentRig.reach")
+        n, start, target, drive, seed = checked_reach("AgentRig.reach", agent, start, target,
+                                                      force, n_periods, force_source, key)
         net.restore(self.STATE)
-        brian2.seed(int(rng_for(self.seed, "agent-execution", *key,
-                                *reach_key(start, target, force)).integers(2**31)))
-        drive = force
-        if force is not None and force_source == "attractor":
-            drive = HigherOrderForce(*agent.higher_order.config.coded(force.f0, force.decay),
-                                     force.direction)
+        brian2.seed(seed)
         agent.execute(start, [target], force=drive, object_label=object_label,
                       fixed_length=True, force_source=force_source)
         onset = agent.controller.onset_period()

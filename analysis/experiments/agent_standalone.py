@@ -27,18 +27,16 @@ import brian2
 import numpy as np
 from brian2 import Network, second
 
-from analysis.experiments.agent import AgentReach, AgentRig
-from analysis.experiments.demonstrations import reach_key
+from analysis.experiments.agent import AgentReach, AgentRig, checked_reach
 from analysis.experiments.reaching import reach_record
 from analysis.experiments.store import key_of
-from circuits.agent import FORCE_SOURCES, build_agent
+from circuits.agent import build_agent
 from circuits.agent_loop import ATTRACTOR_INPUTS, build_agent_loop
 from circuits.reaching import start_state
-from spiking_obs.config import check_choice, check_int
+from spiking_obs.config import check_instance
 from spiking_obs.engine import Closing, StandaloneBuild, register
 from spiking_obs.errors import ConfigError, EngineError
 from spiking_obs.motor.force import AttractorForce, HigherOrderForce
-from spiking_obs.runtime import rng_for
 
 __all__ = ["StandaloneAgentRig", "standalone_rig", "LONGEST_REACH_S"]
 
@@ -74,10 +72,7 @@ class StandaloneAgentRig(Closing):
     engine = "standalone"
 
     def __init__(self, rig: AgentRig, directory: str | None = None):
-        if not isinstance(rig, AgentRig):
-            raise ConfigError(f"StandaloneAgentRig.rig: expected a runtime AgentRig "
-                              f"(agent_rig(seed, quick)), got {rig!r}")
-        source = rig.agent
+        source = check_instance("StandaloneAgentRig", "rig", rig, AgentRig).agent
         self.seed, self.source_key = rig.seed, rig.store_key()
         rig.network.restore(rig.STATE)          # the state every runtime reach starts from
         ho = source.higher_order
@@ -140,25 +135,16 @@ class StandaloneAgentRig(Closing):
         if not self.open:
             raise EngineError("StandaloneAgentRig.reach: the build was closed (another "
                               "standalone build opened since); build the rig again")
-        n = check_int("StandaloneAgentRig.reach", "n_periods", n_periods, minimum=1)
-        check_choice("StandaloneAgentRig.reach", "force_source", force_source, FORCE_SOURCES)
-        if force is not None and not isinstance(force, HigherOrderForce):
-            raise ConfigError(f"StandaloneAgentRig.reach.force: expected a HigherOrderForce or "
-                              f"None, got {force!r}")
         agent, loop = self.agent, self.loop
-        start, target = agent.controller.check_points([start, target], "StandaloneAgentRig.reach")
+        n, start, target, drive, seed = checked_reach("StandaloneAgentRig.reach", agent, start,
+                                                      target, force, n_periods, force_source, key)
         onset = agent.config.reaching.settle_periods
         if onset + n + 1 > loop.inputs.n_samples:
             raise ConfigError(f"StandaloneAgentRig.reach.n_periods: at most "
                               f"{loop.inputs.n_samples - onset - 1} control periods (the build's "
                               f"{LONGEST_REACH_S} s), got {n}")
-        seed = int(rng_for(self.seed, "agent-execution", *key,
-                           *reach_key(start, target, force)).integers(2**31))
         brian2.seed(seed)
-        live = force if force_source == "attractor" else None
-        if live is not None:
-            live = HigherOrderForce(*agent.higher_order.config.coded(force.f0, force.decay),
-                                    force.direction)
+        live = drive if force_source == "attractor" else None
         args = self._reach_args(start, target, force, live, object_label, onset, n, seed)
         self.wall_s += self.build.run({**self._carried, **args})
         dt = agent.config.reaching.control_period_s
