@@ -36,6 +36,7 @@ from collections.abc import Callable, Iterable
 import brian2
 from brian2 import Function, NetworkOperation
 from brian2.core.variables import DynamicArrayVariable
+from brian2.devices.cpp_standalone.device import CPPStandaloneDevice
 from brian2.devices.device import reset_device
 
 from spiking_obs.errors import EngineError
@@ -224,6 +225,12 @@ class StandaloneBuild(Closing):
         Names the build (e.g. ``"reaching-200"``: what its code depends on).
     directory : str, optional
         The project directory (default: a locked slot under :func:`standalone_directory`).
+    own_device : bool
+        Build on a ``cpp_standalone`` device of its own (a fresh
+        ``CPPStandaloneDevice``) instead of Brian2's one: once released (:meth:`release`) it
+        stays open beside later builds (each Brian2 variable keeps the device it was made on),
+        and later builds do not close it. Default ``False``: Brian2's device, which the next
+        build on it takes over (and so closes this one).
 
     Attributes
     ----------
@@ -242,15 +249,19 @@ class StandaloneBuild(Closing):
     >>> build.run({group.v: 1.0}); build.close()  # doctest: +SKIP
     """
 
-    _active: StandaloneBuild | None = None
+    _active: StandaloneBuild | None = None     # the last build (it holds the device until released)
+    _shared: StandaloneBuild | None = None     # the open build on Brian2's one standalone device
 
-    def __init__(self, name: str, directory: str | None = None):
-        if StandaloneBuild._active is not None and StandaloneBuild._active.released:
-            StandaloneBuild._active.close()          # a released build gives way (release())
-        if StandaloneBuild._active is not None:
-            raise EngineError(f"StandaloneBuild({name!r}): the build "
-                              f"{StandaloneBuild._active.name!r} is still open; close() it first")
+    def __init__(self, name: str, directory: str | None = None, *, own_device: bool = False):
+        active = StandaloneBuild._active
+        if active is not None and not active.released:
+            raise EngineError(f"StandaloneBuild({name!r}): the build {active.name!r} is still "
+                              f"open; close() it first")
+        if not own_device and StandaloneBuild._shared is not None:
+            StandaloneBuild._shared.close()          # a released build gives way (release())
+        StandaloneBuild._active = None
         self.name = name
+        self.own_device = bool(own_device)
         self._lock = None
         self.directory = self._slot(name) if directory is None else directory
         self.results = _link_results(self.directory)
@@ -260,14 +271,19 @@ class StandaloneBuild(Closing):
         # objects of an earlier build that are still alive would rename this build's code
         # objects (``..._codeobject_1``): different code, a full recompile
         gc.collect()
-        brian2.set_device("cpp_standalone", build_on_run=False, directory=self.directory)
-        brian2.device.reinit()
-        brian2.device.activate(build_on_run=False, directory=self.directory)
+        if self.own_device:
+            brian2.set_device(CPPStandaloneDevice(), build_on_run=False, directory=self.directory)
+        else:
+            brian2.set_device("cpp_standalone", build_on_run=False, directory=self.directory)
+            brian2.device.reinit()
+            brian2.device.activate(build_on_run=False, directory=self.directory)
         brian2.prefs.devices.cpp_standalone.openmp_threads = 0
         self.device = brian2.get_device()
         self.released = False
         self._on_close = None
         StandaloneBuild._active = self
+        if not self.own_device:
+            StandaloneBuild._shared = self
 
     def _slot(self, name: str) -> str:
         root = standalone_directory(name)
@@ -342,10 +358,15 @@ class StandaloneBuild(Closing):
 
     def close(self) -> None:
         """Back to Brian2's runtime device (objects of this build are unusable afterwards)."""
+        mine = self.own_device or StandaloneBuild._shared is self   # the device is still its
         if StandaloneBuild._active is self:
-            self.device.reinit()
-            reset_device("runtime")
+            if not self.released:
+                reset_device("runtime")
             StandaloneBuild._active = None
+        if StandaloneBuild._shared is self:
+            StandaloneBuild._shared = None
+        if mine:
+            self.device.reinit()
         self.built = False
         if self._lock is not None:
             self._lock.close()

@@ -28,6 +28,7 @@ import numpy as np
 from brian2 import Network, second
 
 from analysis.experiments.agent import AgentReach, AgentRig, checked_reach
+from analysis.experiments.demonstrations import _Plant
 from analysis.experiments.reaching import reach_record
 from analysis.experiments.store import key_of
 from circuits.agent import build_agent
@@ -48,9 +49,11 @@ LONGEST_REACH_S = 4.0
 
 class StandaloneAgentRig(Closing):
     """A trained :class:`~analysis.experiments.agent.AgentRig` on the standalone engine (see
-    the module docstring). The build releases Brian2's device once compiled
-    (:meth:`spiking_obs.engine.StandaloneBuild.release`): runtime Networks run beside it, and a
-    later standalone build closes it (:attr:`open`; :meth:`reach` then refuses).
+    the module docstring). The build is on a ``cpp_standalone`` device of its own and releases
+    Brian2's device once compiled (:meth:`spiking_obs.engine.StandaloneBuild.release`): runtime
+    Networks and other standalone builds (the trained policy's, for the demonstrations and the
+    covert rehearsals) run beside it; :meth:`close` ends it (:attr:`open`; :meth:`reach` then
+    refuses).
 
     Parameters
     ----------
@@ -65,6 +68,9 @@ class StandaloneAgentRig(Closing):
     build : spiking_obs.engine.StandaloneBuild
         ``timings``: the build's seconds, the last run's.
     loop : circuits.agent_loop.AgentLoop
+    plant
+        The executing arm (``arm``) and its state (``state``: where the last reach ended), as
+        the runtime rig's bridge holds them.
     simulated_s, wall_s : float
         Simulated and wall seconds of every reach so far (``device.run`` included).
     """
@@ -80,7 +86,7 @@ class StandaloneAgentRig(Closing):
                       for name in ATTRACTOR_INPUTS}
         trained = _trained_values(source)
         neurons = sum(len(o) for o in rig.network.objects if isinstance(o, brian2.NeuronGroup))
-        self.build = StandaloneBuild(f"agent-{neurons}", directory=directory)
+        self.build = StandaloneBuild(f"agent-{neurons}", directory=directory, own_device=True)
         try:
             self._build(source, trained)
         except BaseException:
@@ -104,6 +110,7 @@ class StandaloneAgentRig(Closing):
                          ac.actor.reevaluate: float(reeval)}
         self._carried.update(_carried_args(agent, trained))
         self.simulated_s = self.wall_s = 0.0
+        self.plant = _Plant(agent.reaching.arm, source.bridge.state)
         self.build.build(self.network, (slots - 1) * period * second)
 
     def _forget(self) -> None:
@@ -151,6 +158,7 @@ class StandaloneAgentRig(Closing):
         self.simulated_s += (onset + n + 1) * dt
         time_s, states, hand = reach_record("StandaloneAgentRig.reach", agent.reaching.arm,
                                             loop.reaching.arm_states()[onset:], n, dt)
+        self.plant.state = states[-1].copy()
         recorded = None
         if live is not None:
             recorded = AttractorForce(loop.applied_force(onset, n), force.f0, force.decay,
@@ -178,9 +186,8 @@ _OPEN: dict = {}     # the open StandaloneAgentRig of this process: {digest of i
 @register("agent", "standalone")
 def standalone_rig(rig: AgentRig) -> StandaloneAgentRig:
     """The seam's ``"agent"`` coupling on the standalone engine: the open
-    :class:`StandaloneAgentRig` of the trained runtime ``rig`` (built the first time, and again
-    once a later standalone build closed it; one open at a time, as Brian2's standalone device
-    is one)."""
+    :class:`StandaloneAgentRig` of the trained runtime ``rig`` (built the first time; one open
+    at a time: another rig's closes the one before, which gives back its project slot)."""
     key = key_of(*rig.store_key())
     if key not in _OPEN or not _OPEN[key].open:
         for other in _OPEN.values():

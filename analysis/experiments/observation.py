@@ -52,6 +52,7 @@ import numpy as np
 from brian2 import Network, ms, nA, second
 
 from analysis.experiments.agent import AgentRig, agent_rig
+from analysis.experiments.agent_standalone import StandaloneAgentRig
 from analysis.experiments.attractor import (
     ATTRACTOR_SIZES,
     AttractorSizes,
@@ -151,10 +152,8 @@ DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy",
 
 #: The engines Figs 18–20 run on (``--engine``), and what runs where on the standalone one.
 ENGINES = ("runtime", "standalone")
-ENGINE_NOTE = ("standalone: the trained policy's reaches; the executions on the agent (its "
-               "standalone build, agent_rig(engine='standalone'), is not wired in: one "
-               "standalone build is open at a time), the policy's training, the planner, "
-               "dorsal and attractor banks on runtime")
+ENGINE_NOTE = ("standalone: the trained policy's reaches and the executions on the agent; "
+               "the policy's training, the planner, dorsal and attractor banks on runtime")
 
 
 def setting_options(ctx) -> dict:
@@ -431,10 +430,10 @@ class ObservationExperiment:
             raise ConfigError(f"ObservationExperiment.learner_type: expected PlannerLearner or "
                               f"a subclass, got {learner_type!r}")
         self.learner_type = learner_type
-        if agent is not None and not isinstance(agent, AgentRig):
-            raise ConfigError(f"ObservationExperiment.agent: expected an AgentRig "
-                              f"(analysis.experiments.agent.agent_rig(seed, quick)) or None, got "
-                              f"{agent!r}")
+        if agent is not None and not isinstance(agent, (AgentRig, StandaloneAgentRig)):
+            raise ConfigError(f"ObservationExperiment.agent: expected an AgentRig or a "
+                              f"StandaloneAgentRig (analysis.experiments.agent.agent_rig(seed, "
+                              f"quick, engine=...)) or None, got {agent!r}")
         if agent is not None and agent.seed != self.seed:
             raise ConfigError(f"ObservationExperiment.agent: the agent was built from seed "
                               f"{agent.seed!r}; accepted: an agent of this experiment's seed "
@@ -1053,11 +1052,10 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     demonstrations, the covert rehearsals and the (F0, decay) grid on the internal copy):
     ``"runtime"`` (default) or ``"standalone"`` (:class:`~analysis.experiments.
     demonstrations.StandalonePolicy`: the same trained policy, ~7× less wall time per reach,
-    docs/performance.md §8). The policy's training, the executions on the agent (its standalone
-    build, ``agent_rig(..., engine="standalone")``, is not used here: one standalone build is
-    open at a time, and the policy's and the agent's would close each other every trial), the
-    planner, dorsal and attractor banks and the observation pathway run on the runtime engine
-    either way.
+    docs/performance.md §8), and the executions on the agent too (:class:`~analysis.experiments.
+    agent_standalone.StandaloneAgentRig`, ``agent_rig(..., engine=engine)``: a build of its own
+    beside the policy's). The policy's training, the planner, dorsal and attractor banks and the
+    observation pathway run on the runtime engine either way.
 
     Returns ``results[s][i]``. Results are kept for the process (Figs 18 and 19 share one run);
     primitives and the forward model are fitted once per seed and shared by every condition.
@@ -1090,7 +1088,7 @@ def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_mod
         attractor = trained_attractor(s, config, sizes.attractor)
         # the agent that executes (the trained policy and attractor loaded): one per process
         agent = (agent_rig(s, sizes.quick_policy, observation=config,
-                           attractor_sizes=sizes.attractor)
+                           attractor_sizes=sizes.attractor, engine=engine)
                  if demonstrator == "learned" else None)
         ex = ObservationExperiment(
             s, noise_sd=noise_sd, n_labels=n_labels, config=config,

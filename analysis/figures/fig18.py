@@ -14,8 +14,10 @@ trial of every run against the grid's minimum.
 
 Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
 reaches (demonstrations, covert rehearsals, the (F0, decay) grid, executions) run as one C++
-program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training and the
-planner, dorsal and attractor banks stay on the runtime engine (docs/performance.md §8).
+program (:class:`analysis.experiments.demonstrations.StandalonePolicy`; the executions on the
+agent's own build, :class:`analysis.experiments.agent_standalone.StandaloneAgentRig`); its
+training and the planner, dorsal and attractor banks stay on the runtime engine
+(docs/performance.md §8).
 
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """

@@ -11,9 +11,10 @@ and against the map size.
 
 Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
 reaches (demonstrations, covert rehearsals, the (F0, decay) grid) run as one C++
-program (:class:`analysis.experiments.demonstrations.StandalonePolicy`); its training, the
-executions on the agent (its standalone build is not wired in) and the planner, dorsal and
-attractor banks stay on the runtime engine (docs/performance.md §8).
+program (:class:`analysis.experiments.demonstrations.StandalonePolicy`), and so do the executions
+on the agent (:class:`analysis.experiments.agent_standalone.StandaloneAgentRig`); the policy's
+training and the planner, dorsal and attractor banks stay on the runtime engine
+(docs/performance.md §8).
 
 Settings: :data:`analysis.experiments.observation.SETTINGS` (recorded in the json).
 """
