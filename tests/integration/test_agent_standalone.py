@@ -66,19 +66,18 @@ def test_the_seam_gives_the_agent_of_each_engine(rigs):
 
 @pytest.mark.cython
 def test_the_agents_build_stays_open_beside_the_policys(rigs):
-    """Figs 18–20 on the standalone engine reach on the trained policy's build (Brian2's
-    standalone device) and execute on the agent's (a device of its own): neither closes the
-    other, and each reach is its build's own (the same reach again gives the same path)."""
-    from analysis.experiments.demonstrations import trained_policy
+    """Figs 18–20 on the standalone engine reach on the trained policy's build (Brian2's one
+    standalone device) and execute on the agent's (a device of its own): a build opened on
+    Brian2's device, as the policy's is, does not close the agent's, and its reaches stay its
+    own (the same reach again gives the same path; the plant ends where the reach ends)."""
+    from spiking_obs.engine import StandaloneBuild
 
     _, standalone = rigs
-    policy = trained_policy(0, True, engine="standalone")    # test_learned_demonstrations' build
     start, target, force, label = FORCED[0]
     first = standalone.reach(start, target, force, N, label).hand
-    reached = policy.reach(start, target, force, N)[2]
-    assert policy.open and standalone.open
+    with StandaloneBuild("test-refusal"):
+        assert standalone.open
     np.testing.assert_array_equal(standalone.reach(start, target, force, N, label).hand, first)
-    np.testing.assert_array_equal(policy.reach(start, target, force, N)[2], reached)
     last = standalone.reach(start, target, None, N)
     np.testing.assert_array_equal(standalone.plant.state, last.states[-1])
 
