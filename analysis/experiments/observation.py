@@ -152,8 +152,8 @@ DEFAULT_OPTIONS = {"demonstrator": "learned", "internal_model": "policy",
 
 #: The engines Figs 18–20 run on (``--engine``), and what runs where on the standalone one.
 ENGINES = ("runtime", "standalone")
-ENGINE_NOTE = ("standalone: the trained policy's reaches and the executions on the agent; "
-               "the policy's training, the planner, dorsal and attractor banks on runtime")
+ENGINE_NOTE = ("standalone: the trained policy's reaches; the executions on the agent; the "
+               "policy's training, the planner, dorsal and attractor banks on runtime")
 
 
 def setting_options(ctx) -> dict:

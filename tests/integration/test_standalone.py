@@ -242,9 +242,10 @@ def test_cli_engine_options(tmp_path, capsys):
         assert "[engine: runtime, standalone]" in next(l for l in out.splitlines()
                                                       if l.startswith(fig))
     assert "[engine: runtime only]" in next(l for l in out.splitlines() if l.startswith("fig12"))
-    for fig in ("fig18", "fig19", "fig20"):      # the policy's reaches only
-        assert "[engine: runtime, standalone (standalone: the trained policy's reaches;" in next(
-            l for l in out.splitlines() if l.startswith(fig))
+    for fig in ("fig18", "fig19", "fig20"):      # the policy's reaches and the executions
+        assert ("[engine: runtime, standalone (standalone: the trained policy's reaches; the "
+                "executions on the agent;") in next(l for l in out.splitlines()
+                                                    if l.startswith(fig))
 
 
 def _deterministic_reward_config():
