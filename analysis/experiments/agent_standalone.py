@@ -120,7 +120,8 @@ class StandaloneAgentRig(Closing):
 
     @property
     def open(self) -> bool:
-        """Whether its build still runs (a later standalone build closes it)."""
+        """Whether its build still runs (until :meth:`close`, or another rig's build through
+        :func:`standalone_rig`; builds on Brian2's own standalone device do not close it)."""
         return self.build.built
 
     def store_key(self) -> tuple:
