@@ -11,7 +11,9 @@ Two engines run the same circuits (built by the same builders, so it is one mode
     (:mod:`spiking_obs.motor.brian2_plant`), the trial logic Brian2 code, the whole loop one C++
     program, built once (:class:`StandaloneBuild`) and run once per trial with
     ``device.run(run_args=...)``. Single-threaded (OpenMP with 2 threads was 4× slower on a
-    2-core machine, docs/performance.md).
+    2-core machine, docs/performance.md). Builds share Brian2's one ``cpp_standalone`` device
+    (a later one closes the one before), unless built with ``own_device=True`` (the agent's
+    executions beside the policy's reaches: each keeps a device of its own).
 
 A circuit registers the coupling of each engine it supports under a kind (``"reaching"``), with
 :func:`register`; an experiment asks :func:`coupling` for the one of its engine and does not
