@@ -49,10 +49,11 @@ from circuits.reaching import ReachingConfig
 from spiking_obs.config import check_choice, check_instance, check_int
 from spiking_obs.errors import ConfigError
 from spiking_obs.motor.force import AttractorForce, HigherOrderForce
-from spiking_obs.runtime import frozen_gc, rng_for
+from spiking_obs.engine import coupling, register
+from spiking_obs.runtime import check_engine, frozen_gc, rng_for
 
 __all__ = ["trained_agent_config", "trained_agent", "load_policy", "load_attractor", "AgentRig",
-           "agent_rig", "AgentReach"]
+           "agent_rig", "AgentReach", "checked_reach"]
 
 
 def trained_agent_config(quick: bool, observation: ObservationConfig | None = None
@@ -135,6 +136,26 @@ def trained_agent(seed: int, quick: bool, *, observation: ObservationConfig | No
     return agent
 
 
+def checked_reach(who: str, agent: Agent, start, target, force, n_periods, force_source: str,
+                  key) -> tuple:
+    """An execution's arguments checked as either engine's rig checks them (``who`` names the
+    caller in the errors): ``(n_periods, start, target, drive, seed)``, the drive ``force``
+    clipped into what the attractor codes (``force_source="attractor"``, else ``force``), the
+    seed of the reach's draws keyed by the agent's seed, ``key`` and the reach."""
+    n = check_int(who, "n_periods", n_periods, minimum=1)
+    check_choice(who, "force_source", force_source, FORCE_SOURCES)
+    if force is not None and not isinstance(force, HigherOrderForce):
+        raise ConfigError(f"{who}.force: expected a HigherOrderForce or None, got {force!r}")
+    start, target = agent.controller.check_points([start, target], who)
+    seed = int(rng_for(agent.seed, "agent-execution", *key,
+                       *reach_key(start, target, force)).integers(2**31))
+    drive = force
+    if force is not None and force_source == "attractor":
+        drive = HigherOrderForce(*agent.higher_order.config.coded(force.f0, force.decay),
+                                 force.direction)
+    return n, start, target, drive, seed
+
+
 @dataclasses.dataclass(frozen=True)
 class AgentReach:
     """One fixed-length execution on the agent (:meth:`AgentRig.reach`), arrays in SI units.
@@ -167,8 +188,9 @@ class AgentRig:
     readout's ``out`` every control period, ``force_monitor``) is built and its state stored
     (:attr:`STATE`); every :meth:`reach` restores it and seeds Brian2 from the seed and the
     reach's key, so an execution does not depend on what ran before it (as
-    :meth:`analysis.experiments.demonstrations.LearnedPolicy.reach`). Runtime engine only: the
-    agent has no standalone build.
+    :meth:`analysis.experiments.demonstrations.LearnedPolicy.reach`). The runtime engine's; the
+    standalone engine's is :class:`analysis.experiments.agent_standalone.StandaloneAgentRig`
+    (``agent_rig(..., engine="standalone")``).
 
     Parameters
     ----------
@@ -224,20 +246,11 @@ class AgentRig:
         same spikes in every figure and condition; the analytic reference draws as the
         attractor's execution of the same parameters).
         """
-        n = check_int("AgentRig.reach", "n_periods", n_periods, minimum=1)
-        check_choice("AgentRig.reach", "force_source", force_source, FORCE_SOURCES)
-        if force is not None and not isinstance(force, HigherOrderForce):
-            raise ConfigError(f"AgentRig.reach.force: expected a HigherOrderForce or None, got "
-                              f"{force!r}")
         agent, net = self.agent, self.network
-        start, target = agent.controller.check_points([start, target], "AgentRig.reach")
+        n, start, target, drive, seed = checked_reach("AgentRig.reach", agent, start, target,
+                                                      force, n_periods, force_source, key)
         net.restore(self.STATE)
-        brian2.seed(int(rng_for(self.seed, "agent-execution", *key,
-                                *reach_key(start, target, force)).integers(2**31)))
-        drive = force
-        if force is not None and force_source == "attractor":
-            drive = HigherOrderForce(*agent.higher_order.config.coded(force.f0, force.decay),
-                                     force.direction)
+        brian2.seed(seed)
         agent.execute(start, [target], force=drive, object_label=object_label,
                       fixed_length=True, force_source=force_source)
         onset = agent.controller.onset_period()
@@ -261,11 +274,30 @@ class AgentRig:
 
 
 def agent_rig(seed: int, quick: bool, *, observation: ObservationConfig | None = None,
-              attractor_sizes: AttractorSizes | None = None) -> AgentRig:
+              attractor_sizes: AttractorSizes | None = None, engine: str | None = None):
     """The :class:`AgentRig` of :func:`trained_agent` ``(seed, quick, observation=...,
     attractor_sizes=...)``: one per process and key (store kind ``"agent.rig"``), so every
     condition of Fig 20, Figs 18/19 and the tests execute on one agent and one Network (Brian2
-    runs an object in one Network only)."""
+    runs an object in one Network only). ``engine`` (:mod:`spiking_obs.engine`, default
+    ``"runtime"``): ``"standalone"`` gives that rig's agent built again on the standalone engine
+    (the seam's ``"agent"`` coupling, :class:`~analysis.experiments.agent_standalone.
+    StandaloneAgentRig`), kept while its build is open (a later standalone build closes it;
+    then it is built again)."""
+    engine = check_engine(engine)
+    if engine != "runtime":
+        import analysis.experiments.agent_standalone  # noqa: F401  (registers "standalone")
+    return coupling("agent", engine)(_runtime_rig(seed, quick, observation, attractor_sizes))
+
+
+@register("agent", "runtime")
+def _same_rig(rig: AgentRig) -> AgentRig:
+    """The seam's ``"agent"`` coupling on the runtime engine: the trained runtime rig itself
+    (each engine's factory takes the trained runtime rig)."""
+    return rig
+
+
+def _runtime_rig(seed, quick, observation, attractor_sizes) -> AgentRig:
+    """The store's runtime :class:`AgentRig` (:func:`agent_rig`)."""
     seed = check_int("agent_rig", "seed", seed, minimum=0)
     check_choice("agent_rig", "quick", quick, (True, False))
     observation = ObservationConfig() if observation is None else observation
