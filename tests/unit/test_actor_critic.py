@@ -157,6 +157,12 @@ def test_matrix_synapse_round_trip_and_bad_config():
         build_actor_critic(feats, "y", ActorCriticConfig(), clock=clock, prefix="bad")
 
 
+def _set_features(feats, xs, k: int) -> None:
+    """Period ``k``'s features (none before the first, ``k = -1``)."""
+    if k >= 0:
+        feats.x = xs[k]
+
+
 def test_mutual_inhibition_decides_on_drive_minus_opponent():
     """Greedy outputs with opponents equal [u_k − β u_opp(k) > 0] evaluated in NumPy, for random
     weights and features; without inhibition both members of a pair can be on together."""
@@ -167,18 +173,25 @@ def test_mutual_inhibition_decides_on_drive_minus_opponent():
     ac = build_actor_critic(feats, "x", cfg, clock=clock, prefix="mi")
     w = rng.normal(size=(3, 4))
     ac.set_weights(actor=w)
-    net = Network(feats, *ac.objects, name="mi_network")
+    xs = rng.uniform(0, 1, (20, 3))
+    seen = []
+    # one run of 20 control periods (a run() per period costs a code generation each): each
+    # period's features are set before the actors evaluate them, their outputs read after
+    step = iter(range(-1, 20))
+    set_x = NetworkOperation(lambda: _set_features(feats, xs, next(step)), clock=clock,
+                             when="start", name="mi_set_features")
+    read = NetworkOperation(lambda: seen.append(np.array(ac.actor.output[:])), clock=clock,
+                            when="end", name="mi_read_outputs")
+    net = Network(feats, *ac.objects, set_x, read, name="mi_network")
     ac.begin_episode(learn=False, explore=False, reevaluate=True)
     ac.end_block(0.0)
-    net.run(10 * ms)
+    net.run(21 * 10 * ms)
     opp = np.array([1, 0, 3, -1])
-    for _ in range(20):
-        x = rng.uniform(0, 1, 3)
-        feats.x = x
-        net.run(10 * ms)
+    for x, out in zip(xs, seen[1:]):
         u = x @ w
         expected = (u - 0.7 * np.where(opp >= 0, u[opp], 0.0)) > 0
-        np.testing.assert_array_equal(ac.actor.output[:], expected.astype(float))
+        np.testing.assert_array_equal(out, expected.astype(float))
+    assert len(seen) == 21
     with pytest.raises(ConfigError, match="opponents"):
         ActorCriticConfig(n_actors=2, opponents=(1, 2))
     with pytest.raises(ConfigError, match="inhibition"):
