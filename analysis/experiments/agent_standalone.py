@@ -13,7 +13,7 @@ has :meth:`AgentRig.reach`'s arguments and returns an :class:`~analysis.experime
 AgentReach`.
 
 Differences by design, measured in tests/integration/test_agent_standalone.py and
-docs/engines.md: the spike draws come from another generator (the run's ``rand()``, seeded
+docs/performance.md §8: the spike draws come from another generator (the run's ``rand()``, seeded
 from the reach's key as the runtime rig seeds Brian2); the runtime bridge reads a period's
 torque at the period's end (the attractor's ``out`` 10 ms on), this loop at its start (the
 plant integrates the torque over the period); the proprioceptive and the planner's SOM codes

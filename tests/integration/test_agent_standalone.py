@@ -5,7 +5,7 @@ cold, a few seconds warm); the runtime rig is the store's (:func:`analysis.exper
 agent_rig`, trained by the modules before this one on the same worker: conftest's
 SHARED_TRAINING). Its runtime side runs on the Cython target, whose floating point is the
 build's. The bounds are from seed 0's quick agent and, where stated, seed 1's (measured
-2026-12-21 on the 2-core machine; docs/engines.md).
+2026-12-21 on the 2-core machine; docs/performance.md §8).
 """
 
 import numpy as np
