@@ -174,18 +174,27 @@ class AgentRig:
     ----------
     agent : circuits.agent.Agent
         Built by :func:`trained_agent` (its seed is the rig's).
+    record_attractor : bool
+        Also record the spikes of the agent's attractor liquid (its 125 neurons only, a
+        ``SpikeMonitor`` of the merged liquid's ``Subgroup``, named
+        ``f"{prefix}_attractor_spikes"``): :attr:`attractor_spikes` holds the last
+        :meth:`reach`'s (the stored state's monitor is empty), for rasters (the notebooks).
+        Default ``False``: no monitor (the figures record none).
     """
 
     #: The name of the stored network state every reach starts from.
     STATE = "agent_rig"
 
-    def __init__(self, agent: Agent):
+    def __init__(self, agent: Agent, *, record_attractor: bool = False):
         if not isinstance(agent, Agent) or agent.seed is None:
             raise ConfigError(f"AgentRig.agent: expected an Agent built by build_agent(rng=seed) "
                               f"(trained_agent(seed, quick)), got {agent!r}")
+        check_choice("AgentRig", "record_attractor", record_attractor, (True, False))
         self.agent = agent
         self.force_monitor = agent.state_monitor(f"{agent.prefix}_higher_order_unit", "out",
                                                  record=0, dt=agent.reaching.clock.dt)
+        #: the attractor liquid's spikes in the last reach (``None`` unless ``record_attractor``)
+        self.attractor_spikes = agent.spike_monitor("attractor") if record_attractor else None
         self.network = Network(agent.objects, name=f"{agent.prefix}_network")
         self.network.store(self.STATE)
 
@@ -261,16 +270,22 @@ class AgentRig:
 
 
 def agent_rig(seed: int, quick: bool, *, observation: ObservationConfig | None = None,
-              attractor_sizes: AttractorSizes | None = None) -> AgentRig:
+              attractor_sizes: AttractorSizes | None = None,
+              record_attractor: bool = False) -> AgentRig:
     """The :class:`AgentRig` of :func:`trained_agent` ``(seed, quick, observation=...,
     attractor_sizes=...)``: one per process and key (store kind ``"agent.rig"``), so every
     condition of Fig 20, Figs 18/19 and the tests execute on one agent and one Network (Brian2
-    runs an object in one Network only)."""
+    runs an object in one Network only). ``record_attractor``: the rig records its attractor
+    liquid's spikes (:class:`AgentRig`; part of the key: a rig with the monitor is another
+    agent and Network, with the same trained parts)."""
     seed = check_int("agent_rig", "seed", seed, minimum=0)
     check_choice("agent_rig", "quick", quick, (True, False))
     observation = ObservationConfig() if observation is None else observation
     check_instance("agent_rig", "observation", observation, ObservationConfig)
     sizes = attractor_sizes or (ATTRACTOR_SIZES.quick if quick else ATTRACTOR_SIZES.paper)
     check_instance("agent_rig", "attractor_sizes", sizes, AttractorSizes)
-    return STORE.get("agent.rig", (seed, bool(quick), observation, sizes), lambda: AgentRig(
-        trained_agent(seed, quick, observation=observation, attractor_sizes=sizes)))
+    check_choice("agent_rig", "record_attractor", record_attractor, (True, False))
+    key = (seed, bool(quick), observation, sizes) + ((True,) if record_attractor else ())
+    return STORE.get("agent.rig", key, lambda: AgentRig(
+        trained_agent(seed, quick, observation=observation, attractor_sizes=sizes),
+        record_attractor=record_attractor))

@@ -462,3 +462,28 @@ def test_the_loaded_attractor_runs_free_in_the_agent_as_in_its_rig(trained_agent
     assert m["agent"] < min(m["rig"] + ATTRACTOR_EXCESS, ATTRACTOR_NRMSE), m
     assert m["agent_vs_rig"] < AGENT_VS_RIG_NRMSE, m
     assert m["control"] > CONTROL_NRMSE, m
+
+
+def test_the_rig_records_the_attractor_liquid_of_each_reach_alone():
+    """``AgentRig(record_attractor=True)`` monitors the agent's attractor liquid only (its
+    Subgroup of the merged liquid, a fixed name), and every reach starts from the stored, empty
+    monitor: the same reach twice records the same spikes, not twice as many (numpy target, the
+    untrained agent: its liquid spikes without a trained part)."""
+    from analysis.experiments.agent import AgentRig
+
+    agent = build_agent(QUICK, rng=0)
+    rig = AgentRig(agent, record_attractor=True)
+    mon = rig.attractor_spikes
+    assert mon.name == "agent_attractor_spikes" and mon in rig.network.objects
+    assert mon.source is agent.group("attractor")
+    force = HigherOrderForce(20.0, 3.0, "left")
+    records = []
+    for _ in range(2):
+        rig.reach(START, TARGET, force, 20, 0)
+        records.append((np.asarray(mon.i[:]).copy(), np.asarray(mon.t[:]).copy()))
+    (i, t), (i2, t2) = records
+    assert len(i) > 0 and i.min() >= 0 and i.max() < agent.higher_order.attractor.size
+    np.testing.assert_array_equal(i, i2)
+    np.testing.assert_array_equal(t, t2)
+    with pytest.raises(ConfigError, match=r"AgentRig.record_attractor"):
+        AgentRig(agent, record_attractor="yes")       # refused before anything is built
