@@ -8,7 +8,7 @@ from analysis.metrics.observation import executed_deviation_cm
 from analysis.plots.common import get_axes
 
 __all__ = ["plot_paths", "plot_labels", "plot_readout_trials", "plot_sse", "plot_observation",
-           "plot_executions", "plot_conditions"]
+           "plot_executions", "plot_agent_reach", "plot_conditions"]
 
 
 def plot_paths(reference, others=(), ax=None, *, reference_label="demonstrated", every: int = 5):
@@ -165,6 +165,53 @@ def _plot_forces(ax, r) -> None:
     ax.set_ylabel("force (N)", fontsize=7)
     ax.tick_params(labelsize=6)
     ax.legend(fontsize=6)
+
+
+def plot_agent_reach(spikes, substrate, onset_s: float, applied, dt: float, forces=(),
+                     paths=(), reference=None, *, reference_label="demonstrated", marks=()):
+    """One execution on the agent (:meth:`analysis.experiments.agent.AgentRig.reach` with
+    ``record_attractor``): left, the raster of its attractor liquid (``spikes``, the rig's
+    ``attractor_spikes``; ``substrate``: the agent's higher-order part of the merged liquid) with
+    movement onset (``onset_s``, network time in s) marked, and below it on the same time axis the
+    force the readout applied (``applied``, N per control period ``dt`` from onset) against
+    ``forces`` (``(label, (n,) N, style)``: the analytic teacher, the demonstrated force); right,
+    the hand ``paths`` (``(label, (T, 2) m, style)``) with :func:`plot_paths` around ``reference``
+    (a demonstration), or as plain lines with ``marks`` (``(xy, style)``: start, target) without
+    one. Returns the figure and its three axes (raster, force, paths)."""
+    import matplotlib.pyplot as plt
+
+    from analysis.plots.rasters import plot_liquid_raster
+    from brian2 import second
+
+    fig = plt.figure(figsize=(12, 6.5))
+    grid = fig.add_gridspec(2, 2, height_ratios=[2, 1], width_ratios=[1.5, 1])
+    ax_r = fig.add_subplot(grid[0, 0])
+    plot_liquid_raster(spikes, substrate, "attractor", ax=ax_r, time_unit=second, ms=1)
+    ax_r.axvline(onset_s, color="tab:orange", lw=1)
+    ax_r.set_title("the agent's attractor liquid during the reach (orange: movement onset)",
+                   fontsize=9)
+    ax_f = fig.add_subplot(grid[1, 0], sharex=ax_r)
+    t = onset_s + dt * np.arange(len(applied))
+    ax_f.step(t, applied, where="post", color="tab:blue", label="attractor readout (applied)")
+    for label, force, style in forces:
+        ax_f.plot(t, force, style, label=label)
+    ax_f.set_xlabel("network time (s)")
+    ax_f.set_ylabel("force (N)")
+    ax_f.legend(fontsize=7)
+    ax_p = fig.add_subplot(grid[:, 1])
+    if reference is not None:
+        plot_paths(reference, paths, ax=ax_p, reference_label=reference_label)
+    else:
+        for label, path, style in paths:
+            ax_p.plot(*np.asarray(path).T, style, label=label)
+        for xy, style in marks:
+            ax_p.plot(*xy, style, ms=8)
+        ax_p.set_aspect("equal", adjustable="datalim")
+        ax_p.set_xlabel("x (m)")
+        ax_p.set_ylabel("y (m)")
+        ax_p.legend(fontsize=7)
+    fig.tight_layout()
+    return fig, (ax_r, ax_f, ax_p)
 
 
 def plot_conditions(conditions, summary: dict, noises, map_sizes):

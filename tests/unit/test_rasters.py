@@ -179,3 +179,25 @@ def test_shade_windows_spans_every_panel():
     with pytest.raises(ConfigError, match="windows"):
         shade_windows([[0, 1]], axes[0])
     plt.close(fig)
+
+
+def test_agent_reach_figure_has_the_raster_the_force_and_the_paths(recorded):
+    """analysis.plots.observation.plot_agent_reach: the liquid's raster with the onset marked,
+    the applied force against the references on one time axis from onset, the hand paths
+    (around a demonstration, or plain with start/target marks)."""
+    from analysis.plots.observation import plot_agent_reach
+
+    spikes, _, _ = recorded
+    applied, ref = np.linspace(20, 2, 15), 20 * np.exp(-3 * 0.01 * np.arange(15))
+    paths = [("executed", np.c_[np.linspace(0, 0.6, 16), np.linspace(0.9, 1.4, 16)], "b-")]
+    for reference in (None, paths[0][1] + 0.01):
+        fig, (ax_r, ax_f, ax_p) = plot_agent_reach(
+            spikes, {"attractor": (0, 20)}, 0.05, applied, 0.01, [("analytic", ref, "r--")],
+            paths, reference, marks=[((0.6, 1.4), "k*")])
+        assert len(ax_r.lines[0].get_xdata()) == len(spikes.i)
+        assert ax_r.lines[1].get_xdata()[0] == pytest.approx(0.05)      # the onset
+        assert ax_f.lines[0].get_xdata()[0] == pytest.approx(0.05)      # the force from onset
+        np.testing.assert_allclose(ax_f.lines[1].get_ydata(), ref)
+        labels = ax_p.get_legend_handles_labels()[1]
+        assert "executed" in labels and (reference is None) != ("demonstrated" in labels)
+        plt.close(fig)
