@@ -1,10 +1,18 @@
-"""Every notebook in notebooks/ runs top to bottom at its quick size with the numpy target, and the
-gallery of ``make notebooks`` is built from those executions (each notebook is executed once).
+"""Every notebook in notebooks/ runs top to bottom at its quick size, and the gallery of ``make
+notebooks`` is built from those executions (each notebook is executed once).
 
 Notebooks are stored without outputs. Each one is executed with :func:`spiking_obs.runner.gallery.
 execute_notebook` (the code path of ``make notebooks``) plus one probe cell appended at the end that
-reports what the notebook's own variables and Brian2 say: the quick size and the numpy target
+reports what the notebook's own variables and Brian2 say: the quick size and the codegen target
 must be in force there, not only in the environment the test set.
+
+The target is numpy (no compile: these notebooks build small circuits of their own names, and
+ran faster so, session 12: reaching 14 s against 19 s of kernel CPU on Cython with a warm
+cache), except for :data:`ON_CYTHON`: the two notebooks that train Fig 16's quick policy and run
+the trained agent, whose code objects are the figures' and the other tests' (compiled once for
+the suite); measured warm, kernel CPU: higher_order 64 s numpy against 40 s Cython,
+observational_learning ~125 s against 48 s. They run last, so that the suite's first minutes
+compile the policy's code objects in one place (test_observation.py's), not in two at once.
 """
 
 import json
@@ -12,7 +20,10 @@ from pathlib import Path
 
 import pytest
 
-NOTEBOOKS = sorted((Path(__file__).resolve().parents[2] / "notebooks").glob("*.ipynb"))
+#: The notebooks executed on the Cython target (the module docstring).
+ON_CYTHON = ("higher_order", "observational_learning")
+NOTEBOOKS = sorted((Path(__file__).resolve().parents[2] / "notebooks").glob("*.ipynb"),
+                   key=lambda p: (p.stem in ON_CYTHON, p.stem))
 _EXECUTED: dict = {}   # name -> executed notebook, for the gallery test at the end
 
 PROBE = """import json as _json, brian2 as _brian2
@@ -48,9 +59,10 @@ def test_notebook_runs_at_quick_size(path, tmp_path):
     assert nb.metadata.kernelspec.name == "spiking-obs", path.name
 
     nb.cells.append(nbformat.v4.new_code_cell(PROBE))
-    execute_notebook(nb, quick=True, target="numpy", cwd=tmp_path, timeout=240, name=path.stem)
-    assert _probe_result(nb.cells.pop()) == {"QUICK": True, "TARGET": "numpy",
-                                             "codegen": "numpy"}
+    target = "cython" if path.stem in ON_CYTHON else "numpy"
+    execute_notebook(nb, quick=True, target=target, cwd=tmp_path, timeout=240, name=path.stem)
+    assert _probe_result(nb.cells.pop()) == {"QUICK": True, "TARGET": target,
+                                             "codegen": target}
     errors = [o for c in nb.cells for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors, f"{path.name}: error outputs {errors}"
     assert figures(nb), f"{path.name} produced no figure"
@@ -66,7 +78,8 @@ def test_gallery_of_the_executed_notebooks(tmp_path):
     from spiking_obs.runner.gallery import Executed, build_gallery, figures
 
     index = build_gallery([Executed(name, nb, 0.0) for name, nb in sorted(_EXECUTED.items())],
-                          tmp_path, quick=True, target="numpy")
+                          tmp_path, quick=True,
+                          target="numpy (cython: " + ", ".join(ON_CYTHON) + ")")
     page = index.read_text()
     for name in _EXECUTED:
         assert f'href="{name}.html"' in page and f'src="{name}.png"' in page
