@@ -16,9 +16,10 @@ One seed, all in one ``Network`` (:class:`Rig`) holding the higher-order circuit
    label of the demonstrator's hand (81 labels) enters the planning liquid, its hand enters the
    dorsal grid, the attractor runs free with a random guess of the parameters. The planning
    liquid's MLP readout learns the demonstrator's ``(F0, k)`` (:func:`score_planner`); the
-   dorsal stream's MLP readout learns ``F_h(t)`` (:func:`score_dorsal`). Both are scored on
-   held-out demonstrations against a readout trained on shuffled targets (and the dorsal one
-   against a readout of the raw grid).
+   dorsal stream's ridge readout of the whole watched path learns its start-force vector
+   ``F0·d`` (:func:`score_dorsal`). Both are cross-validated over folds of held-out
+   demonstrations against a readout trained on shuffled targets (and the dorsal one against the
+   same readout of the raw grid and of the grid's trains).
 
 Both engines run it (``simulate(..., engine=)``, :func:`make_rig`): the runtime :class:`Rig` writes
 the watched demonstration from a network operation and the trials' inputs from Python; the
@@ -40,7 +41,6 @@ from analysis.metrics.liquids import active_fraction, mean_rate_hz
 from circuits.dorsal import (
     DorsalConfig,
     build_dorsal_stream,
-    fit_dorsal_readout,
     raw_grid_features,
 )
 from circuits.higher_order import (
@@ -396,11 +396,7 @@ def input_train_features(labels, config: HigherOrderConfig, rng: np.random.Gener
 
     rc = _label_nodes(labels, config.som_side, "input_train_features")
     rates = population_rates(rc, config.n_per_dim, rng=rng)           # Hz, (n_samples, rows)
-    counts = rng.poisson(rates * float(CONTROL / second))
-    decay = np.exp(-float(CONTROL / second) / STATE_TAU_S)
-    trace = np.zeros_like(rates)
-    for k in range(len(counts)):
-        trace[k] = (trace[k - 1] * decay if k else 0.0) + counts[k]
+    trace = _state_trace(rng.poisson(rates * float(CONTROL / second)))
     return block_average(trace, samples_per_block, drop_partial=True).ravel()
 
 
@@ -470,31 +466,63 @@ def score_planner(demos, rows, folds, config: HigherOrderConfig, seed: int,
     return out
 
 
-def score_dorsal(demos, rows, test_ids, force_scale: float, seed: int, n: int,
-                 from_sample: int = 20) -> dict:
-    """Dorsal MLP ``liquid state (10 ms) → F0·d / force_scale`` (the demonstration's start-force
-    vector) on the training demonstrations, on shuffled targets, and on the raw grid rates
-    instead of the liquid; each held-out estimate is the mean prediction from ``from_sample``
-    on (N)."""
-    train, test, perm = _split(rows, test_ids, seed)
+#: Ridge penalty of the dorsal readouts of a whole watched path (liquid, raw grid, grid trains:
+#: the same readout on each). Offline at paper size, seeds 0–4, α 1 and 10 gave the liquid the
+#: same error (4.30, 4.32 N on the last fold) and the raw grid its best (docs/higher_order.md §4).
+DORSAL_ALPHA = 1.0
 
-    def vec(i):
-        return np.tile(demos[i].force.f0 * demos[i].force.unit_vector, (n, 1))
 
-    def grid(i):
-        return raw_grid_features(demos[i].hand[:n])
+def _state_trace(counts) -> np.ndarray:
+    """Spike counts per 10 ms sample ``(n_samples, rows)`` filtered as a liquid state is (the
+    exponential trace of :data:`STATE_TAU_S`, sampled every control period)."""
+    counts = np.asarray(counts, float)
+    decay = np.exp(-float(CONTROL / second) / STATE_TAU_S)
+    trace = np.zeros_like(counts)
+    for k in range(len(counts)):
+        trace[k] = (trace[k - 1] * decay if k else 0.0) + counts[k]
+    return trace
 
-    out = {"dorsal_truth": np.array([vec(r[0])[0] for r in test])}
-    for tag, f_tr, f_te, y_tr in (
-            ("", [r[2] for r in train], [r[2] for r in test], [vec(r[0]) for r in train]),
-            ("_shuffled", [r[2] for r in train], [r[2] for r in test],
-             [vec(train[p][0]) for p in perm]),
-            ("_raw_grid", [grid(r[0]) for r in train], [grid(r[0]) for r in test],
-             [vec(r[0]) for r in train])):
-        ro = fit_dorsal_readout(np.concatenate(f_tr), np.concatenate(y_tr), force_scale,
-                                seed=int(seed))
-        out[f"dorsal_estimate{tag}"] = np.array([ro.predict(f)[from_sample:].mean(0) * force_scale
-                                                 for f in f_te])
+
+def score_dorsal(demos, rows, folds, force_scale: float, seed: int, n: int,
+                 alpha: float = DORSAL_ALPHA) -> dict:
+    """The dorsal stream's readout of each demonstration's start-force vector ``F0·d`` (N),
+    cross-validated: for each fold of ``folds`` (sets of demonstration indices) a ridge readout
+    (α = ``alpha``) trained on the other demonstrations estimates the fold's.
+
+    The readout sees the whole watched path: the mean liquid state of every 100 ms block,
+    concatenated (:func:`~circuits.higher_order.planner_sequence_features`, one row per watched
+    demonstration, as the planner's sequence readout) — the paper's readout "trained for every
+    label presented to the circuit up to that moment", read at the last block. Controls, the same
+    readout on the same folds: ``_shuffled`` (targets permuted across the training
+    demonstrations), ``_raw_grid`` (the grid's noise-free rates, as spike counts per 10 ms
+    filtered as the liquid state is: what the liquid's input carries) and ``_grid_trains`` (the
+    grid's Poisson trains at those rates, filtered alike: the input as the liquid receives it).
+    ``n``: samples per watched trial. Returns ``dorsal_truth`` and ``dorsal_estimate{tag}``
+    ``(n_demos, 2)`` for the folds' demonstrations in order (``dorsal_ids``)."""
+    dt = float(CONTROL / second)
+    gen = rng_for(int(seed), "fig17", "dorsal-grid-trains")
+    grid = [raw_grid_features(demos[r[0]].hand[:n]) * dt for r in rows]
+    feats = {"": [r[2] for r in rows],
+             "_raw_grid": [_state_trace(g) for g in grid],
+             "_grid_trains": [_state_trace(gen.poisson(g)) for g in grid]}
+    feats = {k: np.array([planner_sequence_features(f) for f in v]) for k, v in feats.items()}
+    vec = np.array([demos[r[0]].force.f0 * demos[r[0]].force.unit_vector for r in rows])
+    row_of = {r[0]: j for j, r in enumerate(rows)}
+    ids = sorted(set().union(*folds))
+    est = {}
+    for fold in folds:
+        train, test, perm = _split(rows, fold, seed)
+        tr = [row_of[r[0]] for r in train]
+        te = [row_of[r[0]] for r in test]
+        for tag, x, y in (("", feats[""], vec[tr]), ("_shuffled", feats[""], vec[tr][perm]),
+                          ("_raw_grid", feats["_raw_grid"], vec[tr]),
+                          ("_grid_trains", feats["_grid_trains"], vec[tr])):
+            ro = fit_planner_sequence_readout(x[tr], y / force_scale, alpha=alpha)
+            for j, e in zip(te, ro.predict(x[te])):
+                est.setdefault(tag, {})[rows[j][0]] = e * force_scale
+    out = {"dorsal_truth": vec[[row_of[i] for i in ids]], "dorsal_ids": np.array(ids)}
+    for tag, by_demo in est.items():
+        out[f"dorsal_estimate{tag}"] = np.array([by_demo[i] for i in ids])
     return out
 
 
@@ -540,8 +568,9 @@ def simulate(seed: int, sizes: HigherOrderSizes, config: HigherOrderConfig | Non
                                        decay_range=config.decay_range)
         d_rows = watch_demonstrations(rig_d, dorsal_demos)
     result["liquid_rates"] = np.vstack([result["liquid_rates"], [rig_d.first_watch_rates]])
-    d_test = set(range(len(dorsal_demos) - sizes.n_test_demos, len(dorsal_demos)))
-    result.update(score_dorsal(dorsal_demos, d_rows, d_test, dorsal_config.force_scale, seed,
+    d_folds = [set(range(k, min(k + sizes.n_test_demos, len(dorsal_demos))))
+               for k in range(0, len(dorsal_demos), sizes.n_test_demos)]
+    result.update(score_dorsal(dorsal_demos, d_rows, d_folds, dorsal_config.force_scale, seed,
                                rig_d.n))
     result["demos"] = demos + dorsal_demos
     result["rows"] = rows      # (demo, planner states, dorsal states) per trial; not saved

@@ -57,7 +57,8 @@ def summarize(result: dict) -> dict:
                                        prefix=f"planner{kind}").items()},
         **dorsal_metrics(result["dorsal_truth"],
                          {tag: result[f"dorsal_estimate{tag}"]
-                          for tag in ("", "_raw_grid", "_shuffled")}),
+                          for tag in ("", "_raw_grid", "_grid_trains", "_shuffled")
+                          if f"dorsal_estimate{tag}" in result}),
         **demonstration_metrics(result["demos"], result["straight"]),
         **liquid_rate_metrics(dict(zip(RATE_LIQUIDS, result["liquid_rates"]))),
     }
@@ -75,7 +76,8 @@ def plot(result: dict):
                         "planner_sequence_f0_r2", "planner_sequence_decay_r2",
                         "planner_input_f0_r2", "planner_input_decay_r2", "planner_labels_f0_r2",
                         "planner_labels_decay_r2", "dorsal_error_N",
-                        "dorsal_error_N_raw_grid", "liquid_rate_hz.attractor",
+                        "dorsal_error_N_raw_grid", "dorsal_error_N_grid_trains",
+                        "dorsal_error_N_shuffled", "liquid_rate_hz.attractor",
                         "liquid_rate_hz.planner", "liquid_rate_hz.dorsal"),
               engines=("runtime", "standalone"))
 def run(ctx) -> Outcome:

@@ -17,7 +17,7 @@ CONTRACT = ("readout_nrmse", "free_running_nrmse", "final_fraction",
             "free_running_nrmse_by_start", "free_running_nrmse_worst", "planner_f0_r2",
             "planner_decay_r2", "planner_f0_r2_shuffled", "planner_decay_r2_shuffled",
             "dorsal_error_N", "dorsal_error_N_raw_grid", "dorsal_error_N_shuffled",
-            "liquid_rate_hz")
+            "dorsal_error_N_grid_trains", "liquid_rate_hz")
 
 #: The planner's readouts beside the paper's MLP: the state sequence, and the two controls
 #: without the liquid (the SOM label sequence itself, the SOM input trains), each with its
@@ -45,6 +45,7 @@ def _fake_result():
         planner_truth=truth2, planner_estimate=truth2 + [1.0, -0.5],
         planner_estimate_shuffled=truth2 + [3.0, 1.0],
         dorsal_truth=vec, dorsal_estimate=vec + [1.0, 0.0], dorsal_estimate_raw_grid=vec * 0.5,
+        dorsal_estimate_grid_trains=vec + [0.0, 2.0],
         dorsal_estimate_shuffled=np.zeros((2, 2)), demos=demos,
         liquid_rates=np.array([[20.0, 0.9], [15.0, 0.8], [30.0, 1.0]]),
         straight={-1: demonstrate(prims, START, OBJECT_TARGETS[1], HigherOrderForce(0.0, 1.0, "up"))})
@@ -61,6 +62,7 @@ def test_summarize_contract_and_values():
     assert m["planner_decay_error_per_s_shuffled"] == pytest.approx(1.0)
     assert m["dorsal_error_N"] == pytest.approx(1.0)
     assert m["dorsal_error_N_shuffled"] == pytest.approx(8.0)
+    assert m["dorsal_error_N_grid_trains"] == pytest.approx(2.0)
     # per start: the second start's free run is half its desired force
     half = 0.5 * r["desired"][1]
     assert m["free_running_nrmse_by_start"][1] == pytest.approx(
@@ -110,3 +112,6 @@ def test_fig17_paper_size_attractor_and_rates(tmp_path):
     assert metrics["planner_sequence_decay_r2"] > metrics["planner_sequence_decay_r2_shuffled"]
     assert metrics["planner_f0_r2"] > 0.6 and metrics["planner_decay_r2"] > 0.6
     assert max(metrics["planner_f0_r2_shuffled"], metrics["planner_decay_r2_shuffled"]) < 0.2
+    # the dorsal whole-path readout, cross-validated (issue #24 §4; standalone seeds 0-4:
+    # 4.05-4.95 N against shuffled 12.2-14.8 N, ratio 0.30-0.40)
+    assert metrics["dorsal_error_N"] < 0.55 * metrics["dorsal_error_N_shuffled"]

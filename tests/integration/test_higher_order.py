@@ -104,7 +104,7 @@ def test_dorsal_readout_beats_shuffled_control():
     rig = Rig(seed=2, trial_s=0.6, config=False)
     rows = watch_demonstrations(rig, demos)
     test_ids = {0, 7, 9, 14}       # (up 7 2), (down 16 5), (left 7 5), (right 16 2)
-    out = score_dorsal(demos, rows, test_ids, 20.0, seed=2, n=rig.n)
+    out = score_dorsal(demos, rows, [test_ids], 20.0, seed=2, n=rig.n)
     err = np.linalg.norm(out["dorsal_estimate"] - out["dorsal_truth"], axis=1).mean()
     shuffled = np.linalg.norm(out["dorsal_estimate_shuffled"] - out["dorsal_truth"],
                               axis=1).mean()

@@ -449,6 +449,6 @@ def test_small_fig17_on_the_standalone_engine():
     assert len(result["rows"]) == 4 and result["rows"][0][1].shape == (30, 125)
     assert all(10.0 < metrics["liquid_rate_hz"][k] < 100.0
                for k in ("attractor", "planner", "dorsal"))   # every liquid ran and fired
-    assert result["dorsal_estimate"].shape == (2, 2)
+    assert result["dorsal_estimate"].shape == (4, 2)     # every demonstration, cross-validated
     fig17.plot(result)
     assert type(brian2.get_device()).__name__ == "RuntimeDevice"
