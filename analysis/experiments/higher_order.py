@@ -70,7 +70,8 @@ from spiking_obs.runtime import frozen_gc, rng_for
 from spiking_obs.substrate.equations import LIFConfig
 from spiking_obs.substrate.readouts import block_average, liquid_states_from_monitor
 
-__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "CIRCUIT_KEY", "HigherOrderSizes",
+__all__ = ["START", "RATE_LIQUIDS", "OBJECT_TARGETS", "CONTROL", "CIRCUIT_KEY", "FIG17_CIRCUIT",
+           "HigherOrderSizes",
            "SIZES", "Rig", "make_rig", "train_attractor", "probe_attractor", "watch_demonstrations", "score_planner",
            "score_dorsal", "simulate", "straight_reaches"]
 
@@ -88,6 +89,15 @@ CONTROL = 10 * ms
 #: structure of Figs 17–20's attractor, which an agent must share to load its readout
 #: (:func:`analysis.experiments.agent.trained_agent`).
 CIRCUIT_KEY = ("fig17", "circuit")
+
+#: Fig 17's higher-order circuit: the circuit's defaults with the free-running loop's gain at
+#: 0.9 (:attr:`~circuits.higher_order.HigherOrderConfig.loop_gain`; the default stays 1). At
+#: gain 1 the loop decayed more slowly than desired for every held-out start, most for the
+#: fastest decay (14 N, 5 /s: the worst start on every seed); a gain 0.9 adds
+#: ``(1 − 0.9) / τ_readout`` = 1 /s to every decay (docs/higher_order.md §5, issue #24 §4:
+#: measured over paper seeds 0–4). Teacher forcing, hence the fitted readout, does not depend on
+#: it. Only Fig 17 uses this: Figs 18–20's attractors keep their measured configurations.
+FIG17_CIRCUIT = HigherOrderConfig(loop_gain=0.9)
 
 
 @dataclass(frozen=True)
@@ -540,7 +550,7 @@ def simulate(seed: int, sizes: HigherOrderSizes, config: HigherOrderConfig | Non
         dorsal truths and held-out estimates; the raster of the first free-running trial;
         ``straight``: :func:`straight_reaches` of the demonstrations.
     """
-    config = HigherOrderConfig() if config is None else config
+    config = FIG17_CIRCUIT if config is None else config
     dorsal_config = DorsalConfig() if dorsal_config is None else dorsal_config
     with make_rig(seed, sizes.trial_s, config, dorsal_config=False, engine=engine) as rig:
         train_attractor(rig, sizes.train_f0, sizes.train_decay)

@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from analysis.experiments.higher_order import (RATE_LIQUIDS, SIZES,
+from analysis.experiments.higher_order import (FIG17_CIRCUIT, RATE_LIQUIDS, SIZES,
                                                simulate as simulate_higher_order)
 from analysis.metrics.higher_order import (attractor_metrics, demonstration_metrics,
                                            dorsal_metrics, liquid_rate_metrics, planner_metrics)
 from analysis.plots.higher_order import plot_higher_order
-from circuits.higher_order import HigherOrderConfig
 from spiking_obs.motor.force import DIRECTIONS
 from spiking_obs.runner.reproduce import Outcome, reproduction
 
@@ -39,7 +38,7 @@ PAPER = {
 
 def simulate(ctx) -> dict:
     """One seed's arrays (:func:`analysis.experiments.higher_order.simulate`)."""
-    return simulate_higher_order(int(ctx.seed), SIZES.pick(ctx.quick), HigherOrderConfig(),
+    return simulate_higher_order(int(ctx.seed), SIZES.pick(ctx.quick), FIG17_CIRCUIT,
                                  engine=ctx.engine)
 
 
@@ -82,7 +81,7 @@ def plot(result: dict):
               engines=("runtime", "standalone"))
 def run(ctx) -> Outcome:
     """Reproduce Fig 17 (paper size, or ``ctx.quick``) for ``ctx.seed`` on ``ctx.engine``."""
-    sizes, config = SIZES.pick(ctx.quick), HigherOrderConfig()
+    sizes, config = SIZES.pick(ctx.quick), FIG17_CIRCUIT
     result = simulate(ctx)
     demos = result["demos"]
     params = {"seed": int(ctx.seed), **vars(sizes),
