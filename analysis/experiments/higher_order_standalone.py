@@ -107,6 +107,10 @@ class StandaloneRig(Rig):
         self.net = Network(*objs, *self.loop.objects, name="fig17_net")
         self._seeds = rng_for(self.seed, "fig17", "brian2", "runs")
         self._carried: dict = {}
+        # the readout's two variables, taken once: a run_args key is a variable view, and a
+        # second view of the same variable is a new key (so set_readout can be called again)
+        self._readout_keys = None if self.circuit is None else (
+            self.circuit.readout_synapses.w_ro, self.circuit.unit.out_bias)
         self._history: dict = {}
         self.build.build(self.net, self.trial)
 
@@ -127,8 +131,9 @@ class StandaloneRig(Rig):
         """Carry a fitted attractor readout into the following runs."""
         c = self.circuit
         w, bias = c.readout_values(readout)
-        self._carried[c.readout_synapses.w_ro] = w
-        self._carried[c.unit.out_bias] = bias
+        w_key, bias_key = self._readout_keys
+        self._carried[w_key] = w
+        self._carried[bias_key] = bias
         c.fitted = True
 
     def run_trial(self, force=None, closed=False, object_label=None, watch=None, duration=None,
