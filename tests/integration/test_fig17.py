@@ -84,7 +84,9 @@ def test_fig17_quick_reproduction(tmp_path):
     m = json.loads((tmp_path / "fig17.json").read_text())
     metrics = m.get("metrics", m)
     # quick, seeds 0-2 (docs/higher_order.md §5): readout 0.04-0.09, worst free-running start
-    # 0.26-0.32, attractor / planner 26-31 / 23-26 Hz
+    # 0.26-0.32, attractor / planner 26-31 / 23-26 Hz; at Fig 17's loop gain 0.9 (issue #24 §4),
+    # quick seed 0, runtime: readout 0.07, worst start 0.26, planner F0 / decay R² 0.24 / 0.46,
+    # dorsal whole-path readout 6.3 N against shuffled 10.1 N
     assert metrics["readout_nrmse"] < 0.2
     assert metrics["free_running_nrmse_worst"] < 0.5
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0

@@ -92,7 +92,9 @@ def test_online_readout_is_the_fitted_ridge(attractor_rig):
 
 def test_dorsal_readout_beats_shuffled_control():
     """16 demonstrations toward one object: 4 directions × F0 (7, 16 N) × decay (2, 5 /s); one of
-    each direction held out. The liquid readout's start-force vector beats a shuffled control."""
+    each direction held out. The liquid readout's start-force vector beats a shuffled control
+    (whole-path readout, issue #24 §4: error ratio to shuffled 0.34, 0.34 on seed 2's two splits,
+    0.30, 0.33 on seed 3's; 0.57-0.85 with the per-sample MLP before)."""
     import brian2
 
     brian2.prefs.codegen.target = "numpy"
@@ -108,7 +110,7 @@ def test_dorsal_readout_beats_shuffled_control():
     err = np.linalg.norm(out["dorsal_estimate"] - out["dorsal_truth"], axis=1).mean()
     shuffled = np.linalg.norm(out["dorsal_estimate_shuffled"] - out["dorsal_truth"],
                               axis=1).mean()
-    assert err < 0.75 * shuffled, (err, shuffled)
+    assert err < 0.5 * shuffled, (err, shuffled)
 
 
 def test_analog_input_is_the_teacher_then_the_fed_back_readout():
