@@ -101,7 +101,8 @@ def test_fig17_quick_reproduction(tmp_path):
 @pytest.mark.long
 def test_fig17_paper_size_attractor_and_rates(tmp_path):
     """Paper size, seed 0 (docs/higher_order.md §5): readout 0.13, worst free-running start 0.42
-    (the issue's target 0.35 is not met), attractor / planner 24 / 21 Hz; the planner's MLP
+    at loop gain 1; at Fig 17's gain 0.9 (issue #24 §4) standalone seeds 0-4 0.23-0.32 (seed 0
+    0.25; the runtime engine not measured at paper size), attractor / planner 24 / 21 Hz; the planner's MLP
     (issue #24 §4) F0 R² 0.75 and decay 0.88 (runtime; standalone seeds 0-4 at least 0.73 and
     0.77), shuffled -0.15 and -0.40 (at most 0.05 over seeds 0-4: a shuffled readout fails)."""
     from spiking_obs.runner.reproduce import run_reproduction
@@ -109,7 +110,7 @@ def test_fig17_paper_size_attractor_and_rates(tmp_path):
     run_reproduction("fig17", tmp_path, seed=0, quick=False)
     metrics = json.loads((tmp_path / "fig17.json").read_text())["metrics"]
     assert metrics["readout_nrmse"] < 0.25
-    assert metrics["free_running_nrmse_worst"] < 0.6
+    assert metrics["free_running_nrmse_worst"] < 0.4
     assert max(metrics["liquid_rate_hz"][k] for k in ("attractor", "planner")) < 60.0
     assert metrics["planner_sequence_decay_r2"] > metrics["planner_sequence_decay_r2_shuffled"]
     assert metrics["planner_f0_r2"] > 0.6 and metrics["planner_decay_r2"] > 0.6
