@@ -102,7 +102,7 @@ def test_fig17_quick_reproduction(tmp_path):
 def test_fig17_paper_size_attractor_and_rates(tmp_path):
     """Paper size, seed 0 (docs/higher_order.md §5): readout 0.13, worst free-running start 0.42
     at loop gain 1; at Fig 17's gain 0.9 (issue #24 §4) standalone seeds 0-4 0.23-0.32 (seed 0
-    0.25; the runtime engine not measured at paper size), attractor / planner 24 / 21 Hz; the planner's MLP
+    0.25; runtime seed 4 0.25, planner F0 R² 0.71), attractor / planner 24 / 21 Hz; the planner's MLP
     (issue #24 §4) F0 R² 0.75 and decay 0.88 (runtime; standalone seeds 0-4 at least 0.73 and
     0.77), shuffled -0.15 and -0.40 (at most 0.05 over seeds 0-4: a shuffled readout fails)."""
     from spiking_obs.runner.reproduce import run_reproduction
