@@ -138,7 +138,8 @@ class LearnedPolicy:
     #: How many reaches :meth:`reach` keeps (the least recently used goes first): ~15 kB each.
     REMEMBERED = 4096
 
-    def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
+    def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=(), *,
+              recall: bool = True) -> tuple:
         """One reach from rest at ``start`` to ``target`` (m) under ``force`` (``None``: none).
 
         Runs ``settle`` plus ``n_periods + 1`` control periods whatever the hand does. Returns
@@ -151,12 +152,14 @@ class LearnedPolicy:
         (:data:`REMEMBERED` of them; copies), not run again: only its return value is the same,
         the network and bridge keep the state of the last reach run. Inside a recording
         session (``reproduce --export nwb``) every reach runs, so its spikes are recorded.
+        ``recall=False`` runs it whatever the memory holds (and remembers the new run);
         :meth:`forget` empties the memory.
         """
         n = check_int("LearnedPolicy.reach", "n_periods", n_periods, minimum=1)
+        check_choice("LearnedPolicy.reach", "recall", recall, (True, False))
         points = self.controller.check_points([start, target], "LearnedPolicy.reach")
         slot = None if recording.active() is not None else key_of(points, force, n, key)
-        if slot in self._reaches:
+        if recall and slot in self._reaches:
             self._reaches.move_to_end(slot)
             return tuple(a.copy() for a in self._reaches[slot])
         out = self._run_reach(start, target, force, n, key)
@@ -320,7 +323,8 @@ class StandalonePolicy(Closing):
         learns from its reaches is kept apart from the runtime engine's."""
         return (*self._store_key, "standalone")
 
-    def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=()) -> tuple:
+    def reach(self, start, target, force, n_periods: int = DURATION_PERIODS, key=(), *,
+              recall: bool = True) -> tuple:
         """:meth:`LearnedPolicy.reach` on the standalone engine: ``(time (n + 1,) s from onset,
         states (n + 1, 4), hand (n + 1, 2) m)``; :attr:`plant` ends where the reach ends."""
         if not self.open:

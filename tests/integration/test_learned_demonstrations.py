@@ -88,9 +88,9 @@ def test_readouts_learned_from_covert_rehearsals_are_kept_per_internal_model(pol
 
 def test_a_reach_asked_again_is_recalled_and_is_the_reach_run_again(policy, monkeypatch):
     """LearnedPolicy.reach remembers its reaches: the same arguments give the first run's record
-    without running the network (copies: writing into one leaves the memory whole); forgotten,
-    the reach runs again and gives that record bit for bit; other arguments, or a recording
-    session (its spikes must be recorded), run."""
+    without running the network (copies: writing into one leaves the memory whole); asked with
+    ``recall=False``, or forgotten, the reach runs again and gives that record bit for bit;
+    other arguments, or a recording session (its spikes must be recorded), run."""
     from spiking_obs import recording
 
     net = policy.experiment.network
@@ -104,8 +104,7 @@ def test_a_reach_asked_again_is_recalled_and_is_the_reach_run_again(policy, monk
     for a, b in zip(first, again):
         np.testing.assert_array_equal(a, b)
         b[...] = np.nan
-    policy.forget()
-    fresh = policy.reach(start, target, force, 60, key=("memo",))
+    fresh = policy.reach(start, target, force, 60, key=("memo",), recall=False)
     assert len(runs) == 2
     for a, b in zip(first, fresh):
         np.testing.assert_array_equal(a, b)
@@ -113,6 +112,9 @@ def test_a_reach_asked_again_is_recalled_and_is_the_reach_run_again(policy, monk
     with recording.session():
         policy.reach(start, target, force, 60, key=("memo",))
     assert len(runs) == 4
+    policy.forget()
+    policy.reach(start, target, force, 60, key=("memo",))
+    assert len(runs) == 5
 
 
 def test_the_internal_copy_is_a_replica_that_reaches_as_the_policy_does(policy):

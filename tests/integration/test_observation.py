@@ -231,9 +231,9 @@ def test_observation_runs_on_the_learned_policy_end_to_end(quick_run):
     # forward model and the map of the same agent
     start = policy.experiment.circuit.arm.forward_kinematics(r.percept.start_state[:2])
     target = r.percept.target
-    internal.forget()   # run again, not recalled from the run's reaches
-    _, states, _ = internal.reach(start, target, demo.force, T,
-                                  key=("covert", *reach_key(start, target, demo.force)))
+    _, states, _ = internal.reach(start, target, demo.force, T,   # run again, not recalled
+                                  key=("covert", *reach_key(start, target, demo.force)),
+                                  recall=False)
     models = agent_state_estimation(0, 0.05, 81, QUICK.n_reaches, prims.arm,
                                     agent_parts(0, QUICK.n_reaches)[1])
     labels = models.som.label(models.forward.predict(states[:T, :2], noise=False))
