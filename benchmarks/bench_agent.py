@@ -30,8 +30,9 @@ trained agent; else the untrained agent of the size with the fixed policy above)
 reach by reach on the runtime engine (``AgentRig.reach``) and on the standalone engine
 (``StandaloneAgentRig.reach``: one ``device.run`` each), interleaved, in the same process, with
 the standalone build's seconds (``--cold``: an empty private project directory) and the ratio
-beside the issue's target (agent RTF >= 8 on standalone). Covert observation has no standalone
-coupling: only executions are timed there.
+beside the issue's target (agent RTF >= 8 on standalone), then the same reaches as covert
+rehearsals (``AgentRig.observe`` / ``StandaloneAgentRig.observe``: the executing plant still,
+the internal copy moving; on the standalone engine the build's arm is the copy).
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_agent.py [--target cython|numpy] [--cold]
         [--seconds S] [--repeats N] [--profile-seconds S] [--quick]

@@ -6,7 +6,10 @@ AgentRig`) and its standalone build (:class:`analysis.experiments.agent_standalo
 StandaloneAgentRig`), timed reach by reach and interleaved in one process, so that the ratio
 compares the engines under the same load. RTF: simulated seconds over wall seconds of the reach
 call (the runtime's restore and ``run()`` start-up, the standalone's program start and result
-files included); "loop": over the standalone simulation loop's own CPU seconds alone.
+files included); "loop": over the standalone simulation loop's own CPU seconds alone. Both
+modes are timed: executing (:meth:`~analysis.experiments.agent.AgentRig.reach`) and observing
+(:meth:`~analysis.experiments.agent.AgentRig.observe`: covert, the executing plant still and the
+internal copy moving; on the standalone engine the build's arm is the copy).
 """
 
 from __future__ import annotations
@@ -52,11 +55,30 @@ def _reaches():
             for i, ((s, t, dirs), (f0, k)) in enumerate(zip(DEMONSTRATION_REACHES, pairs))]
 
 
-def _timed(rig, reach) -> tuple[float, object]:
+def _timed(rig, reach, mode: str = "reach") -> tuple[float, object]:
+    """Wall seconds of one execution (``mode="reach"``) or covert rehearsal (``"observe"``)."""
     start, target, force, label = reach
     t0 = time.perf_counter()
-    out = rig.reach(start, target, force, N_PERIODS, label)
+    out = getattr(rig, mode)(start, target, force, N_PERIODS, label)
     return time.perf_counter() - t0, out
+
+
+#: What is timed: the rig's method and what it is (executions; covert rehearsals, the
+#: executing plant still and the internal copy moving).
+MODES = {"reach": "executing", "observe": "observing"}
+
+
+def _round(engines, reaches, mode: str) -> tuple[dict, float, str]:
+    """One round of ``reaches`` on every engine, interleaved: wall seconds per engine, the
+    standalone loop's own seconds, the load at the start."""
+    walls = {name: 0.0 for name in engines}
+    loop, load = 0.0, _load()
+    for reach in reaches:
+        for name, rig in engines.items():
+            walls[name] += _timed(rig, reach, mode)[0]
+            if name == "standalone":
+                loop += rig.build.last_loop_s
+    return walls, loop, load
 
 
 def bench_engines(args) -> None:
@@ -82,29 +104,26 @@ def bench_engines(args) -> None:
     engines = {"standalone": standalone} if args.engine == "standalone" else {
         "runtime": runtime, "standalone": standalone}
     for rig in engines.values():        # the first reach of each compiles or starts: untimed
-        _timed(rig, reaches[0])
-    ratios = []
-    for r in range(max(1, args.repeats)):
-        walls = {name: 0.0 for name in engines}
-        loop = 0.0
-        load = _load()
-        for reach in reaches:
-            for name, rig in engines.items():
-                walls[name] += _timed(rig, reach)[0]
-                if name == "standalone":
-                    loop += standalone.build.last_loop_s
-        total = sim * len(reaches)
-        line = ", ".join(f"{name} RTF {total / w:.2f} ({w / len(reaches):.3f} s a reach)"
-                         for name, w in walls.items())
-        print(f"round {r + 1}: {len(reaches)} reaches of {sim:.2f} s: {line}; standalone loop "
-              f"RTF {total / loop:.1f} (load {load} -> {_load()})")
-        if "runtime" in walls:
-            ratios.append(walls["runtime"] / walls["standalone"])
-    rtf = sim * len(reaches) / walls["standalone"]
-    verdict = "meets" if rtf >= TARGET_RTF else "misses"
-    print(f"standalone executing RTF {rtf:.2f} (last round) {verdict} the target {TARGET_RTF:g}"
-          f" (observing: no standalone coupling, not timed)")
-    if ratios:
-        print(f"standalone / runtime speed, per round: "
-              f"{', '.join(f'{x:.1f}x' for x in ratios)} (median {np.median(ratios):.1f}x)")
+        for mode in MODES:
+            _timed(rig, reaches[0], mode)
+    rtf = {}
+    for mode, what in MODES.items():
+        ratios = []
+        for r in range(max(1, args.repeats)):
+            walls, loop, load = _round(engines, reaches, mode)
+            total = sim * len(reaches)
+            line = ", ".join(f"{name} RTF {total / w:.2f} ({w / len(reaches):.3f} s a reach)"
+                             for name, w in walls.items())
+            print(f"{what}, round {r + 1}: {len(reaches)} reaches of {sim:.2f} s: {line}; "
+                  f"standalone loop RTF {total / loop:.1f} (load {load} -> {_load()})")
+            if "runtime" in walls:
+                ratios.append(walls["runtime"] / walls["standalone"])
+        rtf[what] = sim * len(reaches) / walls["standalone"]
+        if ratios:
+            print(f"{what}: standalone / runtime speed, per round: "
+                  f"{', '.join(f'{x:.1f}x' for x in ratios)} (median {np.median(ratios):.1f}x)")
+    for what, value in rtf.items():
+        verdict = "meets" if value >= TARGET_RTF else "misses"
+        print(f"standalone {what} RTF {value:.2f} (last round) {verdict} the target "
+              f"{TARGET_RTF:g}")
     standalone.close()

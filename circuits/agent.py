@@ -408,12 +408,14 @@ class Agent:
                               fixed_length=fixed_length, force_source=force_source)
 
     def observe(self, start, targets, force: HigherOrderForce | None = None,
-                object_label: int | None = None) -> None:
+                object_label: int | None = None, *, fixed_length: bool = False) -> None:
         """Covert observation: the real arm stays frozen where it is; the internal copy starts
         at ``start`` and the motor commands (with ``force`` as in :meth:`execute`) drive it to
-        ``targets``. Then ``run()``."""
+        ``targets`` (``fixed_length`` as in :meth:`execute`). Then ``run()``; the copy's path
+        is ``internal.path()``, its labels :meth:`covert_labels`."""
         self.controller.begin("follow", start, self.controller.check_points(targets, "observe"),
-                              covert=True, force=force, object_label=object_label)
+                              covert=True, force=force, object_label=object_label,
+                              fixed_length=fixed_length)
 
     def finish(self) -> None:
         """After a ``run()``: the controller back to idle."""

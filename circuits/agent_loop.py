@@ -25,8 +25,12 @@ agent's own circuits (:func:`~circuits.agent.build_agent`'s), so that it runs un
 What the runtime controller also does every period and this coupling does not, because none of
 it reaches the arm in an execution: the proprioceptive code's rates and the planner's SOM code
 (Python state estimation), the ventral presenter (a network operation; it presents nothing in an
-execution). Those inputs stay at their built rates here. Covert observation (the internal copy)
-is not coupled.
+execution). Those inputs stay at their built rates here.
+
+Covert observation uses the same coupling: the loop's one Brian2 arm is then the internal copy
+(the encoders read it, the motor command drives it) and the executing plant is not in the build
+(:meth:`analysis.experiments.agent_standalone.StandaloneAgentRig.observe` holds its state and
+labels the copy's recorded path after the run).
 """
 
 from __future__ import annotations

@@ -471,6 +471,7 @@ class InternalArmModel:
         self._states = np.zeros((0, 4))
         self._labels: list[np.ndarray] = []
         self._hands: list[np.ndarray] = []
+        self._path: list[np.ndarray] = []     # copy 0's state at each label (driven use)
         self._torque0 = np.zeros(2)
         self._on_trial_end = None
         #: Optional ``rehearse(start_state, target, force) -> states (n_steps + 1, 4)``: the
@@ -503,6 +504,7 @@ class InternalArmModel:
         self._states = np.tile(self._start, (len(self.forces), 1))
         self._labels.clear()
         self._hands.clear()
+        self._path.clear()
         self._plan = None
         if self.rehearse is not None and self.forces:
             self._plan = np.stack([np.asarray(self.rehearse(self._start, self.target, f), float)
@@ -530,7 +532,20 @@ class InternalArmModel:
         labels = self.models.som.label(hands)
         self._hands.append(hands)
         self._labels.append(labels)
+        self._path.append(self._states[0].copy())
         return int(labels[0])
+
+    def path(self) -> np.ndarray:
+        """Copy 0's state ``(q1, q2, q̇1, q̇2)`` at each period :meth:`label_now` labelled, shape
+        ``(T, 4)`` (rad, rad/s; ``driven`` use, since the last :meth:`reset`)."""
+        return np.array(self._path, dtype=float).reshape(-1, 4)
+
+    def label_states(self, states) -> np.ndarray:
+        """The labels :meth:`label_now` gives copy 0 at each of ``states`` ``(T, 4)``: the map's
+        label of the forward model's noise-free estimate of the hand, shape ``(T,)`` (to label
+        a copy's path recorded elsewhere, e.g. by the standalone engine)."""
+        q = np.asarray(states, dtype=float).reshape(-1, 4)[:, :2]
+        return np.asarray(self.models.som.label(self.models.forward.predict(q, noise=False)), int)
 
     def step(self, tau) -> None:
         """Advance copy 0 over one period with joint torque ``tau`` (N·m), held."""

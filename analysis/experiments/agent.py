@@ -53,7 +53,7 @@ from spiking_obs.engine import coupling, register
 from spiking_obs.runtime import check_engine, frozen_gc, rng_for
 
 __all__ = ["trained_agent_config", "trained_agent", "load_policy", "load_attractor", "AgentRig",
-           "agent_rig", "AgentReach", "checked_reach"]
+           "agent_rig", "AgentReach", "CovertReach", "checked_reach"]
 
 
 def trained_agent_config(quick: bool, observation: ObservationConfig | None = None
@@ -180,6 +180,35 @@ class AgentReach:
     force: AttractorForce | None
 
 
+@dataclasses.dataclass(frozen=True)
+class CovertReach:
+    """One covert rehearsal on the agent (:meth:`AgentRig.observe`): the internal copy's reach,
+    arrays in SI units.
+
+    Attributes
+    ----------
+    time : ndarray (n + 1,)
+        Seconds from movement onset, one row per control period.
+    states : ndarray (n + 1, 4)
+        The internal copy's state (rad, rad/s) at those periods (row 0: at rest at the start).
+    hand : ndarray (n + 1, 2)
+        The copy's hand (m, its kinematics).
+    labels : ndarray (n,) of int
+        The covert labels: the map's label of the forward model's estimate of the copy's hand at
+        each of the ``n`` periods from onset (:meth:`circuits.observation.InternalArmModel.
+        label_now`).
+    plant : ndarray (2, 4)
+        The executing plant's state before and after the rehearsal (equal, bit for bit: covert
+        mode never moves it).
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    hand: np.ndarray
+    labels: np.ndarray
+    plant: np.ndarray
+
+
 class AgentRig:
     """The trained agent and the ``Network`` that runs it (the experiment owns it): every
     execution of Figs 19/20 is :meth:`reach` here.
@@ -280,6 +309,40 @@ class AgentRig:
                                   f"{len(applied)} periods, expected {n}")
             recorded = AttractorForce(applied, force.f0, force.decay, force.direction, dt)
         return AgentReach(time_s, states, hand, recorded)
+
+
+    def observe(self, start, target, force: HigherOrderForce | None, n_periods: int,
+                object_label: int | None = None, *, key=()) -> CovertReach:
+        """One covert rehearsal in the agent's covert mode (:meth:`circuits.agent.Agent.observe`):
+        the executing arm (:attr:`plant`) stays where it is, checked by the controller every
+        control period (a :class:`~spiking_obs.errors.PlantError` if it moved) and compared
+        here before and after; the internal copy starts at rest at ``start`` and the same motor
+        command, with ``force``'s attractor force live as in :meth:`reach`, drives it to
+        ``target`` for ``settle + n_periods + 1`` control periods. The arguments, checks and
+        draws are :meth:`reach`'s (the same ``key`` draws the same spikes: the copy then moves
+        as the execution would). Returns a :class:`CovertReach`."""
+        agent, net = self.agent, self.network
+        n, start, target, drive, seed = checked_reach("AgentRig.observe", agent, start, target,
+                                                      force, n_periods, "attractor", key)
+        net.restore(self.STATE)
+        before = np.array(self.plant.state, dtype=float, copy=True)
+        brian2.seed(seed)
+        agent.observe(start, [target], force=drive, object_label=object_label,
+                      fixed_length=True)
+        onset = agent.controller.onset_period()
+        dt = agent.config.reaching.control_period_s
+        try:
+            with frozen_gc():
+                net.run((onset + n + 1) * dt * second, namespace={})
+        finally:
+            agent.finish()
+        # the copy's state at the start of each period from onset (the controller labels it
+        # then, before the period's torque steps it)
+        states = agent.internal.path()[onset:]
+        time_s, states, hand = reach_record("AgentRig.observe", agent.reaching.arm, states, n, dt)
+        labels = agent.covert_labels()[onset:onset + n].copy()
+        plant = np.stack([before, np.array(self.plant.state, dtype=float, copy=True)])
+        return CovertReach(time_s, states, hand, labels, plant)
 
 
 def agent_rig(seed: int, quick: bool, *, observation: ObservationConfig | None = None,

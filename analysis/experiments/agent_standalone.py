@@ -10,7 +10,8 @@ the trained values (the distance readout, the actor and critic weights, the attr
 and the reach's inputs (start, target, the force's coded ``(F0, decay)``, its direction, the
 object label, the seed of the run's ``rand()``) in ``run_args``. :meth:`StandaloneAgentRig.reach`
 has :meth:`AgentRig.reach`'s arguments and returns an :class:`~analysis.experiments.agent.
-AgentReach`.
+AgentReach`; :meth:`StandaloneAgentRig.observe` is the covert rehearsal of
+:meth:`AgentRig.observe` on the same build (the build's arm is then the internal copy).
 
 Differences by design, measured in tests/integration/test_agent_standalone.py and
 docs/performance.md §8: the spike draws come from another generator (the run's ``rand()``, seeded
@@ -27,7 +28,7 @@ import brian2
 import numpy as np
 from brian2 import Network, second
 
-from analysis.experiments.agent import AgentReach, AgentRig, checked_reach
+from analysis.experiments.agent import AgentReach, AgentRig, CovertReach, checked_reach
 from analysis.experiments.demonstrations import _Plant
 from analysis.experiments.reaching import reach_record
 from analysis.experiments.store import key_of
@@ -140,26 +141,51 @@ class StandaloneAgentRig(Closing):
         and return); one run of the build. ``key``: after the seed, the key of the run's seed
         (the runtime rig's Brian2 seed of the same reach; Brian2's runtime generator is seeded
         with it too, so that runtime Networks beside it draw on from the same state)."""
+        out = self._run("StandaloneAgentRig.reach", start, target, force, n_periods,
+                        object_label, key, force_source)
+        self.plant.state = out.states[-1].copy()
+        return out
+
+    def observe(self, start, target, force: HigherOrderForce | None, n_periods: int,
+                object_label: int | None = None, *, key=()) -> CovertReach:
+        """:meth:`AgentRig.observe <analysis.experiments.agent.AgentRig.observe>` on the
+        standalone engine (the same arguments, checks, draws and return): covert mode is a run
+        of the same build whose one Brian2 arm is the internal copy (the encoders read it, the
+        motor command drives it), while the executing plant (:attr:`plant`) is not in the
+        build: its state is held here and compared before and after. The covert labels are
+        those the runtime controller gives period by period (the agent's own forward model
+        and map, :meth:`circuits.observation.InternalArmModel.label_states`), applied to the
+        copy's recorded states after the run: in covert mode they reach only the planner's
+        SOM code, which this coupling does not drive (module docstring)."""
+        before = np.array(self.plant.state, dtype=float, copy=True)
+        out = self._run("StandaloneAgentRig.observe", start, target, force, n_periods,
+                        object_label, key, "attractor")
+        labels = self.agent.internal.label_states(out.states[:-1])
+        plant = np.stack([before, np.array(self.plant.state, dtype=float, copy=True)])
+        return CovertReach(out.time, out.states, out.hand, labels, plant)
+
+    def _run(self, who: str, start, target, force, n_periods, object_label, key,
+             force_source: str) -> AgentReach:
+        """One run of the build (:meth:`reach`, :meth:`observe`): the reach from rest at
+        ``start``; :attr:`plant` is not touched."""
         if not self.open:
-            raise EngineError("StandaloneAgentRig.reach: the build was closed (another "
-                              "standalone build opened since); build the rig again")
+            raise EngineError(f"{who}: the build was closed (another standalone build opened "
+                              f"since); build the rig again")
         agent, loop = self.agent, self.loop
-        n, start, target, drive, seed = checked_reach("StandaloneAgentRig.reach", agent, start,
-                                                      target, force, n_periods, force_source, key)
+        n, start, target, drive, seed = checked_reach(who, agent, start, target, force,
+                                                      n_periods, force_source, key)
         onset = agent.config.reaching.settle_periods
         if onset + n + 1 > loop.inputs.n_samples:
-            raise ConfigError(f"StandaloneAgentRig.reach.n_periods: at most "
-                              f"{loop.inputs.n_samples - onset - 1} control periods (the build's "
-                              f"{LONGEST_REACH_S} s), got {n}")
+            raise ConfigError(f"{who}.n_periods: at most {loop.inputs.n_samples - onset - 1} "
+                              f"control periods (the build's {LONGEST_REACH_S} s), got {n}")
         brian2.seed(seed)
         live = drive if force_source == "attractor" else None
         args = self._reach_args(start, target, force, live, object_label, onset, n, seed)
         self.wall_s += self.build.run({**self._carried, **args})
         dt = agent.config.reaching.control_period_s
         self.simulated_s += (onset + n + 1) * dt
-        time_s, states, hand = reach_record("StandaloneAgentRig.reach", agent.reaching.arm,
+        time_s, states, hand = reach_record(who, agent.reaching.arm,
                                             loop.reaching.arm_states()[onset:], n, dt)
-        self.plant.state = states[-1].copy()
         recorded = None
         if live is not None:
             recorded = AttractorForce(loop.applied_force(onset, n), force.f0, force.decay,

@@ -118,3 +118,29 @@ def test_with_a_force_the_engines_execute_alike(rigs):
         assert b.force.magnitudes[0] > a.force.magnitudes[0]
     assert np.mean(cross) < 0.02
     assert np.mean(cross) < 2.0 * np.mean(within)
+
+
+@pytest.mark.cython
+def test_covert_observation_never_moves_the_executing_plant_on_either_engine(rigs):
+    """Covert mode on each engine: the internal copy reaches while the executing plant stays
+    where the last execution left it, compared on the plant's own state (bit for bit). With
+    the same key the copy moves as the execution does (runtime: the same draws, so the same
+    path; a force bends both), and without a force the engines' copies agree as their
+    executions do (test above) and give the same covert labels."""
+    runtime, standalone = rigs
+    start, target, force, label = FORCED[1]
+    for rig in rigs:
+        executed = rig.reach(*FORCED[0][:2], None, N)     # the plant ends at that target
+        ended = np.array(rig.plant.state, copy=True)
+        np.testing.assert_array_equal(ended, executed.states[-1])
+        covert = rig.observe(start, target, force, N, label)
+        np.testing.assert_array_equal(covert.plant[0], ended)
+        np.testing.assert_array_equal(covert.plant[1], ended)
+        np.testing.assert_array_equal(rig.plant.state, ended)
+        assert np.hypot(*(covert.hand[-1] - covert.hand[0])) > 0.4   # the copy reached
+        again = rig.reach(start, target, force, N, label)
+        np.testing.assert_allclose(covert.hand, again.hand, rtol=0, atol=1e-12)
+        assert covert.labels.shape == (N,)
+    a, b = (rig.observe(start, target, None, N) for rig in rigs)
+    np.testing.assert_allclose(b.hand, a.hand, rtol=0, atol=1e-8)
+    np.testing.assert_array_equal(b.labels, a.labels)
