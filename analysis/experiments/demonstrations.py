@@ -21,11 +21,13 @@ docs/learned_demonstrations.md.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
-import os
+import json
 import tempfile
 import time
 from collections import OrderedDict
+from pathlib import Path
 
 import brian2
 import numpy as np
@@ -33,7 +35,7 @@ from brian2 import Quantity, second
 
 from analysis.experiments.reaching import ReachingExperiment, reach_record
 from analysis.experiments.store import STORE, key_of
-from circuits.reaching import DemonstratingController, ReachingConfig
+from circuits.reaching import DemonstratingController, ReachingConfig, TrainingReport
 from spiking_obs.config import check_array, check_choice, check_int
 from spiking_obs.engine import Closing, check_engine
 from spiking_obs.errors import ConfigError, EngineError
@@ -100,18 +102,44 @@ class LearnedPolicy:
         state (every Brian2 variable, undelivered spikes, the clocks) restored into it through
         Brian2's ``store``/``restore``. Its own arm, bridge and ``Network``; it reaches as this
         policy does, bit for bit (tests/integration/test_learned_demonstrations.py)."""
-        exp = ReachingExperiment(self.experiment.training, seed=self.seed)
         with tempfile.TemporaryDirectory() as tmp:
-            path = os.path.join(tmp, "learned_policy.pickle")
-            net = self.experiment.network
-            net.restore("learned_policy")
-            # after a run Brian2 keeps the network's time as a view of its clock's, which
-            # cannot be pickled: the same time as a number
-            net.t_ = float(net.t / second)
-            net.store("learned_policy", filename=path)
-            exp.network.restore("learned_policy", filename=path)
+            path = Path(tmp) / "policy"
+            self.save(path)
+            twin = LearnedPolicy.load(path, self.experiment.training, self.seed)
+        twin.training_wall_s = 0.0
+        return twin
+
+    def save(self, path) -> None:
+        """Write this trained policy into the new directory ``path``: the trained network's
+        stored state (Brian2's ``Network.store`` file, a pickle: ``state.pickle``) and what its
+        training did (``training.json``). :meth:`load` reads it back into a new build of the
+        same circuit (the disk store of :func:`trained_policy`)."""
+        path = Path(path)
+        path.mkdir()
+        net = self.experiment.network
+        net.restore("learned_policy")
+        # after a run Brian2 keeps the network's time as a view of its clock's, which cannot
+        # be pickled: the same time as a number
+        net.t_ = float(net.t / second)
+        net.store("learned_policy", filename=str(path / "state.pickle"))
+        report = None if self.report is None else dataclasses.asdict(self.report)
+        (path / "training.json").write_text(json.dumps(
+            {"training_wall_s": self.training_wall_s, "report": report}))
+
+    @classmethod
+    def load(cls, path, config: ReachingConfig, seed: int) -> LearnedPolicy:
+        """The policy :meth:`save` wrote into ``path``, trained with ``config`` from ``seed``:
+        the circuit built again from them (the same structure), the trained state restored
+        into it (every Brian2 variable, undelivered spikes, the clocks). It reaches as the
+        saved policy did, bit for bit (tests/integration/test_learned_demonstrations.py).
+        Only read what this package wrote: the state file is a pickle."""
+        path = Path(path)
+        exp = ReachingExperiment(config, seed=int(seed))
+        exp.network.restore("learned_policy", filename=str(path / "state.pickle"))
         exp.distance.fitted = True     # its readout weights came with the state
-        return LearnedPolicy(exp, 0.0, self.report)
+        record = json.loads((path / "training.json").read_text())
+        report = None if record["report"] is None else TrainingReport(**record["report"])
+        return cls(exp, record["training_wall_s"], report)
 
     def store_key(self) -> tuple:
         """What the policy depends on: its seed and its reaching config (the store's key)."""
@@ -410,10 +438,19 @@ POLICY_ROLES = ("executing", "internal")
 
 def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
                    role: str = "executing", engine: str | None = None):
-    """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per process
-    and ``role`` (:data:`POLICY_ROLES`: ``"internal"`` is a second instance, its own arm and
-    network, the executing policy's :meth:`~LearnedPolicy.replica`: what a second training
-    would give, bit for bit, at no training cost).
+    """The reaching policy of agent ``seed``, trained as Fig 16 trains it, once per machine and
+    code version, and kept once per process and ``role`` (:data:`POLICY_ROLES`: ``"internal"``
+    is a second instance, its own arm and network, the executing policy's
+    :meth:`~LearnedPolicy.replica`: what a second training would give, bit for bit, at no
+    training cost).
+
+    The first process trains it and writes it to the disk store (:meth:`~analysis.experiments.
+    store.Store.persistent`, :func:`~analysis.experiments.store.default_directory`;
+    :meth:`LearnedPolicy.save`); every later one loads it (:meth:`LearnedPolicy.load`): the
+    figures of a sweep, a notebook's kernel, the test workers. Why: the paper-size policy takes
+    about a minute to train and a sweep runs each figure of a seed as its own task. The key is
+    the seed, the configs and the package sources' digest. Inside an export (``--export nwb``)
+    it is trained afresh, so that its spikes are recorded.
 
     ``quick``: Fig 16's ``--quick`` sizes (a 100-neuron distance liquid, 6 s of distance
     training, the reduced four-start task); else the paper size (the 200-neuron liquid, 30 s,
@@ -439,14 +476,19 @@ def trained_policy(seed: int, quick: bool, config: ReachingConfig | None = None,
         report = exp.train_policy(blocks)
         return LearnedPolicy(exp, time.perf_counter() - start, report)
 
+    def executing() -> LearnedPolicy:
+        if recording.active() is not None:     # an export records the training's spikes
+            return STORE.get("reaching.policy", key, train)
+        return STORE.persistent("reaching.policy", key, train, LearnedPolicy.save,
+                                lambda path: LearnedPolicy.load(path, config, int(seed)))
+
     check_choice("trained_policy", "role", role, POLICY_ROLES)
     key = (int(seed), config, blocks)
     if check_engine(engine) == "standalone":
-        return _standalone_policy(key, lambda: STORE.get("reaching.policy", key, train), role)
+        return _standalone_policy(key, executing, role)
     if role == "executing":
-        return STORE.get("reaching.policy", key, train)
-    return STORE.get("reaching.policy", key + (role,), lambda: STORE.get(
-        "reaching.policy", key, train).replica())
+        return executing()
+    return STORE.get("reaching.policy", key + (role,), lambda: executing().replica())
 
 
 #: The process's open standalone policy, by its trained_policy key's digest: its build holds the

@@ -14,15 +14,19 @@ of its own runs, never an empty record because an earlier figure of the same pro
 them (Fig 19 after Fig 18). That includes trained parts kept here (policies, the attractor,
 readouts): an export trains them again, so every network it runs carries the export's monitors;
 the cost of an export is its runs and their training. A trained artefact can also persist on disk
-(:meth:`Store.persistent`) under a key that includes :func:`code_digest`, the digest of the
-package sources, so a code change never reuses an old artefact.
+(:meth:`Store.persistent`, under :func:`default_directory`) under a key that includes
+:func:`code_digest`, the digest of the package sources, so a code change never reuses an old
+artefact. The trained reaching policy is one (:func:`analysis.experiments.demonstrations.
+trained_policy`): trained once per machine and code version, loaded by every later process.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import os
+import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
@@ -33,7 +37,7 @@ from brian2 import Quantity
 from spiking_obs import recording
 from spiking_obs.errors import ConfigError
 
-__all__ = ["Store", "STORE", "key_of", "code_digest"]
+__all__ = ["Store", "STORE", "key_of", "code_digest", "default_directory"]
 
 T = TypeVar("T")
 
@@ -74,9 +78,11 @@ def key_of(*parts: Any) -> str:
     return hashlib.sha256(repr(_canonical(parts)).encode()).hexdigest()
 
 
+@functools.lru_cache(maxsize=1)
 def code_digest() -> str:
     """The sha256 of every ``.py`` file of the packages (paths and contents): the code version of
-    a persisted artefact."""
+    a persisted artefact. Read once per process, as the code was imported (an edit made while a
+    process runs does not relabel what that process makes)."""
     top = Path(__file__).resolve().parents[2]
     h = hashlib.sha256()
     for package in _SOURCES:
@@ -86,20 +92,32 @@ def code_digest() -> str:
     return h.hexdigest()
 
 
+def default_directory() -> Path | None:
+    """Where persistent artefacts live by default: ``$SPIKING_OBS_STORE`` (``"none"``: nowhere,
+    each process keeps its own), else ``$XDG_CACHE_HOME/spiking_obs/store`` (``~/.cache`` by
+    default; the system temp dir where there is no home). Why on disk by default: a trained
+    policy takes minutes to train (Fig 16's paper policy ~12 min) and every process that needs
+    it (each figure of a sweep, a notebook's kernel, each test worker) would train it again."""
+    env = os.environ.get("SPIKING_OBS_STORE")
+    if env:
+        return None if env == "none" else Path(env)
+    home = os.path.expanduser("~")
+    cache = os.environ.get("XDG_CACHE_HOME") or (
+        tempfile.gettempdir() if home == "~" else os.path.join(home, ".cache"))
+    return Path(cache) / "spiking_obs" / "store"
+
+
 class Store:
     """Values computed once per key: in memory for the process, optionally on disk.
 
     Parameters
     ----------
     directory : path, optional
-        Where :meth:`persistent` artefacts live. Default ``$SPIKING_OBS_STORE``, else none (a
-        persistent artefact is then kept for the process only).
+        Where :meth:`persistent` artefacts live. Default :func:`default_directory`.
     """
 
     def __init__(self, directory: str | os.PathLike | None = None):
-        env = os.environ.get("SPIKING_OBS_STORE")
-        self.directory = Path(directory) if directory is not None else (
-            Path(env) if env else None)
+        self.directory = Path(directory) if directory is not None else default_directory()
         self._values: dict[tuple, Any] = {}   # (kind, key digest[, session number]) -> value
 
     def get(self, kind: str, key: tuple, make: Callable[[], T]) -> T:

@@ -139,6 +139,34 @@ def test_the_internal_copy_is_a_replica_that_reaches_as_the_policy_does(policy):
     assert np.linalg.norm(hand[-1] - target) < 0.1 < np.linalg.norm(hand[0] - target)
 
 
+def test_a_trained_policy_on_disk_is_loaded_not_trained_again(policy, tmp_path, monkeypatch):
+    """A later process finds the trained policy in the disk store (``Store.persistent``, keyed
+    by the seed, the configs and the code's digest) and loads it instead of training: with
+    training made to fail, ``trained_policy`` still returns a policy, and it reaches as the
+    trained one does, bit for bit."""
+    import analysis.experiments.demonstrations as demo
+    from analysis.experiments.reaching import ReachingExperiment, quick_blocks, quick_config
+    from analysis.experiments.store import Store
+
+    key = (0, quick_config(), quick_blocks())        # trained_policy's key of the quick policy
+    Store(tmp_path).persistent("reaching.policy", key, lambda: policy, demo.LearnedPolicy.save,
+                               None)                 # what the first process wrote
+    assert len(list((tmp_path / "reaching.policy").iterdir())) == 1
+
+    def no_training(*args, **kwds):
+        raise AssertionError("trained again")
+
+    monkeypatch.setattr(ReachingExperiment, "train_policy", no_training)
+    monkeypatch.setattr(demo, "STORE", Store(tmp_path))   # a later process: memory empty
+    loaded = trained_policy(0, True)
+    assert loaded is not policy and loaded.report == policy.report
+    force = HigherOrderForce(14.0, 3.0, "up")
+    start, target = (-0.3, 1.0), (0.3, 1.2)
+    _, own, _ = policy.reach(start, target, force, key=("disk",))
+    _, again, _ = loaded.reach(start, target, force, key=("disk",))
+    np.testing.assert_array_equal(again, own)
+
+
 def test_the_policy_on_the_standalone_engine(policy):
     """trained_policy(..., engine="standalone"): the trained weights and the trained liquid's
     state in a standalone build (LearnedPolicy.on_standalone). A reach there is the runtime

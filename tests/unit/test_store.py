@@ -161,7 +161,14 @@ def test_the_trained_policy_key_holds_seed_size_and_config(monkeypatch):
             return None
 
     monkeypatch.setattr(demonstrations, "ReachingExperiment", Fake)
-    monkeypatch.setattr(demonstrations, "LearnedPolicy", lambda exp, *a: exp)
+    class Policy:
+        def __init__(self, exp, *args):
+            self.experiment = exp
+
+        save = load = None
+
+    monkeypatch.setattr(demonstrations, "LearnedPolicy", Policy)
+    monkeypatch.setenv("SPIKING_OBS_STORE", "none")       # memory only: nothing to save
     monkeypatch.setattr(demonstrations, "STORE", Store())
     a = demonstrations.trained_policy(0, True)
     assert demonstrations.trained_policy(0, True) is a
@@ -175,3 +182,15 @@ def test_one_size_convention():
     assert (table.pick(False), table.pick(True), table.pick(False, sweep=True),
             table.pick(True, sweep=True)) == ("P", "Q", "S", "Q")
     assert SizeTable(paper="P", quick="Q").pick(False, sweep=True) == "P"
+
+
+def test_the_default_directory_is_the_users_cache_or_the_environments(monkeypatch, tmp_path):
+    from analysis.experiments.store import default_directory
+
+    monkeypatch.delenv("SPIKING_OBS_STORE", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    assert default_directory() == tmp_path / "spiking_obs" / "store"
+    monkeypatch.setenv("SPIKING_OBS_STORE", str(tmp_path / "mine"))
+    assert default_directory() == tmp_path / "mine"
+    monkeypatch.setenv("SPIKING_OBS_STORE", "none")
+    assert default_directory() is None and Store().directory is None
