@@ -118,9 +118,12 @@ __all__ = ["ENGINES", "ENGINE_NOTE", "DEMONSTRATION_REACHES", "demonstration_set
            "setting_options", "DEFAULT_OPTIONS", "NonLearningPlanner", "parameter_grid",
            "demonstration_forces", "GRID_SHAPE", "REST_VIEWS"]
 
-#: What the covert rehearsals reach with: the internal model's reference controller, or the
-#: trained spiking reaching policy (``"policy"``, with the planner learner only).
-INTERNAL_MODELS = ("reference", "policy")
+#: What the covert rehearsals reach with: the internal model's reference controller, the
+#: trained spiking reaching policy (``"policy"``, its internal copy, the analytic force added),
+#: or the agent itself in its covert mode (``"agent"``: its reaching circuit drives its internal
+#: copy of the arm and its attractor produces the rehearsed force live, as in an execution;
+#: with the learned demonstrator, whose agent it is). The last two with the planner learner only.
+INTERNAL_MODELS = ("reference", "policy", "agent")
 
 #: What the planning liquid's analog input carries (:class:`ObservationExperiment`
 #: ``planner_input``): the trained attractor's free-running readout of the parameters a copy is
@@ -134,7 +137,8 @@ SETTINGS = {
     "demonstrator": Setting(str, "who demonstrates and executes: the reference reaching "
                             "controller or the trained reaching policy", choices=DEMONSTRATORS),
     "internal_model": Setting(str, "what the covert rehearsals reach with: the reference "
-                              "controller or the trained reaching policy",
+                              "controller, the trained reaching policy, or the agent in its "
+                              "covert mode (the attractor's force live)",
                               choices=INTERNAL_MODELS),
     "planner_input": Setting(str, "what the planning liquid's analog input carries: the "
                              "trained attractor's readout or the analytic force F0 exp(-k t) (a "
@@ -404,6 +408,13 @@ class ObservationExperiment:
         the executions, its readout recorded free running for the executed parameters and
         replayed (:meth:`attractor_force`; :func:`run_set` always gives one). Default ``None``:
         the analytic force (for tests of the observation alone; no figure executes so).
+    covert_agent : bool
+        Rehearse covertly on the :attr:`agent` in its covert mode (``internal_model="agent"``;
+        the planner learner only): every candidate of a covert trial is the agent's
+        :meth:`~analysis.experiments.agent.AgentRig.observe` from the start under the
+        candidate's parameters, the force produced live by its attractor told the seen object
+        class, the executing arm frozen and checked every period, and the internal copies
+        follow it. Default ``False``.
     planner_input : str
         :data:`PLANNER_INPUTS`: ``"attractor"`` (default) makes the planning liquid's analog
         input the readout of ``attractor``, one free-running copy per planner copy
@@ -415,7 +426,7 @@ class ObservationExperiment:
                  config: ObservationConfig | None = None, n_reaches: int = 60, prims=None,
                  forward=None, agent: AgentRig | None = None, internal_policy=None,
                  learner_type=PlannerLearner, attractor: TrainedAttractor | None = None,
-                 planner_input: str = "attractor"):
+                 planner_input: str = "attractor", covert_agent: bool = False):
         self.seed = int(seed)
         self.noise_sd = float(noise_sd)
         if attractor is not None and not isinstance(attractor, TrainedAttractor):
@@ -444,6 +455,16 @@ class ObservationExperiment:
             "ObservationExperiment", internal_policy, "internal_policy",
             "internal_model='policy'")
         self.config = ObservationConfig() if config is None else config
+        check_choice("ObservationExperiment", "covert_agent", covert_agent, (True, False))
+        if covert_agent and (agent is None or self.internal_policy is not None
+                             or self.config.learner != "planner"):
+            raise ConfigError("ObservationExperiment.covert_agent: rehearsing on the agent needs "
+                              "an agent, no internal_policy and learner='planner', got agent="
+                              f"{agent!r}, internal_policy={internal_policy!r}, learner="
+                              f"{self.config.learner!r}")
+        self.covert_agent = bool(covert_agent)
+        #: the object class the covert rehearsals tell the agent's attractor (observe_planner)
+        self._object_label: int | None = None
         if self.internal_policy is not None and self.config.learner != "planner":
             raise ConfigError("ObservationExperiment.internal_policy: covert rehearsals on the "
                               "policy need learner='planner' (the 'lm' learner rehearses inside "
@@ -455,8 +476,9 @@ class ObservationExperiment:
                                              self.prims.arm, forward)
         # what the agent learns from its own covert rehearsals depends on what it rehearses
         # with: readouts are cached per internal model (the policy object is one per process)
-        internal = "reference" if self.internal_policy is None else (
-            "policy", self.internal_policy.store_key())
+        internal = ("agent", agent.store_key()) if self.covert_agent else (
+            "reference" if self.internal_policy is None else (
+                "policy", self.internal_policy.store_key()))
         # ... and on the attractor whose readout the planning liquid reads
         self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config, internal,
                              None if self._planner_attractor is None
@@ -497,6 +519,8 @@ class ObservationExperiment:
         self._plant_log: list[tuple[np.ndarray, np.ndarray]] = []
         if self.internal_policy is not None:
             self.pathway.internal.rehearse = self._policy_rehearsal
+        if self.covert_agent:
+            self.pathway.internal.rehearse = self._agent_rehearsal
 
     def _policy_rehearsal(self, start_state, target, force) -> np.ndarray:
         """The trained policy's covert reach under ``force``: states (n_steps + 1, 4)."""
@@ -506,6 +530,14 @@ class ObservationExperiment:
             start, target, force, self.config.n_steps,
             key=("covert", *reach_key(start, target, force)))
         return states
+
+    def _agent_rehearsal(self, start_state, target, force) -> np.ndarray:
+        """The agent's covert rehearsal of ``force`` (:meth:`~analysis.experiments.agent.
+        AgentRig.observe`, told the seen object class): the copy's states (n_steps + 1, 4)."""
+        start = self.agent.agent.reaching.arm.forward_kinematics(np.asarray(start_state)[:2])
+        out = self.agent.observe(start, target, force, self.config.n_steps,
+                                 self._object_label, key=("covert",))
+        return out.states
 
     def _trial(self) -> None:
         with frozen_gc():
@@ -677,6 +709,7 @@ class ObservationExperiment:
         ``object_label``: the class the higher-order pathway receives (the ventral stream's)."""
         c = self.config
         seen = int(object_label)
+        self._object_label = seen
         T, m = c.n_steps, c.planner.copies
         perceived, perceived_labels = percept.hand, percept.labels
         learner = self.learner_type(c, self.models.side)
@@ -1033,10 +1066,12 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     policy if ``sizes.quick_policy``, trained once per process); ``"reference"`` demonstrates
     with the reference reaching controller and executes with it on the estimated hand. The
     parameter draws are the same for both. ``internal_model`` (:data:`INTERNAL_MODELS`): the
-    covert rehearsals on the internal model's reference controller (default) or on the agent's
-    internal copy of the trained policy (``"policy"``: a second instance, its own arm and
+    covert rehearsals on the internal model's reference controller, on the agent's internal
+    copy of the trained policy (``"policy"``, default: a second instance, its own arm and
     network, :func:`~analysis.experiments.demonstrations.trained_policy` ``role="internal"``;
-    :class:`ObservationExperiment` ``internal_policy``).
+    :class:`ObservationExperiment` ``internal_policy``), or on the agent in its covert mode
+    (``"agent"``: the executing agent's reaching circuit drives its internal copy, the force
+    produced live by its attractor; :class:`ObservationExperiment` ``covert_agent``).
 
     ``planner_input`` (:data:`PLANNER_INPUTS`): what the planning liquid's analog input
     carries, the attractor's readout (default) or the analytic force.
@@ -1063,6 +1098,10 @@ def run_set(seed: int, sizes: Sizes, *, noise_sd: float = 0.05, n_labels: int = 
     config = ObservationConfig() if config is None else config
     check_choice("run_set", "demonstrator", demonstrator, DEMONSTRATORS)
     check_choice("run_set", "internal_model", internal_model, INTERNAL_MODELS)
+    if internal_model == "agent" and demonstrator != "learned":
+        raise ConfigError(f"run_set.internal_model: 'agent' rehearses on the agent of the "
+                          f"learned demonstrator; accepted with demonstrator='learned', got "
+                          f"demonstrator={demonstrator!r}")
     check_choice("run_set", "planner_input", planner_input, PLANNER_INPUTS)
     engine = check_engine(engine)
     key = (seed, sizes, float(noise_sd), int(n_labels), config, demonstrator, internal_model,
@@ -1094,7 +1133,7 @@ def _run_set(seed, sizes, noise_sd, n_labels, config, demonstrator, internal_mod
             s, noise_sd=noise_sd, n_labels=n_labels, config=config,
             n_reaches=sizes.n_reaches, prims=prims, forward=forward, agent=agent,
             internal_policy=internal, learner_type=learner_type, attractor=attractor,
-            planner_input=planner_input)
+            planner_input=planner_input, covert_agent=internal_model == "agent")
         demos = demonstration_set(ex.prims, sizes.n_demos, rng_for(s, "demonstrations"),
                                   config=config, demonstrator=demonstrator, policy=policy)
         seen = _seen_objects(s, demos, sizes.n_views)

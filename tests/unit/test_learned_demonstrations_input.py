@@ -60,14 +60,24 @@ def test_an_unknown_internal_model_and_the_lm_learner_on_the_policy_are_refused(
 
     sizes = Sizes(n_seeds=1, n_demos=1, n_trials=1)
     with pytest.raises(ConfigError, match=r"run_set.internal_model: expected one of "
-                                          r"\['policy', 'reference'\], got 'mirror'"):
+                                          r"\['agent', 'policy', 'reference'\], got 'mirror'"):
         run_set(0, sizes, internal_model="mirror")
     with pytest.raises(ConfigError, match=r"setting internal_model: expected str in "
-                                          r"\['reference', 'policy'\], got 'copy'"):
+                                          r"\['reference', 'policy', 'agent'\], got 'copy'"):
         run_reproduction("fig18", str(tmp_path), quick=True, settings={"internal_model": "copy"})
     with pytest.raises(ConfigError, match=r"ObservationExperiment.internal_policy: "
                                           r"internal_model='policy' needs .*got 'p'"):
         ObservationExperiment(0, internal_policy="p", config=ObservationConfig(learner="lm"))
+    # rehearsing on the agent's covert mode needs the agent (the learned demonstrator's)
+    with pytest.raises(ConfigError, match=r"run_set.internal_model: 'agent' rehearses on the "
+                                          r"agent .*got demonstrator='reference'"):
+        run_set(0, sizes, internal_model="agent", demonstrator="reference")
+    with pytest.raises(ConfigError, match=r"ObservationExperiment.covert_agent: rehearsing on "
+                                          r"the agent needs an agent.*agent=None"):
+        ObservationExperiment(0, covert_agent=True)
+    with pytest.raises(ConfigError, match=r"ObservationExperiment.covert_agent: expected one "
+                                          r"of \['False', 'True'\], got 'yes'"):
+        ObservationExperiment(0, covert_agent="yes")
 
 
 def test_bad_input_to_the_standalone_policy_is_refused_before_anything_is_built():
