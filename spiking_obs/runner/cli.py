@@ -47,6 +47,7 @@ from typing import Any
 
 from spiking_obs.errors import SpikingObsError
 from spiking_obs.runner.progress import QUIET_ENV
+from spiking_obs.runner.results import code_version
 from spiking_obs.runner.sweep import EXPORTS, add_engine_options, add_sweep_parser, run_sweep_command
 
 __all__ = ["main", "build_parser", "SUBCOMMANDS", "PROG"]
@@ -255,6 +256,9 @@ def main(argv: list[str] | None = None) -> int:
         return exc.code if isinstance(exc.code, int) else 2
     if args.quiet:
         os.environ[QUIET_ENV] = "1"
+    # the code version (and git state) of what this process imported, taken now: results
+    # written hours later must not be labelled with edits made meanwhile
+    code_version()
     try:
         return int(args._run(args))
     except KeyboardInterrupt:

@@ -208,8 +208,11 @@ def code_version() -> str:
 
     Written into every result's provenance and compared by the sweep's completion check, so a
     result computed by other code (an edit, a checkout, another install) is rerun. Computed once
-    per process (~100 files, a few ms).
+    per process (~100 files, a few ms), and the checkout's :func:`git_state` with it: both
+    describe the code as it was when this process first asked (a commit made while a long
+    sweep runs does not relabel its later results with a revision they were not run on).
     """
+    git_state()
     roots = {n: d for n in CODE_PACKAGES if (d := _package_dir(n)) is not None}
     return "sha256:" + source_digest(roots)[:16]
 

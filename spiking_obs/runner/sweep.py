@@ -262,6 +262,7 @@ def _init_pool_worker(names, cache_root: str | None) -> None:
     """Process-pool initializer: take a fixed worker name and set up its Cython cache."""
     _WORKER["name"] = str(names.get())
     _WORKER["cache_root"] = cache_root
+    code_version()      # the code this worker imports, labelled as it is now (cli.main)
 
 
 def default_cache_root() -> str:
@@ -298,6 +299,7 @@ def _prepare_worker() -> str:
     from spiking_obs.runner.reproduce import registry
 
     registry()
+    code_version()      # the code this worker imports, labelled as it is now (cli.main)
     return "ready"
 
 
