@@ -187,12 +187,8 @@ class CovertReach:
 
     Attributes
     ----------
-    time : ndarray (n + 1,)
-        Seconds from movement onset, one row per control period.
-    states : ndarray (n + 1, 4)
-        The internal copy's state (rad, rad/s) at those periods (row 0: at rest at the start).
-    hand : ndarray (n + 1, 2)
-        The copy's hand (m, its kinematics).
+    time, states, hand
+        As :class:`AgentReach`'s, of the internal copy (its state and its hand by kinematics).
     labels : ndarray (n,) of int
         The covert labels: the map's label of the forward model's estimate of the copy's hand at
         each of the ``n`` periods from onset (:meth:`circuits.observation.InternalArmModel.
@@ -284,20 +280,12 @@ class AgentRig:
         same spikes in every figure and condition; the analytic reference draws as the
         attractor's execution of the same parameters).
         """
-        agent, net = self.agent, self.network
+        agent = self.agent
         n, start, target, drive, seed = checked_reach("AgentRig.reach", agent, start, target,
                                                       force, n_periods, force_source, key)
-        net.restore(self.STATE)
-        brian2.seed(seed)
-        agent.execute(start, [target], force=drive, object_label=object_label,
-                      fixed_length=True, force_source=force_source)
-        onset = agent.controller.onset_period()
-        dt = agent.config.reaching.control_period_s
-        try:
-            with frozen_gc():
-                net.run((onset + n + 1) * dt * second, namespace={})
-        finally:
-            agent.finish()
+        onset, dt = self._run(lambda: agent.execute(
+            start, [target], force=drive, object_label=object_label, fixed_length=True,
+            force_source=force_source), n, seed)
         bridge = agent.bridge
         states = np.vstack([bridge.history()["y"][onset:], bridge.state])
         time_s, states, hand = reach_record("AgentRig.reach", agent.reaching.arm, states, n, dt)
@@ -311,6 +299,23 @@ class AgentRig:
         return AgentReach(time_s, states, hand, recorded)
 
 
+    def _run(self, begin, n: int, seed: int) -> tuple[int, float]:
+        """From the stored state (:attr:`STATE`), Brian2 seeded with ``seed``: ``begin()`` starts
+        the movement, then ``settle + n + 1`` control periods run. Returns the onset period and
+        the control period (s)."""
+        agent, net = self.agent, self.network
+        net.restore(self.STATE)
+        brian2.seed(seed)
+        begin()
+        onset = agent.controller.onset_period()
+        dt = agent.config.reaching.control_period_s
+        try:
+            with frozen_gc():
+                net.run((onset + n + 1) * dt * second, namespace={})
+        finally:
+            agent.finish()
+        return onset, dt
+
     def observe(self, start, target, force: HigherOrderForce | None, n_periods: int,
                 object_label: int | None = None, *, key=()) -> CovertReach:
         """One covert rehearsal in the agent's covert mode (:meth:`circuits.agent.Agent.observe`):
@@ -321,21 +326,12 @@ class AgentRig:
         ``target`` for ``settle + n_periods + 1`` control periods. The arguments, checks and
         draws are :meth:`reach`'s (the same ``key`` draws the same spikes: the copy then moves
         as the execution would). Returns a :class:`CovertReach`."""
-        agent, net = self.agent, self.network
+        agent = self.agent
         n, start, target, drive, seed = checked_reach("AgentRig.observe", agent, start, target,
                                                       force, n_periods, "attractor", key)
-        net.restore(self.STATE)
         before = np.array(self.plant.state, dtype=float, copy=True)
-        brian2.seed(seed)
-        agent.observe(start, [target], force=drive, object_label=object_label,
-                      fixed_length=True)
-        onset = agent.controller.onset_period()
-        dt = agent.config.reaching.control_period_s
-        try:
-            with frozen_gc():
-                net.run((onset + n + 1) * dt * second, namespace={})
-        finally:
-            agent.finish()
+        onset, dt = self._run(lambda: agent.observe(
+            start, [target], force=drive, object_label=object_label, fixed_length=True), n, seed)
         # the copy's state at the start of each period from onset (the controller labels it
         # then, before the period's torque steps it)
         states = agent.internal.path()[onset:]
