@@ -190,18 +190,24 @@ def setting_grid(entries: Mapping, ids: Sequence[str], pairs: Sequence[str]) -> 
 
 def plan(ids: Sequence[str], seeds: Sequence[int], pairs: Sequence[str] = (), *,
          quick: bool = False, target: str | None = None,
-         export: Sequence[str] = (), engine: str | None = None) -> list[Task]:
+         export: Sequence[str] = (), engine: str | None = None,
+         fallback: bool = False) -> list[Task]:
     """Every task of a sweep, by setting, then seed, then figure (registry order).
 
-    ``engine``: every figure must run on it (ReproductionError naming the first that does not).
+    ``engine``: every figure must run on it (ReproductionError naming the first that does not),
+    unless ``fallback`` (``sweep all``: every figure): then a figure without that engine's
+    coupling runs on the runtime engine, its task and provenance say so
+    (:func:`engine_fallbacks` lists them).
     """
     from spiking_obs.runner.reproduce import refuse_engine, registry
     from spiking_obs.runtime import default_target, set_target
 
     entries = registry()
     engine = check_engine(engine)
+    engines = {rid: engine if engine in entries[rid].engines or not fallback else DEFAULT_ENGINE
+               for rid in ids}
     for rid in ids:
-        refuse_engine(entries[rid], engine)
+        refuse_engine(entries[rid], engines[rid])
     grid = setting_grid(entries, ids, pairs)
     target = default_target() if target is None else target
     if target not in TARGETS:
@@ -211,11 +217,17 @@ def plan(ids: Sequence[str], seeds: Sequence[int], pairs: Sequence[str] = (), *,
         for settings in grid[rid]:
             for seed in seeds:
                 task = Task(rid, int(seed), tuple(sorted(settings.items())), quick, target,
-                            tuple(export), engine)
+                            tuple(export), engines[rid])
                 tasks[(task.setting, task.seed, rid)] = task
     order = {rid: k for k, rid in enumerate(entries)}
     return [tasks[k] for k in sorted(tasks, key=lambda k: (k[0] != DEFAULT_SETTING, k[0], k[1],
                                                             order[k[2]]))]
+
+
+def engine_fallbacks(tasks: Sequence[Task], engine: str) -> list[str]:
+    """The figures of ``tasks`` that run on another engine than ``engine`` (``sweep all``'s
+    runtime fallback, :func:`plan`), in order."""
+    return list(dict.fromkeys(t.id for t in tasks if t.engine != engine))
 
 
 def stale_reason(task: Task, root: str | os.PathLike) -> str | None:
@@ -656,7 +668,12 @@ def _sweep(args) -> int:
     _check_sweep_args(args)
     tasks = plan(ids, parse_seeds(args.seeds, cap=None if args.yes else MAX_SEEDS), args.set,
                  quick=args.quick, target=args.target, export=tuple(dict.fromkeys(args.export)),
-                 engine=args.engine)
+                 engine=args.engine, fallback=args.ids == ["all"])
+    others = engine_fallbacks(tasks, check_engine(args.engine))
+    if others:
+        print(f"sweep all --engine {args.engine}: {', '.join(others)} have no {args.engine} "
+              f"coupling and run on the {DEFAULT_ENGINE} engine (their provenance says so)",
+              flush=True)
     try:
         Path(args.out).mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -230,3 +230,22 @@ def test_cli_errors_are_one_line(args, message, capsys, tmp_path):
     assert main(args + (["--out", str(tmp_path)] if args[0] == "sweep" else [])) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_sweep_all_on_the_standalone_engine_runs_the_others_on_the_runtime_engine(capsys):
+    """``sweep all --engine standalone``: every figure with a standalone coupling runs on it, the
+    others on the runtime engine, and the sweep says which; naming a runtime-only figure with
+    ``--engine standalone`` is still refused in one line."""
+    from spiking_obs.runner.reproduce import ReproductionError, registry
+    from spiking_obs.runner.sweep import engine_fallbacks
+
+    every = registry()
+    tasks = plan(list(every), [0], engine="standalone", fallback=True)
+    engines = {t.id: t.engine for t in tasks}
+    assert engines == {rid: "standalone" if "standalone" in e.engines else "runtime"
+                       for rid, e in every.items()}
+    assert engines["fig16"] == "standalone" and engines["fig12"] == "runtime"
+    assert engine_fallbacks(tasks, "standalone") == [t.id for t in tasks
+                                                     if t.engine == "runtime"]
+    with pytest.raises(ReproductionError, match="fig05 does not run on the standalone engine"):
+        plan(list(every), [0], engine="standalone")
