@@ -62,6 +62,7 @@ def plot(results):
 
 @reproduction("fig19", "Observational learning: the executed trajectory", order=19,
               settings=SETTINGS, engines=ENGINES, engine_note=ENGINE_NOTE,
+              shares="observation",
               headline=("executed_deviation_cm", "prior_only_deviation_cm",
                         "baseline_deviation_cm", "executed_to_prior_only",
                         "baseline_rule_fraction", "attractor_force_nrmse",

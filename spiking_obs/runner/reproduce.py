@@ -117,6 +117,7 @@ class Reproduction:
     settings: Mapping[str, Setting] = field(default_factory=dict)
     engines: tuple[str, ...] = (DEFAULT_ENGINE,)
     engine_note: str = ""
+    shares: str = ""
 
 
 _REGISTRY: dict[str, Reproduction] = {}
@@ -124,14 +125,18 @@ _REGISTRY: dict[str, Reproduction] = {}
 
 def reproduction(id: str, title: str, order: int = 100, headline=(),
                  settings: Mapping[str, Setting] | None = None,
-                 engines: tuple[str, ...] = (DEFAULT_ENGINE,), engine_note: str = ""):
+                 engines: tuple[str, ...] = (DEFAULT_ENGINE,), engine_note: str = "",
+                 shares: str = ""):
     """Decorator registering ``run(ctx) -> Outcome`` under ``id``.
 
     ``headline``: the metrics the sweep summary shows (see :class:`~spiking_obs.runner.summary.Headline`);
     ``settings``: name → :class:`~spiking_obs.runner.settings.Setting` the run accepts;
     ``engines``: the engines it runs on (``ctx.engine``; default the runtime engine only);
     ``engine_note``: what runs where when only part of the run moves to another engine
-    (``spiking-obs list`` shows it after the engines; default none: all of it).
+    (``spiking-obs list`` shows it after the engines; default none: all of it);
+    ``shares``: the name of runs this figure makes with others in one process (Figs 18 and 19:
+    ``"observation"``, one run set for both): a sweep runs the tasks of one seed and setting that
+    share a name in one worker, one after the other (default none).
     """
     marks = tuple(Headline.of(h) for h in headline)
     engines = tuple(check_engine(e) for e in engines)
@@ -143,7 +148,7 @@ def reproduction(id: str, title: str, order: int = 100, headline=(),
                                     f"({existing.run.__module__} and {fn.__module__})")
         _REGISTRY[id] = Reproduction(id=id, title=title, run=fn, order=order, headline=marks,
                                      settings=dict(settings or {}), engines=engines,
-                                     engine_note=str(engine_note))
+                                     engine_note=str(engine_note), shares=str(shares))
         return fn
 
     return register

@@ -441,6 +441,35 @@ def _as_completed(futures: Mapping, as_completed: Callable) -> Iterable:
         yield futures[fut], result
 
 
+def task_groups(tasks: Sequence[Task]) -> list[tuple[Task, ...]]:
+    """``tasks`` in the groups a worker runs one after the other: the tasks of one setting and
+    seed whose figures share runs (:attr:`~spiking_obs.runner.reproduce.Reproduction.shares`:
+    Figs 18 and 19 make one observation run set, which the second then finds in the worker's
+    store), every other task alone; in plan order."""
+    from spiking_obs.runner.reproduce import registry
+
+    entries, groups = registry(), {}
+    for task in tasks:
+        share = entries[task.id].shares if task.id in entries else ""
+        key = (task.setting, task.seed, share) if share else (task.label,)
+        groups.setdefault(key, []).append(task)
+    return [tuple(g) for g in groups.values()]
+
+
+def execute_group(tasks: Sequence[Task], cache_root: str | None = None) -> list[dict[str, Any]]:
+    """:func:`execute` each of ``tasks`` in this worker, in order (one group of
+    :func:`task_groups`)."""
+    return [execute(task, cache_root) for task in tasks]
+
+
+def _group_results(futures: Mapping, as_completed: Callable) -> Iterable:
+    """``(task, result)`` of every task of each group's future as it completes."""
+    for group, results in _as_completed(futures, as_completed):
+        if isinstance(results, dict):             # the worker was lost: every task failed
+            results = [results] * len(group)
+        yield from zip(group, results)
+
+
 def _run_local(tasks: Sequence[Task], jobs: int, cache_root: str | None) -> Iterable:
     if jobs == 1:
         for task in tasks:
@@ -455,8 +484,8 @@ def _run_local(tasks: Sequence[Task], jobs: int, cache_root: str | None) -> Iter
         names.put(k)
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_pool_worker,
                              initargs=(names, cache_root)) as pool:
-        yield from _as_completed({pool.submit(execute, task): task for task in tasks},
-                                 as_completed)
+        yield from _group_results({pool.submit(execute_group, group): group
+                                   for group in task_groups(tasks)}, as_completed)
 
 
 def _run_dask(tasks: Sequence[Task], jobs: int, scheduler: str | None,
@@ -471,10 +500,10 @@ def _run_dask(tasks: Sequence[Task], jobs: int, scheduler: str | None,
     client = Client(cluster if cluster is not None else scheduler)
     try:
         client.run(_prepare_worker)
-        futures = {client.submit(execute, task, cache_root, pure=False, retries=retries,
-                                 key=f"spiking-obs-{task.label}-{time.time_ns()}"): task
-                   for task in tasks}
-        yield from _as_completed(futures, as_completed)
+        futures = {client.submit(execute_group, group, cache_root, pure=False, retries=retries,
+                                 key=f"spiking-obs-{group[0].label}-{time.time_ns()}"): group
+                   for group in task_groups(tasks)}
+        yield from _group_results(futures, as_completed)
     finally:
         client.close()
         if cluster is not None:

@@ -249,3 +249,16 @@ def test_sweep_all_on_the_standalone_engine_runs_the_others_on_the_runtime_engin
                                                      if t.engine == "runtime"]
     with pytest.raises(ReproductionError, match="fig05 does not run on the standalone engine"):
         plan(list(every), [0], engine="standalone")
+
+
+def test_tasks_that_share_runs_go_to_one_worker_together():
+    """Figs 18 and 19 make one observation run set (``shares="observation"``): a sweep groups
+    their tasks of one setting and seed, in plan order; every other task is a group alone."""
+    from spiking_obs.runner.reproduce import registry
+    from spiking_obs.runner.sweep import task_groups
+
+    assert registry()["fig18"].shares == registry()["fig19"].shares == "observation"
+    tasks = plan(["fig16", "fig18", "fig19"], [0, 1], quick=True)
+    groups = [[(t.id, t.seed) for t in g] for g in task_groups(tasks)]
+    assert groups == [[("fig16", 0)], [("fig18", 0), ("fig19", 0)], [("fig16", 1)],
+                      [("fig18", 1), ("fig19", 1)]]
