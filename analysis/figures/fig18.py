@@ -61,8 +61,9 @@ def plot(results):
 @reproduction("fig18", "Observational learning: perceived and covert state during observation",
               order=18, settings=SETTINGS, engines=ENGINES, engine_note=ENGINE_NOTE,
               shares="observation",
-              headline=(("trials_to_converge", "<="), ("sse_ratio", ">="), "sse_grid_min",
-                        "sse_true_parameters", "sse_last_to_grid_min", "converged_fraction",
+              headline=("converged_fraction", "trials_to_converge", ("sse_ratio", ">="),
+                        "sse_grid_min",
+                        "sse_true_parameters", "sse_last_to_grid_min",
                         "f0_error_n", "prior_f0_error_n", "decay_error_per_s",
                         "prior_decay_error_per_s", "label_agreement",
                         ("arm_max_displacement_m", "==", 0.0)))
