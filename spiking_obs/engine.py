@@ -47,7 +47,7 @@ from spiking_obs.runtime import DEFAULT_ENGINE, ENGINES, check_engine  # defined
 
 __all__ = ["Closing", "ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling",
            "supported", "network_operations", "refuse_network_operations", "StandaloneBuild",
-           "standalone_directory", "results_root", "stop_function", "reseed_function",
+           "standalone_directory", "cache_directory", "results_root", "stop_function", "reseed_function",
            "compile_project", "SETUP_SOURCES"]
 
 _ENV_DIR = "SPIKING_OBS_STANDALONE_DIR"
@@ -150,17 +150,21 @@ def reseed_function() -> Function:
     return fn
 
 
+def cache_directory(*parts: str) -> str:
+    """``$XDG_CACHE_HOME/spiking_obs/<parts>`` (``~/.cache`` by default; the system temp dir
+    where there is no home): where this package keeps what it builds or trains for reuse."""
+    home = os.path.expanduser("~")
+    cache = os.environ.get("XDG_CACHE_HOME") or (
+        tempfile.gettempdir() if home == "~" else os.path.join(home, ".cache"))
+    return os.path.join(cache, "spiking_obs", *parts)
+
+
 def standalone_directory(name: str) -> str:
     """The project directory root of standalone builds named ``name``:
-    ``$SPIKING_OBS_STANDALONE_DIR/<name>``, else ``$XDG_CACHE_HOME/spiking_obs/standalone/<name>``
-    (``~/.cache`` by default; the system temp dir where there is no home)."""
+    ``$SPIKING_OBS_STANDALONE_DIR/<name>``, else :func:`cache_directory` ``("standalone",
+    name)``."""
     root = os.environ.get(_ENV_DIR)
-    if not root:
-        home = os.path.expanduser("~")
-        cache = os.environ.get("XDG_CACHE_HOME") or (
-            tempfile.gettempdir() if home == "~" else os.path.join(home, ".cache"))
-        root = os.path.join(cache, "spiking_obs", "standalone")
-    return os.path.join(root, name)
+    return os.path.join(root, name) if root else cache_directory("standalone", name)
 
 
 def results_root() -> str | None:

@@ -26,7 +26,6 @@ import dataclasses
 import functools
 import hashlib
 import os
-import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
@@ -94,17 +93,16 @@ def code_digest() -> str:
 
 def default_directory() -> Path | None:
     """Where persistent artefacts live by default: ``$SPIKING_OBS_STORE`` (``"none"``: nowhere,
-    each process keeps its own), else ``$XDG_CACHE_HOME/spiking_obs/store`` (``~/.cache`` by
-    default; the system temp dir where there is no home). Why on disk by default: a trained
+    each process keeps its own), else :func:`spiking_obs.engine.cache_directory` ``("store")``
+    (``~/.cache/spiking_obs/store`` by default). Why on disk by default: a trained
     policy takes minutes to train (Fig 16's paper policy ~12 min) and every process that needs
     it (each figure of a sweep, a notebook's kernel, each test worker) would train it again."""
+    from spiking_obs.engine import cache_directory
+
     env = os.environ.get("SPIKING_OBS_STORE")
     if env:
         return None if env == "none" else Path(env)
-    home = os.path.expanduser("~")
-    cache = os.environ.get("XDG_CACHE_HOME") or (
-        tempfile.gettempdir() if home == "~" else os.path.join(home, ".cache"))
-    return Path(cache) / "spiking_obs" / "store"
+    return Path(cache_directory("store"))
 
 
 class Store:

@@ -126,7 +126,10 @@ def test_covert_observation_never_moves_the_executing_plant_on_either_engine(rig
     where the last execution left it, compared on the plant's own state (bit for bit). With
     the same key the copy moves as the execution does (runtime: the same draws, so the same
     path; a force bends both), and without a force the engines' copies agree as their
-    executions do (test above) and give the same covert labels."""
+    executions do (test above) and give the same covert labels. On the standalone engine the
+    executing plant is not in the build, so its checks there hold by construction (they guard
+    that ``observe`` never writes the plant as ``reach`` does, and that a covert run is the
+    execution's run); what tests the standalone copy is the comparison with the runtime copy."""
     runtime, standalone = rigs
     start, target, force, label = FORCED[1]
     for rig in rigs:
