@@ -103,9 +103,12 @@ class PlannerLearnerConfig:
         solution by that noise for ever, a falling one (a Robbins–Monro schedule) averages it
         out and lets them settle. ``None``: a constant rate.
     min_step : float
-        A step smaller than this on both normalised targets (0.01: 0.4 N of start force,
-        0.27 N·s of impulse) is not taken: the readouts no longer tell the perceived from the
-        covert labels by more than a label-invisible change.
+        No step is taken when the two readouts differ by less than this on both normalised
+        targets (0.01: 0.4 N of start force, 0.27 N·s of impulse): they no longer tell the
+        perceived from the covert labels by more than a label-invisible change. It tests the
+        readouts' difference, not the step: tested on the step, which the falling rate makes
+        small, it stopped the learner after 4–8 trials at paper size while the readouts still
+        differed by 1 N, the same sign every trial (issue 21's paper-size run).
     alpha : float
         Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
     """
@@ -863,8 +866,8 @@ class PlannerLearner(HigherOrderLearner):
       (:meth:`update_from_planner`): ``u ← u + η_k (R(perceived) − R(covert))``. Both readouts
       carry the same bias of the readout at this point, so the difference cancels it; the step
       is zero when the liquid cannot tell the two label sequences apart. The rate ``η_k`` of
-      the ``k``-th step falls (``PlannerLearnerConfig.anneal``) and a step below
-      ``min_step`` is not taken, so the parameters settle.
+      the ``k``-th step falls (``PlannerLearnerConfig.anneal``), so the parameters settle, and
+      no step is taken when the readouts differ by less than ``min_step``.
 
     The readout's target ``u`` is ``(F0 / F_max, J / J_max)`` with ``J = F0 / decay`` the
     force's impulse (N·s): the start force fixes how fast the path leaves the straight reach,
@@ -925,11 +928,12 @@ class PlannerLearner(HigherOrderLearner):
         self.trial += 1
         if sse < self.best[0]:
             self.best = (sse, self.f0, self.decay)
-        step = np.clip(self.rate() * (np.asarray(est_perceived) - np.asarray(est_covert)),
-                       -self.config.planner.max_step, self.config.planner.max_step)
+        difference = np.asarray(est_perceived) - np.asarray(est_covert)
+        if np.all(np.abs(difference) < self.config.planner.min_step):
+            return sse                            # the readouts tell them apart no more: keep
+        step = np.clip(self.rate() * difference, -self.config.planner.max_step,
+                       self.config.planner.max_step)
         self.steps += 1
-        if np.all(np.abs(step) < self.config.planner.min_step):
-            return sse                            # too small to show in the labels: keep
         self.f0, self.decay = self.from_target(self.to_target(self.f0, self.decay) + step)
         return sse
 

@@ -73,7 +73,7 @@ def test_planner_sequence_features_are_block_means_in_order():
         planner_sequence_features(s[:, :5], samples_per_block=10)
 
 
-def test_planner_steps_fall_as_robbins_monro_and_small_steps_are_not_taken():
+def test_planner_steps_fall_as_robbins_monro_and_stop_when_the_readouts_agree():
     config = ObservationConfig(planner=PlannerLearnerConfig(anneal=2.0, min_step=0.01))
     learner = PlannerLearner(config, 9)
     learner.direction, learner.f0, learner.decay = "up", 20.0, 3.5
@@ -85,14 +85,16 @@ def test_planner_steps_fall_as_robbins_monro_and_small_steps_are_not_taken():
         learner.update_from_planner(labels, labels, diff, [0.0, 0.0])
         u = u + rate * diff
         assert learner.to_target(learner.f0, learner.decay) == pytest.approx(u), k
-    # step 5's rate is 1/3: 0.02 and 0.01 on the two targets, taken; at step 6 (rate 2/7)
-    # the difference below 0.035 on both gives steps below 0.01: not taken
-    learner.update_from_planner(labels, labels, diff, [0.0, 0.0])
-    u = u + diff / 3
+    # readouts that differ by less than 0.01 on both targets: no step, and none counted
     before = (learner.f0, learner.decay)
-    learner.update_from_planner(labels, labels, [0.03, -0.03], [0.0, 0.0])
+    learner.update_from_planner(labels, labels, [0.009, -0.009], [0.0, 0.0])
     assert (learner.f0, learner.decay) == before
-    assert learner.to_target(*before) == pytest.approx(u)
+    # a difference of 0.015 is taken though the step (rate 1/3: 0.005) is below 0.01: the
+    # criterion is the readouts' difference, not the annealed step (on the step, the learner
+    # stopped after a few trials while the readouts still disagreed)
+    learner.update_from_planner(labels, labels, [0.015, 0.0], [0.0, 0.0])
+    u = u + np.array([0.015, 0.0]) / 3
+    assert learner.to_target(learner.f0, learner.decay) == pytest.approx(u)
     constant = PlannerLearner(ObservationConfig(planner=PlannerLearnerConfig(anneal=None)), 9)
     constant.direction, constant.f0, constant.decay = "up", 20.0, 3.5
     for _ in range(3):
