@@ -55,10 +55,11 @@ def observation_failures(m) -> list[str]:
     learner that keeps its prior scores exactly 1, 1, 1.
 
     Measured at quick size, seeds 0–4 (seeds 0–2: weak, fast forces of 9.1 N, 6.2 /s, 12.1 N,
-    6.8 /s, 16.3 N, 7.4 /s), the planning liquid reading the attractor's readout (issue 24 §2)
-    and the executions on the agent, its attractor live (§3): 0.52, 0.63, 0.76, 0.69, 0.66;
-    0.40, 0.22, 0.24, 0.18, 0.08; 1.04, 0.95, 0.78, 0.90, 0.27 (executed on the policy with the
-    attractor's record replayed, before: 0.98, 0.54, 0.66, 0.72, 0.45 for the first). The
+    6.8 /s, 16.3 N, 7.4 /s), the planning liquid reading the attractor's readout (issue 24 §2),
+    the executions on the agent, its attractor live (§3), and the planner stepping until its
+    readouts agree (session 14): 0.70, 0.70, 0.53, 0.78, 0.72; 0.57, 0.24, 0.32, 0.12, 0.75;
+    0.77, 0.78, 0.76, 0.38, 0.77 (when ``min_step`` was tested on the annealed step: 0.52, 0.63,
+    0.76, 0.69, 0.66; 0.40, 0.22, 0.24, 0.18, 0.08; 1.04, 0.95, 0.78, 0.90, 0.27). The
     paper-size targets of issue 21 are 0.6, 0.5, 0.7 of the means (tests/long)."""
     out = []
     if not m["executed_deviation_cm"] <= 0.9 * m["prior_only_deviation_cm"]:
@@ -71,19 +72,16 @@ def observation_failures(m) -> list[str]:
 
 
 def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stub_run):
-    """Seed 0's planner learns the start force (0.40 of the prior's error) and its execution on
-    the agent beats the prior-only one (0.52 of it) where the control does neither; its decay is
-    not better than the prior's by the criterion's margin at this size (1.04: docs/observation.md,
-    "The planning liquid reads the attractor"), so that one is required of the control's
-    failures only."""
+    """Seed 0's planner learns the start force (0.57 of the prior's error) and the decay (0.77)
+    and its execution on the agent beats the prior-only one (0.70 of it), where the control does
+    none of the three (it scores exactly 1, 1, 1)."""
     real, stub = (demonstration_metrics(r, 9) for r in (quick_run, stub_run))
     # the control executes its prior: the same path as the prior-only execution, bit for bit
     assert stub_run.learned_force == stub_run.prior_force == quick_run.prior_force
     np.testing.assert_array_equal(stub_run.executed, stub_run.prior_only)
     keys = ("executed_deviation_cm", "prior_only_deviation_cm", "baseline_deviation_cm",
             "f0_error_n", "prior_f0_error_n", "decay_error_per_s", "prior_decay_error_per_s")
-    assert not {"F0 error vs prior", "executed vs prior only"} & set(observation_failures(real)), \
-        {k: real[k] for k in keys}
+    assert observation_failures(real) == [], {k: real[k] for k in keys}
     assert set(observation_failures(stub)) == {"executed vs prior only", "F0 error vs prior",
                                                 "decay error vs prior"}, {k: stub[k] for k in keys}
 
@@ -109,8 +107,8 @@ def test_observation_never_moves_the_executing_plant(quick_run):
 
 def test_sse_falls_over_a_quick_run(quick_run):
     r = quick_run
-    # measured quick seed 0 (9.1 N, 6.2 /s, up): 2.0 (straight), 2.2 (prior), 1.1, 1.0, 0.8,
-    # 0.8; the grid's minimum 0.7 (converged at trial 5)
+    # measured quick seed 0 (9.1 N, 6.2 /s, up): 2.0 (straight), 2.2 (prior), 1.1, 1.1, 1.1,
+    # 1.0; the grid's minimum 0.7 (not converged: 1.43 × it)
     assert r.sse[-1] < 0.6 * r.sse[0], r.sse
     assert r.learned_force.direction == r.demonstrated_force.direction
     # the learner's SSE is the metric's, recomputed from the labels

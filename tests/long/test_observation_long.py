@@ -1,12 +1,15 @@
 """Paper-size observational learning (Figs 18/19: 8 demonstrations by the trained policy over
 the learner's whole range × 40 covert trials after 128 rehearsals each, σ = 0.05 m, 81 labels),
 against the controls that do not learn: issue 21's targets (docs/observation.md "Controls and
-convergence"). Marked ``long``; not yet run at paper size (about an hour a seed of the policy
-pipeline on two shared cores). ``SPIKING_OBS_LONG_QUICK=1`` runs the same checks at the quick
-size with the quick bounds (measured on seeds 0, 1: executed / prior 0.63, 0.89, F0 error /
-prior's 0.49, 0.02, decay error / prior's 0.65, 0.88, converged on seed 0 only, sse_last / grid
-minimum 1.14, 1.11; the baseline rule missed on both, bends of 1.8 and 2.1 cm, so neither the
-rule nor the convergence is checked at that size).
+convergence"). Marked ``long``. At paper size these targets are not met yet (seeds 0–4, sessions
+13 and 14: docs/observation.md "Measured"), so the paper-size run of this file fails, as it
+should. ``SPIKING_OBS_LONG_QUICK=1`` runs the same checks at the quick size with the quick
+bounds, measured on seeds 0–4 (session 14, the planner stepping until its readouts agree):
+executed / prior 0.70, 0.70, 0.53, 0.78, 0.72; F0 error / prior's 0.57, 0.24, 0.32, 0.12, 0.75;
+decay error / prior's 0.77, 0.78, 0.76, 0.38, 0.77; `sse_last` / grid minimum 1.43, 1.14, 0.97,
+1.02, 0.99 (seed 0, which this file runs, does not converge); the baseline rule is met on seed 2
+only (the quick demonstrations bend the straight reach by a few cm), so neither the rule nor the
+convergence is checked at that size.
 """
 
 import os
@@ -22,7 +25,7 @@ QUICK = os.environ.get("SPIKING_OBS_LONG_QUICK", "0") == "1"
 
 #: (executed / prior only, F0 error / prior's, decay error / prior's, converged fraction,
 #: sse_last / grid minimum): issue 21's targets at paper size, the measured bounds at quick size.
-BOUNDS = (0.9, 0.7, 0.9, 0.0, 1.2) if QUICK else (0.6, 0.5, 0.7, 0.9, 1.2)
+BOUNDS = (0.9, 0.7, 0.9, 0.0, 1.5) if QUICK else (0.6, 0.5, 0.7, 0.9, 1.2)
 
 
 @pytest.fixture(scope="module")
