@@ -47,8 +47,8 @@ from spiking_obs.runtime import DEFAULT_ENGINE, ENGINES, check_engine  # defined
 
 __all__ = ["Closing", "ENGINES", "DEFAULT_ENGINE", "check_engine", "register", "coupling",
            "supported", "network_operations", "refuse_network_operations", "StandaloneBuild",
-           "standalone_directory", "cache_directory", "results_root", "stop_function", "reseed_function",
-           "compile_project", "SETUP_SOURCES"]
+           "standalone_directory", "cache_directory", "results_root", "stop_function",
+           "reseed_function", "compile_project", "SETUP_SOURCES"]
 
 _ENV_DIR = "SPIKING_OBS_STANDALONE_DIR"
 _ENV_RESULTS = "SPIKING_OBS_STANDALONE_RESULTS"

@@ -62,8 +62,7 @@ def plot(results):
               order=18, settings=SETTINGS, engines=ENGINES, engine_note=ENGINE_NOTE,
               shares="observation",
               headline=("converged_fraction", "trials_to_converge", ("sse_ratio", ">="),
-                        "sse_grid_min",
-                        "sse_true_parameters", "sse_last_to_grid_min",
+                        "sse_grid_min", "sse_true_parameters", "sse_last_to_grid_min",
                         "f0_error_n", "prior_f0_error_n", "decay_error_per_s",
                         "prior_decay_error_per_s", "label_agreement",
                         ("arm_max_displacement_m", "==", 0.0)))

@@ -85,7 +85,8 @@ def test_planner_steps_fall_as_robbins_monro_and_stop_when_the_readouts_agree():
         learner.update_from_planner(labels, labels, diff, [0.0, 0.0])
         u = u + rate * diff
         assert learner.to_target(learner.f0, learner.decay) == pytest.approx(u), k
-    # readouts that differ by less than 0.01 on both targets: no step, and none counted
+    # readouts that differ by less than 0.01 on both targets: no step, and none counted (the
+    # next step's rate below is step 5's, 1/3; counted, it would be 2/7)
     before = (learner.f0, learner.decay)
     learner.update_from_planner(labels, labels, [0.009, -0.009], [0.0, 0.0])
     assert (learner.f0, learner.decay) == before
