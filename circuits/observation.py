@@ -111,6 +111,16 @@ class PlannerLearnerConfig:
         differed by 1 N, the same sign every trial (issue 21's paper-size run).
     alpha : float
         Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
+    seen_rehearsals : bool
+        The planning liquid reads the agent's own rehearsals as it sees a demonstration (True,
+        default): each copy's hand path through the observation model, with its noise σ and the
+        percept's smoothing, then the map's labels
+        (:meth:`InternalArmModel.planned_hands`). So the readout is fitted on, and in the
+        observation trials compares, sequences of the same kind as the perceived one. ``False``:
+        the rehearsals' noise-free covert labels (before session 15); the readout then reads the
+        noisy perceived labels as a larger bend, and the learner settles on an impulse 1.8–2.9×
+        the demonstrated one (issue 21's paper-size run). An interpretation: the paper does not
+        say how the covert sequence is presented to the planning liquid.
     """
 
     copies: int = integer(32, minimum=2)
@@ -122,6 +132,7 @@ class PlannerLearnerConfig:
     anneal: float | None = number(2.0, low=0.0, low_open=True, optional=True)
     min_step: float = number(0.01, low=0.0)
     alpha: float = number(100.0, low=0.0)
+    seen_rehearsals: bool = True
 
     def __post_init__(self):
         validate_fields(self)
@@ -317,13 +328,16 @@ class StateEstimation:
         q = arm.inverse_kinematics(_reachable(start, arm), elbow_up=True)
         return Percept(path, labels, start, np.r_[q, 0.0, 0.0], target)
 
-    def perceive(self, hand_demonstrator, smoothing: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    def perceive(self, hand_demonstrator, smoothing: int = 1, rng=None
+                 ) -> tuple[np.ndarray, np.ndarray]:
         """The egocentric estimate (m, (T, 2)) and labels (T,) of a demonstrated hand path.
 
         ``smoothing`` (control periods, odd): a centred moving average of the per-view estimates
         (shrunk at the ends), the perceived trajectory the agent keeps; 1 keeps every view as it is.
+        ``rng``: the views' noise generator (:meth:`ObservationModel.perceive`; default the
+        observation model's own).
         """
-        estimate = self.observation.observe(hand_demonstrator)
+        estimate = self.observation.observe(hand_demonstrator, rng)
         if smoothing > 1:
             estimate = _moving_average(estimate, int(smoothing))
         return estimate, self.som.label(estimate)
@@ -537,6 +551,30 @@ class InternalArmModel:
         self._labels.append(labels)
         self._path.append(self._states[0].copy())
         return int(labels[0])
+
+    def planned_hands(self) -> np.ndarray:
+        """The hand (m) of every copy at each period it will be labelled, from the precomputed
+        rehearsal (:attr:`rehearse`), shape ``(K, n_steps, 2)``: the arm's hand, not the
+        forward model's estimate — what a view of the copy would show."""
+        if self._plan is None:
+            raise ConfigError("InternalArmModel.planned_hands: no precomputed rehearsal; set "
+                              "rehearse (e.g. reference_rehearsal) and start() first")
+        q = self._plan[:, :self.config.n_steps, :2].copy()
+        q[:, 0] = self._start[:2]              # period 0 labels the start posture itself
+        return self.arm.forward_kinematics(q)
+
+    def reference_rehearsal(self, start_state, target, force) -> np.ndarray:
+        """The reference controller's rehearsal of ``force`` made ahead, as :meth:`_tick` makes
+        it period by period (for :attr:`rehearse`): states ``(n_steps + 1, 4)``."""
+        y = np.asarray(start_state, dtype=float).copy()
+        states = [y]
+        for i in range(self.config.n_steps):
+            hand = self.models.forward.predict(y[None, :2], noise=False)[0]
+            tau = motor_torque(self.prims, y[:2], hand, target, force, i * self.config.period,
+                               self.config.reach)
+            y = self.arm.step(y, tau, self.config.period)
+            states.append(y)
+        return np.array(states)
 
     def path(self) -> np.ndarray:
         """Copy 0's state ``(q1, q2, q̇1, q̇2)`` at each period :meth:`label_now` labelled, shape
@@ -768,7 +806,9 @@ class CovertPlanner(_CovertFeed):
     ``c`` of the :class:`circuits.higher_order.PlannerBank` gets the SOM label of its source:
     ``sources[c] = k ≥ 0`` the covert label of the internal model's candidate ``k``,
     :data:`PERCEIVED` the perceived label of the period, :data:`SILENT` nothing; then the
-    copies' states are sampled (10 ms samples, :meth:`features` per 100 ms block).
+    copies' states are sampled (10 ms samples, :meth:`features` per 100 ms block). The perceived
+    labels of :meth:`start` are one sequence ``(T,)`` for every :data:`PERCEIVED` copy, or one
+    per copy ``(T, n_copies)`` (e.g. each copy's own view of a rehearsal).
     """
 
     _order = 0

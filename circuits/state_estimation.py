@@ -524,11 +524,16 @@ class ObservationModel:
         self._rng = rng_for(rng, "observation-model", name="ObservationModel.rng")
         self._mlp = None
 
-    def perceive(self, xy_demonstrator) -> np.ndarray:
-        """What the agent sees: the allocentric hand position plus N(0, σ²) noise per axis (m)."""
+    def perceive(self, xy_demonstrator, rng=None) -> np.ndarray:
+        """What the agent sees: the allocentric hand position plus N(0, σ²) noise per axis (m).
+
+        ``rng``: the generator of the noise (default: the model's own, which every view without
+        one advances); a view with a generator of its own leaves the model's draws as they are.
+        """
         xy = _check_xy(xy_demonstrator, "ObservationModel.perceive: xy_demonstrator")
         allo = self.config.frame.to_allocentric(xy)
-        return allo + self._rng.normal(0.0, self.config.noise_sd, size=allo.shape)
+        gen = self._rng if rng is None else rng_for(rng, "view", name="ObservationModel.rng")
+        return allo + gen.normal(0.0, self.config.noise_sd, size=allo.shape)
 
     def fit(self, xy_demonstrator) -> ObservationModel:
         """Train on demonstrator hand positions in its own body frame (m, (n, 2)).
@@ -554,9 +559,10 @@ class ObservationModel:
         out = self._y_scale.inverse(self._mlp.predict(self._x_scale(flat)).reshape(-1, 2))
         return out.reshape(view.shape)
 
-    def observe(self, xy_demonstrator) -> np.ndarray:
-        """Perceive (with noise) and transform: the agent's estimate of the demonstrated movement."""
-        return self.predict(self.perceive(xy_demonstrator))
+    def observe(self, xy_demonstrator, rng=None) -> np.ndarray:
+        """Perceive (with noise; ``rng`` as in :meth:`perceive`) and transform: the agent's
+        estimate of the demonstrated movement."""
+        return self.predict(self.perceive(xy_demonstrator, rng))
 
 
 # --------------------------------------------------------------------------------- SOM

@@ -521,6 +521,11 @@ class ObservationExperiment:
             self.pathway.internal.rehearse = self._policy_rehearsal
         if self.covert_agent:
             self.pathway.internal.rehearse = self._agent_rehearsal
+        if self.planner is not None and self.config.planner.seen_rehearsals \
+                and self.pathway.internal.rehearse is None:
+            # the copies' paths are needed ahead, to be seen: the reference controller's,
+            # made ahead as the internal model makes them period by period
+            self.pathway.internal.rehearse = self.pathway.internal.reference_rehearsal
 
     def _policy_rehearsal(self, start_state, target, force) -> np.ndarray:
         """The trained policy's covert reach under ``force``: states (n_steps + 1, 4)."""
@@ -644,6 +649,8 @@ class ObservationExperiment:
         self.pathway.internal.start(start_state, target, forces)
         t = c.trial_duration * second
         if sources is not None:
+            if c.planner.seen_rehearsals:
+                sources, perceived = self._seen(sources, perceived, key)
             bank = self.planner.bank
             bank.start_trial(context[0], context[1], object_label, self.network.t,
                              rng_for(self.seed, "planner-trial", *key))
@@ -660,6 +667,21 @@ class ObservationExperiment:
         internal = self.pathway.internal
         feats = self.planner.features() if sources is not None else None
         return internal.labels(), internal.hands(), feats
+
+    def _seen(self, sources, perceived, key) -> tuple[np.ndarray, np.ndarray]:
+        """What the planner's copies read when they read the rehearsals as seen
+        (``PlannerLearnerConfig.seen_rehearsals``): a copy of source ``k ≥ 0`` reads candidate
+        ``k``'s hand path as the agent perceives a demonstration — through the observation
+        model, with its noise (a generator of the copy's own, keyed by ``key``) and the percept's
+        smoothing, then the map's labels — and every copy becomes :data:`PERCEIVED`, with its
+        own sequence. Returns the sources and the per-copy labels ``(T, n_copies)``."""
+        src = np.asarray(sources, dtype=int)
+        hands = self.pathway.internal.planned_hands()
+        table = np.tile(np.asarray(perceived, dtype=int).reshape(-1, 1), (1, len(src)))
+        for c in np.flatnonzero(src >= 0):
+            gen = rng_for(self.seed, "seen-rehearsal", *key, int(c))
+            table[:, c] = self.models.perceive(hands[src[c]], self.config.smoothing, gen)[1]
+        return np.full(len(src), PERCEIVED), table
 
     def _rehearse(self, learner, start, target, n_rehearsals, perceived, object_label, key):
         """The agent's own training rehearsals along the learner's direction (``planner.copies``
