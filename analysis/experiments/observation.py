@@ -480,9 +480,11 @@ class ObservationExperiment:
             "reference" if self.internal_policy is None else (
                 "policy", self.internal_policy.store_key()))
         # ... and on the attractor whose readout the planning liquid reads
+        # ... and, when it reads its rehearsals as seen, on the noise it sees them with
         self._readout_key = (self.seed, int(n_labels), int(n_reaches), self.config, internal,
                              None if self._planner_attractor is None
-                             else self._planner_attractor.store_key())
+                             else self._planner_attractor.store_key(),
+                             self.noise_sd if self.config.planner.seen_rehearsals else None)
         self.pathway = build_observation_pathway(self.prims, self.models, self.config)
         objects = list(self.pathway.objects)
         self.planner = self.attractor_bank = None
