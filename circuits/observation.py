@@ -112,15 +112,17 @@ class PlannerLearnerConfig:
     alpha : float
         Ridge penalty of the planner's readout (100; :func:`fit_planner_sequence_readout`).
     seen_rehearsals : bool
-        The planning liquid reads the agent's own rehearsals as it sees a demonstration (True,
-        default): each copy's hand path through the observation model, with its noise σ and the
-        percept's smoothing, then the map's labels
-        (:meth:`InternalArmModel.planned_hands`). So the readout is fitted on, and in the
-        observation trials compares, sequences of the same kind as the perceived one. ``False``:
-        the rehearsals' noise-free covert labels (before session 15); the readout then reads the
-        noisy perceived labels as a larger bend, and the learner settles on an impulse 1.8–2.9×
-        the demonstrated one (issue 21's paper-size run). An interpretation: the paper does not
-        say how the covert sequence is presented to the planning liquid.
+        The planning liquid reads the agent's own rehearsals as it sees a demonstration
+        (opt-in; default False): each copy's hand path through the observation model, with its
+        noise σ and the percept's smoothing, then the map's labels
+        (:meth:`InternalArmModel.planned_hands`), so the readout is fitted on, and in the
+        observation trials compares, sequences of the same kind as the perceived one. Default:
+        the rehearsals' noise-free covert labels. Measured (docs/observation.md, session 15):
+        at quick size (6 trials) it roughly halves the errors against the prior; at paper size
+        (40 trials) it does not help — executed 0.78 against 0.82 × prior-only, but the start
+        force, decay, straight-reach rule and convergence no better or worse — so it stays
+        opt-in. An interpretation either way: the paper does not say how the covert sequence
+        is presented to the planning liquid.
     """
 
     copies: int = integer(32, minimum=2)
@@ -132,7 +134,7 @@ class PlannerLearnerConfig:
     anneal: float | None = number(2.0, low=0.0, low_open=True, optional=True)
     min_step: float = number(0.01, low=0.0)
     alpha: float = number(100.0, low=0.0)
-    seen_rehearsals: bool = True
+    seen_rehearsals: bool = False
 
     def __post_init__(self):
         validate_fields(self)

@@ -43,25 +43,22 @@ def noise_gaps(seeds) -> dict:
 
 def test_more_perception_noise_gives_a_larger_deviation():
     """Seed 0: the runs Fig 20's contract test reuses (same module), so it costs nothing extra;
-    seeds 0–2 in the ``long`` variant. Perception alone (the analytic force of the learned
-    parameters): on seed 0 the attractor's own error hides it (below)."""
+    seeds 0–2 in the ``long`` variant."""
     gaps = noise_gaps((0,))
-    # measured seed 0 (the reference pipeline, a weak, fast force: 9.1 N, 6.2 /s), the
-    # rehearsals seen (session 15): with the analytic force 4.19 → 7.55 cm (gap 3.4; at
-    # σ = 0.3 m the perceived start alone is ~7 cm off per axis); with the attractor's force
-    # 6.88 → 6.64 cm (gap −0.24: its own error, 6.88 against 4.19 cm at σ = 0.01, hides the
-    # perception's; before the rehearsals were seen, 8.06 → 9.33, gap 1.28)
+    # measured seed 0 (the reference pipeline, a weak force): with the attractor's force
+    # 8.06 → 9.33 cm (gap 1.28: the attractor's own error, 8.06 against 4.57 cm at σ = 0.01,
+    # hides part of the perception's); with the analytic force 4.57 → 9.04 cm (gap 4.5; at
+    # σ = 0.3 m the perceived start alone is ~7 cm off per axis)
+    assert np.all(gaps["executed"] > 0.5), gaps
     assert np.all(gaps["executed_analytic"] > 2.0), gaps
 
 
 @pytest.mark.long
 def test_more_perception_noise_gives_a_larger_deviation_over_seeds():
-    # measured seeds 0, 1, 2 (session 15, the rehearsals seen): gaps −0.24, 9.0, 25.0 cm with
-    # the attractor's force, 3.4, 9.9, 24.0 cm with the analytic force (seed 0, a weak, fast
-    # force, is the low one: the attractor's error hides the perception's there); session 7:
-    # 1.28, 12.4, 20.1 and 4.47, 13.4, 19.6
+    # measured seeds 0, 1, 2 (session 7): gaps 1.28, 12.4, 20.1 cm with the attractor's force,
+    # 4.47, 13.4, 19.6 cm with the analytic force (seed 0, a weak force, is the low one)
     gaps = noise_gaps((0, 1, 2))
-    assert np.mean(gaps["executed"]) > 5.0 and np.all(gaps["executed_analytic"] > 2.0), gaps
+    assert np.all(gaps["executed"] > 0.5) and np.all(gaps["executed_analytic"] > 2.0), gaps
 
 
 @pytest.fixture(scope="module")

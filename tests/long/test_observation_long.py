@@ -4,12 +4,12 @@ against the controls that do not learn: issue 21's targets (docs/observation.md 
 convergence"). Marked ``long``. At paper size these targets are not met yet (seeds 0–4, sessions
 13 and 14: docs/observation.md "Measured"), so the paper-size run of this file fails, as it
 should. ``SPIKING_OBS_LONG_QUICK=1`` runs the same checks at the quick size with the quick
-bounds, measured on seeds 0–4 (session 15, the rehearsals seen through the agent's own
-perception): executed / prior 0.33, 0.50, 0.52, 0.73, 0.54; F0 error / prior's 0.24, 0.06,
-0.40, 0.12, 0.00; decay error / prior's 0.00, 0.39, 0.56, 0.97, 0.30; `sse_last` / grid minimum
-1.29, 1.05, 1.07, 1.01, 1.16 (seed 0, which this file runs, does not converge); the baseline
-rule is met on no seed (the quick demonstrations bend the straight reach by a few cm), so
-neither the rule nor the convergence is checked at that size.
+bounds, measured on seeds 0–4 (session 14, the planner stepping until its readouts agree):
+executed / prior 0.70, 0.70, 0.53, 0.78, 0.72; F0 error / prior's 0.57, 0.24, 0.32, 0.12, 0.75;
+decay error / prior's 0.77, 0.78, 0.76, 0.38, 0.77; `sse_last` / grid minimum 1.43, 1.14, 0.97,
+1.02, 0.99 (seed 0, which this file runs, does not converge); the baseline rule is met on seed 2
+only (the quick demonstrations bend the straight reach by a few cm), so neither the rule nor the
+convergence is checked at that size.
 """
 
 import os
@@ -25,7 +25,7 @@ QUICK = os.environ.get("SPIKING_OBS_LONG_QUICK", "0") == "1"
 
 #: (executed / prior only, F0 error / prior's, decay error / prior's, converged fraction,
 #: sse_last / grid minimum): issue 21's targets at paper size, the measured bounds at quick size.
-BOUNDS = (0.8, 0.5, 0.9, 0.0, 1.35) if QUICK else (0.6, 0.5, 0.7, 0.9, 1.2)
+BOUNDS = (0.9, 0.7, 0.9, 0.0, 1.5) if QUICK else (0.6, 0.5, 0.7, 0.9, 1.2)
 
 
 @pytest.fixture(scope="module")
