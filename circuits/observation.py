@@ -119,10 +119,10 @@ class PlannerLearnerConfig:
         observation trials compares, sequences of the same kind as the perceived one. Default:
         the rehearsals' noise-free covert labels. Measured (docs/observation.md, session 15):
         at quick size (6 trials) it roughly halves the errors against the prior; at paper size
-        (40 trials) it does not help — executed 0.78 against 0.82 × prior-only, but the start
-        force, decay, straight-reach rule and convergence no better or worse — so it stays
-        opt-in. An interpretation either way: the paper does not say how the covert sequence
-        is presented to the planning liquid.
+        (40 trials) it did not help — executed 0.76 against 0.82 × prior-only, but the start
+        force, decay, straight-reach rule and convergence no better or worse — so it is opt-in
+        for now (that comparison crosses package versions). An interpretation either way: the
+        paper does not say how the covert sequence is presented to the planning liquid.
     """
 
     copies: int = integer(32, minimum=2)
