@@ -134,7 +134,7 @@ class PlannerLearnerConfig:
     anneal: float | None = number(2.0, low=0.0, low_open=True, optional=True)
     min_step: float = number(0.01, low=0.0)
     alpha: float = number(100.0, low=0.0)
-    seen_rehearsals: bool = False
+    seen_rehearsals: bool = choice(False, (False, True))
 
     def __post_init__(self):
         validate_fields(self)

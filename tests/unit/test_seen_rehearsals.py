@@ -90,3 +90,13 @@ def test_copies_read_a_perceived_sequence_each():
     net = Network(feed.operation, name="test_seen_net")
     net.run(3 * defaultclock.dt, namespace={})          # three periods of the feed's clock
     np.testing.assert_array_equal(np.array(bank.fed), [[0, 1, 7], [3, 4, 7], [6, 7, 7]])
+
+
+def test_seen_rehearsals_is_a_flag_and_off_by_default():
+    from circuits.observation import PlannerLearnerConfig
+    from spiking_obs.errors import ConfigError
+
+    assert PlannerLearnerConfig().seen_rehearsals is False
+    assert PlannerLearnerConfig(seen_rehearsals=True).seen_rehearsals is True
+    with pytest.raises(ConfigError, match="seen_rehearsals"):
+        PlannerLearnerConfig(seen_rehearsals="yes")
