@@ -1,6 +1,6 @@
 """The planner's view of the agent's own rehearsals (``PlannerLearnerConfig.seen_rehearsals``):
 views drawn from a generator of their own, the reference rehearsal made ahead, and copies fed
-one perceived sequence each (numpy target, no network run)."""
+one perceived sequence each (numpy target; the last test runs the feed in a three-step Network)."""
 
 import numpy as np
 import pytest
