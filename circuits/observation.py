@@ -123,6 +123,14 @@ class PlannerLearnerConfig:
         force, decay, straight-reach rule and convergence no better or worse — so it is opt-in
         for now (that comparison crosses package versions). An interpretation either way: the
         paper does not say how the covert sequence is presented to the planning liquid.
+    executes : {"lowest_sse", "settled"}
+        Which parameters the agent executes after observation (:meth:`PlannerLearner.learned`):
+        ``"lowest_sse"`` (default), those of the trial whose covert labels came closest to the
+        perceived ones; ``"settled"``, those the planner holds after its last step, where its
+        two readouts agree — the planning readout's answer, which the paper's agent uses. The
+        lowest SSE fits the perceived labels' noise too: it is often a trial of the first few,
+        which the planner then left (issue 21's paper-size runs). Both are reported
+        (``f0_error_n`` and ``settled_f0_error_n``, docs/observation.md).
     """
 
     copies: int = integer(32, minimum=2)
@@ -135,6 +143,7 @@ class PlannerLearnerConfig:
     min_step: float = number(0.01, low=0.0)
     alpha: float = number(100.0, low=0.0)
     seen_rehearsals: bool = choice(False, (False, True))
+    executes: str = choice("lowest_sse", ("lowest_sse", "settled"))
 
     def __post_init__(self):
         validate_fields(self)
@@ -929,6 +938,15 @@ class PlannerLearner(HigherOrderLearner):
     def candidates(self) -> list[HigherOrderForce]:
         """Trial 1: the current parameters and the probes; later: the current parameters."""
         return super().candidates() if self.direction is None else [self.force()]
+
+    def learned(self) -> HigherOrderForce:
+        """The parameters the agent executes (``PlannerLearnerConfig.executes``): the lowest
+        SSE's, or the settled ones (:meth:`settled`)."""
+        return self.settled() if self.config.planner.executes == "settled" else super().learned()
+
+    def settled(self) -> HigherOrderForce:
+        """The parameters after the last step: where the planner's readouts came to agree."""
+        return self.force()
 
     def to_target(self, f0, decay) -> np.ndarray:
         """The readout's target ``(F0 / F_max, (F0 / decay) / J_max)`` (shape (..., 2))."""

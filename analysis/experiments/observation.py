@@ -315,6 +315,7 @@ class ObservationResult:
     executed_force: AttractorForce | None = None   # the attractor's force applied (learned)
     prior_only_force: AttractorForce | None = None   # the attractor's force of the prior
     executed_analytic: np.ndarray | None = None  # (T, 2) m the learned analytic force executed
+    settled_force: HigherOrderForce | None = None  # the planner's parameters after its last step
 
     @property
     def plant_unchanged(self) -> bool:
@@ -783,7 +784,8 @@ class ObservationExperiment:
                    arm_hand=history["hand"][keep].reshape(n_trials, T, 2),
                    rehearsal_arm_hand=history["hand"], n_rehearsals=n_used, **info,
                    perceived=perceived, perceived_labels=perceived_labels,
-                   learned_force=learner.learned(), prior_force=prior, **self._plant_record())
+                   learned_force=learner.learned(), prior_force=prior,
+                   settled_force=learner.settled(), **self._plant_record())
         return out
 
     def observe(self, percept: Percept, n_trials: int) -> dict:

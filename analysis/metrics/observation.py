@@ -25,8 +25,8 @@ from spiking_obs.errors import ConfigError
 
 __all__ = ["learning_summary", "execution_summary", "condition_summary",
            "demonstration_metrics", "object_metrics", "direction_metrics", "label_grid",
-           "sse_per_trial", "trials_to_converge", "convergence_bound", "baseline_rule_fraction", "CONTROLS",
-           "control_metrics", "label_agreement",
+           "sse_per_trial", "trials_to_converge", "convergence_bound", "baseline_rule_fraction",
+           "CONTROLS", "SETTLED", "control_metrics", "label_agreement",
            "path_distance_cm", "executed_deviation_cm", "perceived_deviation_cm",
            "max_displacement_m", "attractor_metrics", "attractor_force_nrmse"]
 
@@ -191,6 +191,11 @@ CONTROLS = ("prior_only_deviation_cm", "f0_error_n", "decay_error_per_s", "prior
             "prior_decay_error_per_s", "sse_true_parameters", "sse_grid_min",
             "trials_to_converge")
 
+#: The parameter errors of the planner's settled parameters (after its last step), beside those
+#: of the parameters it executes (``PlannerLearnerConfig.executes``): ``None`` for a learner
+#: without them (``learner="lm"``).
+SETTLED = ("settled_f0_error_n", "settled_decay_error_per_s")
+
 
 def plant_displacement_m(result) -> float:
     """``arm_max_displacement_m``: the largest distance (m) of the executing plant's hand, read
@@ -212,7 +217,12 @@ def _control_values(result, side: int, samples_per_block: int) -> dict:
         "prior_decay_error_per_s": abs(prior.decay - true.decay),
         "sse_true_parameters": None, "sse_true_parameters_true_hand": None,
         "sse_grid_min": None, "trials_to_converge": None,
+        "settled_f0_error_n": None, "settled_decay_error_per_s": None,
     }
+    settled = result.settled_force
+    if settled is not None:
+        out["settled_f0_error_n"] = abs(settled.f0 - true.f0)
+        out["settled_decay_error_per_s"] = abs(settled.decay - true.decay)
     if result.reference_labels is not None:
         ref = result.reference_labels
         out["sse_true_parameters"] = float(sse_per_trial(ref, result.perceived_labels, side,
@@ -234,17 +244,19 @@ def _mean_sd(values) -> tuple[float | None, float | None]:
 
 
 def control_metrics(results, samples_per_block: int = 10) -> dict:
-    """The controls (:data:`CONTROLS`) over ``results[s][i]``: per name the mean, ``_sd`` and
-    ``_per_seed_demo``; ``converged_fraction`` (demonstrations whose ``trials_to_converge`` is
-    not ``None``), ``sse_last_to_grid_min`` (mean of the per-demonstration ratios, and its
-    maximum), ``executed_to_prior_only`` (mean executed / mean prior-only deviation) and the
-    parameter errors relative to the prior's."""
+    """The controls (:data:`CONTROLS`, :data:`SETTLED`) over ``results[s][i]``: per name the
+    mean, ``_sd`` and ``_per_seed_demo``; ``converged_fraction`` (demonstrations whose
+    ``trials_to_converge`` is not ``None``), ``sse_last_to_grid_min`` (mean of the
+    per-demonstration ratios, and its maximum), ``executed_to_prior_only`` (mean executed / mean
+    prior-only deviation) and the parameter errors relative to the prior's
+    (``f0_error_to_prior``, ``settled_f0_error_to_prior`` and the decay's: ratios of the
+    means)."""
     per = [[_control_values(r, r.side, samples_per_block) | {
         "executed_deviation_cm": executed_deviation_cm(r.executed, r.demonstrated),
         "sse_last": float(r.sse[-1])} for r in runs] for runs in results]
     flat = [m for runs in per for m in runs]
     out = {}
-    for k in CONTROLS + ("sse_true_parameters_true_hand",):
+    for k in CONTROLS + SETTLED + ("sse_true_parameters_true_hand",):
         out[k], out[f"{k}_sd"] = _mean_sd(m[k] for m in flat)
         out[f"{k}_per_seed_demo"] = [[m[k] for m in runs] for runs in per]
     out["converged_fraction"] = float(np.mean([m["trials_to_converge"] is not None
@@ -257,9 +269,13 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
     out["executed_to_prior_only"] = float(ex / out["prior_only_deviation_cm"])
     out["f0_error_to_prior"] = (float(out["f0_error_n"] / out["prior_f0_error_n"])
                                 if out["prior_f0_error_n"] else None)
-    out["decay_error_to_prior"] = (float(out["decay_error_per_s"]
-                                         / out["prior_decay_error_per_s"])
-                                   if out["prior_decay_error_per_s"] else None)
+    for name, err, prior in (("f0", "f0_error_n", "prior_f0_error_n"),
+                             ("decay", "decay_error_per_s", "prior_decay_error_per_s"),
+                             ("settled_f0", "settled_f0_error_n", "prior_f0_error_n"),
+                             ("settled_decay", "settled_decay_error_per_s",
+                              "prior_decay_error_per_s")):
+        out[f"{name}_error_to_prior"] = (float(out[err] / out[prior])
+                                         if out[err] is not None and out[prior] else None)
     return out
 
 

@@ -117,3 +117,42 @@ def test_attractor_metrics_by_hand():
                            demonstrated=demo, executed=demo)
     m = attractor_metrics([[bare]])
     assert m["attractor_force_nrmse"] is None and m["executed_to_analytic"] is None
+
+
+def _demo_result(true, learned, prior, settled, shift_cm):
+    """A result of one demonstration: the paths are straight lines, the executed one
+    ``shift_cm`` off the demonstrated, the prior-only twice as far."""
+    from types import SimpleNamespace
+
+    from spiking_obs.motor.force import HigherOrderForce
+
+    demo = np.column_stack([np.linspace(0, 0.1, 11), np.zeros(11)])
+    off = np.array([0.0, 0.01])
+
+    def force(p):
+        return None if p is None else HigherOrderForce(p[0], p[1], "up")
+
+    return SimpleNamespace(
+        demonstrated=demo, executed=demo + shift_cm * off, prior_only=demo + 2 * shift_cm * off,
+        demonstrated_force=force(true), learned_force=force(learned), prior_force=force(prior),
+        settled_force=force(settled), reference_labels=None, sse_grid=None,
+        sse=np.array([3.0, 1.0]), side=9)
+
+
+def test_control_metrics_against_the_errors_computed_by_hand():
+    """Two demonstrations: the means, the ratios of the means to the prior's, and the settled
+    parameters' errors beside the executed ones' (``None`` for a learner without them)."""
+    from analysis.metrics.observation import control_metrics
+
+    runs = [[_demo_result((10.0, 6.0), (14.0, 4.0), (20.0, 3.5), (12.0, 5.0), 1.0),
+             _demo_result((30.0, 2.0), (28.0, 2.5), (20.0, 3.5), (29.0, 2.0), 2.0)]]
+    m = control_metrics(runs)
+    assert m["f0_error_n"] == pytest.approx(3.0) and m["prior_f0_error_n"] == pytest.approx(10.0)
+    assert m["f0_error_to_prior"] == pytest.approx(0.3)
+    assert m["decay_error_to_prior"] == pytest.approx(1.25 / 2.0)
+    assert m["settled_f0_error_n_per_seed_demo"] == [[2.0, 1.0]]
+    assert m["settled_f0_error_to_prior"] == pytest.approx(0.15)
+    assert m["settled_decay_error_to_prior"] == pytest.approx(0.5 / 2.0)
+    assert m["executed_to_prior_only"] == pytest.approx(0.5)
+    lm = control_metrics([[_demo_result((10.0, 6.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)]])
+    assert lm["settled_f0_error_n"] is None and lm["settled_f0_error_to_prior"] is None

@@ -104,6 +104,26 @@ def test_planner_steps_fall_as_robbins_monro_and_stop_when_the_readouts_agree():
         constant.to_target(20.0, 3.5) + 3 * diff)
 
 
+def test_the_planner_executes_its_lowest_sse_or_its_settled_parameters():
+    """``executes="lowest_sse"`` keeps the trial whose labels came closest; ``"settled"`` the
+    parameters after the last step, which the readouts' difference moved away from it."""
+    config = ObservationConfig()
+    labels, near = np.zeros((1, config.n_steps), dtype=int), np.ones((1, config.n_steps), int)
+    for executes in ("lowest_sse", "settled"):
+        learner = PlannerLearner(ObservationConfig(planner=PlannerLearnerConfig(
+            executes=executes)), 9)
+        learner.direction, learner.f0, learner.decay = "up", 20.0, 3.5
+        learner.update_from_planner(labels, labels, [0.1, 0.0], [0.0, 0.0])   # SSE 0 at 20 N
+        learner.update_from_planner(near, labels, [0.1, 0.0], [0.0, 0.0])     # worse, stepped on
+        settled = (learner.f0, learner.decay)
+        assert settled[0] == pytest.approx(20.0 + 40.0 * (0.1 + 0.1 * 2 / 3))
+        assert (learner.settled().f0, learner.settled().decay) == settled
+        want = (20.0, 3.5) if executes == "lowest_sse" else settled
+        assert (learner.learned().f0, learner.learned().decay) == pytest.approx(want), executes
+    with pytest.raises(ConfigError, match="executes"):
+        PlannerLearnerConfig(executes="last")
+
+
 def _fitted_circuit(config, seed, prefix, weight):
     """A circuit with a readout installed by hand: every attractor neuron weighs ``weight``."""
     from types import SimpleNamespace
