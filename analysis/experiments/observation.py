@@ -316,6 +316,7 @@ class ObservationResult:
     prior_only_force: AttractorForce | None = None   # the attractor's force of the prior
     executed_analytic: np.ndarray | None = None  # (T, 2) m the learned analytic force executed
     settled_force: HigherOrderForce | None = None  # the planner's parameters after its last step
+    executed_settled: np.ndarray | None = None  # (T, 2) m the settled parameters executed
 
     @property
     def plant_unchanged(self) -> bool:
@@ -964,6 +965,22 @@ class ObservationExperiment:
             return {}
         return {"executed_analytic": self.execute(percept, learned)}
 
+    def settled_reference(self, percept: Percept, learned: HigherOrderForce,
+                          settled: HigherOrderForce | None, object_label: int) -> dict:
+        """The planner's settled parameters executed as the learned ones are
+        (``executed_settled``; the learned execution itself when they are the learned ones):
+        an analysis reference for ``PlannerLearnerConfig.executes``, run last (every execution
+        draws from its own key, so it changes none before it); ``{}`` without them."""
+        if settled is None:
+            return {}
+        if (settled.f0, settled.decay, settled.direction) == (
+                learned.f0, learned.decay, learned.direction):
+            return {"executed_settled": None}
+        if self.agent is not None:
+            return {"executed_settled": self.execute_on_agent(percept, settled, object_label)[0]}
+        return {"executed_settled": self.execute(
+            percept, self.attractor_force(percept, settled, object_label))}
+
     def run(self, demo, n_trials: int, n_rehearsals: int = 96,
             object_label: int | None = None, grid=GRID_SHAPE) -> ObservationResult:
         """Perceive ``demo``, observe it for ``n_trials`` trials and execute
@@ -985,6 +1002,7 @@ class ObservationExperiment:
         obs.update(self._plant_record())
         obs.update(self._executions(percept, learned, obs["prior_force"], seen))
         obs.update(self.analytic_reference(percept, learned))
+        obs.update(self.settled_reference(percept, learned, obs.get("settled_force"), seen))
         truth = self.models.som.label(demo.hand[:self.config.n_steps])
         return ObservationResult(demonstrated=demo.hand[:self.config.n_steps],
                                  demonstrated_force=demo.force, learned_force=learned,

@@ -191,10 +191,10 @@ CONTROLS = ("prior_only_deviation_cm", "f0_error_n", "decay_error_per_s", "prior
             "prior_decay_error_per_s", "sse_true_parameters", "sse_grid_min",
             "trials_to_converge")
 
-#: The parameter errors of the planner's settled parameters (after its last step), beside those
-#: of the parameters it executes (``PlannerLearnerConfig.executes``): ``None`` for a learner
-#: without them (``learner="lm"``).
-SETTLED = ("settled_f0_error_n", "settled_decay_error_per_s")
+#: The planner's settled parameters (after its last step) beside those it executes
+#: (``PlannerLearnerConfig.executes``): their errors and their execution's deviation; ``None``
+#: for a learner without them (``learner="lm"``).
+SETTLED = ("settled_f0_error_n", "settled_decay_error_per_s", "settled_executed_deviation_cm")
 
 
 def plant_displacement_m(result) -> float:
@@ -218,11 +218,15 @@ def _control_values(result, side: int, samples_per_block: int) -> dict:
         "sse_true_parameters": None, "sse_true_parameters_true_hand": None,
         "sse_grid_min": None, "trials_to_converge": None,
         "settled_f0_error_n": None, "settled_decay_error_per_s": None,
+        "settled_executed_deviation_cm": None,
     }
     settled = result.settled_force
     if settled is not None:
+        path = result.executed_settled
         out["settled_f0_error_n"] = abs(settled.f0 - true.f0)
         out["settled_decay_error_per_s"] = abs(settled.decay - true.decay)
+        out["settled_executed_deviation_cm"] = executed_deviation_cm(
+            result.executed if path is None else path, result.demonstrated)
     if result.reference_labels is not None:
         ref = result.reference_labels
         out["sse_true_parameters"] = float(sse_per_trial(ref, result.perceived_labels, side,
@@ -267,6 +271,9 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
     out["sse_last_to_grid_min_max"] = float(np.max(ratios)) if ratios else None
     ex = np.mean([m["executed_deviation_cm"] for m in flat])
     out["executed_to_prior_only"] = float(ex / out["prior_only_deviation_cm"])
+    settled = out["settled_executed_deviation_cm"]
+    out["settled_executed_to_prior_only"] = (None if settled is None else
+                                             float(settled / out["prior_only_deviation_cm"]))
     out["f0_error_to_prior"] = (float(out["f0_error_n"] / out["prior_f0_error_n"])
                                 if out["prior_f0_error_n"] else None)
     for name, err, prior in (("f0", "f0_error_n", "prior_f0_error_n"),

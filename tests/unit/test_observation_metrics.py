@@ -135,7 +135,7 @@ def _demo_result(true, learned, prior, settled, shift_cm):
     return SimpleNamespace(
         demonstrated=demo, executed=demo + shift_cm * off, prior_only=demo + 2 * shift_cm * off,
         demonstrated_force=force(true), learned_force=force(learned), prior_force=force(prior),
-        settled_force=force(settled), reference_labels=None, sse_grid=None,
+        settled_force=force(settled), executed_settled=None, reference_labels=None, sse_grid=None,
         sse=np.array([3.0, 1.0]), side=9)
 
 
@@ -154,5 +154,11 @@ def test_control_metrics_against_the_errors_computed_by_hand():
     assert m["settled_f0_error_to_prior"] == pytest.approx(0.15)
     assert m["settled_decay_error_to_prior"] == pytest.approx(0.5 / 2.0)
     assert m["executed_to_prior_only"] == pytest.approx(0.5)
+    # no settled execution of its own: the settled parameters are the executed ones
+    assert m["settled_executed_to_prior_only"] == pytest.approx(0.5)
+    runs[0][1].executed_settled = runs[0][1].demonstrated            # 0 cm instead of 2 cm
+    assert control_metrics(runs)["settled_executed_deviation_cm_per_seed_demo"] == [
+        [pytest.approx(1.0), 0.0]]
     lm = control_metrics([[_demo_result((10.0, 6.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)]])
     assert lm["settled_f0_error_n"] is None and lm["settled_f0_error_to_prior"] is None
+    assert lm["settled_executed_to_prior_only"] is None
