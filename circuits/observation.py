@@ -131,6 +131,14 @@ class PlannerLearnerConfig:
         lowest SSE fits the perceived labels' noise too: it is often a trial of the first few,
         which the planner then left (issue 21's paper-size runs). Both are reported
         (``f0_error_n`` and ``settled_f0_error_n``, docs/observation.md).
+    within_rehearsals : bool
+        Keep the planner's parameters inside ``f0_range`` and ``decay_range``, where its readout
+        (and the attractor) was trained, instead of ``ObservationConfig.f0_bounds`` /
+        ``decay_bounds`` (0–40 N, 0.5–15 /s; opt-in, default False). Why one would: a readout
+        says little outside the range it was fitted on, and a weak, fast force's decay drifted
+        to the 15 /s bound there (issue 21's paper-size runs). The demonstrations are drawn
+        inside these ranges, so a clamp never moves a parameter away from the demonstrated
+        value; it changes the steps that follow, though.
     """
 
     copies: int = integer(32, minimum=2)
@@ -144,6 +152,7 @@ class PlannerLearnerConfig:
     alpha: float = number(100.0, low=0.0)
     seen_rehearsals: bool = choice(False, (False, True))
     executes: str = choice("lowest_sse", ("lowest_sse", "settled"))
+    within_rehearsals: bool = choice(False, (False, True))
 
     def __post_init__(self):
         validate_fields(self)
@@ -954,11 +963,16 @@ class PlannerLearner(HigherOrderLearner):
         return np.stack([f0, f0 / decay], axis=-1) / self._scale
 
     def from_target(self, u) -> tuple[float, float]:
-        """``(F0, decay)`` of a target, inside the bounds."""
+        """``(F0, decay)`` of a target, inside the bounds (``ObservationConfig.f0_bounds``,
+        ``decay_bounds``; the rehearsal ranges with ``PlannerLearnerConfig.within_rehearsals``)."""
         c = self.config
+        f0_bounds = (max(c.f0_bounds[0], 1e-3), c.f0_bounds[1])
+        decay_bounds = c.decay_bounds
+        if c.planner.within_rehearsals:
+            f0_bounds, decay_bounds = c.planner.f0_range, c.planner.decay_range
         f0, impulse = np.asarray(u, float) * self._scale
-        f0 = float(np.clip(f0, max(c.f0_bounds[0], 1e-3), c.f0_bounds[1]))
-        decay = float(np.clip(f0 / max(impulse, 1e-6), *c.decay_bounds))
+        f0 = float(np.clip(f0, *f0_bounds))
+        decay = float(np.clip(f0 / max(impulse, 1e-6), *decay_bounds))
         return f0, decay
 
     def rehearsal_forces(self, n: int, rng) -> list[HigherOrderForce]:

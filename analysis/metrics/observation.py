@@ -254,7 +254,7 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
     per-demonstration ratios, and its maximum), ``executed_to_prior_only`` (mean executed / mean
     prior-only deviation) and the parameter errors relative to the prior's
     (``f0_error_to_prior``, ``settled_f0_error_to_prior`` and the decay's: ratios of the
-    means)."""
+    means); the parameters themselves per seed and demonstration (:func:`_parameters`)."""
     per = [[_control_values(r, r.side, samples_per_block) | {
         "executed_deviation_cm": executed_deviation_cm(r.executed, r.demonstrated),
         "sse_last": float(r.sse[-1])} for r in runs] for runs in results]
@@ -271,6 +271,7 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
     out["sse_last_to_grid_min_max"] = float(np.max(ratios)) if ratios else None
     ex = np.mean([m["executed_deviation_cm"] for m in flat])
     out["executed_to_prior_only"] = float(ex / out["prior_only_deviation_cm"])
+    out.update(_parameters(results))
     settled = out["settled_executed_deviation_cm"]
     out["settled_executed_to_prior_only"] = (None if settled is None else
                                              float(settled / out["prior_only_deviation_cm"]))
@@ -283,6 +284,19 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
                               "prior_decay_error_per_s")):
         out[f"{name}_error_to_prior"] = (float(out[err] / out[prior])
                                          if out[err] is not None and out[prior] else None)
+    return out
+
+
+def _parameters(results) -> dict:
+    """Per seed and demonstration, the demonstrated, learned (executed), settled and prior
+    ``(F0, decay)``: ``f0_<who>_per_seed_demo`` (N), ``decay_<who>_per_seed_demo`` (1/s);
+    ``None`` where a result lacks them (no settled parameters with ``learner="lm"``)."""
+    out = {}
+    for who in ("demonstrated", "learned", "settled", "prior"):
+        forces = [[getattr(r, f"{who}_force") for r in runs] for runs in results]
+        for name in ("f0", "decay"):
+            out[f"{name}_{who}_per_seed_demo"] = [
+                [None if f is None else float(getattr(f, name)) for f in runs] for runs in forces]
     return out
 
 

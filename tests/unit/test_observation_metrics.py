@@ -154,6 +154,8 @@ def test_control_metrics_against_the_errors_computed_by_hand():
     assert m["settled_f0_error_to_prior"] == pytest.approx(0.15)
     assert m["settled_decay_error_to_prior"] == pytest.approx(0.5 / 2.0)
     assert m["executed_to_prior_only"] == pytest.approx(0.5)
+    assert m["f0_settled_per_seed_demo"] == [[12.0, 29.0]]
+    assert m["decay_demonstrated_per_seed_demo"] == [[6.0, 2.0]]
     # no settled execution of its own: the settled parameters are the executed ones
     assert m["settled_executed_to_prior_only"] == pytest.approx(0.5)
     runs[0][1].executed_settled = runs[0][1].demonstrated            # 0 cm instead of 2 cm
@@ -162,3 +164,4 @@ def test_control_metrics_against_the_errors_computed_by_hand():
     lm = control_metrics([[_demo_result((10.0, 6.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)]])
     assert lm["settled_f0_error_n"] is None and lm["settled_f0_error_to_prior"] is None
     assert lm["settled_executed_to_prior_only"] is None
+    assert lm["decay_settled_per_seed_demo"] == [[None]]

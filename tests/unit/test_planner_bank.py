@@ -124,6 +124,18 @@ def test_the_planner_executes_its_lowest_sse_or_its_settled_parameters():
         PlannerLearnerConfig(executes="last")
 
 
+def test_within_rehearsals_keeps_the_parameters_where_the_readout_was_trained():
+    """A weak, fast target (3 N, decay 12 /s) is kept at 0.5–15 /s, 0–40 N by default, at the
+    rehearsal ranges (5–40 N, 1.5–7.5 /s) with ``within_rehearsals``."""
+    wide = PlannerLearner(ObservationConfig(), 9)
+    u = wide.to_target(3.0, 12.0)
+    assert wide.from_target(u) == pytest.approx((3.0, 12.0))
+    inside = PlannerLearner(ObservationConfig(planner=PlannerLearnerConfig(
+        within_rehearsals=True)), 9)
+    assert inside.from_target(u) == pytest.approx((5.0, 7.5))   # 5 N / (3 N / 12 /s) = 20 → 7.5
+    assert inside.from_target(inside.to_target(24.0, 3.0)) == pytest.approx((24.0, 3.0))
+
+
 def _fitted_circuit(config, seed, prefix, weight):
     """A circuit with a readout installed by hand: every attractor neuron weighs ``weight``."""
     from types import SimpleNamespace
