@@ -85,6 +85,8 @@ def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stu
     # the control executes its prior: the same path as the prior-only execution, bit for bit
     assert stub_run.learned_force == stub_run.prior_force == quick_run.prior_force
     np.testing.assert_array_equal(stub_run.executed, stub_run.prior_only)
+    # it never steps, so its settled parameters are its prior too, and not executed again
+    assert stub_run.settled_force == stub_run.prior_force and stub_run.executed_settled is None
     keys = ("executed_deviation_cm", "prior_only_deviation_cm", "baseline_deviation_cm",
             "f0_error_n", "prior_f0_error_n", "decay_error_per_s", "prior_decay_error_per_s")
     assert observation_failures(real) == [], {k: real[k] for k in keys}
@@ -285,6 +287,15 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
         assert key in m19
     assert m19["executed_deviation_cm_analytic"] == pytest.approx(
         executed_deviation_cm(quick_run.executed_analytic, quick_run.demonstrated))
+    # the planner's settled parameters beside the executed (lowest-SSE) ones, executed too
+    settled = quick_run.settled_force
+    assert m19["f0_settled_per_seed_demo"] == [[settled.f0]]
+    assert m19["settled_f0_error_n"] == pytest.approx(
+        abs(settled.f0 - quick_run.demonstrated_force.f0))
+    path = (quick_run.executed if quick_run.executed_settled is None
+            else quick_run.executed_settled)
+    assert m19["settled_executed_deviation_cm"] == pytest.approx(
+        executed_deviation_cm(path, quick_run.demonstrated))
     with np.load(tmp_path / "fig19.npz") as z:
         assert z["time_s"].shape == (150,)
         np.testing.assert_array_equal(z["attractor_force_0"],
