@@ -130,7 +130,10 @@ class PlannerLearnerConfig:
         two readouts agree — the planning readout's answer, which the paper's agent uses. The
         lowest SSE fits the perceived labels' noise too: it is often a trial of the first few,
         which the planner then left (issue 21's paper-size runs). Both are reported
-        (``f0_error_n`` and ``settled_f0_error_n``, docs/observation.md).
+        (``f0_error_n`` and ``settled_f0_error_n``, docs/observation.md). Measured (session
+        16, paper size): the settled parameters execute as well, their start force is as
+        good, their decay worse (weak, fast forces' decays drift past the rehearsal range), so
+        the default stays; at quick size (6 trials) they execute a little better.
     within_rehearsals : bool
         Keep the planner's parameters inside ``f0_range`` and ``decay_range``, where its readout
         (and the attractor) was trained, instead of ``ObservationConfig.f0_bounds`` /
