@@ -970,7 +970,9 @@ class ObservationExperiment:
         """The planner's settled parameters executed as the learned ones are
         (``executed_settled``; the learned execution itself when they are the learned ones):
         an analysis reference for ``PlannerLearnerConfig.executes``, run last (every execution
-        draws from its own key, so it changes none before it); ``{}`` without them."""
+        draws from its own key, so it changes none before it; it leaves Brian2's generator in
+        another state, so the next demonstration's covert spike draws, which are not keyed,
+        differ from a run without it); ``{}`` without them."""
         if settled is None:
             return {}
         if (settled.f0, settled.decay, settled.direction) == (
