@@ -275,8 +275,6 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
     settled = out["settled_executed_deviation_cm"]
     out["settled_executed_to_prior_only"] = (None if settled is None else
                                              float(settled / out["prior_only_deviation_cm"]))
-    out["f0_error_to_prior"] = (float(out["f0_error_n"] / out["prior_f0_error_n"])
-                                if out["prior_f0_error_n"] else None)
     for name, err, prior in (("f0", "f0_error_n", "prior_f0_error_n"),
                              ("decay", "decay_error_per_s", "prior_decay_error_per_s"),
                              ("settled_f0", "settled_f0_error_n", "prior_f0_error_n"),
