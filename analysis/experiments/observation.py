@@ -316,7 +316,7 @@ class ObservationResult:
     prior_only_force: AttractorForce | None = None   # the attractor's force of the prior
     executed_analytic: np.ndarray | None = None  # (T, 2) m the learned analytic force executed
     settled_force: HigherOrderForce | None = None  # the planner's parameters after its last step
-    executed_settled: np.ndarray | None = None  # (T, 2) m the settled parameters executed
+    executed_settled: np.ndarray | None = None  # (T, 2) m settled executed (None: = the learned)
 
     @property
     def plant_unchanged(self) -> bool:
@@ -975,8 +975,7 @@ class ObservationExperiment:
         differ from a run without it); ``{}`` without them."""
         if settled is None:
             return {}
-        if (settled.f0, settled.decay, settled.direction) == (
-                learned.f0, learned.decay, learned.direction):
+        if settled == learned:
             return {"executed_settled": None}
         if self.agent is not None:
             return {"executed_settled": self.execute_on_agent(percept, settled, object_label)[0]}

@@ -289,6 +289,8 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
         executed_deviation_cm(quick_run.executed_analytic, quick_run.demonstrated))
     # the planner's settled parameters beside the executed (lowest-SSE) ones, executed too
     settled = quick_run.settled_force
+    # executed again exactly when the planner left its lowest-SSE parameters (seed 0 does)
+    assert (quick_run.executed_settled is None) == (settled == quick_run.learned_force)
     assert m19["f0_settled_per_seed_demo"] == [[settled.f0]]
     assert m19["settled_f0_error_n"] == pytest.approx(
         abs(settled.f0 - quick_run.demonstrated_force.f0))
