@@ -548,9 +548,20 @@ class ObservationExperiment:
                                  self._object_label, key=("covert",))
         return out.states
 
-    def _trial(self) -> None:
+    def _trial(self, key: tuple) -> None:
+        """One execution trial on the pathway, its spike draws keyed by ``key``."""
+        self._seed_draws("execution", *key)
         with frozen_gc():
             self.network.run(self.config.trial_duration * second, namespace={}, **run_report())
+
+    def _seed_draws(self, *key) -> None:
+        """Seed Brian2's generator from the seed and ``key`` (the trial's whole key) before a
+        run of :attr:`network`: the banks' Poisson spikes (``rand()``) of a covert trial are
+        then a function of what it rehearses, never of what ran before it in the process (a
+        policy reach recalled from memory, :meth:`~analysis.experiments.demonstrations.
+        LearnedPolicy.reach`, reseeds nothing; an execution or an analysis reference between
+        two demonstrations draws from it)."""
+        brian2.seed(int(rng_for(self.seed, "covert-trial", *key).integers(2**31)))
 
     @property
     def plant(self):
@@ -605,6 +616,7 @@ class ObservationExperiment:
         src = np.full(feed.bank.n_copies, PERCEIVED)
         src[:len(forces)] = np.arange(len(forces))
         feed.start(src, perceived)
+        self._seed_draws("dorsal", *key)
         self._dorsal_active(True)
         self.network.run(c.planner.window * second, namespace={}, **run_report())
         self._dorsal_active(False)
@@ -618,7 +630,7 @@ class ObservationExperiment:
         forces = learner.candidates()
         info = {"direction_source": "probes", "direction_dorsal": None, "dorsal_estimate": None}
         if self.dorsal is None:
-            labels, hands, _ = self._covert_trial(start, target, forces)
+            labels, hands, _ = self._covert_trial(start, target, forces, key=(tag, "probes"))
             sse = learner.update(labels, perceived_labels)
             info["direction_probes"] = learner.direction
             return labels, hands, sse, info
@@ -644,13 +656,15 @@ class ObservationExperiment:
         return self._logged(lambda: self._covert_run(*args, **kwds))
 
     def _covert_run(self, start_state, target, forces, sources=None, context=None,
-                    perceived=None, object_label=None, key=()):
+                    perceived=None, object_label=None, *, key: tuple):
         """One covert trial of the internal model rehearsing ``forces``; with ``sources``, the
         planning liquid's copies read their labels during the first ``planner.window``
         (``context``: per copy the ``(F0, decay)`` its start-force and attractor inputs carry).
+        ``key``: the trial's key, after the seed, of every draw it makes (:meth:`_seed_draws`).
         Returns the covert labels, hands and the copies' features (or ``None``)."""
         c = self.config
         self.pathway.internal.start(start_state, target, forces)
+        self._seed_draws("covert", *key)
         t = c.trial_duration * second
         if sources is not None:
             if c.planner.seen_rehearsals:
@@ -704,7 +718,7 @@ class ObservationExperiment:
             guess = learner.rehearsal_forces(m, gen)
             _, _, f = self._covert_trial(start, target, forces, np.arange(m),
                                          ([g.f0 for g in guess], [g.decay for g in guess]),
-                                         perceived, object_label, (*what, run))
+                                         perceived, object_label, key=(*what, run))
             feats.append(f)
             used += forces
         feats = np.concatenate(feats)
@@ -770,7 +784,7 @@ class ObservationExperiment:
             f = learner.force()
             labels, hands, feat = self._covert_trial(
                 start, target, [f], sources, (f.f0, f.decay), perceived_labels,
-                seen, (tag, "o", trial))
+                seen, key=(tag, "o", trial))
             seen_p, seen_c = learner.estimate(feat[half]), learner.estimate(feat[~half])
             rec["readout_perceived"].append(learner.from_target(seen_p))
             rec["readout_covert"].append(learner.from_target(seen_c))
@@ -815,6 +829,7 @@ class ObservationExperiment:
         self.pathway.observe(percept.start_state, percept.start_state, percept.target, forces,
                              on_trial_end)
         self._plant_log = []
+        self._seed_draws("lm", percept.key, n_trials)
         self._logged(lambda: self.network.run(n_trials * self.config.trial_duration * second,
                                               namespace={}, **run_report()))
         self.pathway.internal.finish()
@@ -834,7 +849,9 @@ class ObservationExperiment:
         ``sse_true_parameters``: not a floor — other parameters can fit the perceived labels
         better (:meth:`covert_grid`). Rehearsed as the learner rehearses: from the perceived
         start to the perceived object."""
-        labels, _, _ = self._covert_trial(percept.start_state, percept.target, [demo.force])
+        labels, _, _ = self._covert_trial(percept.start_state, percept.target, [demo.force],
+                                          key=(percept.key, "true-parameters",
+                                               force_key(demo.force)))
         return labels[0]
 
     def covert_grid(self, percept: Percept, direction: str, shape=GRID_SHAPE) -> tuple:
@@ -845,7 +862,8 @@ class ObservationExperiment:
         ``sse_grid_min``, the floor the convergence is measured against."""
         f0, decay = parameter_grid(self.config, shape)
         forces = [HigherOrderForce(float(a), float(b), direction) for a in f0 for b in decay]
-        labels, _, _ = self._covert_trial(percept.start_state, percept.target, forces)
+        labels, _, _ = self._covert_trial(percept.start_state, percept.target, forces,
+                                          key=(percept.key, "grid", direction, *shape))
         sse = sse_per_trial(labels, np.broadcast_to(percept.labels, labels.shape),
                             self.models.side, self.config.samples_per_block)
         return sse.reshape(len(f0), len(decay)), f0, decay
@@ -913,7 +931,7 @@ class ObservationExperiment:
         key = (percept.key, force_key(force))
         self.pathway.execute(percept.start_state, percept.target, force,
                              rng=rng_for(self.seed, "execution", *key))
-        self._trial()
+        self._trial(key)
         return self.pathway.bridge.history()["hand"]
 
     def observe_and_execute(self, percept: Percept, n_trials: int, n_rehearsals: int,
@@ -970,9 +988,7 @@ class ObservationExperiment:
         """The planner's settled parameters executed as the learned ones are
         (``executed_settled``; the learned execution itself when they are the learned ones):
         an analysis reference for ``PlannerLearnerConfig.executes``, run last (every execution
-        draws from its own key, so it changes none before it; it leaves Brian2's generator in
-        another state, so the next demonstration's covert spike draws, which are not keyed,
-        differ from a run without it); ``{}`` without them."""
+        and covert trial draws from its own key, so it changes no other); ``{}`` without them."""
         if settled is None:
             return {}
         if settled == learned:
