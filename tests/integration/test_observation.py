@@ -364,8 +364,11 @@ def test_no_ground_truth_of_the_demonstration_reaches_the_agent(quick_run):
     assert out["learned_force"].direction == quick_run.learned_force.direction
     np.testing.assert_array_equal(out["baseline"], quick_run.baseline)
     # every covert trial draws its spikes from its own key, not from what ran before it in the
-    # process (here the control's run and the readout retrained): the two trials, the
-    # retrained readout's estimates and the step are the quick run's, bit for bit
+    # process (here the control's run; the policy's reaches recalled from memory reseed
+    # nothing): the two trials and the retrained readout's estimate are the quick run's, bit for
+    # bit. The labels, SSE and step of trials 1-2 follow from the policy's keyed reaches alone;
+    # the estimate is the planning liquid's spikes: without the keyed seed it differs (checked,
+    # session 17)
     np.testing.assert_array_equal(out["sse"], quick_run.sse[:2])
     np.testing.assert_array_equal(out["params"], quick_run.params[:2])
     np.testing.assert_array_equal(out["readout_perceived"], quick_run.readout_perceived[:1])
