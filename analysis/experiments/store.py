@@ -22,7 +22,9 @@ trained_policy`): trained once per machine and code version, loaded by every lat
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import fcntl
 import functools
 import hashlib
 import os
@@ -132,21 +134,23 @@ class Store:
                    save: Callable[[T, Path], None], load: Callable[[Path], T]) -> T:
         """Like :meth:`get`, and on disk under :attr:`directory` too: ``save(value, path)``
         writes a new artefact (into a temporary path, then renamed into place), ``load(path)``
-        reads one made by the same code (the key includes :func:`code_digest`)."""
+        reads one made by the same code (the key includes :func:`code_digest`).
+
+        One process at a time makes an artefact: the others that ask for it meanwhile wait on
+        its lock file (``<artefact>.lock``, an exclusive ``flock``, given back by the system if
+        the process dies) and then load what it wrote, instead of training it a second time
+        beside it (the test workers and a notebook's kernel on a fresh machine; the figures of
+        one seed in a parallel sweep)."""
         digest = key_of(*key, code_digest())
         slot = (kind, digest)
         if slot in self._values:
             return self._values[slot]
-        path = None if self.directory is None else self.directory / kind / digest
-        if path is not None and path.exists():
-            value = load(path)
-        else:
+        if self.directory is None:
             value = make()
-            if path is not None:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                partial = path.with_name(path.name + f".partial-{os.getpid()}")
-                save(value, partial)
-                os.replace(partial, path)
+        else:
+            path = self.directory / kind / digest
+            with _exclusive(path):
+                value = load(path) if path.exists() else _made(make, save, path)
         self._values[slot] = value
         return value
 
@@ -158,6 +162,27 @@ class Store:
         """Forget the values of ``kind`` (every kind if ``None``); files on disk stay."""
         for slot in [s for s in self._values if kind is None or s[0] == kind]:
             del self._values[slot]
+
+
+@contextlib.contextmanager
+def _exclusive(path: Path):
+    """Hold the exclusive lock of artefact ``path`` (its ``.lock`` file beside it)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def _made(make: Callable[[], T], save: Callable[[T, Path], None], path: Path) -> T:
+    """``make()``, saved at ``path`` whole (into a temporary path, then renamed into place)."""
+    value = make()
+    partial = path.with_name(path.name + f".partial-{os.getpid()}")
+    save(value, partial)
+    os.replace(partial, path)
+    return value
 
 
 #: The store of this process.

@@ -126,6 +126,43 @@ def test_persistent_artefacts_are_reused_across_stores_and_not_across_code(tmp_p
     assert not list(tmp_path.rglob("*.partial-*"))
 
 
+_CONCURRENT = """
+import sys, time
+from pathlib import Path
+from analysis.experiments.store import Store
+out = Path(sys.argv[1])
+
+def make():
+    with open(out / "made", "a") as f:
+        f.write("x")
+    time.sleep(1.0)      # long enough for the other process to ask meanwhile
+    return sys.argv[2]
+
+value = Store(out / "store").persistent(
+    "w", (0,), make, lambda v, p: p.write_text(v), lambda p: p.read_text())
+print(value)
+"""
+
+
+def test_two_processes_asking_at_once_make_the_artefact_once(tmp_path):
+    """The second process waits on the first's lock and loads what it wrote (it would train a
+    policy a second time otherwise)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    procs = [subprocess.Popen([sys.executable, "-c", _CONCURRENT, str(tmp_path), name],
+                              cwd=root, stdout=subprocess.PIPE, text=True,
+                              env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+             for name in ("first", "second")]
+    values = [p.communicate(timeout=120)[0].split()[-1] for p in procs]
+    assert all(p.returncode == 0 for p in procs)
+    assert (tmp_path / "made").read_text() == "x"
+    assert values[0] == values[1] and values[0] in ("first", "second")
+    assert not list(tmp_path.rglob("*.partial-*"))
+
+
 def test_the_observation_run_set_key_holds_every_argument(monkeypatch):
     """The stale-cache bug this store replaces was a key that forgot a dependency (the internal
     model): every argument of run_set must make a value of its own."""
