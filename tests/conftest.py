@@ -10,20 +10,26 @@ import pytest  # noqa: E402
 
 #: Modules in the order the parallel suite starts them (pytest-xdist ``--dist loadgroup
 #: --no-loadscope-reorder``, Makefile): longest first, so that no slow module starts last and
-#: runs alone (longest-processing-time-first scheduling). A worker takes two units at the start:
-#: the shared quick observation run (test_observation.py, the longest) is paired with a short
-#: one, and the other worker starts with the notebooks (numpy kernels: nothing to compile) and
-#: takes the reference pipeline (test_observation_reference.py) next. On a cold cache the two
-#: observation modules compile the same code objects (the planner, dorsal, ventral and attractor
-#: liquids); started together, one worker waited on the other's compile locks (about a third of
-#: their logged compile time, session 9), started apart the second finds them compiled.
+#: runs alone (longest-processing-time-first scheduling), except where a module would compile or
+#: train what another, already running, is compiling or training. The two workers take the
+#: units in turn at the start: the shared quick observation run (test_observation.py, the
+#: longest, with the modules that reuse its trained policy) and the standalone engine's tests
+#: (C++ projects of their own: nothing shared with the observation run's Cython modules), then
+#: the learning and state figures. The reference pipeline (test_observation_reference.py) and
+#: the notebooks come after those: on a cold cache they compile the observation run's code
+#: objects (the planner, dorsal, ventral and attractor liquids; the agent) and load its trained
+#: policy, which by then are made. Started beside it, they waited on its compile locks (about a
+#: third of their logged compile time, session 9) and trained the policy a second time (the
+#: agent notebooks took 185 + 115 s cold against about 60 + 50 s warm, session 16; the store now
+#: also makes a process wait for a policy another one is training, :meth:`analysis.experiments.
+#: store.Store.persistent`).
 #: Measured warm (2 idle workers, session 8): the quick run 250 s, Fig 20's contract and the noise
 #: test 92 + 71 s, the notebooks 200 s together, every other test < 35 s.
-SLOW_FIRST = ("test_observation.py", "test_notebooks.py", "test_layout.py", "test_config.py",
-              "test_observation_reference.py", "test_standalone.py", "test_higher_order.py",
-              "test_state_figures.py", "test_learning_figures.py", "test_sweep_runs.py",
-              "test_learned_demonstrations.py", "test_reaching.py", "test_distance.py",
-              "test_brian2_plant.py")
+SLOW_FIRST = ("test_observation.py", "test_standalone.py", "test_layout.py", "test_config.py",
+              "test_learning_figures.py", "test_state_figures.py", "test_brian2_plant.py",
+              "test_higher_order.py", "test_observation_reference.py", "test_notebooks.py",
+              "test_sweep_runs.py", "test_learned_demonstrations.py", "test_reaching.py",
+              "test_distance.py")
 
 
 #: Modules that run on one worker, one after the other (``--dist loadgroup``, Makefile): the later

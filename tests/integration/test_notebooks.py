@@ -11,8 +11,9 @@ ran faster so, session 12: reaching 14 s against 19 s of kernel CPU on Cython wi
 cache), except for :data:`ON_CYTHON`: the two notebooks that train Fig 16's quick policy and run
 the trained agent, whose code objects are the figures' and the other tests' (compiled once for
 the suite); measured warm, kernel CPU: higher_order 64 s numpy against 40 s Cython,
-observational_learning 111 s against 48 s. They run last, so that the suite's first minutes
-compile the policy's code objects in one place (test_observation.py's), not in two at once.
+observational_learning 111 s against 48 s. They run last, and the module starts after the
+suite's first minutes (tests/conftest.py ``SLOW_FIRST``), so that the policy's code objects are
+compiled and its training made in one place (test_observation.py's), not in two at once.
 """
 
 import json
