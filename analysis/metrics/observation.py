@@ -26,7 +26,7 @@ from spiking_obs.errors import ConfigError
 __all__ = ["learning_summary", "execution_summary", "condition_summary",
            "demonstration_metrics", "object_metrics", "direction_metrics", "label_grid",
            "sse_per_trial", "trials_to_converge", "convergence_bound", "baseline_rule_fraction",
-           "CONTROLS", "SETTLED", "control_metrics", "label_agreement",
+           "CONTROLS", "SETTLED", "GRID_BEST", "control_metrics", "label_agreement",
            "path_distance_cm", "executed_deviation_cm", "perceived_deviation_cm",
            "max_displacement_m", "attractor_metrics", "attractor_force_nrmse"]
 
@@ -196,6 +196,13 @@ CONTROLS = ("prior_only_deviation_cm", "f0_error_n", "decay_error_per_s", "prior
 #: for a learner without them (``learner="lm"``).
 SETTLED = ("settled_f0_error_n", "settled_decay_error_per_s", "settled_executed_deviation_cm")
 
+#: What the covert SSE itself can tell (an analysis ceiling, not a learner): the errors of the
+#: grid point of lowest SSE (``grid_best_*``: a learner that found the SSE's minimum on the grid
+#: holds these) and of the grid point nearest the demonstrated parameters (``grid_nearest_*``:
+#: what the grid's spacing alone costs). ``None`` without a grid.
+GRID_BEST = ("grid_best_f0_error_n", "grid_best_decay_error_per_s", "grid_nearest_f0_error_n",
+             "grid_nearest_decay_error_per_s")
+
 
 def plant_displacement_m(result) -> float:
     """``arm_max_displacement_m``: the largest distance (m) of the executing plant's hand, read
@@ -219,7 +226,7 @@ def _control_values(result, side: int, samples_per_block: int) -> dict:
         "sse_grid_min": None, "trials_to_converge": None,
         "settled_f0_error_n": None, "settled_decay_error_per_s": None,
         "settled_executed_deviation_cm": None,
-    }
+    } | dict.fromkeys(GRID_BEST)
     settled = result.settled_force
     if settled is not None:
         path = result.executed_settled
@@ -237,7 +244,20 @@ def _control_values(result, side: int, samples_per_block: int) -> dict:
         floor = float(np.min(result.sse_grid))
         out["sse_grid_min"] = floor
         out["trials_to_converge"] = trials_to_converge(result.sse, floor)
+        if result.grid_f0 is not None and result.grid_decay is not None:
+            out.update(_grid_errors(result.sse_grid, result.grid_f0, result.grid_decay, true))
     return out
+
+
+def _grid_errors(sse_grid, grid_f0, grid_decay, true) -> dict:
+    """:data:`GRID_BEST` of one demonstration: the errors of the grid's lowest-SSE point and of
+    its point nearest the demonstrated parameters ``true``, per parameter."""
+    f0, decay = np.asarray(grid_f0, float), np.asarray(grid_decay, float)
+    i, j = np.unravel_index(int(np.argmin(sse_grid)), np.shape(sse_grid))
+    return {"grid_best_f0_error_n": abs(float(f0[i]) - true.f0),
+            "grid_best_decay_error_per_s": abs(float(decay[j]) - true.decay),
+            "grid_nearest_f0_error_n": float(np.min(np.abs(f0 - true.f0))),
+            "grid_nearest_decay_error_per_s": float(np.min(np.abs(decay - true.decay)))}
 
 
 def _mean_sd(values) -> tuple[float | None, float | None]:
@@ -248,19 +268,21 @@ def _mean_sd(values) -> tuple[float | None, float | None]:
 
 
 def control_metrics(results, samples_per_block: int = 10) -> dict:
-    """The controls (:data:`CONTROLS`, :data:`SETTLED`) over ``results[s][i]``: per name the
+    """The controls (:data:`CONTROLS`, :data:`SETTLED`, :data:`GRID_BEST`) over
+    ``results[s][i]``: per name the
     mean, ``_sd`` and ``_per_seed_demo``; ``converged_fraction`` (demonstrations whose
     ``trials_to_converge`` is not ``None``), ``sse_last_to_grid_min`` (mean of the
     per-demonstration ratios, and its maximum), ``executed_to_prior_only`` (mean executed / mean
     prior-only deviation) and the parameter errors relative to the prior's
-    (``f0_error_to_prior``, ``settled_f0_error_to_prior`` and the decay's: ratios of the
-    means); the parameters themselves per seed and demonstration (:func:`_parameters`)."""
+    (``f0_error_to_prior``, ``settled_f0_error_to_prior``, ``grid_best_f0_error_to_prior`` and
+    the decay's: ratios of the means); the parameters themselves per seed and demonstration
+    (:func:`_parameters`)."""
     per = [[_control_values(r, r.side, samples_per_block) | {
         "executed_deviation_cm": executed_deviation_cm(r.executed, r.demonstrated),
         "sse_last": float(r.sse[-1])} for r in runs] for runs in results]
     flat = [m for runs in per for m in runs]
     out = {}
-    for k in CONTROLS + SETTLED + ("sse_true_parameters_true_hand",):
+    for k in CONTROLS + SETTLED + GRID_BEST + ("sse_true_parameters_true_hand",):
         out[k], out[f"{k}_sd"] = _mean_sd(m[k] for m in flat)
         out[f"{k}_per_seed_demo"] = [[m[k] for m in runs] for runs in per]
     out["converged_fraction"] = float(np.mean([m["trials_to_converge"] is not None
@@ -279,6 +301,9 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
                              ("decay", "decay_error_per_s", "prior_decay_error_per_s"),
                              ("settled_f0", "settled_f0_error_n", "prior_f0_error_n"),
                              ("settled_decay", "settled_decay_error_per_s",
+                              "prior_decay_error_per_s"),
+                             ("grid_best_f0", "grid_best_f0_error_n", "prior_f0_error_n"),
+                             ("grid_best_decay", "grid_best_decay_error_per_s",
                               "prior_decay_error_per_s")):
         out[f"{name}_error_to_prior"] = (float(out[err] / out[prior])
                                          if out[err] is not None and out[prior] else None)

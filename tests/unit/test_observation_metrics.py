@@ -165,3 +165,26 @@ def test_control_metrics_against_the_errors_computed_by_hand():
     assert lm["settled_f0_error_n"] is None and lm["settled_f0_error_to_prior"] is None
     assert lm["settled_executed_to_prior_only"] is None
     assert lm["decay_settled_per_seed_demo"] == [[None]]
+
+
+def test_the_grid_points_errors_by_hand():
+    """The grid's lowest-SSE point and its point nearest the truth, per parameter, beside the
+    learner's errors; ``None`` without a grid."""
+    from analysis.metrics.observation import control_metrics
+
+    r = _demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), (12.0, 5.0), 1.0)
+    r.grid_f0, r.grid_decay = np.array([5.0, 15.0, 25.0]), np.array([2.0, 4.0, 8.0])
+    r.sse_grid = np.array([[3.0, 2.0, 4.0],
+                           [1.5, 2.5, 0.5],     # the lowest: F0 15 N, decay 8 /s
+                           [9.0, 9.0, 9.0]])
+    m = control_metrics([[r]])
+    assert m["sse_grid_min"] == 0.5
+    assert m["grid_best_f0_error_n"] == pytest.approx(3.0)         # |15 − 12|
+    assert m["grid_best_decay_error_per_s"] == pytest.approx(3.0)  # |8 − 5|
+    assert m["grid_nearest_f0_error_n"] == pytest.approx(3.0)      # 15 is nearest 12
+    assert m["grid_nearest_decay_error_per_s"] == pytest.approx(1.0)   # 4 is nearest 5
+    assert m["grid_best_f0_error_to_prior"] == pytest.approx(3.0 / 8.0)
+    assert m["grid_best_decay_error_to_prior"] == pytest.approx(3.0 / 1.5)
+    assert m["grid_best_decay_error_per_s_per_seed_demo"] == [[pytest.approx(3.0)]]
+    bare = control_metrics([[_demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)]])
+    assert bare["grid_best_f0_error_n"] is None and bare["grid_best_decay_error_to_prior"] is None
