@@ -1,6 +1,10 @@
 """Shared fixtures: every test starts from Brian2's default preferences, dt = 0.1 ms, a fixed seed,
 and the numpy codegen target (instant start, no compile) unless it is marked ``cython``."""
 
+import json
+import os
+import time
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -66,3 +70,42 @@ def brian2_defaults(request):
     import matplotlib.pyplot as plt
 
     plt.close("all")
+
+
+# ---------------------------------------------------------------- the compile log (diagnostic)
+#: ``SPIKING_OBS_COMPILE_LOG=PREFIX make test`` writes, per worker process (``PREFIX.<pid>``),
+#: one JSON line per Cython module that took over 0.2 s to get (a compile, or a wait on another
+#: worker's compile lock): the test that asked, the code object's owner and the seconds. What a
+#: cold suite spends compiling, by test (docs/performance.md); unset, nothing is patched.
+_COMPILE_LOG = os.environ.get("SPIKING_OBS_COMPILE_LOG")
+_ASKING = {"test": "collection"}
+
+
+def _log_compiles(prefix: str) -> None:
+    from brian2.codegen.runtime.cython_rt import extension_manager
+
+    manager = extension_manager.CythonExtensionManager
+    original = manager.create_extension
+
+    def timed(self, code, *args, owner_name="", **kwds):
+        start = time.perf_counter()
+        try:
+            return original(self, code, *args, owner_name=owner_name, **kwds)
+        finally:
+            took = time.perf_counter() - start
+            if took > 0.2:
+                with open(f"{prefix}.{os.getpid()}", "a") as log:
+                    log.write(json.dumps({"test": _ASKING["test"], "owner": owner_name,
+                                          "s": round(took, 3)}) + "\n")
+
+    manager.create_extension = timed
+
+
+if _COMPILE_LOG:
+    _log_compiles(_COMPILE_LOG)
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    """The test now running, for the compile log."""
+    _ASKING["test"] = item.nodeid
