@@ -196,12 +196,14 @@ CONTROLS = ("prior_only_deviation_cm", "f0_error_n", "decay_error_per_s", "prior
 #: for a learner without them (``learner="lm"``).
 SETTLED = ("settled_f0_error_n", "settled_decay_error_per_s", "settled_executed_deviation_cm")
 
-#: What the covert SSE itself can tell (an analysis ceiling, not a learner): the errors of the
-#: grid point of lowest SSE (``grid_best_*``: a learner that found the SSE's minimum on the grid
-#: holds these) and of the grid point nearest the demonstrated parameters (``grid_nearest_*``:
-#: what the grid's spacing alone costs). ``None`` without a grid.
-GRID_BEST = ("grid_best_f0_error_n", "grid_best_decay_error_per_s", "grid_nearest_f0_error_n",
-             "grid_nearest_decay_error_per_s")
+#: What the covert SSE itself can tell (an analysis ceiling, not a learner): over the grid
+#: points a converged learner could hold (SSE within :func:`convergence_bound` of the grid's
+#: minimum; the SSE is a sum of block means, so many points tie), the mean parameter errors
+#: (``grid_best_*``) and their share of the grid (``grid_best_fraction``); and the errors of the
+#: grid point nearest the demonstrated parameters (``grid_nearest_*``: what the grid's spacing
+#: alone costs). ``None`` without a grid.
+GRID_BEST = ("grid_best_f0_error_n", "grid_best_decay_error_per_s", "grid_best_fraction",
+             "grid_nearest_f0_error_n", "grid_nearest_decay_error_per_s")
 
 
 def plant_displacement_m(result) -> float:
@@ -250,12 +252,15 @@ def _control_values(result, side: int, samples_per_block: int) -> dict:
 
 
 def _grid_errors(sse_grid, grid_f0, grid_decay, true) -> dict:
-    """:data:`GRID_BEST` of one demonstration: the errors of the grid's lowest-SSE point and of
-    its point nearest the demonstrated parameters ``true``, per parameter."""
+    """:data:`GRID_BEST` of one demonstration: the mean errors of the grid points within
+    :func:`convergence_bound` of the grid's lowest SSE and the errors of the point nearest the
+    demonstrated parameters ``true``, per parameter."""
     f0, decay = np.asarray(grid_f0, float), np.asarray(grid_decay, float)
-    i, j = np.unravel_index(int(np.argmin(sse_grid)), np.shape(sse_grid))
-    return {"grid_best_f0_error_n": abs(float(f0[i]) - true.f0),
-            "grid_best_decay_error_per_s": abs(float(decay[j]) - true.decay),
+    sse = np.asarray(sse_grid, float)
+    i, j = np.nonzero(sse <= convergence_bound(float(sse.min())) + 1e-9)
+    return {"grid_best_f0_error_n": float(np.mean(np.abs(f0[i] - true.f0))),
+            "grid_best_decay_error_per_s": float(np.mean(np.abs(decay[j] - true.decay))),
+            "grid_best_fraction": float(i.size / sse.size),
             "grid_nearest_f0_error_n": float(np.min(np.abs(f0 - true.f0))),
             "grid_nearest_decay_error_per_s": float(np.min(np.abs(decay - true.decay)))}
 

@@ -168,23 +168,25 @@ def test_control_metrics_against_the_errors_computed_by_hand():
 
 
 def test_the_grid_points_errors_by_hand():
-    """The grid's lowest-SSE point and its point nearest the truth, per parameter, beside the
-    learner's errors; ``None`` without a grid."""
+    """The grid points within the convergence bound of the lowest SSE (their mean errors and
+    share) and the point nearest the truth, per parameter, beside the learner's errors;
+    ``None`` without a grid."""
     from analysis.metrics.observation import control_metrics
 
     r = _demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), (12.0, 5.0), 1.0)
     r.grid_f0, r.grid_decay = np.array([5.0, 15.0, 25.0]), np.array([2.0, 4.0, 8.0])
     r.sse_grid = np.array([[3.0, 2.0, 4.0],
                            [1.5, 2.5, 0.5],     # the lowest: F0 15 N, decay 8 /s
-                           [9.0, 9.0, 9.0]])
+                           [9.0, 0.6, 9.0]])    # within 0.1 of it: F0 25 N, decay 4 /s
     m = control_metrics([[r]])
     assert m["sse_grid_min"] == 0.5
-    assert m["grid_best_f0_error_n"] == pytest.approx(3.0)         # |15 − 12|
-    assert m["grid_best_decay_error_per_s"] == pytest.approx(3.0)  # |8 − 5|
+    assert m["grid_best_fraction"] == pytest.approx(2 / 9)
+    assert m["grid_best_f0_error_n"] == pytest.approx((3.0 + 13.0) / 2)      # |15, 25 − 12|
+    assert m["grid_best_decay_error_per_s"] == pytest.approx((3.0 + 1.0) / 2)  # |8, 4 − 5|
     assert m["grid_nearest_f0_error_n"] == pytest.approx(3.0)      # 15 is nearest 12
     assert m["grid_nearest_decay_error_per_s"] == pytest.approx(1.0)   # 4 is nearest 5
-    assert m["grid_best_f0_error_to_prior"] == pytest.approx(3.0 / 8.0)
-    assert m["grid_best_decay_error_to_prior"] == pytest.approx(3.0 / 1.5)
-    assert m["grid_best_decay_error_per_s_per_seed_demo"] == [[pytest.approx(3.0)]]
+    assert m["grid_best_f0_error_to_prior"] == pytest.approx(8.0 / 8.0)
+    assert m["grid_best_decay_error_to_prior"] == pytest.approx(2.0 / 1.5)
+    assert m["grid_best_decay_error_per_s_per_seed_demo"] == [[pytest.approx(2.0)]]
     bare = control_metrics([[_demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)]])
     assert bare["grid_best_f0_error_n"] is None and bare["grid_best_decay_error_to_prior"] is None
