@@ -137,8 +137,8 @@ class Store:
         reads one made by the same code (the key includes :func:`code_digest`).
 
         One process at a time makes an artefact: the others that ask for it meanwhile wait on
-        its lock file (``<artefact>.lock``, an exclusive ``flock``, given back by the system if
-        the process dies) and then load what it wrote, instead of training it a second time
+        its lock file (``.locks/<kind>/<digest>`` under :attr:`directory`, an exclusive
+        ``flock``, given back by the system if the process dies) and then load what it wrote, instead of training it a second time
         beside it (the test workers and a notebook's kernel on a fresh machine; the figures of
         one seed in a parallel sweep)."""
         digest = key_of(*key, code_digest())
@@ -149,7 +149,7 @@ class Store:
             value = make()
         else:
             path = self.directory / kind / digest
-            with _exclusive(path):
+            with _exclusive(self.directory / ".locks" / kind / digest):
                 value = load(path) if path.exists() else _made(make, save, path)
         self._values[slot] = value
         return value
@@ -165,10 +165,10 @@ class Store:
 
 
 @contextlib.contextmanager
-def _exclusive(path: Path):
-    """Hold the exclusive lock of artefact ``path`` (its ``.lock`` file beside it)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(path.name + ".lock"), "a") as handle:
+def _exclusive(lock: Path):
+    """Hold the exclusive lock of the file ``lock`` (made if missing, with its folders)."""
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    with open(lock, "a") as handle:
         fcntl.flock(handle, fcntl.LOCK_EX)
         try:
             yield
@@ -178,6 +178,7 @@ def _exclusive(path: Path):
 
 def _made(make: Callable[[], T], save: Callable[[T, Path], None], path: Path) -> T:
     """``make()``, saved at ``path`` whole (into a temporary path, then renamed into place)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     value = make()
     partial = path.with_name(path.name + f".partial-{os.getpid()}")
     save(value, partial)
