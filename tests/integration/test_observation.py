@@ -54,6 +54,12 @@ def observation_failures(m) -> list[str]:
     prior executed, the F0 error ≤ 0.85 × the prior's, the decay error ≤ 0.9 × the prior's. A
     learner that keeps its prior scores exactly 1, 1, 1.
 
+    Session 17, every covert trial's spike draws keyed (the same pipeline, other draws), seeds
+    0–4: 0.78, 0.55, 0.63, 0.62, 0.73; 0.59, 0.64, 0.58, 0.09, 0.74; 0.81, 2.45, 0.23, 0.51,
+    0.33 (seeds 1 and 2: the dorsal stream, undecided on all five seeds before, now takes the
+    wrong direction; seed 1's decay goes to its bound, 15 /s). Seed 0 passes with the bounds
+    below; seed 1 would not (docs/observation.md, Measured).
+
     Session 15, on a fresh environment (numpy 2.3.5, scipy 1.17.1, scikit-learn 1.9.1, MiniSom
     2.3.6, Cython 3.3.2), seed 0 gives 0.86, 0.80, 0.75 — the code of session 14 bit for bit
     the same, so the packages changed the trained models — and the F0 bound went from 0.7 to
@@ -77,9 +83,9 @@ def observation_failures(m) -> list[str]:
 
 
 def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stub_run):
-    """Seed 0's planner learns the start force (0.80 of the prior's error; 0.57 in session 14's
-    environment) and the decay (0.75; 0.77) and its execution on the agent beats the prior-only
-    one (0.86 of it; 0.70), where the control does none of the three (it scores exactly 1, 1,
+    """Seed 0's planner learns the start force (0.59 of the prior's error; 0.80 before the keyed
+    covert draws, 0.57 in session 14's environment) and the decay (0.81; 0.75; 0.77) and its
+    execution on the agent beats the prior-only one (0.78 of it; 0.86; 0.70), where the control does none of the three (it scores exactly 1, 1,
     1)."""
     real, stub = (demonstration_metrics(r, 9) for r in (quick_run, stub_run))
     # the control executes its prior: the same path as the prior-only execution, bit for bit
@@ -115,8 +121,9 @@ def test_observation_never_moves_the_executing_plant(quick_run):
 
 def test_sse_falls_over_a_quick_run(quick_run):
     r = quick_run
-    # measured quick seed 0 (9.1 N, 6.2 /s, up): 2.0 (straight), 2.2 (prior), 1.1, 1.1, 1.1,
-    # 1.0; the grid's minimum 0.7 (not converged: 1.43 × it)
+    # measured quick seed 0 (9.1 N, 6.2 /s, up): 2.0 (straight), 2.2 (prior), 1.0, 1.0, 1.0,
+    # 1.0 (session 17; 1.1, 1.1, 1.1, 1.0 before the keyed covert draws); the grid's minimum
+    # 0.7 (not converged: 1.43 × it)
     assert r.sse[-1] < 0.6 * r.sse[0], r.sse
     assert r.learned_force.direction == r.demonstrated_force.direction
     # the learner's SSE is the metric's, recomputed from the labels
