@@ -138,9 +138,9 @@ class Store:
 
         One process at a time makes an artefact: the others that ask for it meanwhile wait on
         its lock file (``.locks/<kind>/<digest>`` under :attr:`directory`, an exclusive
-        ``flock``, given back by the system if the process dies) and then load what it wrote, instead of training it a second time
-        beside it (the test workers and a notebook's kernel on a fresh machine; the figures of
-        one seed in a parallel sweep)."""
+        ``flock``, given back by the system if the process dies) and then load what it wrote,
+        instead of training it a second time beside it (the test workers and a notebook's
+        kernel on a fresh machine; the figures of one seed in a parallel sweep)."""
         digest = key_of(*key, code_digest())
         slot = (kind, digest)
         if slot in self._values:

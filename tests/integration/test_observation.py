@@ -85,8 +85,8 @@ def observation_failures(m) -> list[str]:
 def test_a_learner_that_never_steps_fails_what_the_planner_passes(quick_run, stub_run):
     """Seed 0's planner learns the start force (0.59 of the prior's error; 0.80 before the keyed
     covert draws, 0.57 in session 14's environment) and the decay (0.81; 0.75; 0.77) and its
-    execution on the agent beats the prior-only one (0.78 of it; 0.86; 0.70), where the control does none of the three (it scores exactly 1, 1,
-    1)."""
+    execution on the agent beats the prior-only one (0.78 of it; 0.86; 0.70), where the control
+    does none of the three (it scores exactly 1, 1, 1)."""
     real, stub = (demonstration_metrics(r, 9) for r in (quick_run, stub_run))
     # the control executes its prior: the same path as the prior-only execution, bit for bit
     assert stub_run.learned_force == stub_run.prior_force == quick_run.prior_force
