@@ -274,8 +274,8 @@ def _mean_sd(values) -> tuple[float | None, float | None]:
 
 def control_metrics(results, samples_per_block: int = 10) -> dict:
     """The controls (:data:`CONTROLS`, :data:`SETTLED`, :data:`GRID_BEST`) over
-    ``results[s][i]``: per name the
-    mean, ``_sd`` and ``_per_seed_demo``; ``converged_fraction`` (demonstrations whose
+    ``results[s][i]``: per name the mean, ``_sd`` and ``_per_seed_demo``;
+    ``converged_fraction`` (demonstrations whose
     ``trials_to_converge`` is not ``None``), ``sse_last_to_grid_min`` (mean of the
     per-demonstration ratios, and its maximum), ``executed_to_prior_only`` (mean executed / mean
     prior-only deviation) and the parameter errors relative to the prior's
