@@ -147,14 +147,15 @@ print(value)
 def test_two_processes_asking_at_once_make_the_artefact_once(tmp_path):
     """The second process waits on the first's lock and loads what it wrote (it would train a
     policy a second time otherwise)."""
+    import os
     import subprocess
     import sys
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root))
     procs = [subprocess.Popen([sys.executable, "-c", _CONCURRENT, str(tmp_path), name],
-                              cwd=root, stdout=subprocess.PIPE, text=True,
-                              env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+                              cwd=root, stdout=subprocess.PIPE, text=True, env=env)
              for name in ("first", "second")]
     values = [p.communicate(timeout=120)[0].split()[-1] for p in procs]
     assert all(p.returncode == 0 for p in procs)
