@@ -4,6 +4,8 @@ One seed per experiment. :func:`seed_everything` seeds Brian2's own generator (u
 inside equations, Poisson groups, ...) and returns a :class:`numpy.random.SeedSequence` from which
 every builder draws its own :class:`numpy.random.Generator` (connectivity, parameters), so the
 network is the same on every target. Random *spike trains* still differ between targets.
+:func:`seed_brian2` reseeds Brian2's generator from the seed and a component's key before a run
+whose draws must not depend on what ran before it.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ from brian2.devices.device import RuntimeDevice, get_device
 from spiking_obs.errors import ConfigError
 
 __all__ = ["TARGETS", "ENGINES", "DEFAULT_ENGINE", "check_engine", "default_target", "set_target",
-           "check_target", "current_target", "seed_everything", "rng_for", "frozen_gc",
-           "build_code", "connect", "one_blas_thread"]
+           "check_target", "current_target", "seed_everything", "seed_brian2", "rng_for",
+           "frozen_gc", "build_code", "connect", "one_blas_thread"]
 
 TARGETS = ("cython", "numpy")
 #: How an experiment couples network and plant (:mod:`spiking_obs.engine`): ``runtime`` (Brian2's
@@ -163,6 +165,14 @@ def seed_everything(seed: int) -> np.random.SeedSequence:
         raise ConfigError(f"seed: expected a non-negative integer, got {seed!r}")
     brian2.seed(int(seed))
     return np.random.SeedSequence(int(seed))
+
+
+def seed_brian2(seed: int | np.random.SeedSequence, *key: int | float | str) -> None:
+    """Seed Brian2's generator (``rand()``, ``randn()``, Poisson inputs) from ``seed`` and the
+    component's whole ``key``: ``brian2.seed`` with the first draw of :func:`rng_for`'s
+    generator below 2**31. What a run then draws depends on the key, never on what ran
+    before it in the process."""
+    brian2.seed(int(rng_for(seed, *key).integers(2**31)))
 
 
 def _canonical_key(key: tuple, name: str) -> bytes:

@@ -47,7 +47,7 @@ from spiking_obs.motor.force import (
     demonstrate,
 )
 from spiking_obs import recording
-from spiking_obs.runtime import frozen_gc, rng_for
+from spiking_obs.runtime import frozen_gc, rng_for, seed_brian2
 
 __all__ = ["LearnedPolicy", "StandalonePolicy", "trained_policy", "demonstrate_learned", "reach_key", "force_key",
            "DURATION_PERIODS", "DEMONSTRATORS", "make_demonstrations", "check_demonstrator",
@@ -161,7 +161,7 @@ class LearnedPolicy:
     def _fresh(self, *key) -> None:
         """The trained network's stored state, Brian2's generator seeded from the key."""
         self.experiment.network.restore("learned_policy")
-        brian2.seed(int(rng_for(self.seed, "learned-policy", *key).integers(2**31)))
+        seed_brian2(self.seed, "learned-policy", *key)
 
     #: How many reaches :meth:`reach` keeps (the least recently used goes first): ~15 kB each.
     REMEMBERED = 4096

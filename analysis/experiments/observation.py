@@ -106,7 +106,7 @@ from spiking_obs.motor.force import (
 from spiking_obs.motor.primitives import fit_primitives
 from spiking_obs.runner.progress import run_report
 from spiking_obs.runner.settings import Setting
-from spiking_obs.runtime import check_engine, frozen_gc, rng_for
+from spiking_obs.runtime import check_engine, frozen_gc, rng_for, seed_brian2
 from spiking_obs.substrate.images import DEFAULT_CLASSES, make_object_images
 from spiking_obs.substrate.liquid import LiquidConfig
 
@@ -561,7 +561,7 @@ class ObservationExperiment:
         policy reach recalled from memory, :meth:`~analysis.experiments.demonstrations.
         LearnedPolicy.reach`, reseeds nothing; an execution or an analysis reference between
         two demonstrations draws from it)."""
-        brian2.seed(int(rng_for(self.seed, "covert-trial", *key).integers(2**31)))
+        seed_brian2(self.seed, "covert-trial", *key)
 
     @property
     def plant(self):

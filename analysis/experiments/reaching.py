@@ -13,7 +13,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-import brian2
 import numpy as np
 from brian2 import Network, StateMonitor, second
 
@@ -27,7 +26,7 @@ from spiking_obs.motor.trajectories import (TrainingBlock, Workspace, circular_t
                                             random_points_trajectory, random_test_trajectories,
                                             square_trajectory, training_blocks)
 from spiking_obs.runner.progress import progress
-from spiking_obs.runtime import frozen_gc, rng_for
+from spiking_obs.runtime import frozen_gc, rng_for, seed_brian2
 from spiking_obs.substrate.equations import DynamicSynapseConfig
 from spiking_obs.substrate.liquid import LiquidConfig
 
@@ -137,7 +136,7 @@ class ReachingExperiment(Closing):
         self.network = Network(*self.circuit.objects, self.controller.bridge.operation,
                                *monitors, name="reaching_network")
         self.controller.on_done = self.network.stop
-        brian2.seed(int(rng_for(self.seed, "reaching", "brian2").integers(2**31)))
+        seed_brian2(self.seed, "reaching", "brian2")
         self.simulated_s = 0.0
         self.wall_s = 0.0
 

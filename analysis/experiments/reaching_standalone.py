@@ -15,7 +15,6 @@ from __future__ import annotations
 import resource
 import time
 
-import brian2
 import numpy as np
 from brian2 import Network, StateMonitor, second
 
@@ -27,7 +26,7 @@ from circuits.reaching_loop import build_reaching_loop
 from spiking_obs.config import check_array, check_int
 from spiking_obs.engine import StandaloneBuild, register
 from spiking_obs.errors import ConfigError
-from spiking_obs.runtime import rng_for
+from spiking_obs.runtime import rng_for, seed_brian2
 
 __all__ = ["StandaloneReachingExperiment", "LONGEST_TRIAL_S"]
 
@@ -99,7 +98,7 @@ class StandaloneReachingExperiment(ReachingExperiment):
             raise
 
     def _build(self, training: ReachingTraining, monitors) -> None:
-        brian2.seed(int(rng_for(self.seed, "reaching", "brian2").integers(2**31)))
+        seed_brian2(self.seed, "reaching", "brian2")
         self.circuit = build_reaching_circuit(training.circuit, seed=self.seed)
         self.config = self.circuit.config
         period = self.config.control_period_s

@@ -16,7 +16,10 @@ against that analytic force (per 100 ms block, as Fig 17).
 Figure: per demonstration (first seed), the demonstrated path (red circles), the executed path
 (blue squares), the prior-only path (dashed), the baseline (the same reach with the force
 off) and the execution with the analytic force (dotted); under each, the attractor's force
-against the analytic and the demonstrated ones.
+against the analytic and the demonstrated ones. The attractor codes a start force within
+``[0, force_scale]`` and a decay within its training range
+(:meth:`circuits.higher_order.HigherOrderConfig.coded`): for a learned value outside them its
+readout follows the force of the clipped parameters, not the dashed analytic curve.
 
 Engines (``--engine runtime|standalone``): on the standalone engine the trained policy's
 reaches (demonstrations, covert rehearsals, the (F0, decay) grid, executions) run as one C++

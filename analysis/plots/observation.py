@@ -152,7 +152,8 @@ def plot_executions(runs):
 
 def _plot_forces(ax, r) -> None:
     """The attractor's readout force the execution applied, the analytic force of the learned
-    parameters and the demonstrated force (N) against time from onset."""
+    parameters (unclipped: the readout follows the clipped ones' where a learned value lies
+    outside what the attractor codes) and the demonstrated force (N) against time from onset."""
     if r.executed_force is None:
         ax.axis("off")
         return

@@ -11,7 +11,8 @@ import pytest
 
 from spiking_obs.runner import progress as progress_mod
 from spiking_obs.errors import ConfigError
-from spiking_obs.runtime import connect, frozen_gc, one_blas_thread, rng_for, seed_everything
+from spiking_obs.runtime import (connect, frozen_gc, one_blas_thread, rng_for, seed_brian2,
+                                 seed_everything)
 from spiking_obs.runner.progress import progress
 
 
@@ -158,6 +159,35 @@ def test_connect_builds_on_the_numpy_target_in_the_given_order_and_restores_the_
     np.testing.assert_array_equal(given.i[:], i)
     np.testing.assert_array_equal(given.j[:], j)
     assert brian2.prefs.codegen.target == "cython"
+
+
+def _brian2_draws(n: int = 5) -> np.ndarray:
+    """``n`` values of ``rand()`` drawn by a Brian2 group on the numpy target (nothing to
+    compile; the target restored)."""
+    import brian2
+
+    target = brian2.prefs.codegen.target
+    brian2.prefs.codegen.target = "numpy"
+    try:
+        group = brian2.NeuronGroup(n, "v : 1")
+        group.v = "rand()"
+        return group.v[:].copy()
+    finally:
+        brian2.prefs.codegen.target = target
+
+
+def test_seed_brian2_makes_brian2s_draws_a_function_of_the_key_alone():
+    """After ``seed_brian2(seed, *key)`` Brian2 draws the same values whatever it drew before;
+    another key or seed draws others."""
+    seed_brian2(7, "trial", 1)
+    first = _brian2_draws()
+    _brian2_draws()                                 # the generator moves on ...
+    seed_brian2(7, "trial", 1)
+    np.testing.assert_array_equal(_brian2_draws(), first)   # ... and the key brings it back
+    seed_brian2(7, "trial", 2)
+    assert not np.array_equal(_brian2_draws(), first)
+    seed_brian2(8, "trial", 1)
+    assert not np.array_equal(_brian2_draws(), first)
 
 
 @pytest.mark.parametrize("kwargs", [{"p": 0.5}, {"condition": "i != j"}])
