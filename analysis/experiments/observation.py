@@ -70,7 +70,7 @@ from analysis.experiments.demonstrations import (
 )
 from analysis.experiments.sizes import SizeTable
 from analysis.experiments.store import STORE
-from analysis.metrics.observation import sse_per_trial
+from analysis.metrics.observation import readout_cv_r2, sse_per_trial
 from circuits.dorsal import DorsalConfig, build_dorsal_bank
 from circuits.higher_order import HigherOrderConfig, build_attractor_bank, build_planner_bank
 from circuits.observation import (
@@ -317,6 +317,7 @@ class ObservationResult:
     executed_analytic: np.ndarray | None = None  # (T, 2) m the learned analytic force executed
     settled_force: HigherOrderForce | None = None  # the planner's parameters after its last step
     executed_settled: np.ndarray | None = None  # (T, 2) m settled executed (None: = the learned)
+    readout_cv_r2: dict | None = None   # the planner readout's cross-validated R² (READOUT)
 
     @property
     def plant_unchanged(self) -> bool:
@@ -774,9 +775,11 @@ class ObservationExperiment:
         n_obs = T
         key = self._readout_key + (tuple(np.round(start, 9)), tuple(np.round(target, 9)),
                                    learner.direction, int(n_rehearsals), seen)
-        learner.readout, n_used, _ = STORE.get(
+        learner.readout, n_used, (features, targets) = STORE.get(
             "observation.planner_readout", key, lambda: self._rehearse(
                 learner, start, target, n_rehearsals, perceived_labels, seen, key))
+        readout_r2 = readout_cv_r2(features, targets, c.planner.alpha,
+                                   rng_for(self.seed, "readout-cv", tag))
         rehearsal_rows = len(self.pathway.bridge.history()["hand"]) - n_obs
         half = np.arange(m) % 2 == 0
         sources = np.where(half, PERCEIVED, 0)
@@ -800,7 +803,8 @@ class ObservationExperiment:
                    rehearsal_arm_hand=history["hand"], n_rehearsals=n_used, **info,
                    perceived=perceived, perceived_labels=perceived_labels,
                    learned_force=learner.learned(), prior_force=prior,
-                   settled_force=learner.settled(), **self._plant_record())
+                   settled_force=learner.settled(), readout_cv_r2=readout_r2,
+                   **self._plant_record())
         return out
 
     def observe(self, percept: Percept, n_trials: int) -> dict:

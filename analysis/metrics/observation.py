@@ -28,7 +28,8 @@ __all__ = ["learning_summary", "execution_summary", "condition_summary",
            "sse_per_trial", "trials_to_converge", "convergence_bound", "baseline_rule_fraction",
            "CONTROLS", "SETTLED", "GRID_BEST", "control_metrics", "label_agreement",
            "path_distance_cm", "executed_deviation_cm", "perceived_deviation_cm",
-           "max_displacement_m", "attractor_metrics", "attractor_force_nrmse"]
+           "max_displacement_m", "attractor_metrics", "attractor_force_nrmse", "READOUT",
+           "readout_cv_r2"]
 
 
 def label_grid(labels, side: int) -> np.ndarray:
@@ -206,6 +207,46 @@ GRID_BEST = ("grid_best_f0_error_n", "grid_best_decay_error_per_s", "grid_best_f
              "grid_nearest_f0_error_n", "grid_nearest_decay_error_per_s")
 
 
+#: What the planner's readout can tell from the agent's own rehearsals (an analysis ceiling on
+#: the learner's side, beside :data:`GRID_BEST` on the labels' side): the cross-validated R² of
+#: its ridge readout on the training rehearsals, per target (the start force ``F0`` and the
+#: impulse ``F0 / decay``, as the readout is asked for them), and the same with the targets
+#: shuffled (a readout that tells nothing scores ≤ 0). ``None`` for a learner without the
+#: readout (``learner="lm"``). :func:`readout_cv_r2`.
+READOUT = ("readout_cv_r2_f0", "readout_cv_r2_impulse", "readout_cv_r2_f0_shuffled",
+           "readout_cv_r2_impulse_shuffled")
+
+
+def readout_cv_r2(features, targets, alpha: float, rng, n_folds: int = 4) -> dict:
+    """:data:`READOUT` of one demonstration: the R² of the planner's sequence readout
+    (:func:`circuits.higher_order.fit_planner_sequence_readout`, ridge penalty ``alpha``) on
+    the rehearsals it was trained on, each rehearsal predicted by a readout fitted on the
+    other folds (``n_folds`` contiguous folds, default 4: the rehearsals' parameters are
+    independent draws, so their order carries nothing). ``features`` ``(n, n_features)``,
+    ``targets`` ``(n, 2)`` (normalised ``F0``, impulse); ``rng`` shuffles the targets for the
+    control. A target of zero variance has R² ``None``."""
+    from circuits.higher_order import fit_planner_sequence_readout
+
+    x, y = np.asarray(features, float), np.asarray(targets, float)
+    n_folds = check_int("readout_cv_r2", "n_folds", n_folds, minimum=2)
+    if x.ndim != 2 or y.shape != (len(x), 2) or len(x) < n_folds:
+        raise ConfigError(f"readout_cv_r2: expected features (n, n_features) and targets (n, 2) "
+                          f"with n >= n_folds = {n_folds}, got {x.shape} and {y.shape}")
+    folds = np.array_split(np.arange(len(x)), n_folds)
+
+    def r2(t):
+        pred = np.empty_like(t)
+        for fold in folds:
+            train = np.setdiff1d(np.arange(len(x)), fold)
+            pred[fold] = fit_planner_sequence_readout(x[train], t[train], alpha).predict(x[fold])
+        total = np.sum((t - t.mean(axis=0)) ** 2, axis=0)
+        return [None if v == 0 else float(1.0 - e / v)
+                for e, v in zip(np.sum((t - pred) ** 2, axis=0), total)]
+
+    real, shuffled = r2(y), r2(y[rng.permutation(len(y))])
+    return dict(zip(READOUT, real + shuffled))
+
+
 def plant_displacement_m(result) -> float:
     """``arm_max_displacement_m``: the largest distance (m) of the executing plant's hand, read
     from its state before and after every covert run of the observation phase, from the first
@@ -228,7 +269,7 @@ def _control_values(result, side: int, samples_per_block: int) -> dict:
         "sse_grid_min": None, "trials_to_converge": None,
         "settled_f0_error_n": None, "settled_decay_error_per_s": None,
         "settled_executed_deviation_cm": None,
-    } | dict.fromkeys(GRID_BEST)
+    } | dict.fromkeys(GRID_BEST) | dict.fromkeys(READOUT) | (result.readout_cv_r2 or {})
     settled = result.settled_force
     if settled is not None:
         path = result.executed_settled
@@ -273,7 +314,7 @@ def _mean_sd(values) -> tuple[float | None, float | None]:
 
 
 def control_metrics(results, samples_per_block: int = 10) -> dict:
-    """The controls (:data:`CONTROLS`, :data:`SETTLED`, :data:`GRID_BEST`) over
+    """The controls (:data:`CONTROLS`, :data:`SETTLED`, :data:`GRID_BEST`, :data:`READOUT`) over
     ``results[s][i]``: per name the mean, ``_sd`` and ``_per_seed_demo``;
     ``converged_fraction`` (demonstrations whose
     ``trials_to_converge`` is not ``None``), ``sse_last_to_grid_min`` (mean of the
@@ -287,7 +328,7 @@ def control_metrics(results, samples_per_block: int = 10) -> dict:
         "sse_last": float(r.sse[-1])} for r in runs] for runs in results]
     flat = [m for runs in per for m in runs]
     out = {}
-    for k in CONTROLS + SETTLED + GRID_BEST + ("sse_true_parameters_true_hand",):
+    for k in CONTROLS + SETTLED + GRID_BEST + READOUT + ("sse_true_parameters_true_hand",):
         out[k], out[f"{k}_sd"] = _mean_sd(m[k] for m in flat)
         out[f"{k}_per_seed_demo"] = [[m[k] for m in runs] for runs in per]
     out["converged_fraction"] = float(np.mean([m["trials_to_converge"] is not None

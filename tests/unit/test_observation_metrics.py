@@ -136,7 +136,7 @@ def _demo_result(true, learned, prior, settled, shift_cm):
         demonstrated=demo, executed=demo + shift_cm * off, prior_only=demo + 2 * shift_cm * off,
         demonstrated_force=force(true), learned_force=force(learned), prior_force=force(prior),
         settled_force=force(settled), executed_settled=None, reference_labels=None, sse_grid=None,
-        sse=np.array([3.0, 1.0]), side=9)
+        sse=np.array([3.0, 1.0]), side=9, readout_cv_r2=None)
 
 
 def test_control_metrics_against_the_errors_computed_by_hand():
@@ -190,3 +190,41 @@ def test_the_grid_points_errors_by_hand():
     assert m["grid_best_decay_error_per_s_per_seed_demo"] == [[pytest.approx(2.0)]]
     bare = control_metrics([[_demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)]])
     assert bare["grid_best_f0_error_n"] is None and bare["grid_best_decay_error_to_prior"] is None
+
+
+def test_the_readouts_cross_validated_r2_against_a_least_squares_reference_and_controls():
+    """``readout_cv_r2``: with a negligible penalty its held-out R² is that of ordinary least
+    squares on the same four contiguous folds (written here with ``numpy.linalg.lstsq``); with
+    the targets shuffled, and for features of pure noise, the held-out R² is ≤ 0.05 (a readout
+    that tells nothing: measured −0.21 to 0.01); the values reach the controls per
+    demonstration and mean, ``None`` without a readout."""
+    from analysis.metrics.observation import READOUT, control_metrics, readout_cv_r2
+
+    gen = np.random.default_rng(3)
+    y = gen.uniform(0.1, 1.0, size=(120, 2))
+    x = np.hstack([y @ gen.normal(size=(2, 8)), gen.normal(size=(120, 4))])
+    x += gen.normal(scale=0.3, size=x.shape)
+    m = readout_cv_r2(x, y, alpha=1e-9, rng=np.random.default_rng(0))
+    pred = np.empty_like(y)
+    for fold in np.array_split(np.arange(120), 4):
+        train = np.setdiff1d(np.arange(120), fold)
+        design = np.column_stack([x[train], np.ones(len(train))])
+        w = np.linalg.lstsq(design, y[train], rcond=None)[0]
+        pred[fold] = np.column_stack([x[fold], np.ones(len(fold))]) @ w
+    reference = 1 - ((y - pred) ** 2).sum(axis=0) / ((y - y.mean(axis=0)) ** 2).sum(axis=0)
+    assert 0.5 < reference.min() < 0.99                   # noisy enough to tell a difference
+    assert [m["readout_cv_r2_f0"], m["readout_cv_r2_impulse"]] == pytest.approx(reference,
+                                                                               abs=1e-6)
+    assert m["readout_cv_r2_f0_shuffled"] < 0.05 and m["readout_cv_r2_impulse_shuffled"] < 0.05
+    blind = readout_cv_r2(gen.normal(size=(120, 50)), y, alpha=100.0,
+                          rng=np.random.default_rng(0))
+    assert blind["readout_cv_r2_f0"] < 0.05 and blind["readout_cv_r2_impulse"] < 0.05
+    with pytest.raises(ConfigError, match="n_folds"):
+        readout_cv_r2(x[:3], y[:3], alpha=1.0, rng=np.random.default_rng(0))
+    r = _demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)
+    r.readout_cv_r2 = m
+    c = control_metrics([[r]])
+    assert all(c[k] == pytest.approx(m[k]) for k in READOUT)
+    assert c["readout_cv_r2_f0_per_seed_demo"] == [[pytest.approx(m["readout_cv_r2_f0"])]]
+    r.readout_cv_r2 = None
+    assert control_metrics([[r]])["readout_cv_r2_f0"] is None
