@@ -68,6 +68,7 @@ from analysis.experiments.demonstrations import (
     reach_key,
     trained_policy,
 )
+from analysis.experiments.higher_order import LABEL_ALPHA, label_sequence_features
 from analysis.experiments.sizes import SizeTable
 from analysis.experiments.store import STORE
 from analysis.metrics.observation import readout_cv_r2, sse_per_trial
@@ -705,7 +706,7 @@ class ObservationExperiment:
     def _rehearse(self, learner, start, target, n_rehearsals, perceived, object_label, key):
         """The agent's own training rehearsals along the learner's direction (``planner.copies``
         per run); fits the planner's readout. Returns ``(readout, n_rehearsals, (features,
-        targets))``."""
+        targets, covert labels))``."""
         m = self.config.planner.copies
         # the draws depend on what is rehearsed (the seed, reach, direction, counts), not on
         # a repr of the configuration
@@ -713,19 +714,35 @@ class ObservationExperiment:
                 *(float(v) for v in np.round(target, 9)), learner.direction,
                 int(n_rehearsals), int(object_label), int(m))
         gen = rng_for(self.seed, "rehearsals", *what)
-        feats, used = [], []
+        feats, labels, used = [], [], []
         for run in range(int(np.ceil(n_rehearsals / m))):
             forces = learner.rehearsal_forces(m, gen)
             guess = learner.rehearsal_forces(m, gen)
-            _, _, f = self._covert_trial(start, target, forces, np.arange(m),
-                                         ([g.f0 for g in guess], [g.decay for g in guess]),
-                                         perceived, object_label, key=(*what, run))
+            lab, _, f = self._covert_trial(start, target, forces, np.arange(m),
+                                           ([g.f0 for g in guess], [g.decay for g in guess]),
+                                           perceived, object_label, key=(*what, run))
             feats.append(f)
+            labels.append(lab)
             used += forces
         feats = np.concatenate(feats)
         learner.fit(feats, used)
         targets = learner.to_target([f.f0 for f in used], [f.decay for f in used])
-        return learner.readout, len(used), (feats, targets)
+        return learner.readout, len(used), (feats, targets, np.concatenate(labels))
+
+    def _readout_r2(self, features, targets, labels, tag) -> dict:
+        """:data:`~analysis.metrics.observation.READOUT` of the training rehearsals: the
+        planner readout's cross-validated R² on their liquid features, and a ridge readout's of
+        their covert labels over the planner's window (fig 17's label control, α =
+        :data:`~analysis.experiments.higher_order.LABEL_ALPHA`)."""
+        c = self.config
+        window = c.planner_blocks * c.samples_per_block
+        rows = np.array([label_sequence_features(lab[:window], self.models.side,
+                                                 c.samples_per_block) for lab in labels])
+        return (readout_cv_r2(features, targets, c.planner.alpha,
+                              rng_for(self.seed, "readout-cv", tag))
+                | readout_cv_r2(rows, targets, LABEL_ALPHA,
+                                rng_for(self.seed, "readout-cv", "labels", tag),
+                                name="readout_cv_r2_labels"))
 
     def perceive(self, demo) -> Percept:
         """What the agent perceives of ``demo`` (:meth:`circuits.observation.StateEstimation.
@@ -775,11 +792,10 @@ class ObservationExperiment:
         n_obs = T
         key = self._readout_key + (tuple(np.round(start, 9)), tuple(np.round(target, 9)),
                                    learner.direction, int(n_rehearsals), seen)
-        learner.readout, n_used, (features, targets) = STORE.get(
+        learner.readout, n_used, rehearsed = STORE.get(
             "observation.planner_readout", key, lambda: self._rehearse(
                 learner, start, target, n_rehearsals, perceived_labels, seen, key))
-        readout_r2 = readout_cv_r2(features, targets, c.planner.alpha,
-                                   rng_for(self.seed, "readout-cv", tag))
+        readout_r2 = self._readout_r2(*rehearsed, tag)
         rehearsal_rows = len(self.pathway.bridge.history()["hand"]) - n_obs
         half = np.arange(m) % 2 == 0
         sources = np.where(half, PERCEIVED, 0)

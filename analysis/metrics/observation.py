@@ -211,20 +211,24 @@ GRID_BEST = ("grid_best_f0_error_n", "grid_best_decay_error_per_s", "grid_best_f
 #: the learner's side, beside :data:`GRID_BEST` on the labels' side): the cross-validated R² of
 #: its ridge readout on the training rehearsals, per target (the start force ``F0`` and the
 #: impulse ``F0 / decay``, as the readout is asked for them), and the same with the targets
-#: shuffled (a readout that tells nothing scores ≤ 0). ``None`` for a learner without the
-#: readout (``learner="lm"``). :func:`readout_cv_r2`.
-READOUT = ("readout_cv_r2_f0", "readout_cv_r2_impulse", "readout_cv_r2_f0_shuffled",
-           "readout_cv_r2_impulse_shuffled")
+#: shuffled (a readout that tells nothing scores ≤ 0); ``readout_cv_r2_labels_*``: the same of a
+#: ridge readout of the rehearsals' covert label sequences themselves over the planner's
+#: window (no liquid: what the liquid could at best pass on). ``None`` for a learner without
+#: the readout (``learner="lm"``). :func:`readout_cv_r2`.
+READOUT = tuple(f"readout_cv_r2{kind}_{target}{tag}" for kind in ("", "_labels")
+                for tag in ("", "_shuffled") for target in ("f0", "impulse"))
 
 
-def readout_cv_r2(features, targets, alpha: float, rng, n_folds: int = 4) -> dict:
-    """:data:`READOUT` of one demonstration: the R² of the planner's sequence readout
-    (:func:`circuits.higher_order.fit_planner_sequence_readout`, ridge penalty ``alpha``) on
-    the rehearsals it was trained on, each rehearsal predicted by a readout fitted on the
-    other folds (``n_folds`` contiguous folds, default 4: the rehearsals' parameters are
-    independent draws, so their order carries nothing). ``features`` ``(n, n_features)``,
-    ``targets`` ``(n, 2)`` (normalised ``F0``, impulse); ``rng`` shuffles the targets for the
-    control. A target of zero variance has R² ``None``."""
+def readout_cv_r2(features, targets, alpha: float, rng, n_folds: int = 4,
+                  name: str = "readout_cv_r2") -> dict:
+    """The cross-validated R² of a ridge readout (the planner's sequence readout,
+    :func:`circuits.higher_order.fit_planner_sequence_readout`, penalty ``alpha``) of the
+    rehearsals it was trained on: each rehearsal predicted by a readout fitted on the other
+    folds (``n_folds`` contiguous folds, default 4: the rehearsals' parameters are independent
+    draws, so their order carries nothing). ``features`` ``(n, n_features)``, ``targets``
+    ``(n, 2)`` (normalised ``F0``, impulse); ``rng`` shuffles the targets for the control.
+    Returns ``{name}_f0``, ``{name}_impulse`` and their ``_shuffled`` (:data:`READOUT`); a
+    target of zero variance has R² ``None``."""
     from circuits.higher_order import fit_planner_sequence_readout
 
     x, y = np.asarray(features, float), np.asarray(targets, float)
@@ -243,8 +247,10 @@ def readout_cv_r2(features, targets, alpha: float, rng, n_folds: int = 4) -> dic
         return [None if v == 0 else float(1.0 - e / v)
                 for e, v in zip(np.sum((t - pred) ** 2, axis=0), total)]
 
-    real, shuffled = r2(y), r2(y[rng.permutation(len(y))])
-    return dict(zip(READOUT, real + shuffled))
+    out = {}
+    for tag, t in (("", y), ("_shuffled", y[rng.permutation(len(y))])):
+        out.update(zip((f"{name}_f0{tag}", f"{name}_impulse{tag}"), r2(t)))
+    return out
 
 
 def plant_displacement_m(result) -> float:

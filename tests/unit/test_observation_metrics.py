@@ -221,10 +221,13 @@ def test_the_readouts_cross_validated_r2_against_a_least_squares_reference_and_c
     assert blind["readout_cv_r2_f0"] < 0.05 and blind["readout_cv_r2_impulse"] < 0.05
     with pytest.raises(ConfigError, match="n_folds"):
         readout_cv_r2(x[:3], y[:3], alpha=1.0, rng=np.random.default_rng(0))
+    labels = readout_cv_r2(x[:, :4], y, alpha=0.1, rng=np.random.default_rng(1),
+                           name="readout_cv_r2_labels")
+    assert sorted(m | labels) == sorted(READOUT)
     r = _demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)
-    r.readout_cv_r2 = m
+    r.readout_cv_r2 = m | labels
     c = control_metrics([[r]])
-    assert all(c[k] == pytest.approx(m[k]) for k in READOUT)
+    assert all(c[k] == pytest.approx((m | labels)[k]) for k in READOUT)
     assert c["readout_cv_r2_f0_per_seed_demo"] == [[pytest.approx(m["readout_cv_r2_f0"])]]
     r.readout_cv_r2 = None
     assert control_metrics([[r]])["readout_cv_r2_f0"] is None
