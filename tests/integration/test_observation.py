@@ -281,10 +281,13 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
                 *(f"{k}_per_seed_demo" for k in controls)):
         assert key in m18
     assert "sse_floor" not in m18
-    # the readout tells its own held-out rehearsals apart better than with shuffled targets
-    # (seed 0, session 18: F0 0.46, impulse 0.65; shuffled −0.20, −0.19)
-    for target in ("f0", "impulse"):
-        assert m18[f"readout_cv_r2_{target}"] > m18[f"readout_cv_r2_{target}_shuffled"] + 0.3
+    # the readout tells its own held-out rehearsals apart better than with shuffled targets,
+    # and so does a readout of their labels (seed 0, session 18: the liquid's F0 0.46, impulse
+    # 0.65, shuffled −0.20, −0.19; the labels' 0.84, 0.87, shuffled −0.02, −0.03)
+    for kind in ("", "_labels"):
+        for target in ("f0", "impulse"):
+            name = f"readout_cv_r2{kind}_{target}"
+            assert m18[name] > m18[f"{name}_shuffled"] + 0.3, name
     assert m18["arm_max_displacement_m"] == 0.0 and m18["plant_unchanged"]
     assert m18["object_label_agreement"] == 1.0
     with np.load(tmp_path / "fig18.npz") as z:
