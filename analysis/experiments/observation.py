@@ -68,7 +68,8 @@ from analysis.experiments.demonstrations import (
     reach_key,
     trained_policy,
 )
-from analysis.experiments.higher_order import LABEL_ALPHA, label_sequence_features
+from analysis.experiments.higher_order import (LABEL_ALPHA, input_train_features,
+                                               label_sequence_features)
 from analysis.experiments.sizes import SizeTable
 from analysis.experiments.store import STORE
 from analysis.metrics.observation import readout_cv_r2, sse_per_trial
@@ -731,18 +732,24 @@ class ObservationExperiment:
 
     def _readout_r2(self, features, targets, labels, tag) -> dict:
         """:data:`~analysis.metrics.observation.READOUT` of the training rehearsals: the
-        planner readout's cross-validated R² on their liquid features, and a ridge readout's of
-        their covert labels over the planner's window (fig 17's label control, α =
-        :data:`~analysis.experiments.higher_order.LABEL_ALPHA`)."""
-        c = self.config
-        window = c.planner_blocks * c.samples_per_block
-        rows = np.array([label_sequence_features(lab[:window], self.models.side,
-                                                 c.samples_per_block) for lab in labels])
-        return (readout_cv_r2(features, targets, c.planner.alpha,
-                              rng_for(self.seed, "readout-cv", tag))
-                | readout_cv_r2(rows, targets, LABEL_ALPHA,
-                                rng_for(self.seed, "readout-cv", "labels", tag),
-                                name="readout_cv_r2_labels"))
+        planner readout's cross-validated R² on their liquid features; Fig 17's two controls
+        without the liquid on their covert labels over the planner's window, a ridge readout
+        of the labels themselves (α = :data:`~analysis.experiments.higher_order.LABEL_ALPHA`)
+        and of the Poisson input trains the liquid receives for them (the planner's α;
+        :func:`~analysis.experiments.higher_order.input_train_features`)."""
+        c, side = self.config, self.models.side
+        window = [lab[:c.planner_blocks * c.samples_per_block] for lab in labels]
+        rows = np.array([label_sequence_features(lab, side, c.samples_per_block)
+                         for lab in window])
+        gen = rng_for(self.seed, "readout-cv", "input-trains", tag)
+        trains = np.array([input_train_features(lab, planner_circuit_config(c, side), gen,
+                                                c.samples_per_block) for lab in window])
+        out = readout_cv_r2(features, targets, c.planner.alpha,
+                            rng_for(self.seed, "readout-cv", tag))
+        for name, x, alpha in (("labels", rows, LABEL_ALPHA), ("input", trains, c.planner.alpha)):
+            out |= readout_cv_r2(x, targets, alpha, rng_for(self.seed, "readout-cv", name, tag),
+                                 name=f"readout_cv_r2_{name}")
+        return out
 
     def perceive(self, demo) -> Percept:
         """What the agent perceives of ``demo`` (:meth:`circuits.observation.StateEstimation.

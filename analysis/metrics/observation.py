@@ -213,9 +213,10 @@ GRID_BEST = ("grid_best_f0_error_n", "grid_best_decay_error_per_s", "grid_best_f
 #: impulse ``F0 / decay``, as the readout is asked for them), and the same with the targets
 #: shuffled (a readout that tells nothing scores ≤ 0); ``readout_cv_r2_labels_*``: the same of a
 #: ridge readout of the rehearsals' covert label sequences themselves over the planner's
-#: window (no liquid: what the liquid could at best pass on). ``None`` for a learner without
-#: the readout (``learner="lm"``). :func:`readout_cv_r2`.
-READOUT = tuple(f"readout_cv_r2{kind}_{target}{tag}" for kind in ("", "_labels")
+#: window (no liquid: what the liquid could at best pass on); ``readout_cv_r2_input_*``: of
+#: their Poisson input trains to the liquid (the labels as the liquid receives them, before
+#: it). ``None`` for a learner without the readout (``learner="lm"``). :func:`readout_cv_r2`.
+READOUT = tuple(f"readout_cv_r2{kind}_{target}{tag}" for kind in ("", "_labels", "_input")
                 for tag in ("", "_shuffled") for target in ("f0", "impulse"))
 
 

@@ -222,7 +222,8 @@ def test_the_readouts_cross_validated_r2_against_a_least_squares_reference_and_c
     with pytest.raises(ConfigError, match="n_folds"):
         readout_cv_r2(x[:3], y[:3], alpha=1.0, rng=np.random.default_rng(0))
     labels = readout_cv_r2(x[:, :4], y, alpha=0.1, rng=np.random.default_rng(1),
-                           name="readout_cv_r2_labels")
+                           name="readout_cv_r2_labels") | readout_cv_r2(
+        x[:, 4:], y, alpha=1.0, rng=np.random.default_rng(2), name="readout_cv_r2_input")
     assert sorted(m | labels) == sorted(READOUT)
     r = _demo_result((12.0, 5.0), (14.0, 4.0), (20.0, 3.5), None, 1.0)
     r.readout_cv_r2 = m | labels
@@ -231,3 +232,30 @@ def test_the_readouts_cross_validated_r2_against_a_least_squares_reference_and_c
     assert c["readout_cv_r2_f0_per_seed_demo"] == [[pytest.approx(m["readout_cv_r2_f0"])]]
     r.readout_cv_r2 = None
     assert control_metrics([[r]])["readout_cv_r2_f0"] is None
+
+
+def test_the_experiment_scores_its_rehearsals_liquid_labels_and_input_trains():
+    """``ObservationExperiment._readout_r2`` on rehearsals whose label row walks by the first
+    target within the planner's 800 ms window and whose column jumps by the second only after
+    it: the labels' and the input trains' readouts tell the first target (R² > 0.8) and not the
+    second (< 0.1: they read the planner's window only); features of pure noise tell neither
+    (< 0.1); every key of ``READOUT`` is there."""
+    from types import SimpleNamespace
+
+    from analysis.experiments.observation import ObservationConfig, ObservationExperiment
+    from analysis.metrics.observation import READOUT
+
+    gen = np.random.default_rng(5)
+    n, config = 64, ObservationConfig()
+    targets = np.column_stack([gen.uniform(0.1, 0.9, n), gen.uniform(0.1, 0.9, n)])
+    steps = np.arange(config.n_steps)
+    rows = np.minimum(steps / 30, 1)[None] * targets[:, :1] * 8
+    cols = (steps >= 80)[None] * targets[:, 1:] * 8
+    labels = (np.round(rows) * 9 + np.round(cols)).astype(int)
+    me = SimpleNamespace(config=config, models=SimpleNamespace(side=9), seed=0)
+    out = ObservationExperiment._readout_r2(me, gen.normal(size=(n, 40)), targets, labels, "t")
+    assert sorted(out) == sorted(READOUT)
+    for name in ("labels", "input"):
+        assert out[f"readout_cv_r2_{name}_f0"] > 0.8
+        assert out[f"readout_cv_r2_{name}_impulse"] < 0.1
+    assert max(out["readout_cv_r2_f0"], out["readout_cv_r2_impulse"]) < 0.1
