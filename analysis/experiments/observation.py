@@ -1114,7 +1114,7 @@ def rehearsal_sets() -> list[tuple[np.ndarray, np.ndarray]]:
     """The planner's training sets of this process so far: per agent, reach and direction,
     ``(features (n, n_features), targets (n, 2))`` (:class:`circuits.observation.PlannerLearner`
     targets), to score the readout on held-out rehearsals."""
-    return [rehearsals for _, _, rehearsals in STORE.values("observation.planner_readout")]
+    return [rehearsals[:2] for _, _, rehearsals in STORE.values("observation.planner_readout")]
 
 
 def _seen_objects(seed: int, demos, n_views: int) -> np.ndarray:
