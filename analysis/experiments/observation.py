@@ -736,7 +736,9 @@ class ObservationExperiment:
         without the liquid on their covert labels over the planner's window, a ridge readout
         of the labels themselves (α = :data:`~analysis.experiments.higher_order.LABEL_ALPHA`)
         and of the Poisson input trains the liquid receives for them (the planner's α;
-        :func:`~analysis.experiments.higher_order.input_train_features`)."""
+        :func:`~analysis.experiments.higher_order.input_train_features`). With
+        ``planner.seen_rehearsals`` the liquid read the rehearsals as seen, the two controls
+        still the covert labels: then they bound a noise-free reader, not this liquid's input."""
         c, side = self.config, self.models.side
         window = [lab[:c.planner_blocks * c.samples_per_block] for lab in labels]
         rows = np.array([label_sequence_features(lab, side, c.samples_per_block)
