@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from analysis.metrics.higher_order import block_nrmse
+from circuits.higher_order import fit_planner_sequence_readout
 from circuits.state_estimation import label_agreement
 from spiking_obs.config import check_int, check_number
 from spiking_obs.errors import ConfigError
@@ -230,8 +231,6 @@ def readout_cv_r2(features, targets, alpha: float, rng, n_folds: int = 4,
     ``(n, 2)`` (normalised ``F0``, impulse); ``rng`` shuffles the targets for the control.
     Returns ``{name}_f0``, ``{name}_impulse`` and their ``_shuffled`` (:data:`READOUT`); a
     target of zero variance has R² ``None``."""
-    from circuits.higher_order import fit_planner_sequence_readout
-
     x, y = np.asarray(features, float), np.asarray(targets, float)
     n_folds = check_int("readout_cv_r2", "n_folds", n_folds, minimum=2)
     if x.ndim != 2 or y.shape != (len(x), 2) or len(x) < n_folds:

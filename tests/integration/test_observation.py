@@ -282,9 +282,10 @@ def test_fig18_fig19_quick_write_their_contract(quick_run, tmp_path):
         assert key in m18
     assert "sse_floor" not in m18
     # the readout tells its own held-out rehearsals apart better than with shuffled targets,
-    # and so does a readout of their labels (seed 0, session 18: the liquid's F0 0.46, impulse
-    # 0.65, shuffled −0.20, −0.19; the labels' 0.84, 0.87, shuffled −0.02, −0.03)
-    for kind in ("", "_labels"):
+    # and so do readouts of their labels and of their input trains (seed 0, session 18: the
+    # liquid's F0 0.46, impulse 0.65, shuffled −0.20, −0.19; the labels' 0.84, 0.87, shuffled
+    # −0.02, −0.03; the input trains' 0.69, 0.67, shuffled −0.16, −0.13)
+    for kind in ("", "_labels", "_input"):
         for target in ("f0", "impulse"):
             name = f"readout_cv_r2{kind}_{target}"
             assert m18[name] > m18[f"{name}_shuffled"] + 0.3, name
