@@ -744,8 +744,9 @@ class ObservationExperiment:
         rows = np.array([label_sequence_features(lab, side, c.samples_per_block)
                          for lab in window])
         gen = rng_for(self.seed, "readout-cv", "input-trains", tag)
-        trains = np.array([input_train_features(lab, planner_circuit_config(c, side), gen,
-                                                c.samples_per_block) for lab in window])
+        code = planner_circuit_config(c, side)
+        trains = np.array([input_train_features(lab, code, gen, c.samples_per_block)
+                           for lab in window])
         out = readout_cv_r2(features, targets, c.planner.alpha,
                             rng_for(self.seed, "readout-cv", tag))
         for name, x, alpha in (("labels", rows, LABEL_ALPHA), ("input", trains, c.planner.alpha)):
